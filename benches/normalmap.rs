@@ -1,0 +1,241 @@
+//! Height → normal map: speed of every kernel on 4096² 8- and 16-bit inputs against a
+//! memory-bandwidth roofline measured in the same run, the accuracy each kernel buys, and
+//! NVIDIA Texture Tools (`nvcompress -tonormal`) on the same input when it is installed.
+//!
+//! `cargo bench --bench normalmap` prints markdown tables and writes them to
+//! `target/bench-results/normalmap.md`.
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, Throughput};
+use tessera_normalmap::analytic::{angular_error, Field};
+use tessera_normalmap::{normal_map_f32, normal_map_rgb16, normal_map_rgb8, roofline, Edge, HeightMap, Kernel, NormalOptions};
+
+const SIZE: u32 = 4096;
+
+fn opts(kernel: Kernel, s: f32) -> NormalOptions {
+    NormalOptions { kernel, strength: [s, s], edge: Edge::Wrap, y_down: false }
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+}
+
+/// Criterion's median estimate for a benchmark, in seconds.
+fn criterion_median(group: &str, id: &str) -> Option<f64> {
+    let p = target_dir().join("criterion").join(group).join(id).join("new").join("estimates.json");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
+    Some(v["median"]["point_estimate"].as_f64()? * 1e-9)
+}
+
+fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Reads an uncompressed 32-bit DDS as written by `nvcompress -rgb` into unit-less `[-1, 1]³`
+/// normals, using the pixel format's channel masks.
+fn read_dds_normals(path: &Path) -> Option<(u32, u32, Vec<[f32; 3]>)> {
+    let d = std::fs::read(path).ok()?;
+    if d.len() < 128 || &d[..4] != b"DDS " {
+        return None;
+    }
+    let u = |o: usize| u32::from_le_bytes([d[o], d[o + 1], d[o + 2], d[o + 3]]);
+    let (h, w) = (u(12), u(16));
+    let (bits, masks) = (u(88), [u(92), u(96), u(100)]);
+    if bits != 32 {
+        return None;
+    }
+    let shift = masks.map(|m| m.trailing_zeros());
+    let px = &d[128..];
+    let n = (0..(w * h) as usize)
+        .map(|i| {
+            let v = u32::from_le_bytes([px[4 * i], px[4 * i + 1], px[4 * i + 2], px[4 * i + 3]]);
+            std::array::from_fn(|c| ((v >> shift[c]) & 0xff) as f32 / 255.0 * 2.0 - 1.0)
+        })
+        .collect();
+    Some((w, h, n))
+}
+
+/// Mean angular error of `n` against `field` at strength `s`, after flipping x/y as given.
+fn error_with(field: &Field, w: u32, h: u32, n: &[[f32; 3]], s: f64, flip: [f32; 2]) -> (f64, f64) {
+    let flipped: Vec<[f32; 3]> = n.iter().map(|v| [v[0] * flip[0], v[1] * flip[1], v[2]]).collect();
+    angular_error(field, w, h, &flipped, s, 2)
+}
+
+/// The strength and axis convention that best explain a foreign tool's normals (lowest mean
+/// error), so its accuracy is judged in its own best light.
+fn fit_convention(field: &Field, w: u32, h: u32, n: &[[f32; 3]]) -> (f64, [f32; 2], f64, f64) {
+    let mut best = (1.0, [1.0, 1.0], f64::INFINITY, f64::INFINITY);
+    for flip in [[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]] {
+        let (mut lo, mut hi) = (0.01f64.ln(), 1000.0f64.ln());
+        for _ in 0..40 {
+            let m1 = lo + (hi - lo) / 3.0;
+            let m2 = hi - (hi - lo) / 3.0;
+            if error_with(field, w, h, n, m1.exp(), flip).0 < error_with(field, w, h, n, m2.exp(), flip).0 {
+                hi = m2;
+            } else {
+                lo = m1;
+            }
+        }
+        let s = ((lo + hi) / 2.0).exp();
+        let (mean, max) = error_with(field, w, h, n, s, flip);
+        if mean < best.2 {
+            best = (s, flip, mean, max);
+        }
+    }
+    best
+}
+
+fn main() {
+    let mut c = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3))
+        .configure_from_args();
+    // Content does not change the speed; a sinusoid keeps every kernel busy with real slopes.
+    let field = Field::SinCos { amp: 0.25, wavelength: 64.0 };
+    let h16 = field.sample(SIZE, SIZE);
+    let h8 = h16.to_bits(8);
+    let px = (SIZE as u64) * (SIZE as u64);
+
+    for (label, map) in [("8bit", &h8), ("16bit", &h16)] {
+        let mut g = c.benchmark_group(format!("normalmap_{label}"));
+        g.throughput(Throughput::Elements(px));
+        g.bench_function("roofline", |b| b.iter(|| black_box(roofline(black_box(map)))));
+        for k in Kernel::ALL {
+            g.bench_function(k.name(), |b| {
+                b.iter(|| {
+                    if map.bits() == 8 {
+                        black_box(normal_map_rgb8(black_box(map), &opts(k, 8.0)).unwrap());
+                    } else {
+                        black_box(normal_map_rgb16(black_box(map), &opts(k, 8.0)).unwrap());
+                    }
+                })
+            });
+        }
+        g.finish();
+    }
+    c.final_summary();
+
+    let mut md = String::new();
+    let mps = |t: f64| px as f64 / t / 1e6;
+    let threads = rayon::current_num_threads();
+    writeln!(md, "### Height → normal speed, {SIZE}² input, {threads} threads (criterion medians)\n").unwrap();
+    writeln!(md, "| kernel | 8-bit MP/s | of roofline | 16-bit MP/s | of roofline | ms / MP (8-bit) |").unwrap();
+    writeln!(md, "|---|---:|---:|---:|---:|---:|").unwrap();
+    let roof8 = criterion_median("normalmap_8bit", "roofline");
+    let roof16 = criterion_median("normalmap_16bit", "roofline");
+    if let (Some(r8), Some(r16)) = (roof8, roof16) {
+        writeln!(md, "| roofline (copy, no arithmetic) | {:.0} | 100% | {:.0} | 100% | {:.2} |", mps(r8), mps(r16), r8 * 1e3 / (px as f64 / 1e6)).unwrap();
+        for k in Kernel::ALL {
+            if let (Some(t8), Some(t16)) = (criterion_median("normalmap_8bit", k.name()), criterion_median("normalmap_16bit", k.name())) {
+                writeln!(
+                    md,
+                    "| {} | {:.0} | {:.0}% | {:.0} | {:.0}% | {:.2} |",
+                    k.name(),
+                    mps(t8),
+                    100.0 * r8 / t8,
+                    mps(t16),
+                    100.0 * r16 / t16,
+                    t8 * 1e3 / (px as f64 / 1e6)
+                )
+                .unwrap();
+            }
+        }
+    }
+
+    // Accuracy against the analytic field: kernel × wavelength, with the kernel's cost beside it.
+    writeln!(md, "\n### Accuracy: `0.5 + 0.25·sin(2πx/λ)·cos(2πy/λ)`, strength 8, 256², angular error mean / max (°)\n").unwrap();
+    let lambdas = [4.0, 8.0, 16.0, 32.0, 64.0];
+    write!(md, "| kernel |").unwrap();
+    for l in lambdas {
+        write!(md, " λ = {l} |").unwrap();
+    }
+    writeln!(md, " ms / MP (8-bit) |").unwrap();
+    writeln!(md, "|---|{}---:|", "---:|".repeat(lambdas.len())).unwrap();
+    for k in Kernel::ALL {
+        write!(md, "| {} |", k.name()).unwrap();
+        for l in lambdas {
+            let f = Field::SinCos { amp: 0.25, wavelength: l };
+            let n = normal_map_f32(&f.sample(256, 256), &opts(k, 8.0)).unwrap();
+            let (mean, max) = angular_error(&f, 256, 256, &n, 8.0, 0);
+            write!(md, " {mean:.2} / {max:.2} |").unwrap();
+        }
+        let t = criterion_median("normalmap_8bit", k.name()).map(|t| format!("{:.2}", t * 1e3 / (px as f64 / 1e6)));
+        writeln!(md, " {} |", t.unwrap_or_else(|| "–".into())).unwrap();
+    }
+
+    nvcompress_comparison(&mut md, &field, &h8);
+
+    println!("\n{md}");
+    let dir = target_dir().join("bench-results");
+    let _ = std::fs::create_dir_all(&dir);
+    let _ = std::fs::write(dir.join("normalmap.md"), &md);
+}
+
+fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
+    let have = Command::new("nvcompress").output().is_ok();
+    writeln!(md, "\n### Against NVIDIA Texture Tools, {SIZE}² 8-bit input\n").unwrap();
+    if !have {
+        writeln!(md, "`nvcompress` is not installed (Debian: `libnvtt-bin`); comparison skipped.").unwrap();
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let input = dir.path().join("height.png");
+    h8.to_image().save(&input).expect("write input");
+    let dds = dir.path().join("nv.dds");
+    let t_nv = median_time(3, || {
+        let out = Command::new("nvcompress")
+            .args(["-tonormal", "-rgb", "-nomips", "-repeat"])
+            .arg(&input)
+            .arg(&dds)
+            .output()
+            .expect("run nvcompress");
+        assert!(out.status.success(), "nvcompress failed: {}", String::from_utf8_lossy(&out.stderr));
+    });
+    let Some((w, h, nv)) = read_dds_normals(&dds) else {
+        writeln!(md, "could not read nvcompress's DDS output").unwrap();
+        return;
+    };
+    let (s, flip, nv_mean, nv_max) = fit_convention(field, w, h, &nv);
+    // Tessera at the strength that best explains nvcompress, so both are judged on one scale.
+    let ours = normal_map_f32(h8, &opts(Kernel::Sobel, s as f32)).unwrap();
+    let (t_mean, t_max) = angular_error(field, w, h, &ours, s, 2);
+    let t_kernel = median_time(5, || {
+        black_box(normal_map_rgb8(h8, &opts(Kernel::Sobel, s as f32)).unwrap());
+    });
+    let cli = option_env!("CARGO_BIN_EXE_tessera").map(|exe| {
+        let out = dir.path().join("ours.png");
+        median_time(3, || {
+            let o = Command::new(exe)
+                .args(["normalmap", "--kernel", "sobel", "--strength", &format!("{s}"), "--wrap", "-o"])
+                .arg(&out)
+                .arg(&input)
+                .output()
+                .expect("run tessera");
+            assert!(o.status.success(), "tessera normalmap failed: {}", String::from_utf8_lossy(&o.stderr));
+        })
+    });
+    writeln!(md, "nvcompress's normals are best explained by strength {s:.3} with axes flipped {flip:?}; Tessera is measured at that strength.\n").unwrap();
+    writeln!(md, "| tool | time | speed-up vs nvcompress | mean error (°) | max error (°) |").unwrap();
+    writeln!(md, "|---|---:|---:|---:|---:|").unwrap();
+    writeln!(md, "| `nvcompress -tonormal -rgb -nomips` (whole process) | {:.0} ms | 1× | {nv_mean:.3} | {nv_max:.3} |", t_nv * 1e3).unwrap();
+    if let Some(t_cli) = cli {
+        writeln!(md, "| `tessera normalmap --kernel sobel` (whole process: PNG in, PNG out) | {:.0} ms | {:.1}× | {t_mean:.3} | {t_max:.3} |", t_cli * 1e3, t_nv / t_cli).unwrap();
+    }
+    writeln!(md, "| `tessera_normalmap::normal_map_rgb8` (sobel, kernel only) | {:.1} ms | {:.0}× | {t_mean:.3} | {t_max:.3} |", t_kernel * 1e3, t_nv / t_kernel).unwrap();
+}

@@ -1,0 +1,499 @@
+//! glTF 2.0 import: `.gltf` with external or data-URI buffers, and `.glb`.
+//!
+//! * Every mesh instance in the default scene is flattened into one [`Mesh`] with its node's
+//!   world transform applied; each primitive becomes a [`Submesh`] with its material slot.
+//! * POSITION, NORMAL, TEXCOORD_0 and TANGENT are read. A primitive without NORMAL gets flat
+//!   normals and its TANGENT is ignored (glTF spec). Missing tangents are generated with
+//!   MikkTSpace when the primitive's material has a normal texture (as glTF asks); otherwise
+//!   they are only filled with cheap fallback frames, and only if another primitive has real ones.
+//! * Triangle strips and fans are converted to lists; points and lines are skipped with a warning.
+//! * Images are returned undecoded ([`ImageSource`]) so that only the ones a render needs are
+//!   decoded.
+//! * Before any accessor is read, its byte range is checked against its buffer view and the view
+//!   against its buffer, so a truncated or lying file is an error, never a panic.
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+use crate::error::{Error, Result};
+use crate::tangents::{self, Method};
+use crate::{Mesh, Submesh, Topology};
+
+/// Size limits for imported files.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    pub max_file_bytes: u64,
+    pub max_vertices: u64,
+    pub max_indices: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_file_bytes: 512 << 20,
+            max_vertices: 16 << 20,
+            max_indices: 64 << 20,
+        }
+    }
+}
+
+/// Where an image's encoded bytes are.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImageSource {
+    File(PathBuf),
+    Bytes { data: Vec<u8>, mime: Option<String> },
+}
+
+/// Texture wrap mode of a glTF sampler.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wrap {
+    Repeat,
+    Clamp,
+    MirroredRepeat,
+}
+
+/// A texture reference from a material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureRef {
+    pub image: usize,
+    pub texcoord: u32,
+    pub wrap: [Wrap; 2],
+}
+
+/// The parts of a glTF material Tessera shades with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: Option<String>,
+    pub base_color_factor: [f32; 4],
+    pub base_color_texture: Option<TextureRef>,
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
+    pub emissive_factor: [f32; 3],
+    pub double_sided: bool,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            name: None,
+            base_color_factor: [1.0; 4],
+            base_color_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+            emissive_factor: [0.0; 3],
+            double_sided: false,
+        }
+    }
+}
+
+/// An imported file.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub mesh: Mesh,
+    pub materials: Vec<Material>,
+    pub images: Vec<ImageSource>,
+    /// Whether every primitive supplied its own TANGENT (so `mesh.tangents` are the file's).
+    pub tangents_supplied: bool,
+    /// Tangent generation reports for primitives that needed it.
+    pub generated: Vec<tangents::Report>,
+}
+
+/// Extensions whose absence cannot change geometry, normals or base colour.
+const SUPPORTED_REQUIRED: &[&str] = &[];
+
+struct Ctx<'a> {
+    path: &'a Path,
+    buffers: &'a [gltf::buffer::Data],
+}
+
+impl Ctx<'_> {
+    fn prim_err(&self, where_: &str, msg: impl Into<String>) -> Error {
+        Error::Primitive {
+            path: self.path.to_path_buf(),
+            where_: where_.into(),
+            msg: msg.into(),
+        }
+    }
+
+    /// Checks that an accessor's bytes lie inside its view and its view inside its buffer.
+    fn check_accessor(&self, where_: &str, name: &str, a: &gltf::Accessor<'_>) -> Result<()> {
+        let check_view = |view: &gltf::buffer::View<'_>, need: usize| -> Result<()> {
+            let buf = view.buffer();
+            let data_len = self.buffers.get(buf.index()).map(|d| d.len()).unwrap_or(0);
+            let end = view.offset().checked_add(view.length());
+            if end.is_none_or(|e| e > data_len.min(buf.length())) {
+                return Err(self.prim_err(
+                    where_,
+                    format!("{name}: buffer view {} (bytes {}..{}) lies outside buffer {} of {} bytes", view.index(), view.offset(), view.offset() + view.length(), buf.index(), data_len),
+                ));
+            }
+            if need > view.length() {
+                return Err(self.prim_err(
+                    where_,
+                    format!("{name}: accessor {} needs {need} bytes but buffer view {} has {}", a.index(), view.index(), view.length()),
+                ));
+            }
+            Ok(())
+        };
+        let elem = a.size();
+        if a.count() == 0 {
+            return Err(self.prim_err(where_, format!("{name}: accessor {} is empty", a.index())));
+        }
+        if let Some(view) = a.view() {
+            let stride = view.stride().unwrap_or(elem);
+            let need = a
+                .offset()
+                .checked_add((a.count() - 1).checked_mul(stride).unwrap_or(usize::MAX))
+                .and_then(|v| v.checked_add(elem))
+                .unwrap_or(usize::MAX);
+            check_view(&view, need)?;
+        }
+        if let Some(sp) = a.sparse() {
+            let n = sp.count();
+            let iv = sp.indices().view();
+            let isz = match sp.indices().index_type() {
+                gltf::accessor::sparse::IndexType::U8 => 1,
+                gltf::accessor::sparse::IndexType::U16 => 2,
+                gltf::accessor::sparse::IndexType::U32 => 4,
+            };
+            check_view(&iv, sp.indices().offset() + n * isz)?;
+            check_view(&sp.values().view(), sp.values().offset() + n * elem)?;
+        }
+        Ok(())
+    }
+}
+
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() + 0 && i + 2 <= b.len() - 1 {
+            if let Ok(v) = u8::from_str_radix(&s[i + 1..i + 3], 16) {
+                out.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn wrap(w: gltf::texture::WrappingMode) -> Wrap {
+    match w {
+        gltf::texture::WrappingMode::ClampToEdge => Wrap::Clamp,
+        gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+    }
+}
+
+fn tex_ref(t: gltf::texture::Texture<'_>, texcoord: u32) -> TextureRef {
+    let s = t.sampler();
+    TextureRef {
+        image: t.source().index(),
+        texcoord,
+        wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())],
+    }
+}
+
+/// Loads a `.gltf` or `.glb` file.
+pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > limits.max_file_bytes {
+        return Err(Error::TooLarge {
+            path: path.to_path_buf(),
+            what: "file size in bytes",
+            got: len,
+            limit: limits.max_file_bytes,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    let gltf_err = |e: gltf::Error| Error::Gltf {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    };
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(&bytes).map_err(gltf_err)?;
+    for ext in document.extensions_required() {
+        if !SUPPORTED_REQUIRED.contains(&ext) {
+            return Err(Error::UnsupportedExtension {
+                path: path.to_path_buf(),
+                ext: ext.to_string(),
+            });
+        }
+    }
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&document, Some(base), blob).map_err(gltf_err)?;
+    let ctx = Ctx { path, buffers: &buffers };
+
+    let materials: Vec<Material> = document
+        .materials()
+        .map(|m| {
+            let pbr = m.pbr_metallic_roughness();
+            Material {
+                name: m.name().map(str::to_string),
+                base_color_factor: pbr.base_color_factor(),
+                base_color_texture: pbr.base_color_texture().map(|t| tex_ref(t.texture(), t.tex_coord())),
+                normal_texture: m.normal_texture().map(|t| tex_ref(t.texture(), t.tex_coord())),
+                normal_scale: m.normal_texture().map(|t| t.scale()).unwrap_or(1.0),
+                emissive_factor: m.emissive_factor(),
+                double_sided: m.double_sided(),
+            }
+        })
+        .collect();
+
+    let mut images = Vec::new();
+    for img in document.images() {
+        images.push(match img.source() {
+            gltf::image::Source::View { view, mime_type } => {
+                let data_len = buffers.get(view.buffer().index()).map(|d| d.len()).unwrap_or(0);
+                let (o, l) = (view.offset(), view.length());
+                if o.checked_add(l).is_none_or(|e| e > data_len) {
+                    return Err(Error::Gltf {
+                        path: path.to_path_buf(),
+                        msg: format!("image {} lies outside its buffer", img.index()),
+                    });
+                }
+                ImageSource::Bytes {
+                    data: buffers[view.buffer().index()][o..o + l].to_vec(),
+                    mime: Some(mime_type.to_string()),
+                }
+            }
+            gltf::image::Source::Uri { uri, mime_type } => {
+                if let Some(rest) = uri.strip_prefix("data:") {
+                    let (head, payload) = rest.split_once(',').unwrap_or(("", ""));
+                    let data = base64::engine::general_purpose::STANDARD.decode(payload).map_err(|e| Error::Gltf {
+                        path: path.to_path_buf(),
+                        msg: format!("image {}: bad data URI: {e}", img.index()),
+                    })?;
+                    ImageSource::Bytes {
+                        data,
+                        mime: mime_type.map(str::to_string).or_else(|| head.split(';').next().map(str::to_string)),
+                    }
+                } else {
+                    ImageSource::File(base.join(percent_decode(uri)))
+                }
+            }
+        });
+    }
+
+    // World transforms of every mesh instance in the default scene.
+    let mut instances: Vec<(usize, Mat4)> = Vec::new();
+    fn walk(node: gltf::Node<'_>, parent: Mat4, out: &mut Vec<(usize, Mat4)>) {
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(m) = node.mesh() {
+            out.push((m.index(), world));
+        }
+        for c in node.children() {
+            walk(c, world, out);
+        }
+    }
+    match document.default_scene().or_else(|| document.scenes().next()) {
+        Some(scene) => {
+            for n in scene.nodes() {
+                walk(n, Mat4::IDENTITY, &mut instances);
+            }
+        }
+        None => instances.extend(document.meshes().map(|m| (m.index(), Mat4::IDENTITY))),
+    }
+
+    let mut out = Mesh::default();
+    let mut all_supplied = true;
+    let mut any_tangents = false;
+    let mut parts: Vec<(Mesh, bool)> = Vec::new();
+    let mut generated = Vec::new();
+    for (mesh_index, world) in instances {
+        let mesh = document.meshes().nth(mesh_index).expect("index from document");
+        for prim in mesh.primitives() {
+            let where_ = format!("mesh {} {:?} primitive {}", mesh_index, mesh.name().unwrap_or(""), prim.index());
+            let Some((mut part, supplied)) = read_primitive(&ctx, &where_, &prim, &materials)? else {
+                continue;
+            };
+            if part.positions.len() as u64 > limits.max_vertices {
+                return Err(Error::TooLarge {
+                    path: path.to_path_buf(),
+                    what: "vertex count",
+                    got: part.positions.len() as u64,
+                    limit: limits.max_vertices,
+                });
+            }
+            if !supplied {
+                all_supplied = false;
+                let needs = prim.material().index().and_then(|i| materials.get(i)).is_some_and(|m| m.normal_texture.is_some());
+                if needs {
+                    generated.push(tangents::generate(&mut part, Method::Mikktspace));
+                }
+            }
+            part.transform(world);
+            any_tangents |= !part.tangents.is_empty();
+            parts.push((part, supplied));
+        }
+    }
+    let total_indices: u64 = parts.iter().map(|(p, _)| p.indices.len() as u64).sum();
+    if total_indices > limits.max_indices {
+        return Err(Error::TooLarge {
+            path: path.to_path_buf(),
+            what: "index count",
+            got: total_indices,
+            limit: limits.max_indices,
+        });
+    }
+    for (mut part, _) in parts {
+        if any_tangents && part.tangents.is_empty() {
+            part.tangents = part
+                .normals
+                .iter()
+                .map(|&n| tangents::finish_frame(n, Vec3::ZERO, Vec3::ZERO).0)
+                .collect();
+        }
+        let base = out.positions.len() as u32;
+        let first = out.indices.len() as u32;
+        out.positions.extend(&part.positions);
+        out.normals.extend(&part.normals);
+        out.uvs.extend(&part.uvs);
+        out.tangents.extend(&part.tangents);
+        out.indices.extend(part.indices.iter().map(|i| i + base));
+        out.submeshes.push(Submesh {
+            first_index: first,
+            index_count: part.indices.len() as u32,
+            material: part.submeshes.first().and_then(|s| s.material),
+        });
+    }
+    if out.positions.is_empty() {
+        return Err(Error::Gltf {
+            path: path.to_path_buf(),
+            msg: "no triangle primitives in the default scene".into(),
+        });
+    }
+    Ok(Scene {
+        mesh: out,
+        materials,
+        images,
+        tangents_supplied: all_supplied && any_tangents,
+        generated,
+    })
+}
+
+fn read_primitive(ctx: &Ctx<'_>, where_: &str, prim: &gltf::Primitive<'_>, materials: &[Material]) -> Result<Option<(Mesh, bool)>> {
+    use gltf::mesh::Mode;
+    let mode = prim.mode();
+    if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+        log::warn!("{}: {where_}: {mode:?} primitives are skipped", ctx.path.display());
+        return Ok(None);
+    }
+    let material = prim.material().index();
+    if let Some(m) = material.and_then(|i| materials.get(i)) {
+        for t in [m.base_color_texture, m.normal_texture].into_iter().flatten() {
+            if t.texcoord != 0 {
+                log::warn!("{}: {where_}: texture uses TEXCOORD_{}; only TEXCOORD_0 is read", ctx.path.display(), t.texcoord);
+            }
+        }
+    }
+    let pos_acc = prim
+        .get(&gltf::Semantic::Positions)
+        .ok_or_else(|| ctx.prim_err(where_, "has no POSITION attribute; every primitive needs one"))?;
+    ctx.check_accessor(where_, "POSITION", &pos_acc)?;
+    for (sem, name) in [
+        (gltf::Semantic::Normals, "NORMAL"),
+        (gltf::Semantic::Tangents, "TANGENT"),
+        (gltf::Semantic::TexCoords(0), "TEXCOORD_0"),
+    ] {
+        if let Some(a) = prim.get(&sem) {
+            ctx.check_accessor(where_, name, &a)?;
+            if a.count() != pos_acc.count() {
+                return Err(ctx.prim_err(where_, format!("{name} has {} entries but POSITION has {}", a.count(), pos_acc.count())));
+            }
+        }
+    }
+    if let Some(a) = prim.indices() {
+        ctx.check_accessor(where_, "indices", &a)?;
+    }
+    let reader = prim.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or_else(|| ctx.prim_err(where_, "POSITION is not readable as float VEC3"))?
+        .map(Vec3::from)
+        .collect();
+    if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(ctx.prim_err(where_, format!("POSITION {i} is {:?}, not finite", positions[i])));
+    }
+    let n = positions.len();
+    let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| it.map(Vec3::from).collect());
+    let uvs: Vec<Vec2> = reader
+        .read_tex_coords(0)
+        .map(|t| t.into_f32().map(Vec2::from).collect())
+        .unwrap_or_else(|| vec![Vec2::ZERO; n]);
+    let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|it| it.map(Vec4::from).collect());
+    let raw: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..n as u32).collect(),
+    };
+    if let Some((k, &v)) = raw.iter().enumerate().find(|(_, &v)| v as usize >= n) {
+        return Err(ctx.prim_err(where_, format!("index {k} is {v}, out of range for {n} vertices")));
+    }
+    let indices: Vec<u32> = match mode {
+        Mode::Triangles => raw.chunks_exact(3).flatten().copied().collect(),
+        Mode::TriangleStrip => (2..raw.len())
+            .flat_map(|i| if i % 2 == 0 { [raw[i - 2], raw[i - 1], raw[i]] } else { [raw[i - 1], raw[i - 2], raw[i]] })
+            .collect(),
+        Mode::TriangleFan => (2..raw.len()).flat_map(|i| [raw[0], raw[i - 1], raw[i]]).collect(),
+        _ => unreachable!("filtered above"),
+    };
+    let mut mesh = Mesh {
+        positions,
+        normals: vec![],
+        uvs,
+        tangents: vec![],
+        indices,
+        topology: Topology::Triangles,
+        submeshes: vec![],
+    };
+    let supplied = match normals {
+        Some(nrm) => {
+            mesh.normals = nrm;
+            match tangents {
+                Some(t) => {
+                    mesh.tangents = t.into_iter().map(|t| Vec4::new(t.x, t.y, t.z, if t.w < 0.0 { -1.0 } else { 1.0 })).collect();
+                    true
+                }
+                None => false,
+            }
+        }
+        None => {
+            // glTF: without normals, render flat and ignore any supplied tangents.
+            flat_shade(&mut mesh);
+            false
+        }
+    };
+    mesh.submeshes = vec![Submesh {
+        first_index: 0,
+        index_count: mesh.indices.len() as u32,
+        material,
+    }];
+    Ok(Some((mesh, supplied)))
+}
+
+/// Gives every triangle its own three vertices carrying the face normal.
+fn flat_shade(m: &mut Mesh) {
+    let (mut p, mut n, mut uv) = (Vec::new(), Vec::new(), Vec::new());
+    for t in m.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.positions[i as usize]);
+        let f = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
+        for &i in t {
+            p.push(m.positions[i as usize]);
+            n.push(f);
+            uv.push(m.uvs[i as usize]);
+        }
+    }
+    m.indices = (0..p.len() as u32).collect();
+    m.positions = p;
+    m.normals = n;
+    m.uvs = uv;
+}

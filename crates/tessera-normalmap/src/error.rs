@@ -1,0 +1,58 @@
+use std::path::PathBuf;
+
+/// Everything that can go wrong turning images into height and normal maps.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{}: cannot read: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    #[error("{}: not a readable image ({msg}); give a PNG or JPEG file", path.display())]
+    Decode { path: PathBuf, msg: String },
+
+    #[error("{}: unsupported pixel format {format}; use 8- or 16-bit grey, RGB or RGBA", path.display())]
+    UnsupportedFormat { path: PathBuf, format: String },
+
+    #[error("{}: the image is empty ({width}x{height})", path.display())]
+    Empty {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+    },
+
+    #[error(
+        "{}: {width}x{height} exceeds the size limit of {limit}x{limit}; raise it with --max-size",
+        path.display()
+    )]
+    TooLarge {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+        limit: u32,
+    },
+
+    #[error("--strength {0}: must be a finite number in 0..={max}", max = crate::MAX_STRENGTH)]
+    InvalidStrength(f32),
+
+    #[error("--kernel {0:?}: unknown kernel; use central, sobel, scharr, prewitt or sobel5")]
+    UnknownKernel(String),
+
+    #[error("--channel {0:?}: unknown channel; use luma, r, g, b or a")]
+    UnknownChannel(String),
+
+    #[error("{what}: {width}x{height} is empty")]
+    EmptyMap {
+        what: &'static str,
+        width: u32,
+        height: u32,
+    },
+
+    #[error("buffer of {got} samples does not match {width}x{height}")]
+    SizeMismatch { width: u32, height: u32, got: usize },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

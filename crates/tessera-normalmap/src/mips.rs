@@ -1,0 +1,149 @@
+//! Mip chains for the renderer's minification. Each level halves the previous one (rounding
+//! down, never below 1) with a 2×2 box filter; an odd last row or column is dropped, as GPU
+//! `vkCmdBlitImage`-style downsampling does.
+//!
+//! * Normal maps are averaged as vectors and renormalised, so every level holds unit normals.
+//!   Where the average vanishes (opposing normals), the level falls back to `(0, 0, 1)`.
+//! * Colour (sRGB) images are averaged in linear light and re-encoded.
+
+use rayon::prelude::*;
+
+use crate::height::{linear_to_srgb, srgb_to_linear};
+use crate::kernel::{encode_rgb16, encode_rgb8};
+
+/// One level of a chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Level<T> {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<T>,
+}
+
+fn halve<T: Send + Sync, U: Send>(src: &Level<T>, f: impl Fn([&T; 4]) -> U + Sync) -> Level<U> {
+    let (w, h) = ((src.width / 2).max(1), (src.height / 2).max(1));
+    let sw = src.width as usize;
+    let at = |x: u32, y: u32| &src.texels[(y.min(src.height - 1)) as usize * sw + x.min(src.width - 1) as usize];
+    let texels = (0..h)
+        .into_par_iter()
+        .flat_map_iter(|y| {
+            let at = &at;
+            let f = &f;
+            (0..w).map(move |x| f([at(2 * x, 2 * y), at(2 * x + 1, 2 * y), at(2 * x, 2 * y + 1), at(2 * x + 1, 2 * y + 1)]))
+        })
+        .collect();
+    Level { width: w, height: h, texels }
+}
+
+fn renormalise(v: [f32; 3]) -> [f32; 3] {
+    let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if l2 > 1e-12 && l2.is_finite() {
+        let inv = 1.0 / l2.sqrt();
+        v.map(|c| c * inv)
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+/// The full chain of unit normals, level 0 first (level 0 is renormalised too).
+pub fn normal_chain(width: u32, height: u32, normals: Vec<[f32; 3]>) -> Vec<Level<[f32; 3]>> {
+    let mut levels = vec![Level {
+        width,
+        height,
+        texels: normals.into_iter().map(renormalise).collect(),
+    }];
+    while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
+        let next = halve(levels.last().expect("non-empty"), |t| {
+            renormalise(std::array::from_fn(|c| t[0][c] + t[1][c] + t[2][c] + t[3][c]))
+        });
+        levels.push(next);
+    }
+    levels
+}
+
+/// Encodes a normal chain as RGBA8 (alpha 255) for upload as `R8G8B8A8_UNORM`.
+pub fn encode_chain_rgba8(chain: &[Level<[f32; 3]>]) -> Vec<Vec<u8>> {
+    chain
+        .iter()
+        .map(|l| {
+            l.texels
+                .iter()
+                .flat_map(|&n| {
+                    let [r, g, b] = encode_rgb8(n);
+                    [r, g, b, 255]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Encodes a normal chain as RGBA16 (alpha 65535) for upload as `R16G16B16A16_UNORM`.
+pub fn encode_chain_rgba16(chain: &[Level<[f32; 3]>]) -> Vec<Vec<u16>> {
+    chain
+        .iter()
+        .map(|l| {
+            l.texels
+                .iter()
+                .flat_map(|&n| {
+                    let [r, g, b] = encode_rgb16(n);
+                    [r, g, b, 65535]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The chain of an sRGB RGBA8 image (alpha averaged linearly), level 0 first.
+pub fn srgb_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
+    let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
+    let mut levels = vec![Level { width, height, texels: rgba }];
+    while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
+        let next = halve(levels.last().expect("non-empty"), |t| {
+            let mut out = [0u8; 4];
+            for c in 0..3 {
+                let lin = t.iter().map(|p| lut[p[c] as usize]).sum::<f32>() / 4.0;
+                out[c] = (linear_to_srgb(lin) * 255.0 + 0.5) as u8;
+            }
+            out[3] = ((t.iter().map(|p| p[3] as u32).sum::<u32>() + 2) / 4) as u8;
+            out
+        });
+        levels.push(next);
+    }
+    levels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chain_sizes_and_unit_length() {
+        let n = vec![[0.6, 0.0, 0.8]; 5 * 3];
+        let chain = normal_chain(5, 3, n);
+        let sizes: Vec<_> = chain.iter().map(|l| (l.width, l.height)).collect();
+        assert_eq!(sizes, vec![(5, 3), (2, 1), (1, 1)]);
+        for l in &chain {
+            assert_eq!(l.texels.len(), (l.width * l.height) as usize);
+            for t in &l.texels {
+                let len = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                assert!((len - 1.0).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn opposing_normals_fall_back_to_up() {
+        let n = vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]];
+        let chain = normal_chain(2, 2, n);
+        assert_eq!(chain[1].texels[0], [0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn srgb_chain_averages_in_linear_light() {
+        // Black and white average to linear 0.5, which is sRGB 188, not 128.
+        let px = vec![[0, 0, 0, 255], [255, 255, 255, 255], [0, 0, 0, 255], [255, 255, 255, 255]];
+        let chain = srgb_rgba8_chain(2, 2, px);
+        assert_eq!(chain[1].texels[0], [188, 188, 188, 255]);
+        let enc = encode_chain_rgba8(&normal_chain(1, 1, vec![[0.0, 0.0, 1.0]]));
+        assert_eq!(enc[0], vec![128, 128, 255, 255]);
+    }
+}

@@ -1,0 +1,673 @@
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+pub use gpu_allocator::MemoryLocation;
+
+use crate::commands::{image_barrier, ImageBarrier};
+use crate::context::Context;
+use crate::conv;
+use crate::error::{Error, Result, VkResultExt};
+
+/// A buffer to create.
+#[derive(Debug, Clone, Copy)]
+pub struct BufferDesc<'a> {
+    pub name: &'a str,
+    pub size: u64,
+    pub usage: vk::BufferUsageFlags,
+    pub location: MemoryLocation,
+}
+
+/// A buffer and its memory. Freed on drop (see the crate's ownership model).
+pub struct Buffer {
+    ctx: Arc<Context>,
+    raw: vk::Buffer,
+    allocation: Option<Allocation>,
+    size: u64,
+    name: String,
+}
+
+impl Buffer {
+    pub fn new(ctx: &Arc<Context>, desc: &BufferDesc<'_>) -> Result<Self> {
+        if desc.size == 0 {
+            return Err(Error::Invalid {
+                what: format!("buffer {:?}", desc.name),
+                why: "size is zero".into(),
+            });
+        }
+        let device = ctx.device();
+        let info = vk::BufferCreateInfo::default()
+            .size(desc.size)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { device.create_buffer(&info, None) }.call("vkCreateBuffer")?;
+        // SAFETY: raw was just created on this device.
+        let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
+        let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
+            name: desc.name,
+            requirements,
+            location: desc.location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: raw has no memory bound and is unused.
+                unsafe { device.destroy_buffer(raw, None) };
+                return Err(Error::Allocation {
+                    name: desc.name.into(),
+                    source,
+                });
+            }
+        };
+        let buffer = Buffer {
+            ctx: ctx.clone(),
+            raw,
+            allocation: Some(allocation),
+            size: desc.size,
+            name: desc.name.into(),
+        };
+        let a = buffer.allocation.as_ref().expect("just set");
+        // SAFETY: the allocation satisfies raw's requirements and is not bound elsewhere.
+        unsafe { device.bind_buffer_memory(raw, a.memory(), a.offset()) }
+            .call("vkBindBufferMemory")?;
+        ctx.set_name(raw, desc.name);
+        Ok(buffer)
+    }
+
+    /// Creates a device-local buffer holding `data`, uploaded through a staging buffer.
+    pub fn with_data(ctx: &Arc<Context>, desc: &BufferDesc<'_>, data: &[u8]) -> Result<Self> {
+        let size = data.len() as u64;
+        if desc.location != MemoryLocation::GpuOnly {
+            let mut b = Buffer::new(ctx, &BufferDesc { size, ..*desc })?;
+            b.write(0, data)?;
+            return Ok(b);
+        }
+        let staging_name = format!("{}.staging", desc.name);
+        let mut staging = Buffer::new(
+            ctx,
+            &BufferDesc {
+                name: &staging_name,
+                size,
+                usage: vk::BufferUsageFlags::TRANSFER_SRC,
+                location: MemoryLocation::CpuToGpu,
+            },
+        )?;
+        staging.write(0, data)?;
+        let dst = Buffer::new(
+            ctx,
+            &BufferDesc {
+                size,
+                usage: desc.usage | vk::BufferUsageFlags::TRANSFER_DST,
+                ..*desc
+            },
+        )?;
+        ctx.submit_and_wait(&format!("{}.upload", desc.name), |cmd| {
+            let region = vk::BufferCopy::default().size(size);
+            // SAFETY: both buffers are live and large enough; cmd is recording.
+            unsafe { ctx.device().cmd_copy_buffer(cmd, staging.raw, dst.raw, &[region]) };
+            Ok(())
+        })?;
+        Ok(dst)
+    }
+
+    pub fn raw(&self) -> vk::Buffer {
+        self.raw
+    }
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Copies `data` into a host-visible buffer at `offset`.
+    pub fn write(&mut self, offset: u64, data: &[u8]) -> Result<()> {
+        let name = self.name.clone();
+        let size = self.size;
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or_else(|| Error::Invalid {
+                what: format!("buffer {name:?}"),
+                why: "not host-visible".into(),
+            })?;
+        let end = offset
+            .checked_add(data.len() as u64)
+            .filter(|&e| e <= size)
+            .ok_or_else(|| Error::Invalid {
+                what: format!("write to buffer {name:?}"),
+                why: format!("{} bytes at {offset} exceed its {size} bytes", data.len()),
+            })?;
+        slice[offset as usize..end as usize].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// The contents of a host-visible buffer.
+    pub fn read(&self) -> Result<&[u8]> {
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..self.size as usize])
+            .ok_or_else(|| Error::Invalid {
+                what: format!("buffer {:?}", self.name),
+                why: "not host-visible".into(),
+            })
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU no longer uses this buffer (crate ownership model).
+        unsafe { self.ctx.device().destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            if let Err(e) = self.ctx.allocator().free(a) {
+                log::error!("freeing {}: {e}", self.name);
+            }
+        }
+    }
+}
+
+/// A 2D image to create.
+#[derive(Debug, Clone, Copy)]
+pub struct ImageDesc<'a> {
+    pub name: &'a str,
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+    pub mip_levels: u32,
+}
+
+/// A 2D image, its memory and a view of all its levels. Freed on drop.
+pub struct Image {
+    ctx: Arc<Context>,
+    raw: vk::Image,
+    view: vk::ImageView,
+    allocation: Option<Allocation>,
+    width: u32,
+    height: u32,
+    format: vk::Format,
+    mip_levels: u32,
+    name: String,
+}
+
+impl Image {
+    pub fn new(ctx: &Arc<Context>, desc: &ImageDesc<'_>) -> Result<Self> {
+        let max = ctx.caps().max_image_dimension_2d;
+        if desc.width == 0 || desc.height == 0 || desc.width > max || desc.height > max {
+            return Err(Error::Invalid {
+                what: format!("image {:?}", desc.name),
+                why: format!(
+                    "size {}x{} is outside 1..={max} (the device's maxImageDimension2D)",
+                    desc.width, desc.height
+                ),
+            });
+        }
+        let device = ctx.device();
+        let mip_levels = desc.mip_levels.max(1);
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(mip_levels)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { device.create_image(&info, None) }.call("vkCreateImage")?;
+        // SAFETY: raw was just created on this device.
+        let requirements = unsafe { device.get_image_memory_requirements(raw) };
+        let allocation = match ctx.allocator().allocate(&AllocationCreateDesc {
+            name: desc.name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        }) {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: raw has no memory and is unused.
+                unsafe { device.destroy_image(raw, None) };
+                return Err(Error::Allocation {
+                    name: desc.name.into(),
+                    source,
+                });
+            }
+        };
+        let mut image = Image {
+            ctx: ctx.clone(),
+            raw,
+            view: vk::ImageView::null(),
+            allocation: Some(allocation),
+            width: desc.width,
+            height: desc.height,
+            format: desc.format,
+            mip_levels,
+            name: desc.name.into(),
+        };
+        let a = image.allocation.as_ref().expect("just set");
+        // SAFETY: the allocation satisfies raw's requirements.
+        unsafe { device.bind_image_memory(raw, a.memory(), a.offset()) }
+            .call("vkBindImageMemory")?;
+        let viewable = vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+            | vk::ImageUsageFlags::INPUT_ATTACHMENT;
+        ctx.set_name(raw, desc.name);
+        if !desc.usage.intersects(viewable) {
+            // Transfer-only images (copy targets) cannot have views.
+            return Ok(image);
+        }
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(desc.format)
+            .subresource_range(
+                vk::ImageSubresourceRange::default()
+                    .aspect_mask(conv::map_format_aspect(desc.format))
+                    .base_mip_level(0)
+                    .level_count(mip_levels)
+                    .base_array_layer(0)
+                    .layer_count(1),
+            );
+        // SAFETY: raw is bound to memory; the view covers existing subresources.
+        image.view =
+            unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;
+        ctx.set_name(image.view, &format!("{}.view", desc.name));
+        Ok(image)
+    }
+
+    /// A colour render target that can be read back.
+    pub fn color_target(
+        ctx: &Arc<Context>,
+        name: &str,
+        width: u32,
+        height: u32,
+        format: conv::ColorFormat,
+    ) -> Result<Self> {
+        Image::new(
+            ctx,
+            &ImageDesc {
+                name,
+                width,
+                height,
+                format: conv::map_color_format(format),
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                mip_levels: 1,
+            },
+        )
+    }
+
+    /// A 32-bit float depth target.
+    pub fn depth_target(ctx: &Arc<Context>, name: &str, width: u32, height: u32) -> Result<Self> {
+        Image::new(
+            ctx,
+            &ImageDesc {
+                name,
+                width,
+                height,
+                format: vk::Format::D32_SFLOAT,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                mip_levels: 1,
+            },
+        )
+    }
+
+    /// A sampled texture with every mip level supplied by the caller (level 0 first, each level
+    /// tightly packed). It is left in `SHADER_READ_ONLY_OPTIMAL`.
+    pub fn texture(
+        ctx: &Arc<Context>,
+        name: &str,
+        format: conv::TextureFormat,
+        width: u32,
+        height: u32,
+        levels: &[&[u8]],
+    ) -> Result<Self> {
+        let vk_format = conv::map_texture_format(format);
+        let texel = conv::format_texel_size(vk_format).unwrap_or(4) as u64;
+        if levels.is_empty() || levels.len() as u32 > conv::mip_level_count(width, height) {
+            return Err(Error::Invalid {
+                what: format!("texture {name:?}"),
+                why: format!("{} mip levels for a {width}x{height} image", levels.len()),
+            });
+        }
+        let mut offsets = Vec::with_capacity(levels.len());
+        let mut total = 0u64;
+        for (i, l) in levels.iter().enumerate() {
+            let (w, h) = ((width >> i).max(1) as u64, (height >> i).max(1) as u64);
+            if l.len() as u64 != w * h * texel {
+                return Err(Error::Invalid {
+                    what: format!("texture {name:?} level {i}"),
+                    why: format!("{} bytes given, {} expected for {w}x{h}", l.len(), w * h * texel),
+                });
+            }
+            // Copies need texel-aligned offsets; 16 covers every format here.
+            total = total.div_ceil(16) * 16;
+            offsets.push(total);
+            total += l.len() as u64;
+        }
+        let staging_name = format!("{name}.staging");
+        let mut staging = Buffer::new(
+            ctx,
+            &BufferDesc {
+                name: &staging_name,
+                size: total,
+                usage: vk::BufferUsageFlags::TRANSFER_SRC,
+                location: MemoryLocation::CpuToGpu,
+            },
+        )?;
+        for (l, &o) in levels.iter().zip(&offsets) {
+            staging.write(o, l)?;
+        }
+        let image = Image::new(
+            ctx,
+            &ImageDesc {
+                name,
+                width,
+                height,
+                format: vk_format,
+                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                mip_levels: levels.len() as u32,
+            },
+        )?;
+        ctx.submit_and_wait(&format!("{name}.upload"), |cmd| {
+            let aspect = vk::ImageAspectFlags::COLOR;
+            image_barrier(
+                ctx,
+                cmd,
+                &[ImageBarrier {
+                    image: image.raw,
+                    aspect,
+                    old_layout: vk::ImageLayout::UNDEFINED,
+                    new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    src_stage: vk::PipelineStageFlags2::NONE,
+                    src_access: vk::AccessFlags2::NONE,
+                    dst_stage: vk::PipelineStageFlags2::COPY,
+                    dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+                    mip_levels: image.mip_levels,
+                }],
+            );
+            let regions: Vec<vk::BufferImageCopy> = offsets
+                .iter()
+                .enumerate()
+                .map(|(i, &o)| {
+                    vk::BufferImageCopy::default()
+                        .buffer_offset(o)
+                        .image_subresource(
+                            vk::ImageSubresourceLayers::default()
+                                .aspect_mask(aspect)
+                                .mip_level(i as u32)
+                                .base_array_layer(0)
+                                .layer_count(1),
+                        )
+                        .image_extent(vk::Extent3D {
+                            width: (width >> i).max(1),
+                            height: (height >> i).max(1),
+                            depth: 1,
+                        })
+                })
+                .collect();
+            // SAFETY: regions lie inside both the staging buffer and the image; cmd is recording.
+            unsafe {
+                ctx.device().cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw(),
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                )
+            };
+            image_barrier(
+                ctx,
+                cmd,
+                &[ImageBarrier {
+                    image: image.raw,
+                    aspect,
+                    old_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    src_stage: vk::PipelineStageFlags2::COPY,
+                    src_access: vk::AccessFlags2::TRANSFER_WRITE,
+                    dst_stage: vk::PipelineStageFlags2::ALL_GRAPHICS,
+                    dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+                    mip_levels: image.mip_levels,
+                }],
+            );
+            Ok(())
+        })?;
+        Ok(image)
+    }
+
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+    pub fn view(&self) -> vk::ImageView {
+        self.view
+    }
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+    pub fn mip_levels(&self) -> u32 {
+        self.mip_levels
+    }
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Copies level 0 into a host buffer. The image must be in `layout` and stays in it.
+    fn read_bytes(&self, layout: vk::ImageLayout, stage: vk::PipelineStageFlags2) -> Result<Vec<u8>> {
+        let texel = conv::format_texel_size(self.format).ok_or_else(|| Error::Invalid {
+            what: format!("readback of {:?}", self.name),
+            why: format!("format {:?} is not readable", self.format),
+        })? as u64;
+        let size = self.width as u64 * self.height as u64 * texel;
+        let name = format!("{}.readback", self.name);
+        let buffer = Buffer::new(
+            &self.ctx,
+            &BufferDesc {
+                name: &name,
+                size,
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: MemoryLocation::GpuToCpu,
+            },
+        )?;
+        let aspect = conv::map_format_aspect(self.format);
+        self.ctx.submit_and_wait(&name, |cmd| {
+            let to_src = ImageBarrier {
+                image: self.raw,
+                aspect,
+                old_layout: layout,
+                new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                src_stage: stage,
+                src_access: vk::AccessFlags2::MEMORY_WRITE,
+                dst_stage: vk::PipelineStageFlags2::COPY,
+                dst_access: vk::AccessFlags2::TRANSFER_READ,
+                mip_levels: self.mip_levels,
+            };
+            image_barrier(&self.ctx, cmd, &[to_src]);
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(
+                    vk::ImageSubresourceLayers::default()
+                        .aspect_mask(aspect)
+                        .mip_level(0)
+                        .base_array_layer(0)
+                        .layer_count(1),
+                )
+                .image_extent(vk::Extent3D {
+                    width: self.width,
+                    height: self.height,
+                    depth: 1,
+                });
+            // SAFETY: the buffer holds exactly level 0; cmd is recording.
+            unsafe {
+                self.ctx.device().cmd_copy_image_to_buffer(
+                    cmd,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    buffer.raw(),
+                    &[region],
+                )
+            };
+            let back = ImageBarrier {
+                old_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                new_layout: layout,
+                src_stage: vk::PipelineStageFlags2::COPY,
+                src_access: vk::AccessFlags2::TRANSFER_READ,
+                dst_stage: stage,
+                dst_access: vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE,
+                ..to_src
+            };
+            image_barrier(&self.ctx, cmd, &[back]);
+            Ok(())
+        })?;
+        Ok(buffer.read()?.to_vec())
+    }
+
+    /// Reads an 8-bit RGBA target (sRGB or UNORM: the stored bytes, unconverted).
+    pub fn read_rgba8(
+        &self,
+        layout: vk::ImageLayout,
+        stage: vk::PipelineStageFlags2,
+    ) -> Result<image::RgbaImage> {
+        if conv::format_texel_size(self.format) != Some(4) || self.format == vk::Format::D32_SFLOAT {
+            return Err(Error::Invalid {
+                what: format!("read_rgba8 of {:?}", self.name),
+                why: format!("format is {:?}", self.format),
+            });
+        }
+        let bytes = self.read_bytes(layout, stage)?;
+        image::RgbaImage::from_raw(self.width, self.height, bytes).ok_or_else(|| Error::Invalid {
+            what: format!("readback of {:?}", self.name),
+            why: "size mismatch".into(),
+        })
+    }
+
+    /// Reads a float RGBA target (16- or 32-bit) as 32-bit floats.
+    pub fn read_rgba32f(
+        &self,
+        layout: vk::ImageLayout,
+        stage: vk::PipelineStageFlags2,
+    ) -> Result<image::Rgba32FImage> {
+        let bytes = self.read_bytes(layout, stage)?;
+        let floats: Vec<f32> = match self.format {
+            vk::Format::R32G32B32A32_SFLOAT => bytes
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+            vk::Format::R16G16B16A16_SFLOAT => bytes
+                .chunks_exact(2)
+                .map(|c| half::f16::from_le_bytes([c[0], c[1]]).to_f32())
+                .collect(),
+            f => {
+                return Err(Error::Invalid {
+                    what: format!("read_rgba32f of {:?}", self.name),
+                    why: format!("format is {f:?}"),
+                })
+            }
+        };
+        image::Rgba32FImage::from_raw(self.width, self.height, floats).ok_or_else(|| {
+            Error::Invalid {
+                what: format!("readback of {:?}", self.name),
+                why: "size mismatch".into(),
+            }
+        })
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        let device = self.ctx.device();
+        if self.view != vk::ImageView::null() {
+            // SAFETY: the owner guarantees the GPU no longer uses this image (crate ownership model).
+            unsafe { device.destroy_image_view(self.view, None) };
+        }
+        // SAFETY: as above; the view on it was destroyed first.
+        unsafe { device.destroy_image(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            if let Err(e) = self.ctx.allocator().free(a) {
+                log::error!("freeing {}: {e}", self.name);
+            }
+        }
+    }
+}
+
+/// Texture addressing outside [0, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum AddressMode {
+    Repeat,
+    Clamp,
+}
+
+/// A sampler to create: always linear and trilinear; anisotropic when asked and available.
+#[derive(Debug, Clone, Copy)]
+pub struct SamplerDesc<'a> {
+    pub name: &'a str,
+    pub address: AddressMode,
+    pub anisotropy: bool,
+}
+
+/// A sampler. Freed on drop.
+pub struct Sampler {
+    ctx: Arc<Context>,
+    raw: vk::Sampler,
+}
+
+impl Sampler {
+    pub fn new(ctx: &Arc<Context>, desc: &SamplerDesc<'_>) -> Result<Self> {
+        let mode = match desc.address {
+            AddressMode::Repeat => vk::SamplerAddressMode::REPEAT,
+            AddressMode::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        };
+        let aniso = desc.anisotropy && ctx.caps().enabled.sampler_anisotropy;
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+            .address_mode_u(mode)
+            .address_mode_v(mode)
+            .address_mode_w(mode)
+            .anisotropy_enable(aniso)
+            .max_anisotropy(if aniso {
+                ctx.caps().max_sampler_anisotropy.min(16.0)
+            } else {
+                1.0
+            })
+            .min_lod(0.0)
+            .max_lod(vk::LOD_CLAMP_NONE);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
+        ctx.set_name(raw, desc.name);
+        Ok(Sampler {
+            ctx: ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Sampler {
+        self.raw
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees no pending work uses this sampler.
+        unsafe { self.ctx.device().destroy_sampler(self.raw, None) };
+    }
+}
