@@ -1,5 +1,127 @@
+//! Compiles every shader in `shaders/` to SPIR-V with shaderc (glslang) at build time.
+//!
+//! Each stage file is compiled once per permutation in `permutations()` (macros that change
+//! interfaces or layout qualifiers, which specialization constants cannot). `*.glsl` files are
+//! `#include`d. A GLSL error fails the build with glslang's `file:line: error` message. The
+//! result is `$OUT_DIR/<variant>.spv` plus `$OUT_DIR/shaders.rs`, a table the crate embeds; the
+//! variant names follow `tessera_pipelines::shader_names`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use tessera_shaderc::shaderc;
+
+/// `(variant name, macros)` for a stage file.
+fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> {
+    // Shading variants: vertex normal, tangent-space map, object-space map, wireframe.
+    let nm = [("nm0", "0"), ("nm1", "1"), ("nm2", "2"), ("wire", "3")];
+    let tangent = [("notan", "0"), ("tan", "1")];
+    let domains = [("quads", "DOMAIN_QUADS"), ("triangles", "DOMAIN_TRIANGLES")];
+    let spacings = [
+        ("equal", "equal_spacing"),
+        ("fractional_odd", "fractional_odd_spacing"),
+        ("fractional_even", "fractional_even_spacing"),
+    ];
+    let (stem, ext) = file.rsplit_once('.').expect("stage files have an extension");
+    match file {
+        "mesh.vert" => nm.iter().map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)])).collect(),
+        "shade.frag" => nm[..3].iter().map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)])).collect(),
+        "patch.vert" => tangent.iter().map(|(t, v)| (format!("{stem}.{t}.{ext}"), vec![("TANGENT", *v)])).collect(),
+        "patch.tesc" => {
+            let mut v = Vec::new();
+            for (d, dm) in domains {
+                for (t, tv) in tangent {
+                    v.push((format!("{stem}.{d}.{t}.{ext}"), vec![(dm, "1"), ("TANGENT", tv)]));
+                }
+            }
+            v
+        }
+        "patch.tese" => {
+            let mut v = Vec::new();
+            for (d, dm) in domains {
+                for (s, sm) in spacings {
+                    for (n, nv) in nm {
+                        v.push((format!("{stem}.{d}.{s}.{n}.{ext}"), vec![(dm, "1"), ("SPACING", sm), ("NM", nv)]));
+                    }
+                }
+            }
+            v
+        }
+        _ => vec![(file.to_string(), vec![])],
+    }
+}
+
+fn kind(ext: &str) -> Option<shaderc::ShaderKind> {
+    Some(match ext {
+        "vert" => shaderc::ShaderKind::Vertex,
+        "tesc" => shaderc::ShaderKind::TessControl,
+        "tese" => shaderc::ShaderKind::TessEvaluation,
+        "geom" => shaderc::ShaderKind::Geometry,
+        "frag" => shaderc::ShaderKind::Fragment,
+        "comp" => shaderc::ShaderKind::Compute,
+        _ => return None,
+    })
+}
+
 fn main() {
-    let c = tessera_shaderc::shaderc::Compiler::new().unwrap();
-    let a = c.compile_into_spirv("#version 450\nvoid main(){}", tessera_shaderc::shaderc::ShaderKind::Vertex, "a.vert", "main", None).unwrap();
-    println!("cargo:warning=spirv {} words", a.as_binary().len());
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
+    let dir = root.join("shaders");
+    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    println!("cargo:rerun-if-changed=shaders");
+
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("shaders/ exists")
+        .map(|e| e.expect("readable shaders/").path())
+        .collect();
+    files.sort();
+    let compiler = shaderc::Compiler::new().expect("shaderc compiler");
+    let mut table = String::from("/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static SHADERS: &[(&str, &[u8])] = &[\n");
+    let mut errors = Vec::new();
+    for path in &files {
+        println!("cargo:rerun-if-changed={}", path.display());
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
+        let Some(k) = kind(&ext) else { continue };
+        let src = std::fs::read_to_string(path).expect("readable shader");
+        for (variant, macros) in permutations(&name) {
+            let mut opts = shaderc::CompileOptions::new().expect("shaderc options");
+            opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+            opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
+            opts.set_warnings_as_errors();
+            for (m, v) in &macros {
+                opts.add_macro_definition(m, Some(v));
+            }
+            let include_dir = dir.clone();
+            opts.set_include_callback(move |requested, _ty, _from, _depth| {
+                let p = include_dir.join(requested);
+                std::fs::read_to_string(&p)
+                    .map(|content| shaderc::ResolvedInclude {
+                        resolved_name: format!("shaders/{requested}"),
+                        content,
+                    })
+                    .map_err(|e| format!("cannot include {}: {e}", p.display()))
+            });
+            let display = format!("shaders/{name}");
+            match compiler.compile_into_spirv(&src, k, &display, "main", Some(&opts)) {
+                Ok(art) => {
+                    let spv = out.join(format!("{variant}.spv"));
+                    std::fs::write(&spv, art.as_binary_u8()).expect("write SPIR-V");
+                    writeln!(table, "    ({variant:?}, include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{variant}.spv\"))),").unwrap();
+                }
+                Err(e) => errors.push(format!("{display} (variant {variant}, macros {macros:?}):\n{e}")),
+            }
+        }
+    }
+    if !errors.is_empty() {
+        for e in &errors {
+            for line in e.lines() {
+                println!("cargo:warning={line}");
+            }
+        }
+        eprintln!("{}", errors.join("\n"));
+        std::process::exit(1);
+    }
+    table.push_str("];\n");
+    std::fs::write(out.join("shaders.rs"), table).expect("write shader table");
+    let _ = Path::new("");
 }

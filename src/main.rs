@@ -1,1 +1,297 @@
-fn main(){}
+//! The `tessera` command line. User errors print one line and exit with code 2.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand, ValueEnum};
+use tessera::render::{Pixels, RenderOptions, Renderer};
+use tessera::scene::Scene;
+use tessera_normalmap::{Channel, Edge, HeightMap, Kernel, Limits, NormalOptions};
+use tessera_vk::{conv, Context, ContextDesc};
+
+#[derive(Parser)]
+#[command(name = "tessera", version, about = "Normal mapping and hardware tessellation on Vulkan, offscreen and measured")]
+struct Cli {
+    /// More log output (repeat for more).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene to a PNG.
+    Render {
+        scene: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+        /// Write GPU time, pipeline statistics and effects as JSON.
+        #[arg(long)]
+        stats: Option<PathBuf>,
+        /// Render this many frames (timing); the image is the last.
+        #[arg(long, default_value_t = 1)]
+        frames: u32,
+    },
+    /// Print the Vulkan device, driver and tessellation limits.
+    Info,
+    /// Turn an image into a grey-scale height map.
+    Height {
+        image: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value = "luma")]
+        channel: String,
+        #[arg(long)]
+        invert: bool,
+        /// Output bit depth (default: the source's).
+        #[arg(long)]
+        bits: Option<u8>,
+        /// Largest accepted width/height.
+        #[arg(long, default_value_t = 16384)]
+        max_size: u32,
+    },
+    /// Turn a height map into a tangent-space normal map, RGB = (n + 1) / 2.
+    Normalmap {
+        height: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value = "sobel")]
+        kernel: String,
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        strength: f32,
+        /// Tile across the edges (default).
+        #[arg(long, conflicts_with = "clamp")]
+        wrap: bool,
+        /// Repeat the border texels.
+        #[arg(long)]
+        clamp: bool,
+        /// DirectX convention: green points down.
+        #[arg(long)]
+        y_down: bool,
+        #[arg(long, default_value_t = 8)]
+        bits: u8,
+        #[arg(long, default_value_t = 16384)]
+        max_size: u32,
+    },
+    /// Generate tangent frames for a glTF model and report on them.
+    Tangents {
+        model: PathBuf,
+        #[arg(long, value_enum, default_value_t = MethodArg::Mikktspace)]
+        method: MethodArg,
+        /// Compare with the tangents the file supplies.
+        #[arg(long)]
+        compare_supplied: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Regenerate Tessera's procedural textures (paving, bricks).
+    GenerateAssets {
+        #[arg(long, default_value = "assets/textures")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Lecture,
+    Mikktspace,
+}
+
+/// A failure and whether the user caused it.
+struct Failure {
+    user: bool,
+    err: anyhow::Error,
+}
+
+impl From<tessera::Error> for Failure {
+    fn from(e: tessera::Error) -> Self {
+        Failure { user: e.is_user_error(), err: e.into() }
+    }
+}
+
+fn user(msg: impl Into<String>) -> Failure {
+    Failure { user: true, err: anyhow::anyhow!(msg.into()) }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).init();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {:#}", f.err);
+            ExitCode::from(if f.user { 2 } else { 1 })
+        }
+    }
+}
+
+fn context() -> Result<Arc<Context>, Failure> {
+    Ok(Arc::new(Context::new(&ContextDesc::from_env()).map_err(tessera::Error::from)?))
+}
+
+fn run(cmd: Command) -> Result<(), Failure> {
+    match cmd {
+        Command::Render { scene, output, width, height, stats, frames } => {
+            if frames == 0 {
+                return Err(user("--frames 0: render at least one frame"));
+            }
+            let s = Scene::load(&scene).map_err(tessera::Error::from)?;
+            let ctx = context()?;
+            let mut r = Renderer::new(&ctx)?;
+            let frame = r.render(&s, &RenderOptions { width, height, frames, ..RenderOptions::default() })?;
+            let Pixels::Srgb8(img) = frame.pixels else {
+                unreachable!("the CLI renders to sRGB")
+            };
+            let rgb = image::DynamicImage::ImageRgba8(img).to_rgb8();
+            tessera::output::write_png(&output, &image::DynamicImage::ImageRgb8(rgb))?;
+            if let Some(p) = stats {
+                let json = serde_json::to_vec_pretty(&tessera::stats::to_json(&frame.stats)).map_err(|e| Failure { user: false, err: e.into() })?;
+                tessera::output::write_atomic(&p, &json)?;
+            }
+            drop(r);
+            drop(ctx);
+            let gpu = frame.stats.median_gpu_ms().map(|m| format!(", GPU {m:.2} ms median of {frames}")).unwrap_or_default();
+            println!("wrote {} ({}x{}{gpu})", output.display(), frame.stats.width, frame.stats.height);
+            Ok(())
+        }
+        Command::Info => {
+            let ctx = context()?;
+            let c = ctx.caps();
+            println!("device:   {} ({})", c.device_name, conv::map_device_type_name(c.device_type));
+            println!("driver:   {} {}", c.driver_name, c.driver_info);
+            println!("api:      Vulkan {}", conv::map_api_version(c.api_version));
+            println!("tessellationShader:               {}", c.enabled.tessellation_shader);
+            println!("fillModeNonSolid:                 {}", c.enabled.fill_mode_non_solid);
+            println!("dynamicRendering:                 {}", c.enabled.dynamic_rendering);
+            println!("pipelineStatisticsQuery:          {}", c.enabled.pipeline_statistics_query);
+            println!("samplerAnisotropy:                {} (max {})", c.enabled.sampler_anisotropy, c.max_sampler_anisotropy);
+            println!("maxTessellationGenerationLevel:   {}", c.max_tessellation_generation_level);
+            println!("maxTessellationPatchSize:         {}", c.max_tessellation_patch_size);
+            println!("timestampPeriod:                  {} ns ({} valid bits)", c.timestamp_period_ns, c.timestamp_valid_bits);
+            println!("validation:                       {}", ctx.validation_enabled());
+            Ok(())
+        }
+        Command::Height { image, output, channel, invert, bits, max_size } => {
+            let channel: Channel = channel.parse().map_err(tessera::Error::from)?;
+            if let Some(b) = bits {
+                if b != 8 && b != 16 {
+                    return Err(user(format!("--bits {b}: use 8 or 16")));
+                }
+            }
+            check_png(&output)?;
+            let h = HeightMap::load(&image, channel, invert, Limits { max_dimension: max_size }).map_err(tessera::Error::from)?;
+            let h = h.to_bits(bits.unwrap_or(h.bits()));
+            tessera::output::write_png(&output, &h.to_image())?;
+            println!("wrote {} ({}x{}, {}-bit)", output.display(), h.width(), h.height(), h.bits());
+            Ok(())
+        }
+        Command::Normalmap { height, output, kernel, strength, wrap: _, clamp, y_down, bits, max_size } => {
+            let kernel: Kernel = kernel.parse().map_err(tessera::Error::from)?;
+            if bits != 8 && bits != 16 {
+                return Err(user(format!("--bits {bits}: use 8 or 16")));
+            }
+            check_png(&output)?;
+            let opts = NormalOptions { kernel, strength: [strength, strength], edge: if clamp { Edge::Clamp } else { Edge::Wrap }, y_down };
+            // Strength is checked before the (possibly large) input is decoded.
+            tessera_normalmap::normal_map_rgb8(&HeightMap::from_u8(1, 1, vec![0]).expect("1x1"), &opts).map_err(tessera::Error::from)?;
+            let start = Instant::now();
+            let h = HeightMap::load(&height, Channel::Luma, false, Limits { max_dimension: max_size }).map_err(tessera::Error::from)?;
+            let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, bits).map_err(tessera::Error::from)?;
+            let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");
+            tessera::output::write_png(&output, &img)?;
+            println!("wrote {} ({}x{}, {}, strength {strength}, {:.1} ms)", output.display(), h.width(), h.height(), kernel.name(), start.elapsed().as_secs_f64() * 1e3);
+            Ok(())
+        }
+        Command::Tangents { model, method, compare_supplied, json } => tangents(&model, method, compare_supplied, json),
+        Command::GenerateAssets { out } => {
+            if !out.is_dir() {
+                return Err(user(format!("--out {}: folder does not exist", out.display())));
+            }
+            for (name, g) in tessera::assets::all() {
+                let hp = out.join(format!("{name}_height.png"));
+                let ap = out.join(format!("{name}_albedo.png"));
+                tessera::output::write_png(&hp, &image::DynamicImage::ImageLuma16(g.height))?;
+                tessera::output::write_png(&ap, &image::DynamicImage::ImageRgb8(g.albedo))?;
+                println!("wrote {} and {}", hp.display(), ap.display());
+            }
+            Ok(())
+        }
+    }
+}
+
+fn check_png(p: &Path) -> Result<(), Failure> {
+    if p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() != Some("png") {
+        return Err(user(format!("-o {}: output must be a .png file", p.display())));
+    }
+    Ok(())
+}
+
+fn tangents(model: &Path, method: MethodArg, compare: bool, json: bool) -> Result<(), Failure> {
+    use tessera_mesh::tangents::{self, Method};
+    let scene = tessera_mesh::gltf::load(model, Default::default()).map_err(tessera::Error::from)?;
+    let supplied = scene.tangents_supplied.then(|| scene.mesh.tangents.clone());
+    if compare && supplied.is_none() {
+        return Err(user(format!("{}: --compare-supplied needs a file whose primitives all supply TANGENT", model.display())));
+    }
+    let mut mesh = scene.mesh.clone();
+    mesh.tangents.clear();
+    let m = match method {
+        MethodArg::Lecture => Method::Lecture,
+        MethodArg::Mikktspace => Method::Mikktspace,
+    };
+    let r = tangents::generate(&mut mesh, m);
+    let cmp = supplied.as_ref().filter(|_| compare).map(|s| tangents::compare(&mesh.tangents, s, &r.source_vertex));
+    let name = match m {
+        Method::Lecture => "lecture",
+        Method::Mikktspace => "mikktspace",
+    };
+    if json {
+        let mut v = serde_json::json!({
+            "model": model.display().to_string(),
+            "method": name,
+            "vertices_in": r.vertices_in,
+            "vertices": r.vertices_out,
+            "triangles": r.triangles,
+            "split_vertices": r.split_vertices,
+            "degenerate_triangles": r.degenerate_triangles,
+            "fallback_frames": r.fallback_frames,
+            "repaired_normals": r.repaired_normals,
+            "elapsed_ms": r.elapsed.as_secs_f64() * 1e3,
+        });
+        if let Some(c) = cmp {
+            v["compare_supplied"] = serde_json::json!({
+                "mean_deg": c.mean_deg,
+                "p99_deg": c.p99_deg,
+                "max_deg": c.max_deg,
+                "w_agreement": c.w_agreement,
+            });
+        }
+        println!("{}", serde_json::to_string_pretty(&v).context("json").map_err(|e| Failure { user: false, err: e })?);
+    } else {
+        println!("model:                {}", model.display());
+        println!("method:               {name}");
+        println!("vertices:             {} (from {})", r.vertices_out, r.vertices_in);
+        println!("triangles:            {}", r.triangles);
+        println!("split vertices:       {}", r.split_vertices);
+        println!("degenerate triangles: {}", r.degenerate_triangles);
+        println!("fallback frames:      {}", r.fallback_frames);
+        println!("elapsed:              {:.3} ms", r.elapsed.as_secs_f64() * 1e3);
+        if let Some(c) = cmp {
+            println!("vs supplied: mean {:.3}°, p99 {:.3}°, max {:.3}°, w agrees {:.2}%", c.mean_deg, c.p99_deg, c.max_deg, c.w_agreement * 100.0);
+        }
+    }
+    Ok(())
+}

@@ -1,14 +1,36 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+//! Tessera's effects and Vulkan pipelines: tangent-space and object-space normal mapping, the
+//! full Phong term, and tessellated displacement with hull (control) and domain (evaluation)
+//! stages. It knows effects and shaders and nothing about files.
+//!
+//! * [`EffectSet`] → [`PipelineKey`]s → [`Pipelines`] (each key built once, shared).
+//! * [`levels`]: the spec's clamping and rounding mirrored on the CPU, triangle counts, and the
+//!   per-draw invocation bound that works around lavapipe's 65,536-invocation defect.
+//! * [`gpu`]: the uniform and storage structs the shaders read.
+//! * [`draw::record`]: records draws into a caller's command buffer.
+//!
+//! ```no_run
+//! use std::sync::Arc;
+//! use tessera_pipelines::{EffectSet, NormalMap, Pipelines};
+//! use tessera_vk::{vk, Context, ContextDesc};
+//!
+//! # fn shaders() -> &'static [(&'static str, &'static [u8])] { &[] }
+//! let ctx = Arc::new(Context::new(&ContextDesc::from_env())?);
+//! let mut pipelines = Pipelines::new(&ctx, shaders())?;
+//! let effects = EffectSet { normal_map: NormalMap::Tangent, specular: true, ..Default::default() };
+//! for key in effects.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT) {
+//!     let _pipeline = pipelines.get(&key)?;
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+pub mod draw;
+mod effects;
+mod error;
+pub mod gpu;
+pub mod levels;
+mod pipeline;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use effects::{EffectSet, LevelMode, NormalMap, Pass, PipelineKey, TessKey, Tessellation, Wireframe};
+pub use error::{Error, Result};
+pub use levels::{Domain, Spacing};
+pub use pipeline::{shader_names, viewport, Layouts, Pipelines, VERTEX_STRIDE};

@@ -55,5 +55,6 @@ pub use conv::{ColorFormat, PipelineStatistics, TextureFormat};
 pub use error::{Error, Result};
 pub use query::{PipelineStatisticsQuery, TimestampQueries};
 pub use resources::{
-    AddressMode, Buffer, BufferDesc, Image, ImageDesc, MemoryLocation, Sampler, SamplerDesc,
+    AddressMode, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryLocation, Sampler,
+    SamplerDesc,
 };

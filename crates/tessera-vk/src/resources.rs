@@ -671,3 +671,47 @@ impl Drop for Sampler {
         unsafe { self.ctx.device().destroy_sampler(self.raw, None) };
     }
 }
+
+/// A descriptor pool whose sets live exactly as long as it does. Freed on drop.
+pub struct DescriptorPool {
+    ctx: Arc<Context>,
+    raw: vk::DescriptorPool,
+}
+
+impl DescriptorPool {
+    pub fn new(ctx: &Arc<Context>, name: &str, max_sets: u32, sizes: &[vk::DescriptorPoolSize]) -> Result<Self> {
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(max_sets.max(1))
+            .pool_sizes(sizes);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }
+            .call("vkCreateDescriptorPool")?;
+        ctx.set_name(raw, name);
+        Ok(DescriptorPool { ctx: ctx.clone(), raw })
+    }
+
+    /// Allocates one set with `layout`.
+    pub fn allocate(&self, name: &str, layout: vk::DescriptorSetLayout) -> Result<vk::DescriptorSet> {
+        let layouts = [layout];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.raw)
+            .set_layouts(&layouts);
+        // SAFETY: the pool and layout belong to this device.
+        let set = unsafe { self.ctx.device().allocate_descriptor_sets(&info) }
+            .call("vkAllocateDescriptorSets")?[0];
+        self.ctx.set_name(set, name);
+        Ok(set)
+    }
+
+    pub fn raw(&self) -> vk::DescriptorPool {
+        self.raw
+    }
+}
+
+impl Drop for DescriptorPool {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees no pending work uses sets from this pool; destroying the
+        // pool frees them.
+        unsafe { self.ctx.device().destroy_descriptor_pool(self.raw, None) };
+    }
+}

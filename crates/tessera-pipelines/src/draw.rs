@@ -1,0 +1,105 @@
+//! Recording draws into a command buffer someone else owns, so engines can embed Tessera's
+//! pipelines in their own frames. The caller begins dynamic rendering, sets the viewport
+//! ([`crate::viewport`]) and scissor, and binds set 0; [`record`] does the rest.
+
+use tessera_vk::{vk, Context};
+
+use crate::levels::{patches_per_draw, split_draws};
+use crate::pipeline::Layouts;
+
+/// Patch information for a tessellated draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PatchDraw {
+    pub control_points: u32,
+    /// The highest rounded level any patch in the draw can reach (from the scene's fixed
+    /// levels or the adaptive cap), for the per-draw invocation bound.
+    pub max_rounded_level: u32,
+}
+
+/// One object's draw.
+#[derive(Debug, Clone, Copy)]
+pub struct Draw {
+    pub pipeline: vk::Pipeline,
+    pub vertex_buffer: vk::Buffer,
+    pub index_buffer: vk::Buffer,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub object_index: u32,
+    pub material_set: vk::DescriptorSet,
+    pub patch: Option<PatchDraw>,
+}
+
+/// What [`record`] issued.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DrawCounts {
+    pub draw_calls: u32,
+    pub patches: u64,
+}
+
+/// Records `draws`, splitting tessellated ones so that no single draw can exceed
+/// `max_evaluations_per_draw` evaluation-shader invocations (see [`crate::levels`]).
+pub fn record(ctx: &Context, cmd: vk::CommandBuffer, layouts: &Layouts, draws: &[Draw], max_evaluations_per_draw: u64) -> DrawCounts {
+    let d = ctx.device();
+    let mut counts = DrawCounts::default();
+    let mut bound_pipeline = vk::Pipeline::null();
+    let mut bound_material = vk::DescriptorSet::null();
+    let mut bound_vb = vk::Buffer::null();
+    let mut bound_ib = vk::Buffer::null();
+    for draw in draws {
+        if draw.pipeline != bound_pipeline {
+            // SAFETY: cmd is recording inside dynamic rendering; the pipeline is live.
+            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, draw.pipeline) };
+            bound_pipeline = draw.pipeline;
+        }
+        if draw.material_set != bound_material {
+            // SAFETY: the set matches set 1 of the shared pipeline layout.
+            unsafe {
+                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layouts.pipeline, 1, &[draw.material_set], &[])
+            };
+            bound_material = draw.material_set;
+        }
+        if draw.vertex_buffer != bound_vb {
+            // SAFETY: the buffer is live and has VERTEX_BUFFER usage.
+            unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertex_buffer], &[0]) };
+            bound_vb = draw.vertex_buffer;
+        }
+        if draw.index_buffer != bound_ib {
+            // SAFETY: the buffer is live and has INDEX_BUFFER usage.
+            unsafe { d.cmd_bind_index_buffer(cmd, draw.index_buffer, 0, vk::IndexType::UINT32) };
+            bound_ib = draw.index_buffer;
+        }
+        let push = draw.object_index.to_ne_bytes();
+        // SAFETY: 4 bytes at offset 0, within the layout's push range for these stages.
+        unsafe {
+            d.cmd_push_constants(
+                cmd,
+                layouts.pipeline,
+                vk::ShaderStageFlags::VERTEX
+                    | vk::ShaderStageFlags::TESSELLATION_CONTROL
+                    | vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+                0,
+                &push,
+            )
+        };
+        match draw.patch {
+            None => {
+                // SAFETY: the index range lies inside the bound index buffer.
+                unsafe { d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0) };
+                counts.draw_calls += 1;
+            }
+            Some(p) => {
+                let patches = draw.index_count / p.control_points;
+                let per = patches_per_draw(p.max_rounded_level, max_evaluations_per_draw);
+                for (first, count) in split_draws(patches, per) {
+                    // SAFETY: the index range lies inside the bound index buffer.
+                    unsafe {
+                        d.cmd_draw_indexed(cmd, count * p.control_points, 1, draw.first_index + first * p.control_points, 0, 0)
+                    };
+                    counts.draw_calls += 1;
+                }
+                counts.patches += patches as u64;
+            }
+        }
+    }
+    counts
+}

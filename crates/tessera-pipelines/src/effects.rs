@@ -1,0 +1,256 @@
+//! What a material on an object asks the GPU to simulate, and the pipelines that follows from.
+//!
+//! An [`EffectSet`] holds only what is switched on. A material without a normal map has
+//! `normal_map = None` and gets a shader variant without the texture fetch, the tangent-space
+//! varyings or the tangent attribute; an object without tessellation gets no hull or domain
+//! stage. Each distinct [`PipelineKey`] is built once and shared by every object that needs it.
+
+use tessera_vk::vk;
+
+use crate::levels::{Domain, Spacing};
+
+/// Where the shading normal comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum NormalMap {
+    /// The interpolated vertex normal.
+    #[default]
+    None,
+    /// A tangent-space map: light and view are rotated into the per-vertex tangent space in the
+    /// geometry stage (the lecture's choice).
+    Tangent,
+    /// An object-space map: the fetched normal is rotated to world space by the normal matrix.
+    Object,
+}
+
+impl NormalMap {
+    pub fn index(self) -> u32 {
+        match self {
+            NormalMap::None => 0,
+            NormalMap::Tangent => 1,
+            NormalMap::Object => 2,
+        }
+    }
+}
+
+/// How the hull stage picks levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LevelMode {
+    /// Inner and outer levels from the scene.
+    Fixed,
+    /// Each edge's level is its on-screen length divided by a target length in pixels.
+    Adaptive,
+}
+
+/// Wireframe drawing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Wireframe {
+    #[default]
+    Off,
+    /// Lines only.
+    Only,
+    /// Shaded, with lines drawn on top.
+    Overlay,
+}
+
+/// Tessellation of an object's patches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Tessellation {
+    pub domain: Domain,
+    pub spacing: Spacing,
+    pub mode: LevelMode,
+    /// Whether the domain stage displaces by the height map.
+    pub displace: bool,
+}
+
+/// The effects one object needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct EffectSet {
+    pub albedo_texture: bool,
+    pub normal_map: NormalMap,
+    pub tessellation: Option<Tessellation>,
+    pub wireframe: Wireframe,
+    pub specular: bool,
+    pub double_sided: bool,
+}
+
+impl EffectSet {
+    /// Short names of what is on, for `--stats` and logs.
+    pub fn names(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if self.wireframe != Wireframe::Only {
+            v.push("phong".to_string());
+            if self.albedo_texture {
+                v.push("albedo_texture".into());
+            }
+            match self.normal_map {
+                NormalMap::None => {}
+                NormalMap::Tangent => v.push("normal_map_tangent".into()),
+                NormalMap::Object => v.push("normal_map_object".into()),
+            }
+            if self.specular {
+                v.push("specular".into());
+            }
+        }
+        if let Some(t) = self.tessellation {
+            v.push(format!(
+                "tessellation_{}_{}_{}",
+                t.domain.name(),
+                t.spacing.name(),
+                match t.mode {
+                    LevelMode::Fixed => "fixed",
+                    LevelMode::Adaptive => "adaptive",
+                }
+            ));
+            if t.displace {
+                v.push("displacement".into());
+            }
+        }
+        match self.wireframe {
+            Wireframe::Off => {}
+            Wireframe::Only => v.push("wireframe".into()),
+            Wireframe::Overlay => v.push("wireframe_overlay".into()),
+        }
+        v
+    }
+
+    /// The pipelines drawing this object needs, in drawing order.
+    pub fn pipeline_keys(&self, color_format: vk::Format, depth_format: vk::Format) -> Vec<PipelineKey> {
+        let tess = self.tessellation.map(|t| TessKey {
+            domain: t.domain,
+            spacing: t.spacing,
+            adaptive: t.mode == LevelMode::Adaptive,
+            displace: t.displace,
+        });
+        let shaded = PipelineKey {
+            pass: Pass::Shaded,
+            normal_map: self.normal_map,
+            albedo_texture: self.albedo_texture,
+            specular: self.specular,
+            tessellation: tess,
+            double_sided: self.double_sided,
+            color_format,
+            depth_format,
+        };
+        let wire = |pass| PipelineKey {
+            pass,
+            normal_map: NormalMap::None,
+            albedo_texture: false,
+            specular: false,
+            ..shaded
+        };
+        match self.wireframe {
+            Wireframe::Off => vec![shaded],
+            Wireframe::Only => vec![wire(Pass::Wire)],
+            Wireframe::Overlay => vec![shaded, wire(Pass::WireOverlay)],
+        }
+    }
+}
+
+/// Which pass a pipeline draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Pass {
+    Shaded,
+    /// Lines only, depth-tested normally.
+    Wire,
+    /// Lines over an already shaded surface: depth test `LESS_OR_EQUAL` with a depth bias.
+    WireOverlay,
+}
+
+/// The tessellation part of a pipeline key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TessKey {
+    pub domain: Domain,
+    pub spacing: Spacing,
+    pub adaptive: bool,
+    pub displace: bool,
+}
+
+/// Everything that makes two pipelines differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    pub pass: Pass,
+    pub normal_map: NormalMap,
+    pub albedo_texture: bool,
+    pub specular: bool,
+    pub tessellation: Option<TessKey>,
+    pub double_sided: bool,
+    pub color_format: vk::Format,
+    pub depth_format: vk::Format,
+}
+
+impl PipelineKey {
+    /// A readable one-line description, used as the pipeline's debug name and in `--stats`.
+    pub fn label(&self) -> String {
+        let mut s = match self.pass {
+            Pass::Shaded => "shaded".to_string(),
+            Pass::Wire => "wire".to_string(),
+            Pass::WireOverlay => "wire_overlay".to_string(),
+        };
+        if self.pass == Pass::Shaded {
+            s += match self.normal_map {
+                NormalMap::None => "/vertex_normal",
+                NormalMap::Tangent => "/normal_map_tangent",
+                NormalMap::Object => "/normal_map_object",
+            };
+            if self.albedo_texture {
+                s += "/albedo_texture";
+            }
+            if self.specular {
+                s += "/specular";
+            }
+        }
+        match self.tessellation {
+            None => s += "/static_mesh",
+            Some(t) => {
+                s += &format!(
+                    "/tessellated_{}_{}_{}",
+                    t.domain.name(),
+                    t.spacing.name(),
+                    if t.adaptive { "adaptive" } else { "fixed" }
+                );
+                if t.displace {
+                    s += "_displaced";
+                }
+            }
+        }
+        if self.double_sided {
+            s += "/double_sided";
+        }
+        s
+    }
+
+    /// Whether this pipeline has hull and domain stages.
+    pub fn is_tessellated(&self) -> bool {
+        self.tessellation.is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_requested_effects_appear() {
+        let plain = EffectSet { albedo_texture: true, specular: true, ..Default::default() };
+        assert_eq!(plain.names(), vec!["phong", "albedo_texture", "specular"]);
+        let keys = plain.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT);
+        assert_eq!(keys.len(), 1);
+        assert!(!keys[0].is_tessellated());
+        assert_eq!(keys[0].label(), "shaded/vertex_normal/albedo_texture/specular/static_mesh");
+
+        let paved = EffectSet {
+            albedo_texture: true,
+            normal_map: NormalMap::Tangent,
+            tessellation: Some(Tessellation { domain: Domain::Quads, spacing: Spacing::Equal, mode: LevelMode::Fixed, displace: true }),
+            wireframe: Wireframe::Overlay,
+            specular: true,
+            double_sided: false,
+        };
+        let keys = paved.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT);
+        assert_eq!(keys.len(), 2);
+        assert_eq!(keys[1].pass, Pass::WireOverlay);
+        assert_eq!(keys[1].normal_map, NormalMap::None, "wireframe never needs the normal map");
+        assert!(paved.names().contains(&"displacement".to_string()));
+        assert!(paved.names().contains(&"tessellation_quads_equal_fixed".to_string()));
+    }
+}

@@ -1,0 +1,21 @@
+/// Everything that can go wrong building pipelines or recording draws.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Vk(#[from] tessera_vk::Error),
+
+    #[error("shader variant {0:?} is missing from the embedded SPIR-V (a build.rs permutation is missing)")]
+    MissingShader(String),
+
+    #[error("shader variant {name:?} is not valid SPIR-V: {why}")]
+    BadSpirv { name: String, why: String },
+
+    #[error("{key}: {why}")]
+    InvalidLevel { key: String, why: String },
+
+    #[error("the device's maxTessellationPatchSize is {max}, but {needed} control points are needed")]
+    PatchTooLarge { needed: u32, max: u32 },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,177 @@
+//! The Rust side of the GLSL blocks in `shaders/common.glsl`. Every field is a 16-byte multiple
+//! so `#[repr(C)]` matches std140 (uniforms) and std430 (the object array) without padding
+//! rules; the tests below pin the offsets.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+
+/// Lights a frame can hold (`MAX_LIGHTS` in GLSL).
+pub const MAX_LIGHTS: usize = 4;
+
+/// `FrameBlock`: set 0, binding 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub camera_pos: [f32; 4],
+    /// Width, height, pixels per unit at distance 1, near plane.
+    pub viewport: [f32; 4],
+    pub ambient_light: [f32; 4],
+    pub frustum: [[f32; 4]; 6],
+    pub light_position: [[f32; 4]; MAX_LIGHTS],
+    pub light_diffuse: [[f32; 4]; MAX_LIGHTS],
+    pub light_specular: [[f32; 4]; MAX_LIGHTS],
+    pub counts: [u32; 4],
+    pub wire_color: [f32; 4],
+}
+
+/// One point light: position, and the lecture's `s_d` and `s_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    pub position: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+}
+
+/// Tessera's projection: right-handed, y-up, depth 0..1 (the D3D convention). The viewport's
+/// negative height turns y-up into Vulkan's y-down (see `pipeline::viewport`).
+pub fn projection(fov_y_rad: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
+    glam::camera::rh::proj::directx::perspective(fov_y_rad, aspect, near, far)
+}
+
+/// World-space frustum planes `(n, d)` with `n·p + d ≥ 0` inside, from a Vulkan-style
+/// (depth 0..1) view-projection matrix (Gribb–Hartmann), normalised.
+pub fn frustum_planes(view_proj: Mat4) -> [Vec4; 6] {
+    let r = |i: usize| view_proj.row(i);
+    let planes = [r(3) + r(0), r(3) - r(0), r(3) + r(1), r(3) - r(1), r(2), r(3) - r(2)];
+    planes.map(|p| {
+        let l = p.truncate().length();
+        if l > 0.0 {
+            p / l
+        } else {
+            p
+        }
+    })
+}
+
+impl FrameUniforms {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        view_proj: Mat4,
+        camera: Vec3,
+        width: u32,
+        height: u32,
+        fov_y_rad: f32,
+        near: f32,
+        ambient: Vec3,
+        lights: &[Light],
+        wire_color: Vec3,
+    ) -> Self {
+        let mut f = FrameUniforms::zeroed();
+        f.view_proj = view_proj.to_cols_array_2d();
+        f.camera_pos = camera.extend(1.0).to_array();
+        let pixels_per_unit = height as f32 / (2.0 * (0.5 * fov_y_rad).tan());
+        f.viewport = [width as f32, height as f32, pixels_per_unit, near];
+        f.ambient_light = ambient.extend(1.0).to_array();
+        f.frustum = frustum_planes(view_proj).map(|p| p.to_array());
+        for (i, l) in lights.iter().take(MAX_LIGHTS).enumerate() {
+            f.light_position[i] = l.position.extend(1.0).to_array();
+            f.light_diffuse[i] = l.diffuse.extend(1.0).to_array();
+            f.light_specular[i] = l.specular.extend(1.0).to_array();
+        }
+        f.counts[0] = lights.len().min(MAX_LIGHTS) as u32;
+        f.wire_color = wire_color.extend(1.0).to_array();
+        f
+    }
+}
+
+/// `ObjectData`: one entry of the set 0, binding 1 storage array.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ObjectData {
+    pub model: [[f32; 4]; 4],
+    pub normal_matrix: [[f32; 4]; 4],
+    pub outer: [f32; 4],
+    /// Fixed inner levels (x, y), adaptive target px (z), adaptive max level (w).
+    pub inner: [f32; 4],
+    /// Scale, midlevel, max |displacement|, adaptive min level.
+    pub displacement: [f32; 4],
+    /// Handedness sign of `model`, cull back-facing patches (0/1), frustum-cull patches (0/1).
+    pub misc: [f32; 4],
+}
+
+impl ObjectData {
+    /// Transform part: the model matrix, its normal matrix and handedness sign.
+    pub fn from_model(model: Mat4) -> Self {
+        let m3 = glam::Mat3::from_mat4(model);
+        let det = m3.determinant();
+        let nm = if det.abs() > f32::MIN_POSITIVE { m3.inverse().transpose() } else { m3 };
+        let mut o = ObjectData::zeroed();
+        o.model = model.to_cols_array_2d();
+        o.normal_matrix = Mat4::from_mat3(nm).to_cols_array_2d();
+        o.misc = [if det < 0.0 { -1.0 } else { 1.0 }, 0.0, 1.0, 0.0];
+        o.outer = [1.0; 4];
+        o.inner = [1.0, 1.0, 8.0, 64.0];
+        o.displacement = [0.0, 0.0, 0.0, 1.0];
+        o
+    }
+}
+
+/// `MaterialBlock`: set 1, binding 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct MaterialUniforms {
+    pub diffuse: [f32; 4],
+    /// rgb: m_s, w: shininess.
+    pub specular: [f32; 4],
+    pub ambient: [f32; 4],
+    pub emissive: [f32; 4],
+    /// x: glTF normal scale.
+    pub params: [f32; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    #[test]
+    fn layouts_match_the_glsl_blocks() {
+        assert_eq!(offset_of!(FrameUniforms, camera_pos), 64);
+        assert_eq!(offset_of!(FrameUniforms, viewport), 80);
+        assert_eq!(offset_of!(FrameUniforms, ambient_light), 96);
+        assert_eq!(offset_of!(FrameUniforms, frustum), 112);
+        assert_eq!(offset_of!(FrameUniforms, light_position), 208);
+        assert_eq!(offset_of!(FrameUniforms, light_diffuse), 272);
+        assert_eq!(offset_of!(FrameUniforms, light_specular), 336);
+        assert_eq!(offset_of!(FrameUniforms, counts), 400);
+        assert_eq!(offset_of!(FrameUniforms, wire_color), 416);
+        assert_eq!(size_of::<FrameUniforms>(), 432);
+        assert_eq!(size_of::<ObjectData>(), 192);
+        assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
+        assert_eq!(offset_of!(ObjectData, misc), 176);
+        assert_eq!(size_of::<MaterialUniforms>(), 80);
+    }
+
+    #[test]
+    fn frustum_planes_contain_what_the_camera_sees() {
+        let proj = projection(1.0, 1.5, 0.1, 100.0);
+        let view = glam::camera::rh::view::look_at_mat4(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y);
+        let planes = frustum_planes(proj * view);
+        let inside = |p: Vec3| planes.iter().all(|pl| pl.truncate().dot(p) + pl.w >= 0.0);
+        assert!(inside(Vec3::ZERO));
+        assert!(!inside(Vec3::new(0.0, 0.0, 10.0)), "behind the camera");
+        assert!(!inside(Vec3::new(100.0, 0.0, 0.0)), "far to the side");
+        assert!(!inside(Vec3::new(0.0, 0.0, -200.0)), "beyond the far plane");
+    }
+
+    #[test]
+    fn mirrored_models_flip_handedness() {
+        let o = ObjectData::from_model(Mat4::from_scale(Vec3::new(-1.0, 2.0, 1.0)));
+        assert_eq!(o.misc[0], -1.0);
+        let o = ObjectData::from_model(Mat4::from_scale(Vec3::new(3.0, 1.0, 1.0)));
+        assert_eq!(o.misc[0], 1.0);
+        // Non-uniform scale: the normal matrix divides by the scale.
+        assert!((o.normal_matrix[0][0] - 1.0 / 3.0).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,77 @@
+// Shared declarations for every Tessera shader. The Rust mirror of these blocks lives in
+// tessera-pipelines/src/gpu.rs; a unit test there checks sizes and offsets (std140 / std430).
+#ifndef TESSERA_COMMON_GLSL
+#define TESSERA_COMMON_GLSL
+
+#define MAX_LIGHTS 4
+
+// Shading variants (macro NM): vertex normal, tangent-space map, object-space map, or wireframe
+// (position only: no shading inputs are computed or passed on).
+#define NM_NONE 0
+#define NM_TANGENT 1
+#define NM_OBJECT 2
+#define NM_WIRE 3
+#ifndef NM
+#define NM NM_NONE
+#endif
+// Whether the patch stages carry tangents: only the tangent-space variant reads them.
+#ifndef TANGENT
+#if NM == NM_TANGENT
+#define TANGENT 1
+#else
+#define TANGENT 0
+#endif
+#endif
+
+layout(set = 0, binding = 0, std140) uniform FrameBlock {
+    mat4 view_proj;
+    vec4 camera_pos;       // xyz
+    vec4 viewport;         // width px, height px, pixels per unit at distance 1, near plane
+    vec4 ambient_light;    // rgb: s_a
+    vec4 frustum[6];       // world-space planes; inside where dot(xyz, p) + w >= 0
+    vec4 light_position[MAX_LIGHTS];
+    vec4 light_diffuse[MAX_LIGHTS];   // rgb: s_d
+    vec4 light_specular[MAX_LIGHTS];  // rgb: s_s
+    uvec4 counts;          // x: lights in use
+    vec4 wire_color;       // rgb
+} frame;
+
+struct ObjectData {
+    mat4 model;
+    mat4 normal_matrix;    // inverse transpose of model's upper 3x3
+    vec4 outer;            // fixed outer levels, after the CPU's validation
+    vec4 inner;            // xy: fixed inner levels; z: adaptive target edge length (px); w: adaptive max level
+    vec4 displacement;     // x: scale, y: midlevel, z: max |displacement| for culling bounds, w: adaptive min level
+    vec4 misc;             // x: handedness sign of model (det < 0 mirrors); y: cull back-facing patches; z: frustum-cull patches
+};
+
+layout(set = 0, binding = 1, std430) readonly buffer ObjectBlock {
+    ObjectData objects[];
+};
+
+layout(set = 1, binding = 0, std140) uniform MaterialBlock {
+    vec4 diffuse;          // rgb: m_d (times the albedo texture)
+    vec4 specular;         // rgb: m_s; w: shininess s_h
+    vec4 ambient;          // rgb: m_a (times the albedo texture)
+    vec4 emissive;         // rgb: m_e
+    vec4 params;           // x: glTF normal scale
+} material;
+
+layout(set = 1, binding = 1) uniform sampler2D albedo_tex;
+layout(set = 1, binding = 2) uniform sampler2D normal_tex;
+layout(set = 1, binding = 3) uniform sampler2D height_tex;
+
+// Normalises v, or returns `fallback` where v has (almost) no length: a light sitting exactly on
+// the surface, an eye on the surface, a degenerate frame. This is what keeps NaN out of pixels.
+vec3 safe_normalize(vec3 v, vec3 fallback) {
+    float l2 = dot(v, v);
+    return l2 > 1e-24 ? v * inversesqrt(l2) : fallback;
+}
+
+// A unit vector perpendicular to n, from the world axis least aligned with it.
+vec3 any_perpendicular(vec3 n) {
+    vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+    return safe_normalize(a - n * dot(n, a), vec3(0.0, 0.0, 1.0));
+}
+
+#endif

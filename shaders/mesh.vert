@@ -1,0 +1,27 @@
+#version 450
+// Static meshes: transforms to world and clip space, then hands the shading inputs on.
+#include "common.glsl"
+#define VARYING_OUT
+#include "varyings.glsl"
+
+layout(push_constant) uniform PushBlock { uint object_index; } push;
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+#if NM == NM_TANGENT
+layout(location = 3) in vec4 in_tangent;
+#endif
+
+void main() {
+    ObjectData o = objects[push.object_index];
+    vec4 p = o.model * vec4(in_position, 1.0);
+    vec3 n = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
+#if NM == NM_TANGENT
+    vec4 t = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(n)), in_tangent.w * o.misc.x);
+#else
+    vec4 t = vec4(1.0, 0.0, 0.0, 1.0);
+#endif
+    write_varyings(p.xyz, n, t, in_uv, push.object_index);
+    gl_Position = frame.view_proj * p;
+}

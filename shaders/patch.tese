@@ -1,0 +1,112 @@
+#version 450
+// Domain stage: evaluates the patch at the tessellator's (u, v), displaces along the normal by
+// d = scale · (h − midlevel), and writes clip position and shading inputs.
+//
+// Watertightness: a point on a patch edge depends only on that edge's two endpoints, and is
+// interpolated from the endpoint that sorts first, so the two patches sharing the edge compute
+// it with the same operands in the same order (the tessellator places edge points at exactly
+// complementary parameters t and 1 − t).
+#include "common.glsl"
+#define VARYING_OUT
+#include "varyings.glsl"
+
+#if defined(DOMAIN_TRIANGLES)
+#define NCP 3
+#define DOMAIN_LAYOUT triangles
+#else
+#define NCP 4
+#define DOMAIN_LAYOUT quads
+#endif
+#ifndef SPACING
+#define SPACING equal_spacing
+#endif
+// Counter-clockwise with a lower-left domain origin (set by the pipeline), as in OpenGL.
+layout(DOMAIN_LAYOUT, SPACING, ccw) in;
+
+layout(constant_id = 4) const bool DISPLACE = false;
+
+layout(push_constant) uniform PushBlock { uint object_index; } push;
+
+layout(location = 0) in vec3 tc_position[];
+layout(location = 1) in vec3 tc_normal[];
+layout(location = 2) in vec2 tc_uv[];
+#if TANGENT
+layout(location = 3) in vec4 tc_tangent[];
+#define TC_TANGENT(i) tc_tangent[i]
+#else
+#define TC_TANGENT(i) vec4(1.0, 0.0, 0.0, 1.0)
+#endif
+
+struct Surface {
+    vec3 p;
+    vec3 n;
+    vec2 uv;
+    vec4 t;
+};
+
+Surface at(int i) {
+    return Surface(tc_position[i], tc_normal[i], tc_uv[i], TC_TANGENT(i));
+}
+
+bool before(vec3 a, vec3 b) {
+    return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
+}
+
+// Point at parameter t from a to b, computed from whichever endpoint sorts first.
+Surface edge(int ia, int ib, float t) {
+    Surface a = at(ia);
+    Surface b = at(ib);
+    if (before(b.p, a.p)) {
+        Surface s = a;
+        a = b;
+        b = s;
+        t = 1.0 - t;
+    }
+    precise vec3 p = a.p * (1.0 - t) + b.p * t;
+    return Surface(p, a.n * (1.0 - t) + b.n * t, a.uv * (1.0 - t) + b.uv * t, a.t * (1.0 - t) + b.t * t);
+}
+
+Surface evaluate() {
+    float u = gl_TessCoord.x;
+    float v = gl_TessCoord.y;
+#if NCP == 4
+    // Edges first (u or v exactly 0 or 1), then the bilinear interior.
+    if (v == 0.0) return edge(0, 1, u);
+    if (v == 1.0) return edge(3, 2, u);
+    if (u == 0.0) return edge(0, 3, v);
+    if (u == 1.0) return edge(1, 2, v);
+    Surface s;
+    precise vec3 p = mix(mix(tc_position[0], tc_position[1], u), mix(tc_position[3], tc_position[2], u), v);
+    s.p = p;
+    s.n = mix(mix(tc_normal[0], tc_normal[1], u), mix(tc_normal[3], tc_normal[2], u), v);
+    s.uv = mix(mix(tc_uv[0], tc_uv[1], u), mix(tc_uv[3], tc_uv[2], u), v);
+    s.t = mix(mix(TC_TANGENT(0), TC_TANGENT(1), u), mix(TC_TANGENT(3), TC_TANGENT(2), u), v);
+    return s;
+#else
+    float w = gl_TessCoord.z;
+    if (u == 0.0) return edge(1, 2, w);
+    if (v == 0.0) return edge(0, 2, w);
+    if (w == 0.0) return edge(0, 1, v);
+    Surface s;
+    precise vec3 p = u * tc_position[0] + v * tc_position[1] + w * tc_position[2];
+    s.p = p;
+    s.n = u * tc_normal[0] + v * tc_normal[1] + w * tc_normal[2];
+    s.uv = u * tc_uv[0] + v * tc_uv[1] + w * tc_uv[2];
+    s.t = u * TC_TANGENT(0) + v * TC_TANGENT(1) + w * TC_TANGENT(2);
+    return s;
+#endif
+}
+
+void main() {
+    ObjectData o = objects[push.object_index];
+    Surface s = evaluate();
+    vec3 n = safe_normalize(s.n, vec3(0.0, 1.0, 0.0));
+    precise vec3 p = s.p;
+    if (DISPLACE) {
+        float h = textureLod(height_tex, s.uv, 0.0).r;
+        p += n * (o.displacement.x * (h - o.displacement.y));
+    }
+    vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
+    write_varyings(p, n, t, s.uv, push.object_index);
+    gl_Position = frame.view_proj * vec4(p, 1.0);
+}

@@ -1,0 +1,30 @@
+#version 450
+// Tessellated objects: the vertex stage only passes control points through, in world space.
+// No clip-space transform happens here; the evaluation stage does it after displacement.
+#include "common.glsl"
+
+layout(push_constant) uniform PushBlock { uint object_index; } push;
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+#if TANGENT
+layout(location = 3) in vec4 in_tangent;
+#endif
+
+layout(location = 0) out vec3 cp_position;
+layout(location = 1) out vec3 cp_normal;
+layout(location = 2) out vec2 cp_uv;
+#if TANGENT
+layout(location = 3) out vec4 cp_tangent;
+#endif
+
+void main() {
+    ObjectData o = objects[push.object_index];
+    cp_position = (o.model * vec4(in_position, 1.0)).xyz;
+    cp_normal = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
+    cp_uv = in_uv;
+#if TANGENT
+    cp_tangent = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(cp_normal)), in_tangent.w * o.misc.x);
+#endif
+}

@@ -1,0 +1,57 @@
+#version 450
+// The lecture's full Phong term, summed over the lights:
+//   max(n·l, 0) s_d⊗m_d + max(r·v, 0)^s_h s_s⊗m_s + s_a⊗m_a + m_e
+// with n from the vertex normal, a tangent-space normal map, or an object-space normal map.
+// Specular is added only where n·l > 0, so a light behind the surface leaves no highlight.
+#include "common.glsl"
+#include "varyings.glsl"
+
+layout(constant_id = 0) const bool HAS_ALBEDO_TEX = false;
+layout(constant_id = 1) const bool SPECULAR = true;
+
+layout(location = 0) out vec4 out_color;
+
+vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss) {
+    float ndl = dot(n, l);
+    vec3 c = max(ndl, 0.0) * sd * md;
+    if (SPECULAR && ndl > 0.0) {
+        vec3 r = reflect(-l, n);
+        // max(..., 0) keeps pow's argument non-negative; s_h >= 1 is enforced on the CPU.
+        c += pow(max(dot(r, v), 0.0), sh) * ss * ms;
+    }
+    return c;
+}
+
+void main() {
+    vec3 albedo = HAS_ALBEDO_TEX ? texture(albedo_tex, v_uv).rgb : vec3(1.0);
+    vec3 md = material.diffuse.rgb * albedo;
+    vec3 ma = material.ambient.rgb * albedo;
+    vec3 ms = material.specular.rgb;
+    float sh = material.specular.w;
+
+#if NM == NM_TANGENT
+    // (n + 1) / 2 decoded; the glTF normal scale tilts x and y only.
+    vec3 n = texture(normal_tex, v_uv).xyz * 2.0 - 1.0;
+    n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
+    vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
+#elif NM == NM_OBJECT
+    vec3 n_obj = texture(normal_tex, v_uv).xyz * 2.0 - 1.0;
+    vec3 n = safe_normalize(mat3(objects[v_object].normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
+    vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
+#else
+    vec3 n = safe_normalize(v_world_normal, vec3(0.0, 1.0, 0.0));
+    vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
+#endif
+
+    vec3 color = frame.ambient_light.rgb * ma + material.emissive.rgb;
+    uint count = min(frame.counts.x, uint(MAX_LIGHTS));
+    for (uint i = 0u; i < count; ++i) {
+#if NM == NM_TANGENT
+        vec3 l = safe_normalize(v_light_ts[i], vec3(0.0));
+#else
+        vec3 l = safe_normalize(frame.light_position[i].xyz - v_world_pos, vec3(0.0));
+#endif
+        color += phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
+    }
+    out_color = vec4(color, 1.0);
+}

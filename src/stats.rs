@@ -1,0 +1,54 @@
+//! `--stats` JSON. Keys are snake_case; Vulkan's pipeline-statistics counters keep their
+//! Vulkan names under `pipeline_statistics`.
+
+use serde_json::{json, Map, Value};
+
+use crate::render::Stats;
+
+pub fn to_json(s: &Stats) -> Value {
+    let mut ps = Map::new();
+    if let Some(p) = &s.pipeline_statistics {
+        for (k, v) in p.fields() {
+            if !k.starts_with("geometry_") {
+                ps.insert(k.to_string(), json!(v));
+            }
+        }
+    }
+    let mut effects: Vec<String> = s.objects.iter().flat_map(|o| o.effects.clone()).collect();
+    effects.sort();
+    effects.dedup();
+    let mut sorted = s.gpu_ms.clone();
+    sorted.sort_by(f64::total_cmp);
+    json!({
+        "width": s.width,
+        "height": s.height,
+        "device": s.device,
+        "driver": s.driver,
+        "frames": s.frames,
+        "gpu_ms": {
+            "median": s.median_gpu_ms(),
+            "min": sorted.first(),
+            "max": sorted.last(),
+            "frames": s.gpu_ms,
+        },
+        "prepare_ms": s.prepare_ms,
+        "pipeline_statistics": if s.pipeline_statistics.is_some() { Value::Object(ps) } else { Value::Null },
+        "effects": effects,
+        "objects": s.objects.iter().map(|o| json!({
+            "object": o.object,
+            "part": o.part,
+            "effects": o.effects,
+            "pipelines": o.pipelines,
+            "culled_on_cpu": o.culled_on_cpu,
+        })).collect::<Vec<_>>(),
+        "pipelines_built": s.pipelines_built,
+        "draw_calls": s.draw_calls,
+        "patches": s.patches,
+        "expected_tessellated_triangles": s.expected_tessellated_triangles,
+        "static_triangles": s.static_triangles,
+        "vertex_bytes": s.vertex_bytes,
+        "index_bytes": s.index_bytes,
+        "texture_bytes": s.texture_bytes,
+        "warnings": s.warnings,
+    })
+}
