@@ -62,8 +62,14 @@ Surface edge(int ia, int ib, float t) {
         b = s;
         t = 1.0 - t;
     }
-    precise vec3 p = a.p * (1.0 - t) + b.p * t;
-    return Surface(p, a.n * (1.0 - t) + b.n * t, a.uv * (1.0 - t) + b.uv * t, a.t * (1.0 - t) + b.t * t);
+    // Every attribute is `precise`: the normal and UV decide the displaced position too, and
+    // without it the two patches' inlined copies may contract these differently (into FMAs).
+    precise float s = 1.0 - t;
+    precise vec3 p = a.p * s + b.p * t;
+    precise vec3 n = a.n * s + b.n * t;
+    precise vec2 uv = a.uv * s + b.uv * t;
+    precise vec4 tt = a.t * s + b.t * t;
+    return Surface(p, n, uv, tt);
 }
 
 Surface evaluate() {
@@ -100,11 +106,12 @@ Surface evaluate() {
 void main() {
     ObjectData o = objects[push.object_index];
     Surface s = evaluate();
-    vec3 n = safe_normalize(s.n, vec3(0.0, 1.0, 0.0));
+    precise vec3 n = safe_normalize(s.n, vec3(0.0, 1.0, 0.0));
     precise vec3 p = s.p;
     if (DISPLACE) {
-        float h = textureLod(height_tex, s.uv, 0.0).r;
-        p += n * (o.displacement.x * (h - o.displacement.y));
+        precise float h = textureLod(height_tex, s.uv, 0.0).r;
+        precise float d = o.displacement.x * (h - o.displacement.y);
+        p += n * d;
     }
     vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
     write_varyings(p, n, t, s.uv, push.object_index);

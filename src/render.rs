@@ -129,7 +129,8 @@ pub struct Renderer {
     // Field order is drop order: pipelines and samplers go before the context Arc.
     pipelines: Pipelines,
     dummy: Image,
-    samplers: HashMap<AddressMode, Sampler>,
+    /// Keyed by address mode and whether the sampler is anisotropic.
+    samplers: HashMap<(AddressMode, bool), Sampler>,
     ctx: Arc<Context>,
 }
 
@@ -415,7 +416,14 @@ impl Renderer {
         let dummy = Image::texture(ctx, "tessera.dummy_texture", TextureFormat::Rgba8Unorm, 1, 1, &[&white])?;
         let mut samplers = HashMap::new();
         for (mode, name) in [(AddressMode::Repeat, "tessera.sampler.repeat"), (AddressMode::Clamp, "tessera.sampler.clamp")] {
-            samplers.insert(mode, Sampler::new(ctx, &SamplerDesc { name, address: mode, anisotropy: true })?);
+            samplers.insert((mode, true), Sampler::new(ctx, &SamplerDesc { name, address: mode, anisotropy: true })?);
+        }
+        // Height maps are read by the domain stage, which has no derivatives: an anisotropic
+        // sampler there filters with whatever neighbouring invocations share its SIMD group, so
+        // the two patches on a shared edge displace it differently and cracks open. Plain
+        // bilinear at level 0 is exact and identical for every invocation.
+        for (mode, name) in [(AddressMode::Repeat, "tessera.sampler.height.repeat"), (AddressMode::Clamp, "tessera.sampler.height.clamp")] {
+            samplers.insert((mode, false), Sampler::new(ctx, &SamplerDesc { name, address: mode, anisotropy: false })?);
         }
         Ok(Renderer {
             pipelines,
@@ -578,10 +586,11 @@ impl Renderer {
         let mut texture_bytes = 0u64;
         // Views per material slot: albedo, normal, height.
         let mut views: Vec<[(vk::ImageView, vk::Sampler); 3]> = Vec::new();
-        let dummy = (self.dummy.view(), self.samplers[&AddressMode::Repeat].raw());
+        let dummy = (self.dummy.view(), self.samplers[&(AddressMode::Repeat, false)].raw());
         let mut albedo_cache: HashMap<TexSrc, usize> = HashMap::new();
         for (mi, m) in materials.iter().enumerate() {
-            let sampler = self.samplers[&m.address].raw();
+            let sampler = self.samplers[&(m.address, true)].raw();
+            let height_sampler = self.samplers[&(m.address, false)].raw();
             let mut slot = [dummy; 3];
             if need_albedo[mi] {
                 let src = m.albedo.as_ref().expect("albedo effect implies a texture");
@@ -673,7 +682,7 @@ impl Renderer {
                 let (fmt, bytes) = height_texture_bytes(&hm);
                 texture_bytes += bytes.len() as u64;
                 prepared.images.push(Image::texture(&ctx, &format!("{}.height", m.key), fmt, hm.width(), hm.height(), &[&bytes])?);
-                slot[2] = (prepared.images.last().expect("pushed").view(), sampler);
+                slot[2] = (prepared.images.last().expect("pushed").view(), height_sampler);
             }
             views.push(slot);
         }
