@@ -54,7 +54,7 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
     vec4 specular;         // rgb: m_s; w: shininess s_h
     vec4 ambient;          // rgb: m_a (times the albedo texture)
     vec4 emissive;         // rgb: m_e
-    vec4 params;           // x: glTF normal scale
+    vec4 params;           // x: glTF normal scale; y: +1 green up (OpenGL/glTF), -1 green down (DirectX)
 } material;
 
 layout(set = 1, binding = 1) uniform sampler2D albedo_tex;

@@ -30,8 +30,10 @@ void main() {
     float sh = material.specular.w;
 
 #if NM == NM_TANGENT
-    // (n + 1) / 2 decoded; the glTF normal scale tilts x and y only.
+    // (n + 1) / 2 decoded; params.y flips green for DirectX-style maps; the glTF normal scale
+    // tilts x and y only.
     vec3 n = texture(normal_tex, v_uv).xyz * 2.0 - 1.0;
+    n.y *= material.params.y;
     n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
     vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
 #elif NM == NM_OBJECT

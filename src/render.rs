@@ -180,6 +180,7 @@ struct MatDesc {
     normal_bits: u8,
     address: AddressMode,
     double_sided: bool,
+    normal_green_up: bool,
 }
 
 impl MatDesc {
@@ -209,6 +210,7 @@ impl MatDesc {
             normal_bits: m.normal_bits,
             address: m.address,
             double_sided: m.double_sided,
+            normal_green_up: m.normal_green_up,
         }
     }
 
@@ -244,6 +246,8 @@ impl MatDesc {
             normal_bits: 8,
             address: AddressMode::Repeat,
             double_sided: m.double_sided,
+            // glTF normal maps follow the OpenGL convention.
+            normal_green_up: true,
         }
     }
 }
@@ -482,8 +486,14 @@ impl Renderer {
                             Some(n) => material_index[n],
                             None => {
                                 let key = format!("{}#material{}", path.display(), s.material.map(|i| i.to_string()).unwrap_or_default());
+                                let key = format!("{key}/{}", obj.normal_green_up.unwrap_or(true));
                                 *material_index.entry(key).or_insert_with(|| {
-                                    materials.push(MatDesc::from_gltf(path, s.material, s.material.and_then(|i| g.materials.get(i)), &g.images));
+                                    let mut d = MatDesc::from_gltf(path, s.material, s.material.and_then(|i| g.materials.get(i)), &g.images);
+                                    if let Some(up) = obj.normal_green_up {
+                                        d.normal_green_up = up;
+                                        d.key += if up { "/opengl" } else { "/directx" };
+                                    }
+                                    materials.push(d);
                                     materials.len() - 1
                                 })
                             }
@@ -738,7 +748,7 @@ impl Renderer {
                 specular: m.specular.extend(m.shininess).to_array(),
                 ambient: m.ambient.extend(1.0).to_array(),
                 emissive: m.emissive.extend(1.0).to_array(),
-                params: [m.normal_scale, 0.0, 0.0, 0.0],
+                params: [m.normal_scale, if m.normal_green_up { 1.0 } else { -1.0 }, 0.0, 0.0],
             };
             let b = Buffer::with_data(&ctx, &BufferDesc { name: &format!("{}.uniforms", m.key), size: 0, usage: vk::BufferUsageFlags::UNIFORM_BUFFER, location: MemoryLocation::CpuToGpu }, bytemuck::bytes_of(&u))?;
             let set = pool.allocate(&format!("{}.set", m.key), layouts.material)?;

@@ -178,6 +178,7 @@ struct FileMaterial {
     #[serde(default = "default_normal_bits")]
     normal_bits: u8,
     address: Option<String>,
+    normal_convention: Option<String>,
     #[serde(default)]
     double_sided: bool,
 }
@@ -220,6 +221,8 @@ struct FileObject {
     wireframe: Option<String>,
     tessellation: Option<FileTessellation>,
     tangents: Option<String>,
+    /// Overrides the green-channel convention of a glTF file's normal maps.
+    normal_convention: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -334,6 +337,8 @@ pub struct Material {
     pub normal_bits: u8,
     pub address: tessera_vk::AddressMode,
     pub double_sided: bool,
+    /// `false` for DirectX-style maps whose green channel points down the image.
+    pub normal_green_up: bool,
 }
 
 /// Procedural and imported meshes.
@@ -377,6 +382,8 @@ pub struct Object {
     pub wireframe: Wireframe,
     pub tessellation: Option<TessellationSpec>,
     pub tangent_method: tessera_mesh::tangents::Method,
+    /// For glTF objects: `Some(false)` reads their normal maps as DirectX (green down).
+    pub normal_green_up: Option<bool>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -672,7 +679,12 @@ impl Ctx<'_> {
             None => tessera_vk::AddressMode::Repeat,
             Some(s) => self.choice(&k("address"), s, &[("repeat", tessera_vk::AddressMode::Repeat), ("clamp", tessera_vk::AddressMode::Clamp)])?,
         };
+        let normal_green_up = match m.normal_convention.as_deref() {
+            None => true,
+            Some(c) => self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?,
+        };
         Ok(Material {
+            normal_green_up,
             name: name.to_string(),
             albedo,
             diffuse: self.color(&k("diffuse"), m.diffuse)?,
@@ -823,7 +835,15 @@ impl Ctx<'_> {
         if tessellation.is_some() && matches!(mesh, MeshSpec::Heightfield { .. }) {
             return Err(self.err(k("tessellation"), "a heightfield is already displaced on the CPU; use mesh = \"grid\" to tessellate"));
         }
+        let normal_green_up = match o.normal_convention.as_deref() {
+            None => None,
+            Some(c) => Some(self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?),
+        };
+        if normal_green_up.is_some() && !matches!(mesh, MeshSpec::Gltf { .. }) {
+            return Err(self.err(k("normal_convention"), "applies to glTF objects; set it on the material instead"));
+        }
         Ok(Object {
+            normal_green_up,
             index: i,
             mesh,
             material,

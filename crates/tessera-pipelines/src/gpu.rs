@@ -126,7 +126,7 @@ pub struct MaterialUniforms {
     pub specular: [f32; 4],
     pub ambient: [f32; 4],
     pub emissive: [f32; 4],
-    /// x: glTF normal scale.
+    /// x: glTF normal scale, y: +1 green up (OpenGL/glTF) or -1 (DirectX).
     pub params: [f32; 4],
 }
 
