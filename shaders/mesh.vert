@@ -23,5 +23,8 @@ void main() {
     vec4 t = vec4(1.0, 0.0, 0.0, 1.0);
 #endif
     write_varyings(p.xyz, n, t, in_uv, push.object_index);
-    gl_Position = frame.view_proj * p;
+    // `precise`: the same position gives the same clip coordinates in every variant (displaced
+    // or not, any shading), so two pipelines that place a vertex alike rasterise it alike.
+    precise vec4 clip = frame.view_proj * p;
+    gl_Position = clip;
 }

@@ -115,5 +115,7 @@ void main() {
     }
     vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
     write_varyings(p, n, t, s.uv, push.object_index);
-    gl_Position = frame.view_proj * vec4(p, 1.0);
+    // `precise`: see mesh.vert.
+    precise vec4 clip = frame.view_proj * vec4(p, 1.0);
+    gl_Position = clip;
 }

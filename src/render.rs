@@ -104,6 +104,8 @@ pub struct Stats {
     pub vertex_bytes: u64,
     pub index_bytes: u64,
     pub texture_bytes: u64,
+    /// Debug names of the textures this render created (e.g. `materials.paving.normal`).
+    pub textures: Vec<String>,
     pub warnings: Vec<String>,
 }
 
@@ -921,6 +923,7 @@ impl Renderer {
                 color.read_rgba32f(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)?,
             ),
         };
+        let prepared_textures: Vec<String> = prepared.images.iter().map(|i| i.name().to_string()).collect();
         prepared.images.push(color);
         prepared.images.push(depth);
         drop(prepared);
@@ -947,6 +950,7 @@ impl Renderer {
                 vertex_bytes: vertex_total,
                 index_bytes: index_total,
                 texture_bytes,
+                textures: prepared_textures,
                 warnings,
             },
         })

@@ -119,6 +119,12 @@ pub fn flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> (nv_flip::
     (map, pool)
 }
 
+/// FLIP mean at a given viewing distance, in pixels per degree of visual angle.
+pub fn flip_mean_at(reference: &image::RgbaImage, test: &image::RgbaImage, pixels_per_degree: f32) -> f32 {
+    let map = nv_flip::flip(to_flip(reference), to_flip(test), pixels_per_degree);
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
 /// `(mean, value at percentile)` of the FLIP error.
 pub fn flip_stats(reference: &image::RgbaImage, test: &image::RgbaImage, percentile: f32) -> (f32, f32) {
     let (_, mut pool) = flip(reference, test);

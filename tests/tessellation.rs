@@ -1,0 +1,348 @@
+//! Hardware tessellation against the Vulkan spec's counting rules and the hard cases: culling,
+//! extreme and invalid levels, watertight edges, zero displacement, and pixels that stay finite.
+
+mod common;
+
+use common::{parse, Gpu};
+use glam::Vec3;
+use tessera::render::{all_finite, Pixels, RenderOptions};
+use tessera_pipelines::levels::{effective_level, Spacing};
+use tessera_vk::ColorFormat;
+
+const SPACINGS: [(&str, Spacing); 3] = [("equal", Spacing::Equal), ("fractional_odd", Spacing::FractionalOdd), ("fractional_even", Spacing::FractionalEven)];
+
+/// A flat grid of `cells` patches filling a 256² view from above, with the given tessellation.
+fn grid_scene(cells: u32, tess: &str, extra_material: &str) -> String {
+    format!(
+        r#"
+[render]
+width = 256
+height = 256
+[camera]
+position = [0.0, 3.0, 0.0001]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 60
+[[lights]]
+position = [0.5, 2.0, 0.5]
+[materials.m]
+albedo = "../textures/paving_albedo.png"
+{extra_material}
+[[objects]]
+mesh = "grid"
+size = [2.0, 2.0]
+cells = [{cells}, {cells}]
+material = "m"
+tessellation = {tess}
+"#
+    )
+}
+
+/// The CTS formula for one quad patch, written out independently of `levels::quad_triangles`:
+/// `2(i0−2)(i1−2) + 2(i0−2) + 2(i1−2) + o0+o1+o2+o3` on levels after clamping and rounding,
+/// with the spec's rule for inner level 1.
+fn cts_quad(outer: [f32; 4], inner: [f32; 2], s: Spacing) -> u64 {
+    let o: Vec<u64> = outer.iter().map(|&l| effective_level(l, s, 64, true).unwrap() as u64).collect();
+    let clamped_one = |l: f32| match s {
+        Spacing::FractionalEven => false,
+        _ => l <= 1.0,
+    };
+    if inner.iter().all(|&l| clamped_one(l)) && outer.iter().all(|&l| clamped_one(l)) {
+        return 2;
+    }
+    let i: Vec<u64> = inner
+        .iter()
+        .map(|&l| if clamped_one(l) { if s == Spacing::FractionalOdd { 3 } else { 2 } } else { effective_level(l, s, 64, false).unwrap() as u64 })
+        .collect();
+    2 * (i[0] - 2) * (i[1] - 2) + 2 * (i[0] - 2) + 2 * (i[1] - 2) + o.iter().sum::<u64>()
+}
+
+#[test]
+fn quad_patches_follow_the_cts_counting_formula() {
+    let mut gpu = Gpu::new();
+    let cases: [([f32; 4], [f32; 2]); 8] = [
+        ([1.0; 4], [1.0; 2]),
+        ([19.0; 4], [19.0; 2]),
+        ([1.0, 2.0, 3.0, 4.0], [5.0, 6.0]),
+        ([7.0, 1.0, 1.0, 1.0], [1.0, 1.0]),
+        ([2.5, 3.3, 4.7, 5.1], [6.2, 2.2]),
+        ([64.0; 4], [64.0; 2]),
+        ([3.0; 4], [1.0, 8.0]),
+        ([9.0, 9.0, 2.0, 2.0], [13.0, 4.0]),
+    ];
+    let patches = 4u64;
+    for (name, spacing) in SPACINGS {
+        for (outer, inner) in cases {
+            let tess = format!("{{ mode = \"fixed\", spacing = \"{name}\", outer = {outer:?}, inner = {inner:?}, frustum_cull = false }}");
+            let f = gpu.render(&parse(&grid_scene(2, &tess, "")), &RenderOptions::default());
+            let ps = f.stats.pipeline_statistics.expect("pipeline statistics");
+            let expected = patches * cts_quad(outer, inner, spacing);
+            assert_eq!(ps.tessellation_control_shader_patches, patches, "{name} {outer:?} {inner:?}");
+            assert_eq!(ps.clipping_invocations, expected, "{name} {outer:?} {inner:?}");
+            assert_eq!(f.stats.expected_tessellated_triangles, Some(expected), "CPU mirror, {name} {outer:?} {inner:?}");
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
+fn triangle_patches_follow_the_cts_counting_formula() {
+    let mut gpu = Gpu::new();
+    for (name, spacing) in SPACINGS {
+        for level in [1.0f32, 2.0, 3.0, 4.0, 5.5, 12.0, 19.0, 33.0, 64.0] {
+            let tess = format!("{{ mode = \"fixed\", domain = \"triangles\", spacing = \"{name}\", level = {level}, frustum_cull = false }}");
+            let f = gpu.render(&parse(&grid_scene(2, &tess, "")), &RenderOptions::default());
+            let ps = f.stats.pipeline_statistics.unwrap();
+            // Every level rounds to the same N; with all levels N a patch makes (3N² − (N mod 2)) / 2.
+            let n = effective_level(level, spacing, 64, true).unwrap() as u64;
+            let per_patch = if n == 1 { 1 } else { (3 * n * n - n % 2) / 2 };
+            // 2×2 cells, two triangle patches each.
+            assert_eq!(ps.tessellation_control_shader_patches, 8, "{name} {level}");
+            assert_eq!(ps.clipping_invocations, 8 * per_patch, "{name} level {level} (N = {n})");
+            assert_eq!(f.stats.expected_tessellated_triangles, Some(8 * per_patch));
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
+fn invisible_patches_are_not_tessellated() {
+    // An 8×8 grid with the camera on one corner: the hull stage culls the patches outside the
+    // frustum (outer level 0), so they reach neither the tessellator nor the domain stage.
+    let mut gpu = Gpu::new();
+    let scene = |cull: bool| {
+        parse(&format!(
+            r#"
+[render]
+width = 320
+height = 240
+[camera]
+position = [-3.2, 0.8, -3.2]
+target = [-4.0, 0.0, -4.0]
+fov_y_deg = 50
+[materials.m]
+[[objects]]
+mesh = "grid"
+size = [8.0, 8.0]
+cells = [8, 8]
+material = "m"
+tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
+"#
+        ))
+    };
+    let all = gpu.render(&scene(false), &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    let culled_scene = scene(true);
+    let culled = gpu.render(&culled_scene, &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    assert_eq!(all.tessellation_control_shader_patches, 64);
+    assert_eq!(culled.tessellation_control_shader_patches, 64, "the hull stage runs for every patch");
+    assert_eq!(all.tessellation_evaluation_shader_invocations, 64 * 100);
+    // The CPU mirror of the hull stage's test: which patch boxes touch the frustum.
+    let cam = &culled_scene.camera;
+    let vp = cam.projection(320.0 / 240.0) * cam.view();
+    let planes = tessera_pipelines::gpu::frustum_planes(vp);
+    let mut visible = 0;
+    for j in 0..8 {
+        for i in 0..8 {
+            let lo = Vec3::new(-4.0 + i as f32, 0.0, -4.0 + j as f32);
+            let hi = lo + Vec3::new(1.0, 0.0, 1.0);
+            let outside = planes.iter().any(|p| {
+                let n = p.truncate();
+                let far = Vec3::new(if n.x >= 0.0 { hi.x } else { lo.x }, if n.y >= 0.0 { hi.y } else { lo.y }, if n.z >= 0.0 { hi.z } else { lo.z });
+                n.dot(far) + p.w < 0.0
+            });
+            visible += (!outside) as u64;
+        }
+    }
+    assert!(visible > 0 && visible < 20, "the camera sees a corner: {visible} patches");
+    assert_eq!(culled.tessellation_evaluation_shader_invocations, visible * 100, "only visible patches are evaluated");
+    assert_eq!(culled.clipping_invocations, visible * 2 * 81);
+    gpu.finish();
+}
+
+#[test]
+fn back_facing_patches_can_be_culled_too() {
+    let mut gpu = Gpu::new();
+    let scene = |cull: bool| {
+        parse(&format!(
+            r#"
+[render]
+width = 256
+height = 256
+[camera]
+position = [0.0, 0.0, 4.0]
+target = [0.0, 0.0, 0.0]
+[[lights]]
+position = [2.0, 2.0, 4.0]
+[materials.m]
+diffuse = [0.8, 0.7, 0.6]
+[[objects]]
+mesh = "sphere"
+segments = 24
+rings = 12
+material = "m"
+tessellation = {{ mode = "fixed", level = 6, cull_backfaces = {cull} }}
+"#
+        ))
+    };
+    let a = gpu.render(&scene(false), &RenderOptions::default());
+    let b = gpu.render(&scene(true), &RenderOptions::default());
+    let (ea, eb) = (
+        a.stats.pipeline_statistics.unwrap().tessellation_evaluation_shader_invocations,
+        b.stats.pipeline_statistics.unwrap().tessellation_evaluation_shader_invocations,
+    );
+    assert!(eb * 10 < ea * 7, "back-face culling should drop about half the sphere: {eb} vs {ea}");
+    // Back faces were invisible anyway, so the image must not change.
+    let (mean, _) = common::flip_stats(common::srgb(&a), common::srgb(&b), 0.99);
+    assert!(mean < 1e-4, "culling changed the image: FLIP mean {mean}");
+    gpu.finish();
+}
+
+#[test]
+fn extreme_and_invalid_levels_are_clamped_with_warnings() {
+    let mut gpu = Gpu::new();
+    let tess = "{ mode = \"fixed\", spacing = \"fractional_odd\", outer = [0, -7, 1000, 2.5], inner = [0.25, 65], frustum_cull = false }";
+    let f = gpu.render(&parse(&grid_scene(1, tess, "")), &RenderOptions { format: ColorFormat::Rgba32Float, ..Default::default() });
+    let w = f.stats.warnings.join("\n");
+    assert!(w.contains("outer[0] = 0 is below 1"), "{w}");
+    assert!(w.contains("outer[1] = -7 is below 1"), "{w}");
+    assert!(w.contains("outer[2] = 1000 exceeds"), "{w}");
+    assert!(w.contains("inner[1] = 65 exceeds"), "{w}");
+    // After the CPU's clamping: outer (1, 1, 64, 2.5) and inner (1, 64), fractional odd.
+    let expected = tessera_pipelines::levels::quad_triangles([1.0, 1.0, 64.0, 2.5], [1.0, 64.0], Spacing::FractionalOdd, 64);
+    assert_eq!(f.stats.pipeline_statistics.unwrap().clipping_invocations, expected);
+    let Pixels::Float(img) = &f.pixels else { panic!() };
+    assert!(all_finite(img));
+    // NaN cannot be clamped: it is a scene error naming the key.
+    let bad = grid_scene(1, "{ outer = [1, 1, nan, 1], inner = [1, 1] }", "");
+    let e = tessera::scene::Scene::parse(&common::repo().join("assets/scenes/x.toml"), &bad).unwrap_err();
+    assert_eq!(e.key, "objects[0].tessellation.outer[2]");
+    gpu.finish();
+}
+
+/// Magenta pixels inside the ground: holes where neighbouring patches disagree on a shared edge.
+fn holes(img: &image::RgbaImage) -> usize {
+    img.pixels().filter(|p| p.0[0] == 255 && p.0[1] == 0 && p.0[2] == 255).count()
+}
+
+#[test]
+fn displaced_patch_edges_are_watertight() {
+    let mut gpu = Gpu::new();
+    let base = r#"
+[render]
+width = 400
+height = 300
+background = [1.0, 0.0, 1.0]
+[camera]
+position = [0.4, 0.9, 0.9]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 40
+[[lights]]
+position = [-3.0, 3.0, 3.5]
+[materials.paving]
+albedo = "../textures/paving_albedo.png"
+height = "../textures/paving_height.png"
+height_scale = 0.14
+displace = true
+[[objects]]
+mesh = "grid"
+size = [8.0, 8.0]
+cells = [4, 4]
+uv_repeat = [2.0, 2.0]
+material = "paving"
+"#;
+    let variants = [
+        "{ mode = \"fixed\", level = 7, spacing = \"equal\" }",
+        "{ mode = \"fixed\", level = 19, spacing = \"equal\" }",
+        "{ mode = \"fixed\", level = 6.3, spacing = \"fractional_odd\" }",
+        "{ mode = \"fixed\", level = 6.3, spacing = \"fractional_even\" }",
+        "{ mode = \"adaptive\", target_px = 6, spacing = \"fractional_odd\" }",
+        "{ mode = \"adaptive\", target_px = 10, spacing = \"equal\" }",
+        "{ mode = \"fixed\", level = 5, domain = \"triangles\" }",
+    ];
+    for v in variants {
+        let f = gpu.render(&parse(&format!("{base}tessellation = {v}\n")), &RenderOptions::default());
+        assert_eq!(holes(common::srgb(&f)), 0, "cracks between patches with {v}");
+    }
+    gpu.finish();
+}
+
+#[test]
+fn zero_displacement_matches_the_undisplaced_surface_pixel_for_pixel() {
+    let mut gpu = Gpu::new();
+    // A black height map with midlevel 0 runs the displacing domain shader with d = scale·(0 − 0).
+    let dir = tempfile::tempdir().unwrap();
+    let black = dir.path().join("black.png");
+    image::GrayImage::new(16, 16).save(&black).unwrap();
+    let scene = |material: &str| {
+        let text = grid_scene(2, "{ mode = \"fixed\", level = 11 }", material).replace("../textures/paving_albedo.png", &common::repo().join("assets/textures/paving_albedo.png").display().to_string());
+        tessera::scene::Scene::parse(&dir.path().join("s.toml"), &text).unwrap()
+    };
+    let flat = gpu.render(&scene(""), &RenderOptions::default());
+    let displaced = gpu.render(&scene("height = \"black.png\"\nheight_scale = 0.5\ndisplace = true"), &RenderOptions::default());
+    assert!(common::pipelines_used(&displaced).iter().any(|p| p.ends_with("_displaced")), "the displacing pipeline ran");
+    assert_eq!(common::srgb(&flat).as_raw(), common::srgb(&displaced).as_raw());
+    // A scale of exactly 0 is recognised on the CPU: no displacement work at all.
+    let zero = gpu.render(&scene("height = \"black.png\"\nheight_scale = 0.0\ndisplace = true"), &RenderOptions::default());
+    assert!(!zero.stats.objects[0].effects.contains(&"displacement".to_string()));
+    assert!(!zero.stats.textures.iter().any(|t| t.ends_with(".height")), "no height map uploaded: {:?}", zero.stats.textures);
+    assert_eq!(common::srgb(&flat).as_raw(), common::srgb(&zero).as_raw());
+    gpu.finish();
+}
+
+#[test]
+fn light_on_the_surface_and_grazing_views_stay_finite() {
+    let mut gpu = Gpu::new();
+    let cases = [
+        // The light sits exactly on the surface, at a vertex, for a tessellated normal-mapped ground.
+        ("[0.0, 0.0, 0.0]", "[0.0, 2.0, 0.0001]", "[0.0, 0.0, 0.0]", true),
+        // A grazing camera, almost in the plane.
+        ("[0.3, 1.0, 0.2]", "[0.0, 0.0001, 3.0]", "[0.0, 0.0, 0.0]", true),
+        // A grazing light and the eye on the surface plane, static mesh.
+        ("[5.0, 0.00001, 0.0]", "[0.0, 0.0, 1.5]", "[0.0, 0.0, 0.0]", false),
+        // The eye exactly at a surface point.
+        ("[0.5, 1.0, 0.5]", "[0.5, 0.0, 0.5]", "[0.0, 0.0, 0.0]", false),
+    ];
+    for (light, eye, target, tess) in cases {
+        let t = if tess { "tessellation = { mode = \"fixed\", level = 8 }" } else { "" };
+        let text = format!(
+            r#"
+[render]
+width = 128
+height = 128
+[camera]
+position = {eye}
+target = {target}
+[[lights]]
+position = {light}
+[materials.m]
+albedo = "../textures/paving_albedo.png"
+height = "../textures/paving_height.png"
+height_scale = 0.1
+displace = {tess}
+normal_map = "derive"
+shininess = 200
+[[objects]]
+mesh = "grid"
+size = [2.0, 2.0]
+cells = [2, 2]
+material = "m"
+{t}
+"#
+        );
+        let f = gpu.render(&parse(&text), &RenderOptions { format: ColorFormat::Rgba32Float, ..Default::default() });
+        let Pixels::Float(img) = &f.pixels else { panic!() };
+        assert!(all_finite(img), "NaN or infinity with light {light}, eye {eye}");
+    }
+    gpu.finish();
+}
+
+#[test]
+fn adaptive_levels_follow_screen_size() {
+    let mut gpu = Gpu::new();
+    let scene = |target: f32| parse(&grid_scene(2, &format!("{{ mode = \"adaptive\", target_px = {target}, spacing = \"equal\" }}"), ""));
+    let coarse = gpu.render(&scene(32.0), &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    let fine = gpu.render(&scene(4.0), &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    // An 8× smaller target edge means roughly 64× the triangles (up to the level cap).
+    let ratio = fine.clipping_invocations as f64 / coarse.clipping_invocations as f64;
+    assert!(ratio > 20.0, "fine {} vs coarse {}", fine.clipping_invocations, coarse.clipping_invocations);
+    gpu.finish();
+}
