@@ -24,9 +24,18 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
     ];
     let (stem, ext) = file.rsplit_once('.').expect("stage files have an extension");
     match file {
-        "mesh.vert" => nm.iter().map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)])).collect(),
-        "shade.frag" => nm[..3].iter().map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)])).collect(),
-        "patch.vert" => tangent.iter().map(|(t, v)| (format!("{stem}.{t}.{ext}"), vec![("TANGENT", *v)])).collect(),
+        "mesh.vert" => nm
+            .iter()
+            .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
+            .collect(),
+        "shade.frag" => nm[..3]
+            .iter()
+            .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
+            .collect(),
+        "patch.vert" => tangent
+            .iter()
+            .map(|(t, v)| (format!("{stem}.{t}.{ext}"), vec![("TANGENT", *v)]))
+            .collect(),
         "patch.tesc" => {
             let mut v = Vec::new();
             for (d, dm) in domains {
@@ -41,7 +50,10 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
             for (d, dm) in domains {
                 for (s, sm) in spacings {
                     for (n, nv) in nm {
-                        v.push((format!("{stem}.{d}.{s}.{n}.{ext}"), vec![(dm, "1"), ("SPACING", sm), ("NM", nv)]));
+                        v.push((
+                            format!("{stem}.{d}.{s}.{n}.{ext}"),
+                            vec![(dm, "1"), ("SPACING", sm), ("NM", nv)],
+                        ));
                     }
                 }
             }
@@ -75,12 +87,17 @@ fn main() {
         .collect();
     files.sort();
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
-    let mut table = String::from("/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static SHADERS: &[(&str, &[u8])] = &[\n");
+    let mut table = String::from(
+        "/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static SHADERS: &[(&str, &[u8])] = &[\n",
+    );
     let mut errors = Vec::new();
     for path in &files {
         println!("cargo:rerun-if-changed={}", path.display());
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_string())
+            .unwrap_or_default();
         let Some(k) = kind(&ext) else { continue };
         let src = std::fs::read_to_string(path).expect("readable shader");
         for (variant, macros) in permutations(&name) {
@@ -106,7 +123,11 @@ fn main() {
                 Ok(art) => {
                     let spv = out.join(format!("{variant}.spv"));
                     std::fs::write(&spv, art.as_binary_u8()).expect("write SPIR-V");
-                    writeln!(table, "    ({variant:?}, include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{variant}.spv\"))),").unwrap();
+                    writeln!(
+                        table,
+                        "    ({variant:?}, include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{variant}.spv\"))),"
+                    )
+                    .unwrap();
                 }
                 Err(e) => errors.push(format!("{display} (variant {variant}, macros {macros:?}):\n{e}")),
             }

@@ -13,12 +13,19 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
 use tessera_normalmap::analytic::{angular_error, Field};
-use tessera_normalmap::{normal_map_f32, normal_map_rgb16, normal_map_rgb8, roofline, Edge, HeightMap, Kernel, NormalOptions};
+use tessera_normalmap::{
+    normal_map_f32, normal_map_rgb16, normal_map_rgb8, roofline, Edge, HeightMap, Kernel, NormalOptions,
+};
 
 const SIZE: u32 = 4096;
 
 fn opts(kernel: Kernel, s: f32) -> NormalOptions {
-    NormalOptions { kernel, strength: [s, s], edge: Edge::Wrap, y_down: false }
+    NormalOptions {
+        kernel,
+        strength: [s, s],
+        edge: Edge::Wrap,
+        y_down: false,
+    }
 }
 
 fn target_dir() -> PathBuf {
@@ -29,7 +36,12 @@ fn target_dir() -> PathBuf {
 
 /// Criterion's median estimate for a benchmark, in seconds.
 fn criterion_median(group: &str, id: &str) -> Option<f64> {
-    let p = target_dir().join("criterion").join(group).join(id).join("new").join("estimates.json");
+    let p = target_dir()
+        .join("criterion")
+        .join(group)
+        .join(id)
+        .join("new")
+        .join("estimates.json");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
     Some(v["median"]["point_estimate"].as_f64()? * 1e-9)
 }
@@ -107,7 +119,10 @@ fn main() {
         .measurement_time(Duration::from_secs(3))
         .configure_from_args();
     // Content does not change the speed; a sinusoid keeps every kernel busy with real slopes.
-    let field = Field::SinCos { amp: 0.25, wavelength: 64.0 };
+    let field = Field::SinCos {
+        amp: 0.25,
+        wavelength: 64.0,
+    };
     let h16 = field.sample(SIZE, SIZE);
     let h8 = h16.to_bits(8);
     let px = (SIZE as u64) * (SIZE as u64);
@@ -134,15 +149,33 @@ fn main() {
     let mut md = String::new();
     let mps = |t: f64| px as f64 / t / 1e6;
     let threads = rayon::current_num_threads();
-    writeln!(md, "### Height → normal speed, {SIZE}² input, {threads} threads (criterion medians)\n").unwrap();
-    writeln!(md, "| kernel | 8-bit MP/s | of roofline | 16-bit MP/s | of roofline | ms / MP (8-bit) |").unwrap();
+    writeln!(
+        md,
+        "### Height → normal speed, {SIZE}² input, {threads} threads (criterion medians)\n"
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| kernel | 8-bit MP/s | of roofline | 16-bit MP/s | of roofline | ms / MP (8-bit) |"
+    )
+    .unwrap();
     writeln!(md, "|---|---:|---:|---:|---:|---:|").unwrap();
     let roof8 = criterion_median("normalmap_8bit", "roofline");
     let roof16 = criterion_median("normalmap_16bit", "roofline");
     if let (Some(r8), Some(r16)) = (roof8, roof16) {
-        writeln!(md, "| roofline (copy, no arithmetic) | {:.0} | 100% | {:.0} | 100% | {:.2} |", mps(r8), mps(r16), r8 * 1e3 / (px as f64 / 1e6)).unwrap();
+        writeln!(
+            md,
+            "| roofline (copy, no arithmetic) | {:.0} | 100% | {:.0} | 100% | {:.2} |",
+            mps(r8),
+            mps(r16),
+            r8 * 1e3 / (px as f64 / 1e6)
+        )
+        .unwrap();
         for k in Kernel::ALL {
-            if let (Some(t8), Some(t16)) = (criterion_median("normalmap_8bit", k.name()), criterion_median("normalmap_16bit", k.name())) {
+            if let (Some(t8), Some(t16)) = (
+                criterion_median("normalmap_8bit", k.name()),
+                criterion_median("normalmap_16bit", k.name()),
+            ) {
                 writeln!(
                     md,
                     "| {} | {:.0} | {:.0}% | {:.0} | {:.0}% | {:.2} |",
@@ -159,7 +192,11 @@ fn main() {
     }
 
     // Accuracy against the analytic field: kernel × wavelength, with the kernel's cost beside it.
-    writeln!(md, "\n### Accuracy: `0.5 + 0.25·sin(2πx/λ)·cos(2πy/λ)`, strength 8, 256², angular error mean / max (°)\n").unwrap();
+    writeln!(
+        md,
+        "\n### Accuracy: `0.5 + 0.25·sin(2πx/λ)·cos(2πy/λ)`, strength 8, 256², angular error mean / max (°)\n"
+    )
+    .unwrap();
     let lambdas = [4.0, 8.0, 16.0, 32.0, 64.0];
     write!(md, "| kernel |").unwrap();
     for l in lambdas {
@@ -170,7 +207,10 @@ fn main() {
     for k in Kernel::ALL {
         write!(md, "| {} |", k.name()).unwrap();
         for l in lambdas {
-            let f = Field::SinCos { amp: 0.25, wavelength: l };
+            let f = Field::SinCos {
+                amp: 0.25,
+                wavelength: l,
+            };
             let n = normal_map_f32(&f.sample(256, 256), &opts(k, 8.0)).unwrap();
             let (mean, max) = angular_error(&f, 256, 256, &n, 8.0, 0);
             write!(md, " {mean:.2} / {max:.2} |").unwrap();
@@ -191,7 +231,11 @@ fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
     let have = Command::new("nvcompress").output().is_ok();
     writeln!(md, "\n### Against NVIDIA Texture Tools, {SIZE}² 8-bit input\n").unwrap();
     if !have {
-        writeln!(md, "`nvcompress` is not installed (Debian: `libnvtt-bin`); comparison skipped.").unwrap();
+        writeln!(
+            md,
+            "`nvcompress` is not installed (Debian: `libnvtt-bin`); comparison skipped."
+        )
+        .unwrap();
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");
@@ -205,7 +249,11 @@ fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
             .arg(&dds)
             .output()
             .expect("run nvcompress");
-        assert!(out.status.success(), "nvcompress failed: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "nvcompress failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     });
     let Some((w, h, nv)) = read_dds_normals(&dds) else {
         writeln!(md, "could not read nvcompress's DDS output").unwrap();
@@ -222,20 +270,47 @@ fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
         let out = dir.path().join("ours.png");
         median_time(3, || {
             let o = Command::new(exe)
-                .args(["normalmap", "--kernel", "sobel", "--strength", &format!("{s}"), "--wrap", "-o"])
+                .args([
+                    "normalmap",
+                    "--kernel",
+                    "sobel",
+                    "--strength",
+                    &format!("{s}"),
+                    "--wrap",
+                    "-o",
+                ])
                 .arg(&out)
                 .arg(&input)
                 .output()
                 .expect("run tessera");
-            assert!(o.status.success(), "tessera normalmap failed: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "tessera normalmap failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         })
     });
     writeln!(md, "nvcompress's normals are best explained by strength {s:.3} with axes flipped {flip:?}; Tessera is measured at that strength.\n").unwrap();
-    writeln!(md, "| tool | time | speed-up vs nvcompress | mean error (°) | max error (°) |").unwrap();
+    writeln!(
+        md,
+        "| tool | time | speed-up vs nvcompress | mean error (°) | max error (°) |"
+    )
+    .unwrap();
     writeln!(md, "|---|---:|---:|---:|---:|").unwrap();
-    writeln!(md, "| `nvcompress -tonormal -rgb -nomips` (whole process) | {:.0} ms | 1× | {nv_mean:.3} | {nv_max:.3} |", t_nv * 1e3).unwrap();
+    writeln!(
+        md,
+        "| `nvcompress -tonormal -rgb -nomips` (whole process) | {:.0} ms | 1× | {nv_mean:.3} | {nv_max:.3} |",
+        t_nv * 1e3
+    )
+    .unwrap();
     if let Some(t_cli) = cli {
         writeln!(md, "| `tessera normalmap --kernel sobel` (whole process: PNG in, PNG out) | {:.0} ms | {:.1}× | {t_mean:.3} | {t_max:.3} |", t_cli * 1e3, t_nv / t_cli).unwrap();
     }
-    writeln!(md, "| `tessera_normalmap::normal_map_rgb8` (sobel, kernel only) | {:.1} ms | {:.0}× | {t_mean:.3} | {t_max:.3} |", t_kernel * 1e3, t_nv / t_kernel).unwrap();
+    writeln!(
+        md,
+        "| `tessera_normalmap::normal_map_rgb8` (sobel, kernel only) | {:.1} ms | {:.0}× | {t_mean:.3} | {t_max:.3} |",
+        t_kernel * 1e3,
+        t_nv / t_kernel
+    )
+    .unwrap();
 }

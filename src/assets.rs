@@ -34,7 +34,13 @@ fn value_noise(x: f32, y: f32, period: i32, seed: u32) -> f32 {
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0, y - y0);
     let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
-    let at = |i: i32, j: i32| unit(hash2((x0 as i32 + i).rem_euclid(period), (y0 as i32 + j).rem_euclid(period), seed));
+    let at = |i: i32, j: i32| {
+        unit(hash2(
+            (x0 as i32 + i).rem_euclid(period),
+            (y0 as i32 + j).rem_euclid(period),
+            seed,
+        ))
+    };
     let top = at(0, 0) * (1.0 - sx) + at(1, 0) * sx;
     let bottom = at(0, 1) * (1.0 - sx) + at(1, 1) * sx;
     top * (1.0 - sy) + bottom * sy
@@ -63,7 +69,11 @@ pub struct Generated {
 fn srgb8(linear: [f32; 3]) -> Rgb<u8> {
     Rgb(linear.map(|c| {
         let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+        let s = if c <= 0.003_130_8 {
+            c * 12.92
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
         (s * 255.0 + 0.5) as u8
     }))
 }
@@ -96,7 +106,10 @@ pub fn paving(size: u32) -> Generated {
                 }
             }
             let d2 = |f: &(f32, f32, (i32, i32))| (f.0 - px).powi(2) + (f.1 - py).powi(2);
-            let own = *near.iter().min_by(|a, b| d2(a).total_cmp(&d2(b))).expect("25 candidates");
+            let own = *near
+                .iter()
+                .min_by(|a, b| d2(a).total_cmp(&d2(b)))
+                .expect("25 candidates");
             // Exact distance to the cell's border: the nearest perpendicular bisector.
             let mut edge = f32::MAX;
             for f in &near {
@@ -163,7 +176,10 @@ pub fn bricks(size: u32) -> Generated {
             let profile = smoothstep(mortar * 0.5, mortar * 0.5 + bevel, edge);
             let grain = fbm(px, py, size as f32, 32, seed + 3) - 0.5;
             let top = 0.82 + 0.1 * unit(id);
-            let h = 0.15 + (top - 0.15) * profile + 0.04 * grain * profile + 0.02 * (fbm(px, py, size as f32, 64, seed + 5) - 0.5);
+            let h = 0.15
+                + (top - 0.15) * profile
+                + 0.04 * grain * profile
+                + 0.02 * (fbm(px, py, size as f32, 64, seed + 5) - 0.5);
             height.put_pixel(x, y, Luma([(h.clamp(0.0, 1.0) * 65535.0 + 0.5) as u16]));
             let tint = unit(hash(id));
             let brick = [0.38 + 0.12 * tint, 0.12 + 0.05 * tint, 0.07 + 0.03 * tint];
@@ -192,7 +208,10 @@ mod tests {
         assert_eq!(a.height, b.height);
         assert_eq!(a.albedo, b.albedo);
         // Heights use most of the range: stones high, mortar low.
-        let (lo, hi) = a.height.pixels().fold((u16::MAX, 0), |(lo, hi), p| (lo.min(p.0[0]), hi.max(p.0[0])));
+        let (lo, hi) = a
+            .height
+            .pixels()
+            .fold((u16::MAX, 0), |(lo, hi), p| (lo.min(p.0[0]), hi.max(p.0[0])));
         assert!(lo < 12000 && hi > 40000, "{lo}..{hi}");
         let br = bricks(64);
         assert_ne!(br.height, a.height);

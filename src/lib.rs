@@ -59,9 +59,17 @@ impl Error {
             Error::Scene(_) | Error::Mesh(_) | Error::NormalMap(_) | Error::Input(_) | Error::Write { .. } => true,
             Error::Vk(v) | Error::Pipelines(tessera_pipelines::Error::Vk(v)) => matches!(
                 v,
-                V::Loader(_) | V::ValidationLayerMissing | V::DeviceNotFound { .. } | V::NoSuitableDevice { .. } | V::MissingFeatures { .. } | V::Invalid { .. }
+                V::Loader(_)
+                    | V::ValidationLayerMissing
+                    | V::DeviceNotFound { .. }
+                    | V::NoSuitableDevice { .. }
+                    | V::MissingFeatures { .. }
+                    | V::Invalid { .. }
             ),
-            Error::Pipelines(p) => matches!(p, tessera_pipelines::Error::InvalidLevel { .. } | tessera_pipelines::Error::PatchTooLarge { .. }),
+            Error::Pipelines(p) => matches!(
+                p,
+                tessera_pipelines::Error::InvalidLevel { .. } | tessera_pipelines::Error::PatchTooLarge { .. }
+            ),
         }
     }
 }

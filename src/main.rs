@@ -13,7 +13,11 @@ use tessera_normalmap::{Channel, Edge, HeightMap, Kernel, Limits, NormalOptions}
 use tessera_vk::{conv, Context, ContextDesc};
 
 #[derive(Parser)]
-#[command(name = "tessera", version, about = "Normal mapping and hardware tessellation on Vulkan, offscreen and measured")]
+#[command(
+    name = "tessera",
+    version,
+    about = "Normal mapping and hardware tessellation on Vulkan, offscreen and measured"
+)]
 struct Cli {
     /// More log output (repeat for more).
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
@@ -113,12 +117,18 @@ struct Failure {
 
 impl From<tessera::Error> for Failure {
     fn from(e: tessera::Error) -> Self {
-        Failure { user: e.is_user_error(), err: e.into() }
+        Failure {
+            user: e.is_user_error(),
+            err: e.into(),
+        }
     }
 }
 
 fn user(msg: impl Into<String>) -> Failure {
-    Failure { user: true, err: anyhow::anyhow!(msg.into()) }
+    Failure {
+        user: true,
+        err: anyhow::anyhow!(msg.into()),
+    }
 }
 
 fn main() -> ExitCode {
@@ -139,52 +149,104 @@ fn main() -> ExitCode {
 }
 
 fn context() -> Result<Arc<Context>, Failure> {
-    Ok(Arc::new(Context::new(&ContextDesc::from_env()).map_err(tessera::Error::from)?))
+    Ok(Arc::new(
+        Context::new(&ContextDesc::from_env()).map_err(tessera::Error::from)?,
+    ))
 }
 
 fn run(cmd: Command) -> Result<(), Failure> {
     match cmd {
-        Command::Render { scene, output, width, height, stats, frames } => {
+        Command::Render {
+            scene,
+            output,
+            width,
+            height,
+            stats,
+            frames,
+        } => {
             if frames == 0 {
                 return Err(user("--frames 0: render at least one frame"));
             }
             let s = Scene::load(&scene).map_err(tessera::Error::from)?;
             let ctx = context()?;
             let mut r = Renderer::new(&ctx)?;
-            let frame = r.render(&s, &RenderOptions { width, height, frames, ..RenderOptions::default() })?;
+            let frame = r.render(
+                &s,
+                &RenderOptions {
+                    width,
+                    height,
+                    frames,
+                    ..RenderOptions::default()
+                },
+            )?;
             let Pixels::Srgb8(img) = frame.pixels else {
                 unreachable!("the CLI renders to sRGB")
             };
             let rgb = image::DynamicImage::ImageRgba8(img).to_rgb8();
             tessera::output::write_png(&output, &image::DynamicImage::ImageRgb8(rgb))?;
             if let Some(p) = stats {
-                let json = serde_json::to_vec_pretty(&tessera::stats::to_json(&frame.stats)).map_err(|e| Failure { user: false, err: e.into() })?;
+                let json = serde_json::to_vec_pretty(&tessera::stats::to_json(&frame.stats)).map_err(|e| Failure {
+                    user: false,
+                    err: e.into(),
+                })?;
                 tessera::output::write_atomic(&p, &json)?;
             }
             drop(r);
             drop(ctx);
-            let gpu = frame.stats.median_gpu_ms().map(|m| format!(", GPU {m:.2} ms median of {frames}")).unwrap_or_default();
-            println!("wrote {} ({}x{}{gpu})", output.display(), frame.stats.width, frame.stats.height);
+            let gpu = frame
+                .stats
+                .median_gpu_ms()
+                .map(|m| format!(", GPU {m:.2} ms median of {frames}"))
+                .unwrap_or_default();
+            println!(
+                "wrote {} ({}x{}{gpu})",
+                output.display(),
+                frame.stats.width,
+                frame.stats.height
+            );
             Ok(())
         }
         Command::Info => {
             let ctx = context()?;
             let c = ctx.caps();
-            println!("device:   {} ({})", c.device_name, conv::map_device_type_name(c.device_type));
+            println!(
+                "device:   {} ({})",
+                c.device_name,
+                conv::map_device_type_name(c.device_type)
+            );
             println!("driver:   {} {}", c.driver_name, c.driver_info);
             println!("api:      Vulkan {}", conv::map_api_version(c.api_version));
             println!("tessellationShader:               {}", c.enabled.tessellation_shader);
             println!("fillModeNonSolid:                 {}", c.enabled.fill_mode_non_solid);
             println!("dynamicRendering:                 {}", c.enabled.dynamic_rendering);
-            println!("pipelineStatisticsQuery:          {}", c.enabled.pipeline_statistics_query);
-            println!("samplerAnisotropy:                {} (max {})", c.enabled.sampler_anisotropy, c.max_sampler_anisotropy);
-            println!("maxTessellationGenerationLevel:   {}", c.max_tessellation_generation_level);
+            println!(
+                "pipelineStatisticsQuery:          {}",
+                c.enabled.pipeline_statistics_query
+            );
+            println!(
+                "samplerAnisotropy:                {} (max {})",
+                c.enabled.sampler_anisotropy, c.max_sampler_anisotropy
+            );
+            println!(
+                "maxTessellationGenerationLevel:   {}",
+                c.max_tessellation_generation_level
+            );
             println!("maxTessellationPatchSize:         {}", c.max_tessellation_patch_size);
-            println!("timestampPeriod:                  {} ns ({} valid bits)", c.timestamp_period_ns, c.timestamp_valid_bits);
+            println!(
+                "timestampPeriod:                  {} ns ({} valid bits)",
+                c.timestamp_period_ns, c.timestamp_valid_bits
+            );
             println!("validation:                       {}", ctx.validation_enabled());
             Ok(())
         }
-        Command::Height { image, output, channel, invert, bits, max_size } => {
+        Command::Height {
+            image,
+            output,
+            channel,
+            invert,
+            bits,
+            max_size,
+        } => {
             let channel: Channel = channel.parse().map_err(tessera::Error::from)?;
             if let Some(b) = bits {
                 if b != 8 && b != 16 {
@@ -192,30 +254,80 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 }
             }
             check_png(&output)?;
-            let h = HeightMap::load(&image, channel, invert, Limits { max_dimension: max_size }).map_err(tessera::Error::from)?;
+            let h = HeightMap::load(
+                &image,
+                channel,
+                invert,
+                Limits {
+                    max_dimension: max_size,
+                },
+            )
+            .map_err(tessera::Error::from)?;
             let h = h.to_bits(bits.unwrap_or(h.bits()));
             tessera::output::write_png(&output, &h.to_image())?;
-            println!("wrote {} ({}x{}, {}-bit)", output.display(), h.width(), h.height(), h.bits());
+            println!(
+                "wrote {} ({}x{}, {}-bit)",
+                output.display(),
+                h.width(),
+                h.height(),
+                h.bits()
+            );
             Ok(())
         }
-        Command::Normalmap { height, output, kernel, strength, wrap: _, clamp, y_down, bits, max_size } => {
+        Command::Normalmap {
+            height,
+            output,
+            kernel,
+            strength,
+            wrap: _,
+            clamp,
+            y_down,
+            bits,
+            max_size,
+        } => {
             let kernel: Kernel = kernel.parse().map_err(tessera::Error::from)?;
             if bits != 8 && bits != 16 {
                 return Err(user(format!("--bits {bits}: use 8 or 16")));
             }
             check_png(&output)?;
-            let opts = NormalOptions { kernel, strength: [strength, strength], edge: if clamp { Edge::Clamp } else { Edge::Wrap }, y_down };
+            let opts = NormalOptions {
+                kernel,
+                strength: [strength, strength],
+                edge: if clamp { Edge::Clamp } else { Edge::Wrap },
+                y_down,
+            };
             // Strength is checked before the (possibly large) input is decoded.
-            tessera_normalmap::normal_map_rgb8(&HeightMap::from_u8(1, 1, vec![0]).expect("1x1"), &opts).map_err(tessera::Error::from)?;
+            tessera_normalmap::normal_map_rgb8(&HeightMap::from_u8(1, 1, vec![0]).expect("1x1"), &opts)
+                .map_err(tessera::Error::from)?;
             let start = Instant::now();
-            let h = HeightMap::load(&height, Channel::Luma, false, Limits { max_dimension: max_size }).map_err(tessera::Error::from)?;
+            let h = HeightMap::load(
+                &height,
+                Channel::Luma,
+                false,
+                Limits {
+                    max_dimension: max_size,
+                },
+            )
+            .map_err(tessera::Error::from)?;
             let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, bits).map_err(tessera::Error::from)?;
             let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");
             tessera::output::write_png(&output, &img)?;
-            println!("wrote {} ({}x{}, {}, strength {strength}, {:.1} ms)", output.display(), h.width(), h.height(), kernel.name(), start.elapsed().as_secs_f64() * 1e3);
+            println!(
+                "wrote {} ({}x{}, {}, strength {strength}, {:.1} ms)",
+                output.display(),
+                h.width(),
+                h.height(),
+                kernel.name(),
+                start.elapsed().as_secs_f64() * 1e3
+            );
             Ok(())
         }
-        Command::Tangents { model, method, compare_supplied, json } => tangents(&model, method, compare_supplied, json),
+        Command::Tangents {
+            model,
+            method,
+            compare_supplied,
+            json,
+        } => tangents(&model, method, compare_supplied, json),
         Command::GenerateAssets { out } => {
             if !out.is_dir() {
                 return Err(user(format!("--out {}: folder does not exist", out.display())));
@@ -233,7 +345,11 @@ fn run(cmd: Command) -> Result<(), Failure> {
 }
 
 fn check_png(p: &Path) -> Result<(), Failure> {
-    if p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() != Some("png") {
+    if p.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .as_deref()
+        != Some("png")
+    {
         return Err(user(format!("-o {}: output must be a .png file", p.display())));
     }
     Ok(())
@@ -244,7 +360,10 @@ fn tangents(model: &Path, method: MethodArg, compare: bool, json: bool) -> Resul
     let scene = tessera_mesh::gltf::load(model, Default::default()).map_err(tessera::Error::from)?;
     let supplied = scene.tangents_supplied.then(|| scene.mesh.tangents.clone());
     if compare && supplied.is_none() {
-        return Err(user(format!("{}: --compare-supplied needs a file whose primitives all supply TANGENT", model.display())));
+        return Err(user(format!(
+            "{}: --compare-supplied needs a file whose primitives all supply TANGENT",
+            model.display()
+        )));
     }
     let mut mesh = scene.mesh.clone();
     mesh.tangents.clear();
@@ -253,7 +372,10 @@ fn tangents(model: &Path, method: MethodArg, compare: bool, json: bool) -> Resul
         MethodArg::Mikktspace => Method::Mikktspace,
     };
     let r = tangents::generate(&mut mesh, m);
-    let cmp = supplied.as_ref().filter(|_| compare).map(|s| tangents::compare(&mesh.tangents, s, &r.source_vertex));
+    let cmp = supplied
+        .as_ref()
+        .filter(|_| compare)
+        .map(|s| tangents::compare(&mesh.tangents, s, &r.source_vertex));
     let name = match m {
         Method::Lecture => "lecture",
         Method::Mikktspace => "mikktspace",
@@ -279,7 +401,12 @@ fn tangents(model: &Path, method: MethodArg, compare: bool, json: bool) -> Resul
                 "w_agreement": c.w_agreement,
             });
         }
-        println!("{}", serde_json::to_string_pretty(&v).context("json").map_err(|e| Failure { user: false, err: e })?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v)
+                .context("json")
+                .map_err(|e| Failure { user: false, err: e })?
+        );
     } else {
         println!("model:                {}", model.display());
         println!("method:               {name}");
@@ -290,7 +417,13 @@ fn tangents(model: &Path, method: MethodArg, compare: bool, json: bool) -> Resul
         println!("fallback frames:      {}", r.fallback_frames);
         println!("elapsed:              {:.3} ms", r.elapsed.as_secs_f64() * 1e3);
         if let Some(c) = cmp {
-            println!("vs supplied: mean {:.3}°, p99 {:.3}°, max {:.3}°, w agrees {:.2}%", c.mean_deg, c.p99_deg, c.max_deg, c.w_agreement * 100.0);
+            println!(
+                "vs supplied: mean {:.3}°, p99 {:.3}°, max {:.3}°, w agrees {:.2}%",
+                c.mean_deg,
+                c.p99_deg,
+                c.max_deg,
+                c.w_agreement * 100.0
+            );
         }
     }
     Ok(())

@@ -116,7 +116,11 @@ impl Stats {
             return None;
         }
         v.sort_by(f64::total_cmp);
-        Some(if v.len() % 2 == 1 { v[v.len() / 2] } else { 0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2]) })
+        Some(if v.len() % 2 == 1 {
+            v[v.len() / 2]
+        } else {
+            0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+        })
     }
 }
 
@@ -216,19 +220,30 @@ impl MatDesc {
         }
     }
 
-    fn from_gltf(file: &Path, index: Option<usize>, m: Option<&tessera_mesh::gltf::Material>, images: &[tessera_mesh::gltf::ImageSource]) -> MatDesc {
+    fn from_gltf(
+        file: &Path,
+        index: Option<usize>,
+        m: Option<&tessera_mesh::gltf::Material>,
+        images: &[tessera_mesh::gltf::ImageSource],
+    ) -> MatDesc {
         let default = tessera_mesh::gltf::Material::default();
         let m = m.unwrap_or(&default);
         let tex = |t: Option<tessera_mesh::gltf::TextureRef>| {
             t.and_then(|t| images.get(t.image)).map(|s| match s {
                 tessera_mesh::gltf::ImageSource::File(p) => TexSrc::File(p.clone()),
-                tessera_mesh::gltf::ImageSource::Bytes { data, .. } => TexSrc::Bytes(Arc::new(data.clone()), format!("{}#image", file.display())),
+                tessera_mesh::gltf::ImageSource::Bytes { data, .. } => {
+                    TexSrc::Bytes(Arc::new(data.clone()), format!("{}#image", file.display()))
+                }
             })
         };
         let bc = m.base_color_factor;
         let normal = tex(m.normal_texture);
         MatDesc {
-            key: format!("{}#material{}", file.display(), index.map(|i| i.to_string()).unwrap_or_default()),
+            key: format!(
+                "{}#material{}",
+                file.display(),
+                index.map(|i| i.to_string()).unwrap_or_default()
+            ),
             albedo: tex(m.base_color_texture),
             diffuse: Vec3::new(bc[0], bc[1], bc[2]),
             specular: Vec3::splat(0.25),
@@ -321,16 +336,21 @@ fn decode_image(src: &TexSrc) -> Result<image::DynamicImage> {
         TexSrc::File(p) => tessera_normalmap::LoadedImage::open(p, Limits::default())
             .map(|l| l.image)
             .map_err(Error::from),
-        TexSrc::Bytes(b, name) => image::load_from_memory(b).map_err(|e| Error::Input(format!("{name}: cannot decode embedded image: {e}"))),
+        TexSrc::Bytes(b, name) => {
+            image::load_from_memory(b).map_err(|e| Error::Input(format!("{name}: cannot decode embedded image: {e}")))
+        }
     }
 }
 
 fn load_height(src: &TexSrc) -> Result<HeightMap> {
     match src {
-        TexSrc::File(p) => HeightMap::load(p, tessera_normalmap::Channel::Luma, false, Limits::default()).map_err(Error::from),
+        TexSrc::File(p) => {
+            HeightMap::load(p, tessera_normalmap::Channel::Luma, false, Limits::default()).map_err(Error::from)
+        }
         TexSrc::Bytes(..) => {
             let img = decode_image(src)?;
-            HeightMap::from_image(&img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name())).map_err(Error::from)
+            HeightMap::from_image(&img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name()))
+                .map_err(Error::from)
         }
     }
 }
@@ -374,7 +394,12 @@ fn height_texture_bytes(h: &HeightMap) -> (TextureFormat, Vec<u8>) {
 fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let uncovered = mesh.normals.first().copied().unwrap_or(Vec3::Y).to_array();
     let mut out = vec![[f32::NAN; 3]; (w * h) as usize];
-    let tan4 = |i: u32| mesh.tangents.get(i as usize).copied().unwrap_or(Vec4::new(1.0, 0.0, 0.0, 1.0));
+    let tan4 = |i: u32| {
+        mesh.tangents
+            .get(i as usize)
+            .copied()
+            .unwrap_or(Vec4::new(1.0, 0.0, 0.0, 1.0))
+    };
     for t in mesh.triangles() {
         let uv = t.map(|i| mesh.uvs[i as usize]);
         let px = uv.map(|u| Vec2::new(u.x * w as f32, u.y * h as f32));
@@ -421,15 +446,41 @@ impl Renderer {
         let white = [255u8; 4];
         let dummy = Image::texture(ctx, "tessera.dummy_texture", TextureFormat::Rgba8Unorm, 1, 1, &[&white])?;
         let mut samplers = HashMap::new();
-        for (mode, name) in [(AddressMode::Repeat, "tessera.sampler.repeat"), (AddressMode::Clamp, "tessera.sampler.clamp")] {
-            samplers.insert((mode, true), Sampler::new(ctx, &SamplerDesc { name, address: mode, anisotropy: true })?);
+        for (mode, name) in [
+            (AddressMode::Repeat, "tessera.sampler.repeat"),
+            (AddressMode::Clamp, "tessera.sampler.clamp"),
+        ] {
+            samplers.insert(
+                (mode, true),
+                Sampler::new(
+                    ctx,
+                    &SamplerDesc {
+                        name,
+                        address: mode,
+                        anisotropy: true,
+                    },
+                )?,
+            );
         }
         // Height maps are read by the domain stage, which has no derivatives: an anisotropic
         // sampler there filters with whatever neighbouring invocations share its SIMD group, so
         // the two patches on a shared edge displace it differently and cracks open. Plain
         // bilinear at level 0 is exact and identical for every invocation.
-        for (mode, name) in [(AddressMode::Repeat, "tessera.sampler.height.repeat"), (AddressMode::Clamp, "tessera.sampler.height.clamp")] {
-            samplers.insert((mode, false), Sampler::new(ctx, &SamplerDesc { name, address: mode, anisotropy: false })?);
+        for (mode, name) in [
+            (AddressMode::Repeat, "tessera.sampler.height.repeat"),
+            (AddressMode::Clamp, "tessera.sampler.height.clamp"),
+        ] {
+            samplers.insert(
+                (mode, false),
+                Sampler::new(
+                    ctx,
+                    &SamplerDesc {
+                        name,
+                        address: mode,
+                        anisotropy: false,
+                    },
+                )?,
+            );
         }
         Ok(Renderer {
             pipelines,
@@ -456,7 +507,10 @@ impl Renderer {
         let width = opts.width.unwrap_or(scene.width);
         let height = opts.height.unwrap_or(scene.height);
         if width == 0 || height == 0 || width > caps.max_image_dimension_2d || height > caps.max_image_dimension_2d {
-            return Err(Error::Input(format!("--width/--height {width}x{height}: must be 1..={} on this device", caps.max_image_dimension_2d)));
+            return Err(Error::Input(format!(
+                "--width/--height {width}x{height}: must be 1..={} on this device",
+                caps.max_image_dimension_2d
+            )));
         }
         let max_level = caps.max_tessellation_generation_level;
         let mut warnings: Vec<String> = Vec::new();
@@ -487,10 +541,19 @@ impl Renderer {
                         let mi = match &obj.material {
                             Some(n) => material_index[n],
                             None => {
-                                let key = format!("{}#material{}", path.display(), s.material.map(|i| i.to_string()).unwrap_or_default());
+                                let key = format!(
+                                    "{}#material{}",
+                                    path.display(),
+                                    s.material.map(|i| i.to_string()).unwrap_or_default()
+                                );
                                 let key = format!("{key}/{}", obj.normal_green_up.unwrap_or(true));
                                 *material_index.entry(key).or_insert_with(|| {
-                                    let mut d = MatDesc::from_gltf(path, s.material, s.material.and_then(|i| g.materials.get(i)), &g.images);
+                                    let mut d = MatDesc::from_gltf(
+                                        path,
+                                        s.material,
+                                        s.material.and_then(|i| g.materials.get(i)),
+                                        &g.images,
+                                    );
                                     if let Some(up) = obj.normal_green_up {
                                         d.normal_green_up = up;
                                         d.key += if up { "/opengl" } else { "/directx" };
@@ -505,7 +568,10 @@ impl Renderer {
                     (g.mesh, sub)
                 }
                 spec => {
-                    let mi = material_index[obj.material.as_ref().expect("validated: non-glTF objects name a material")];
+                    let mi = material_index[obj
+                        .material
+                        .as_ref()
+                        .expect("validated: non-glTF objects name a material")];
                     let m = build_mesh(spec, obj.tessellation.as_ref(), &materials[mi], &mut height_cache)?;
                     let n = m.indices.len() as u32;
                     (m, vec![(0, n, mi)])
@@ -515,28 +581,39 @@ impl Renderer {
             // Tangents only where a tangent-space map or a patch (whose vertex stage reads them) needs them.
             let needs_tangents = obj.tessellation.is_some()
                 || subparts.iter().any(|&(_, _, mi)| {
-                    !wire_only && !matches!(materials[mi].normal, NormalDesc::None) && materials[mi].normal_space == NormalMap::Tangent
+                    !wire_only
+                        && !matches!(materials[mi].normal, NormalDesc::None)
+                        && materials[mi].normal_space == NormalMap::Tangent
                 })
-                || subparts.iter().any(|&(_, _, mi)| materials[mi].normal_space == NormalMap::Object && !matches!(materials[mi].normal, NormalDesc::None));
+                || subparts.iter().any(|&(_, _, mi)| {
+                    materials[mi].normal_space == NormalMap::Object && !matches!(materials[mi].normal, NormalDesc::None)
+                });
             if needs_tangents && mesh.tangents.len() != mesh.positions.len() {
                 let r = tangents::generate(&mut mesh, obj.tangent_method);
-                log::info!("objects[{}]: generated {:?} tangents in {:?} ({} split, {} fallback)", obj.index, obj.tangent_method, r.elapsed, r.split_vertices, r.fallback_frames);
+                log::info!(
+                    "objects[{}]: generated {:?} tangents in {:?} ({} split, {} fallback)",
+                    obj.index,
+                    obj.tangent_method,
+                    r.elapsed,
+                    r.split_vertices,
+                    r.fallback_frames
+                );
             }
-            let world_per_uv = mesh.world_per_uv().map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element());
+            let world_per_uv = mesh
+                .world_per_uv()
+                .map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element());
             let local_bounds = mesh.bounds();
             let mesh_index = meshes.len();
             for (pi, &(first, count, mi)) in subparts.iter().enumerate() {
                 let m = &materials[mi];
                 let has_normal = !wire_only && !matches!(m.normal, NormalDesc::None);
-                let tess = match &obj.tessellation {
-                    Some(t) => Some(Tessellation {
-                        domain: t.domain,
-                        spacing: t.spacing,
-                        mode: t.mode,
-                        displace: m.displace && m.height.is_some() && m.height_scale != 0.0,
-                    }),
-                    None => None,
-                };
+                let tess = obj.tessellation.as_ref().map(|t| Tessellation {
+                    domain: t.domain,
+                    spacing: t.spacing,
+                    mode: t.mode,
+                    // A scale of exactly 0 displaces nothing, so it is no displacement work.
+                    displace: m.displace && m.height.is_some() && m.height_scale != 0.0,
+                });
                 let effects = EffectSet {
                     albedo_texture: !wire_only && m.albedo.is_some(),
                     normal_map: if has_normal { m.normal_space } else { NormalMap::None },
@@ -550,9 +627,21 @@ impl Renderer {
                     (Some(t), Some(te)) => tessellation_data(t, te, m, max_level, &mut od, count, &mut warnings)?,
                     _ => (None, None),
                 };
-                od.misc[2] = obj.tessellation.as_ref().map(|t| t.frustum_cull as u32 as f32).unwrap_or(0.0);
-                od.misc[1] = obj.tessellation.as_ref().map(|t| t.cull_backfaces as u32 as f32).unwrap_or(0.0);
-                let pad = if effects.tessellation.is_some_and(|t| t.displace) { od.displacement[2] } else { 0.0 };
+                od.misc[2] = obj
+                    .tessellation
+                    .as_ref()
+                    .map(|t| t.frustum_cull as u32 as f32)
+                    .unwrap_or(0.0);
+                od.misc[1] = obj
+                    .tessellation
+                    .as_ref()
+                    .map(|t| t.cull_backfaces as u32 as f32)
+                    .unwrap_or(0.0);
+                let pad = if effects.tessellation.is_some_and(|t| t.displace) {
+                    od.displacement[2]
+                } else {
+                    0.0
+                };
                 let bounds = local_bounds.map(|(lo, hi)| world_bounds(obj.transform, lo, hi, pad));
                 parts.push(Part {
                     object: obj.index,
@@ -613,10 +702,18 @@ impl Renderer {
                         let (w, h) = img.dimensions();
                         let px: Vec<[u8; 4]> = img.pixels().map(|p| p.0).collect();
                         let chain = mips::srgb_rgba8_chain(w, h, px);
-                        let levels: Vec<Vec<u8>> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels).to_vec()).collect();
+                        let levels: Vec<Vec<u8>> =
+                            chain.iter().map(|l| bytemuck::cast_slice(&l.texels).to_vec()).collect();
                         let refs: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
                         texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
-                        prepared.images.push(Image::texture(&ctx, &format!("{}.albedo", m.key), TextureFormat::Rgba8Srgb, w, h, &refs)?);
+                        prepared.images.push(Image::texture(
+                            &ctx,
+                            &format!("{}.albedo", m.key),
+                            TextureFormat::Rgba8Srgb,
+                            w,
+                            h,
+                            &refs,
+                        )?);
                         albedo_cache.insert(src.clone(), prepared.images.len() - 1);
                         prepared.images.len() - 1
                     }
@@ -638,7 +735,10 @@ impl Renderer {
                                 // One height texel spans world_per_uv / width metres.
                                 Some(wpu) if wpu > 0.0 => m.height_scale * hm.width() as f32 / wpu,
                                 _ => {
-                                    warnings.push(format!("{}: normal_strength \"auto\" needs UV area; using height_scale alone", m.key));
+                                    warnings.push(format!(
+                                        "{}: normal_strength \"auto\" needs UV area; using height_scale alone",
+                                        m.key
+                                    ));
                                     m.height_scale
                                 }
                             },
@@ -646,7 +746,11 @@ impl Renderer {
                         let opts = NormalOptions {
                             kernel: m.kernel,
                             strength: [strength.abs(), strength.abs()],
-                            edge: if m.address == AddressMode::Repeat { Edge::Wrap } else { Edge::Clamp },
+                            edge: if m.address == AddressMode::Repeat {
+                                Edge::Wrap
+                            } else {
+                                Edge::Clamp
+                            },
                             y_down: false,
                         };
                         let mut n = tessera_normalmap::normal_map_f32(&hm, &opts)?;
@@ -679,21 +783,45 @@ impl Renderer {
                     let levels: Vec<Vec<u16>> = mips::encode_chain_rgba16(&chain);
                     let bytes: Vec<&[u8]> = levels.iter().map(|l| bytemuck::cast_slice::<u16, u8>(l)).collect();
                     texture_bytes += bytes.iter().map(|b| b.len() as u64).sum::<u64>();
-                    Image::texture(&ctx, &format!("{}.normal", m.key), TextureFormat::Rgba16Unorm, w, h, &bytes)?
+                    Image::texture(
+                        &ctx,
+                        &format!("{}.normal", m.key),
+                        TextureFormat::Rgba16Unorm,
+                        w,
+                        h,
+                        &bytes,
+                    )?
                 } else {
                     let levels = mips::encode_chain_rgba8(&chain);
                     let bytes: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
                     texture_bytes += bytes.iter().map(|b| b.len() as u64).sum::<u64>();
-                    Image::texture(&ctx, &format!("{}.normal", m.key), TextureFormat::Rgba8Unorm, w, h, &bytes)?
+                    Image::texture(
+                        &ctx,
+                        &format!("{}.normal", m.key),
+                        TextureFormat::Rgba8Unorm,
+                        w,
+                        h,
+                        &bytes,
+                    )?
                 };
                 prepared.images.push(img);
                 slot[1] = (prepared.images.last().expect("pushed").view(), sampler);
             }
             if need_height[mi] {
-                let hm = cached_height(&mut height_cache, m.height.as_ref().expect("displacement implies a height map"))?;
+                let hm = cached_height(
+                    &mut height_cache,
+                    m.height.as_ref().expect("displacement implies a height map"),
+                )?;
                 let (fmt, bytes) = height_texture_bytes(&hm);
                 texture_bytes += bytes.len() as u64;
-                prepared.images.push(Image::texture(&ctx, &format!("{}.height", m.key), fmt, hm.width(), hm.height(), &[&bytes])?);
+                prepared.images.push(Image::texture(
+                    &ctx,
+                    &format!("{}.height", m.key),
+                    fmt,
+                    hm.width(),
+                    hm.height(),
+                    &[&bytes],
+                )?);
                 slot[2] = (prepared.images.last().expect("pushed").view(), height_sampler);
             }
             views.push(slot);
@@ -708,8 +836,26 @@ impl Renderer {
             let ib: &[u8] = bytemuck::cast_slice(&m.indices);
             vertex_total += vb.len() as u64;
             index_total += ib.len() as u64;
-            let v = Buffer::with_data(&ctx, &BufferDesc { name: &format!("mesh{i}.vertices"), size: vb.len() as u64, usage: vk::BufferUsageFlags::VERTEX_BUFFER, location: MemoryLocation::GpuOnly }, &vb)?;
-            let ix = Buffer::with_data(&ctx, &BufferDesc { name: &format!("mesh{i}.indices"), size: ib.len() as u64, usage: vk::BufferUsageFlags::INDEX_BUFFER, location: MemoryLocation::GpuOnly }, ib)?;
+            let v = Buffer::with_data(
+                &ctx,
+                &BufferDesc {
+                    name: &format!("mesh{i}.vertices"),
+                    size: vb.len() as u64,
+                    usage: vk::BufferUsageFlags::VERTEX_BUFFER,
+                    location: MemoryLocation::GpuOnly,
+                },
+                &vb,
+            )?;
+            let ix = Buffer::with_data(
+                &ctx,
+                &BufferDesc {
+                    name: &format!("mesh{i}.indices"),
+                    size: ib.len() as u64,
+                    usage: vk::BufferUsageFlags::INDEX_BUFFER,
+                    location: MemoryLocation::GpuOnly,
+                },
+                ib,
+            )?;
             mesh_buffers.push((v.raw(), ix.raw()));
             prepared.buffers.push(v);
             prepared.buffers.push(ix);
@@ -725,17 +871,44 @@ impl Renderer {
             &scene.lights,
             scene.wire_color,
         );
-        let frame_buf = Buffer::with_data(&ctx, &BufferDesc { name: "frame.uniforms", size: 0, usage: vk::BufferUsageFlags::UNIFORM_BUFFER, location: MemoryLocation::CpuToGpu }, bytemuck::bytes_of(&frame))?;
+        let frame_buf = Buffer::with_data(
+            &ctx,
+            &BufferDesc {
+                name: "frame.uniforms",
+                size: 0,
+                usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            },
+            bytemuck::bytes_of(&frame),
+        )?;
         let objects: Vec<ObjectData> = parts.iter().map(|p| p.object_data).collect();
-        let object_buf = Buffer::with_data(&ctx, &BufferDesc { name: "frame.objects", size: 0, usage: vk::BufferUsageFlags::STORAGE_BUFFER, location: MemoryLocation::CpuToGpu }, bytemuck::cast_slice(&objects))?;
+        let object_buf = Buffer::with_data(
+            &ctx,
+            &BufferDesc {
+                name: "frame.objects",
+                size: 0,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            },
+            bytemuck::cast_slice(&objects),
+        )?;
         let pool = DescriptorPool::new(
             &ctx,
             "frame.descriptor_pool",
             1 + materials.len() as u32,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 + materials.len() as u32 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 3 * materials.len().max(1) as u32 },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER,
+                    descriptor_count: 1 + materials.len() as u32,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: 1,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: 3 * materials.len().max(1) as u32,
+                },
             ],
         )?;
         let layouts = self.pipelines.layouts();
@@ -752,7 +925,16 @@ impl Renderer {
                 emissive: m.emissive.extend(1.0).to_array(),
                 params: [m.normal_scale, if m.normal_green_up { 1.0 } else { -1.0 }, 0.0, 0.0],
             };
-            let b = Buffer::with_data(&ctx, &BufferDesc { name: &format!("{}.uniforms", m.key), size: 0, usage: vk::BufferUsageFlags::UNIFORM_BUFFER, location: MemoryLocation::CpuToGpu }, bytemuck::bytes_of(&u))?;
+            let b = Buffer::with_data(
+                &ctx,
+                &BufferDesc {
+                    name: &format!("{}.uniforms", m.key),
+                    size: 0,
+                    usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    location: MemoryLocation::CpuToGpu,
+                },
+                bytemuck::bytes_of(&u),
+            )?;
             let set = pool.allocate(&format!("{}.set", m.key), layouts.material)?;
             layouts.write_material_set(set, b.raw(), views[mi]);
             prepared.buffers.push(b);
@@ -856,10 +1038,13 @@ impl Renderer {
                             aspect: vk::ImageAspectFlags::DEPTH,
                             old_layout: vk::ImageLayout::UNDEFINED,
                             new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-                            src_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                            src_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
                             src_access: vk::AccessFlags2::NONE,
-                            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+                            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+                                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
                             mip_levels: 1,
                         },
                     ],
@@ -875,14 +1060,23 @@ impl Renderer {
                     .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                     .load_op(vk::AttachmentLoadOp::CLEAR)
                     .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [clear.x, clear.y, clear.z, 1.0] } })];
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue {
+                            float32: [clear.x, clear.y, clear.z, 1.0],
+                        },
+                    })];
                 let depth_att = vk::RenderingAttachmentInfo::default()
                     .image_view(depth.view())
                     .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
                     .load_op(vk::AttachmentLoadOp::CLEAR)
                     .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
-                let area = vk::Rect2D { offset: vk::Offset2D { x: 0, y: 0 }, extent: vk::Extent2D { width, height } };
+                    .clear_value(vk::ClearValue {
+                        depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
+                    });
+                let area = vk::Rect2D {
+                    offset: vk::Offset2D { x: 0, y: 0 },
+                    extent: vk::Extent2D { width, height },
+                };
                 let info = vk::RenderingInfo::default()
                     .render_area(area)
                     .layer_count(1)
@@ -895,7 +1089,16 @@ impl Renderer {
                 // SAFETY: as above.
                 unsafe { d.cmd_set_scissor(cmd, 0, &[area]) };
                 // SAFETY: the frame set matches set 0 of the shared layout.
-                unsafe { d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layouts.pipeline, 0, &[frame_set], &[]) };
+                unsafe {
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        layouts.pipeline,
+                        0,
+                        &[frame_set],
+                        &[],
+                    )
+                };
                 let counts = draw::record(&ctx, cmd, layouts, &shaded, opts.max_evaluations_per_draw);
                 // SAFETY: matches cmd_begin_rendering above.
                 unsafe { d.cmd_end_rendering(cmd) };
@@ -916,12 +1119,14 @@ impl Renderer {
             }
         }
         let pixels = match opts.format {
-            ColorFormat::Rgba8Srgb | ColorFormat::Rgba8Unorm => Pixels::Srgb8(
-                color.read_rgba8(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)?,
-            ),
-            ColorFormat::Rgba16Float | ColorFormat::Rgba32Float => Pixels::Float(
-                color.read_rgba32f(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)?,
-            ),
+            ColorFormat::Rgba8Srgb | ColorFormat::Rgba8Unorm => Pixels::Srgb8(color.read_rgba8(
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            )?),
+            ColorFormat::Rgba16Float | ColorFormat::Rgba32Float => Pixels::Float(color.read_rgba32f(
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            )?),
         };
         let prepared_textures: Vec<String> = prepared.images.iter().map(|i| i.name().to_string()).collect();
         prepared.images.push(color);
@@ -966,7 +1171,12 @@ fn cached_height(cache: &mut HashMap<TexSrc, Arc<HeightMap>>, src: &TexSrc) -> R
     Ok(h)
 }
 
-fn build_mesh(spec: &MeshSpec, tess: Option<&TessellationSpec>, m: &MatDesc, heights: &mut HashMap<TexSrc, Arc<HeightMap>>) -> Result<Mesh> {
+fn build_mesh(
+    spec: &MeshSpec,
+    tess: Option<&TessellationSpec>,
+    m: &MatDesc,
+    heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
+) -> Result<Mesh> {
     let mut mesh = match spec {
         MeshSpec::Grid { size, cells, uv_repeat } => match tess.map(|t| t.domain) {
             Some(Domain::Quads) => generate::grid_quad_patches(*size, *cells, *uv_repeat),
@@ -974,14 +1184,37 @@ fn build_mesh(spec: &MeshSpec, tess: Option<&TessellationSpec>, m: &MatDesc, hei
             None => generate::grid(*size, *cells, *uv_repeat),
         },
         MeshSpec::Heightfield { size, cells, uv_repeat } => {
-            let hm = cached_height(heights, m.height.as_ref().expect("validated: heightfield needs a height map"))?;
+            let hm = cached_height(
+                heights,
+                m.height.as_ref().expect("validated: heightfield needs a height map"),
+            )?;
             let wrap = m.address == AddressMode::Repeat;
-            generate::heightfield(*size, *cells, *uv_repeat, |uv| hm.sample_bilinear(uv.x, uv.y, wrap), m.height_scale, m.midlevel)
+            generate::heightfield(
+                *size,
+                *cells,
+                *uv_repeat,
+                |uv| hm.sample_bilinear(uv.x, uv.y, wrap),
+                m.height_scale,
+                m.midlevel,
+            )
         }
         MeshSpec::Cube { size } => generate::cube(*size),
-        MeshSpec::Sphere { radius, segments, rings } => generate::uv_sphere(*radius, *segments, *rings),
-        MeshSpec::Torus { radius, minor_radius, segments, rings } => generate::torus(*radius, *minor_radius, *segments, *rings),
-        MeshSpec::Cylinder { radius, length, segments } => generate::cylinder(*radius, *length, *segments),
+        MeshSpec::Sphere {
+            radius,
+            segments,
+            rings,
+        } => generate::uv_sphere(*radius, *segments, *rings),
+        MeshSpec::Torus {
+            radius,
+            minor_radius,
+            segments,
+            rings,
+        } => generate::torus(*radius, *minor_radius, *segments, *rings),
+        MeshSpec::Cylinder {
+            radius,
+            length,
+            segments,
+        } => generate::cylinder(*radius, *length, *segments),
         MeshSpec::Gltf { .. } => unreachable!("handled by the caller"),
     };
     if tess.is_some() && mesh.topology == Topology::Triangles {
@@ -1012,8 +1245,18 @@ fn tessellation_data(
     let patches = (index_count / cps) as u64;
     let (max_rounded, expected) = match te.mode {
         LevelMode::Fixed => {
-            let outer: Vec<f32> = t.outer.iter().enumerate().map(|(i, &v)| check(format!("{}.outer[{i}]", t.key), v)).collect::<Result<_>>()?;
-            let inner: Vec<f32> = t.inner.iter().enumerate().map(|(i, &v)| check(format!("{}.inner[{i}]", t.key), v)).collect::<Result<_>>()?;
+            let outer: Vec<f32> = t
+                .outer
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| check(format!("{}.outer[{i}]", t.key), v))
+                .collect::<Result<_>>()?;
+            let inner: Vec<f32> = t
+                .inner
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| check(format!("{}.inner[{i}]", t.key), v))
+                .collect::<Result<_>>()?;
             for (i, v) in outer.iter().enumerate() {
                 od.outer[i] = *v;
             }
@@ -1021,10 +1264,20 @@ fn tessellation_data(
             od.inner[1] = *inner.get(1).unwrap_or(&inner[0]);
             let all = outer.iter().chain(&inner).cloned().fold(1.0f32, f32::max);
             let per_patch = match te.domain {
-                Domain::Quads => levels::quad_triangles([outer[0], outer[1], outer[2], outer[3]], [inner[0], inner[1]], te.spacing, max_level),
-                Domain::Triangles => levels::triangle_triangles([outer[0], outer[1], outer[2]], inner[0], te.spacing, max_level),
+                Domain::Quads => levels::quad_triangles(
+                    [outer[0], outer[1], outer[2], outer[3]],
+                    [inner[0], inner[1]],
+                    te.spacing,
+                    max_level,
+                ),
+                Domain::Triangles => {
+                    levels::triangle_triangles([outer[0], outer[1], outer[2]], inner[0], te.spacing, max_level)
+                }
             };
-            (levels::max_rounded_level(all, te.spacing, max_level), Some(per_patch * patches))
+            (
+                levels::max_rounded_level(all, te.spacing, max_level),
+                Some(per_patch * patches),
+            )
         }
         LevelMode::Adaptive => {
             let lo = check(format!("{}.min_level", t.key), t.min_level)?;
@@ -1041,7 +1294,13 @@ fn tessellation_data(
         od.displacement[1] = m.midlevel;
         od.displacement[2] = s.abs() * m.midlevel.abs().max((1.0 - m.midlevel).abs());
     }
-    Ok((Some(PatchDraw { control_points: cps, max_rounded_level: max_rounded }), expected))
+    Ok((
+        Some(PatchDraw {
+            control_points: cps,
+            max_rounded_level: max_rounded,
+        }),
+        expected,
+    ))
 }
 
 fn world_bounds(m: Mat4, lo: Vec3, hi: Vec3, pad: f32) -> (Vec3, Vec3) {
@@ -1063,7 +1322,11 @@ fn world_bounds(m: Mat4, lo: Vec3, hi: Vec3, pad: f32) -> (Vec3, Vec3) {
 fn outside(planes: &[Vec4; 6], lo: Vec3, hi: Vec3) -> bool {
     planes.iter().any(|p| {
         let n = p.truncate();
-        let far = Vec3::new(if n.x >= 0.0 { hi.x } else { lo.x }, if n.y >= 0.0 { hi.y } else { lo.y }, if n.z >= 0.0 { hi.z } else { lo.z });
+        let far = Vec3::new(
+            if n.x >= 0.0 { hi.x } else { lo.x },
+            if n.y >= 0.0 { hi.y } else { lo.y },
+            if n.z >= 0.0 { hi.z } else { lo.z },
+        );
         n.dot(far) + p.w < 0.0
     })
 }

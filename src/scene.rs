@@ -344,14 +344,39 @@ pub struct Material {
 /// Procedural and imported meshes.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeshSpec {
-    Grid { size: Vec2, cells: [u32; 2], uv_repeat: Vec2 },
+    Grid {
+        size: Vec2,
+        cells: [u32; 2],
+        uv_repeat: Vec2,
+    },
     /// A grid displaced on the CPU by the material's height map: real geometry.
-    Heightfield { size: Vec2, cells: [u32; 2], uv_repeat: Vec2 },
-    Cube { size: f32 },
-    Sphere { radius: f32, segments: u32, rings: u32 },
-    Torus { radius: f32, minor_radius: f32, segments: u32, rings: u32 },
-    Cylinder { radius: f32, length: f32, segments: u32 },
-    Gltf { path: PathBuf },
+    Heightfield {
+        size: Vec2,
+        cells: [u32; 2],
+        uv_repeat: Vec2,
+    },
+    Cube {
+        size: f32,
+    },
+    Sphere {
+        radius: f32,
+        segments: u32,
+        rings: u32,
+    },
+    Torus {
+        radius: f32,
+        minor_radius: f32,
+        segments: u32,
+        rings: u32,
+    },
+    Cylinder {
+        radius: f32,
+        length: f32,
+        segments: u32,
+    },
+    Gltf {
+        path: PathBuf,
+    },
 }
 
 /// Tessellation settings as given (levels are checked against the device when rendering).
@@ -476,14 +501,23 @@ impl Ctx<'_> {
     fn path(&self, key: &str, rel: &str) -> Result<PathBuf, SceneError> {
         let p = self.dir.join(rel);
         if !p.is_file() {
-            return Err(self.err(key, format!("file {} does not exist; paths are relative to the scene file", p.display())));
+            return Err(self.err(
+                key,
+                format!(
+                    "file {} does not exist; paths are relative to the scene file",
+                    p.display()
+                ),
+            ));
         }
         Ok(p)
     }
 
     fn color(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
         if c.iter().any(|v| !v.is_finite() || *v < 0.0) {
-            return Err(self.err(key, format!("{c:?} is not a colour; use three finite values ≥ 0 (linear RGB)")));
+            return Err(self.err(
+                key,
+                format!("{c:?} is not a colour; use three finite values ≥ 0 (linear RGB)"),
+            ));
         }
         Ok(Vec3::from(c))
     }
@@ -496,10 +530,14 @@ impl Ctx<'_> {
     }
 
     fn choice<T: Copy>(&self, key: &str, value: &str, options: &[(&str, T)]) -> Result<T, SceneError> {
-        options.iter().find(|(n, _)| *n == value).map(|(_, v)| *v).ok_or_else(|| {
-            let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-            self.err(key, format!("{value:?} is not one of {}", names.join(", ")))
-        })
+        options
+            .iter()
+            .find(|(n, _)| *n == value)
+            .map(|(_, v)| *v)
+            .ok_or_else(|| {
+                let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+                self.err(key, format!("{value:?} is not one of {}", names.join(", ")))
+            })
     }
 }
 
@@ -567,19 +605,35 @@ impl Ctx<'_> {
             far: c.far,
         };
         if !(c.fov_y_deg > 0.5 && c.fov_y_deg < 179.0) {
-            return Err(self.err("camera.fov_y_deg", format!("{} is outside 0.5..179 degrees", c.fov_y_deg)));
+            return Err(self.err(
+                "camera.fov_y_deg",
+                format!("{} is outside 0.5..179 degrees", c.fov_y_deg),
+            ));
         }
         if !(c.near > 0.0 && c.near.is_finite()) {
             return Err(self.err("camera.near", format!("{} must be a positive distance", c.near)));
         }
         if !(c.far > c.near && c.far.is_finite()) {
-            return Err(self.err("camera.far", format!("{} must be finite and beyond near ({})", c.far, c.near)));
+            return Err(self.err(
+                "camera.far",
+                format!("{} must be finite and beyond near ({})", c.far, c.near),
+            ));
         }
         if (camera.target - camera.position).length() < 1e-6 {
-            return Err(self.err("camera.target", "equals camera.position; the camera must look somewhere"));
+            return Err(self.err(
+                "camera.target",
+                "equals camera.position; the camera must look somewhere",
+            ));
         }
         if f.lights.len() > tessera_pipelines::gpu::MAX_LIGHTS {
-            return Err(self.err("lights", format!("{} lights given; at most {} are supported", f.lights.len(), tessera_pipelines::gpu::MAX_LIGHTS)));
+            return Err(self.err(
+                "lights",
+                format!(
+                    "{} lights given; at most {} are supported",
+                    f.lights.len(),
+                    tessera_pipelines::gpu::MAX_LIGHTS
+                ),
+            ));
         }
         let mut lights = Vec::new();
         for (i, l) in f.lights.iter().enumerate() {
@@ -639,27 +693,44 @@ impl Ctx<'_> {
             Some(FileNormalMap::Name(s)) if s == "none" => NormalSource::None,
             Some(FileNormalMap::Name(s)) if s == "derive" => {
                 if height.is_none() {
-                    return Err(self.err(k("normal_map"), "\"derive\" needs a height map; add `height = \"…png\"`"));
+                    return Err(self.err(
+                        k("normal_map"),
+                        "\"derive\" needs a height map; add `height = \"…png\"`",
+                    ));
                 }
                 NormalSource::Derive
             }
             Some(FileNormalMap::Name(p)) => NormalSource::File(self.path(&k("normal_map"), p)?),
         };
         if m.displace && height.is_none() {
-            return Err(self.err(k("displace"), "displacement needs a height map; add `height = \"…png\"`"));
+            return Err(self.err(
+                k("displace"),
+                "displacement needs a height map; add `height = \"…png\"`",
+            ));
         }
         let normal_space = match m.normal_space.as_deref() {
             None => NormalMap::Tangent,
-            Some(s) => self.choice(&k("normal_space"), s, &[("tangent", NormalMap::Tangent), ("object", NormalMap::Object)])?,
+            Some(s) => self.choice(
+                &k("normal_space"),
+                s,
+                &[("tangent", NormalMap::Tangent), ("object", NormalMap::Object)],
+            )?,
         };
         let normal_kernel = match m.normal_kernel.as_deref() {
             None => Kernel::Sobel,
-            Some(s) => s.parse().map_err(|_| self.err(k("normal_kernel"), format!("{s:?} is not one of central, sobel, scharr, prewitt, sobel5")))?,
+            Some(s) => s.parse().map_err(|_| {
+                self.err(
+                    k("normal_kernel"),
+                    format!("{s:?} is not one of central, sobel, scharr, prewitt, sobel5"),
+                )
+            })?,
         };
         let normal_strength = match &m.normal_strength {
             None => Strength::Auto,
             Some(FileStrength::Auto(s)) if s == "auto" => Strength::Auto,
-            Some(FileStrength::Auto(s)) => return Err(self.err(k("normal_strength"), format!("{s:?} is neither \"auto\" nor a number"))),
+            Some(FileStrength::Auto(s)) => {
+                return Err(self.err(k("normal_strength"), format!("{s:?} is neither \"auto\" nor a number")))
+            }
             Some(FileStrength::Number(v)) => {
                 if !(v.is_finite() && *v >= 0.0 && *v <= tessera_normalmap::MAX_STRENGTH) {
                     return Err(self.err(k("normal_strength"), format!("{v} must be a finite number in 0..=1e9")));
@@ -677,7 +748,14 @@ impl Ctx<'_> {
         }
         let address = match m.address.as_deref() {
             None => tessera_vk::AddressMode::Repeat,
-            Some(s) => self.choice(&k("address"), s, &[("repeat", tessera_vk::AddressMode::Repeat), ("clamp", tessera_vk::AddressMode::Clamp)])?,
+            Some(s) => self.choice(
+                &k("address"),
+                s,
+                &[
+                    ("repeat", tessera_vk::AddressMode::Repeat),
+                    ("clamp", tessera_vk::AddressMode::Clamp),
+                ],
+            )?,
         };
         let normal_green_up = match m.normal_convention.as_deref() {
             None => true,
@@ -720,7 +798,10 @@ impl Ctx<'_> {
         }
         let uv_repeat = o.uv_repeat.unwrap_or([1.0, 1.0]);
         if uv_repeat.iter().any(|s| !(s.is_finite() && *s != 0.0)) {
-            return Err(self.err(k("uv_repeat"), format!("{uv_repeat:?} must be two finite, non-zero repeats")));
+            return Err(self.err(
+                k("uv_repeat"),
+                format!("{uv_repeat:?} must be two finite, non-zero repeats"),
+            ));
         }
         let positive = |field: &str, v: Option<f32>, default: f32| -> Result<f32, SceneError> {
             let v = v.unwrap_or(default);
@@ -739,9 +820,15 @@ impl Ctx<'_> {
         let (size, uv_repeat) = (Vec2::from(size), Vec2::from(uv_repeat));
         let mesh = match o.mesh.as_str() {
             "grid" => MeshSpec::Grid { size, cells, uv_repeat },
-            "quad" => MeshSpec::Grid { size, cells: [1, 1], uv_repeat },
+            "quad" => MeshSpec::Grid {
+                size,
+                cells: [1, 1],
+                uv_repeat,
+            },
             "heightfield" => MeshSpec::Heightfield { size, cells, uv_repeat },
-            "cube" => MeshSpec::Cube { size: positive("size", o.size.map(|s| s[0]), 1.0)? },
+            "cube" => MeshSpec::Cube {
+                size: positive("size", o.size.map(|s| s[0]), 1.0)?,
+            },
             "sphere" => MeshSpec::Sphere {
                 radius: positive("radius", o.radius, 1.0)?,
                 segments: count("segments", o.segments, 64)?,
@@ -759,8 +846,13 @@ impl Ctx<'_> {
                 segments: count("segments", o.segments, 64)?,
             },
             "gltf" => {
-                let p = o.path.as_deref().ok_or_else(|| self.err(k("mesh"), "mesh = \"gltf\" needs `path = \"model.gltf\"`"))?;
-                MeshSpec::Gltf { path: self.path(&k("path"), p)? }
+                let p = o
+                    .path
+                    .as_deref()
+                    .ok_or_else(|| self.err(k("mesh"), "mesh = \"gltf\" needs `path = \"model.gltf\"`"))?;
+                MeshSpec::Gltf {
+                    path: self.path(&k("path"), p)?,
+                }
             }
             other => {
                 return Err(self.err(
@@ -785,7 +877,10 @@ impl Ctx<'_> {
         };
         let mat = material.as_ref().and_then(|m| materials.get(m));
         if matches!(mesh, MeshSpec::Heightfield { .. }) && mat.is_none_or(|m| m.height.is_none()) {
-            return Err(self.err(k("mesh"), "a heightfield is displaced by its material's height map; give the material `height = \"…\"`"));
+            return Err(self.err(
+                k("mesh"),
+                "a heightfield is displaced by its material's height map; give the material `height = \"…\"`",
+            ));
         }
         let scale = match o.scale {
             None => Vec3::ONE,
@@ -796,18 +891,35 @@ impl Ctx<'_> {
             return Err(self.err(k("scale"), format!("{scale:?} must be finite and non-zero")));
         }
         let rot = self.finite3(&k("rotation_deg"), o.rotation_deg)?;
-        let rotation = Quat::from_euler(EulerRot::XYZ, rot.x.to_radians(), rot.y.to_radians(), rot.z.to_radians());
-        let transform = Mat4::from_scale_rotation_translation(scale, rotation, self.finite3(&k("translation"), o.translation)?);
+        let rotation = Quat::from_euler(
+            EulerRot::XYZ,
+            rot.x.to_radians(),
+            rot.y.to_radians(),
+            rot.z.to_radians(),
+        );
+        let transform =
+            Mat4::from_scale_rotation_translation(scale, rotation, self.finite3(&k("translation"), o.translation)?);
         let wireframe = match o.wireframe.as_deref() {
             None => Wireframe::Off,
-            Some(s) => self.choice(&k("wireframe"), s, &[("off", Wireframe::Off), ("only", Wireframe::Only), ("overlay", Wireframe::Overlay)])?,
+            Some(s) => self.choice(
+                &k("wireframe"),
+                s,
+                &[
+                    ("off", Wireframe::Off),
+                    ("only", Wireframe::Only),
+                    ("overlay", Wireframe::Overlay),
+                ],
+            )?,
         };
         let tangent_method = match o.tangents.as_deref() {
             None => tessera_mesh::tangents::Method::Mikktspace,
             Some(s) => self.choice(
                 &k("tangents"),
                 s,
-                &[("lecture", tessera_mesh::tangents::Method::Lecture), ("mikktspace", tessera_mesh::tangents::Method::Mikktspace)],
+                &[
+                    ("lecture", tessera_mesh::tangents::Method::Lecture),
+                    ("mikktspace", tessera_mesh::tangents::Method::Mikktspace),
+                ],
             )?,
         };
         let quads_ok = matches!(mesh, MeshSpec::Grid { .. });
@@ -833,14 +945,20 @@ impl Ctx<'_> {
             None => None,
         };
         if tessellation.is_some() && matches!(mesh, MeshSpec::Heightfield { .. }) {
-            return Err(self.err(k("tessellation"), "a heightfield is already displaced on the CPU; use mesh = \"grid\" to tessellate"));
+            return Err(self.err(
+                k("tessellation"),
+                "a heightfield is already displaced on the CPU; use mesh = \"grid\" to tessellate",
+            ));
         }
         let normal_green_up = match o.normal_convention.as_deref() {
             None => None,
             Some(c) => Some(self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?),
         };
         if normal_green_up.is_some() && !matches!(mesh, MeshSpec::Gltf { .. }) {
-            return Err(self.err(k("normal_convention"), "applies to glTF objects; set it on the material instead"));
+            return Err(self.err(
+                k("normal_convention"),
+                "applies to glTF objects; set it on the material instead",
+            ));
         }
         Ok(Object {
             normal_green_up,
@@ -859,29 +977,47 @@ impl Ctx<'_> {
         let mode = match t.mode.as_deref() {
             None if t.target_px.is_some() => LevelMode::Adaptive,
             None => LevelMode::Fixed,
-            Some(s) => self.choice(&k("mode"), s, &[("fixed", LevelMode::Fixed), ("adaptive", LevelMode::Adaptive)])?,
+            Some(s) => self.choice(
+                &k("mode"),
+                s,
+                &[("fixed", LevelMode::Fixed), ("adaptive", LevelMode::Adaptive)],
+            )?,
         };
         let domain = match t.domain.as_deref() {
             None if quads_ok => Domain::Quads,
             None => Domain::Triangles,
-            Some(s) => self.choice(&k("domain"), s, &[("quads", Domain::Quads), ("triangles", Domain::Triangles)])?,
+            Some(s) => self.choice(
+                &k("domain"),
+                s,
+                &[("quads", Domain::Quads), ("triangles", Domain::Triangles)],
+            )?,
         };
         if domain == Domain::Quads && !quads_ok {
-            return Err(self.err(k("domain"), "quad patches come only from grid and quad meshes; use domain = \"triangles\""));
+            return Err(self.err(
+                k("domain"),
+                "quad patches come only from grid and quad meshes; use domain = \"triangles\"",
+            ));
         }
         let spacing = match t.spacing.as_deref() {
             None => Spacing::Equal,
             Some(s) => self.choice(
                 &k("spacing"),
                 s,
-                &[("equal", Spacing::Equal), ("fractional_odd", Spacing::FractionalOdd), ("fractional_even", Spacing::FractionalEven)],
+                &[
+                    ("equal", Spacing::Equal),
+                    ("fractional_odd", Spacing::FractionalOdd),
+                    ("fractional_even", Spacing::FractionalEven),
+                ],
             )?,
         };
         let nan_check = |field: &str, v: f64| -> Result<(), SceneError> {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(self.err(k(field), format!("{v} is not a number; use a level between 1 and the device's maximum (64 on lavapipe)")))
+                Err(self.err(
+                    k(field),
+                    format!("{v} is not a number; use a level between 1 and the device's maximum (64 on lavapipe)"),
+                ))
             }
         };
         let (no, ni) = match domain {
@@ -895,10 +1031,24 @@ impl Ctx<'_> {
         let outer = t.outer.clone().unwrap_or_else(|| vec![level; no]);
         let inner = t.inner.clone().unwrap_or_else(|| vec![level; ni]);
         if outer.len() != no {
-            return Err(self.err(k("outer"), format!("{} levels given; {:?} patches have {no} outer levels", outer.len(), domain)));
+            return Err(self.err(
+                k("outer"),
+                format!(
+                    "{} levels given; {:?} patches have {no} outer levels",
+                    outer.len(),
+                    domain
+                ),
+            ));
         }
         if inner.len() != ni {
-            return Err(self.err(k("inner"), format!("{} levels given; {:?} patches have {ni} inner levels", inner.len(), domain)));
+            return Err(self.err(
+                k("inner"),
+                format!(
+                    "{} levels given; {:?} patches have {ni} inner levels",
+                    inner.len(),
+                    domain
+                ),
+            ));
         }
         for (j, v) in outer.iter().enumerate() {
             nan_check(&format!("outer[{j}]"), *v)?;
@@ -966,7 +1116,10 @@ mod tests {
         let e = parse("[camera\nposition = 1").unwrap_err();
         assert_eq!(e.line, Some(1), "{e}");
         let e = parse(&MIN.replace("[materials.m]", "[materials.m]\nalbedo = \"missing.png\"")).unwrap_err();
-        assert!(e.to_string().contains("missing.png") && e.to_string().contains("does not exist"), "{e}");
+        assert!(
+            e.to_string().contains("missing.png") && e.to_string().contains("does not exist"),
+            "{e}"
+        );
         let e = parse(&MIN.replace("position = [0, 1, 3]", "position = [0, 0, 0]")).unwrap_err();
         assert_eq!(e.key, "camera.target");
     }
@@ -976,12 +1129,25 @@ mod tests {
         let with = |t: &str| parse(&format!("{MIN}tessellation = {t}\n"));
         let s = with("{ level = 19 }").unwrap();
         let t = s.objects[0].tessellation.as_ref().unwrap();
-        assert_eq!((t.outer.clone(), t.inner.clone(), t.mode), (vec![19.0; 4], vec![19.0; 2], LevelMode::Fixed));
+        assert_eq!(
+            (t.outer.clone(), t.inner.clone(), t.mode),
+            (vec![19.0; 4], vec![19.0; 2], LevelMode::Fixed)
+        );
         let e = with("{ outer = [1, nan, 1, 1], inner = [1, 1] }").unwrap_err();
         assert_eq!(e.key, "objects[0].tessellation.outer[1]", "{e}");
-        assert!(with("{ outer = [1, 1, 1], inner = [1, 1] }").unwrap_err().to_string().contains("4 outer levels"));
+        assert!(with("{ outer = [1, 1, 1], inner = [1, 1] }")
+            .unwrap_err()
+            .to_string()
+            .contains("4 outer levels"));
         assert!(with("{ target_px = 0 }").is_err());
-        assert_eq!(with("{ target_px = 4 }").unwrap().objects[0].tessellation.as_ref().unwrap().mode, LevelMode::Adaptive);
+        assert_eq!(
+            with("{ target_px = 4 }").unwrap().objects[0]
+                .tessellation
+                .as_ref()
+                .unwrap()
+                .mode,
+            LevelMode::Adaptive
+        );
         // Zero and negative levels pass parsing; the renderer raises them to 1 with a warning.
         assert!(with("{ outer = [0, -3, 1, 1], inner = [0.5, 100] }").is_ok());
     }

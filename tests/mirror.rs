@@ -56,15 +56,21 @@ fn worst_cell_error(img: &image::RgbaImage, scene: &tessera::scene::Scene, ppd: 
 
 #[test]
 fn mirrored_normal_maps_look_like_geometry() {
-    let Some(_) = common::shared_asset("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") else { return };
+    let Some(_) = common::shared_asset("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") else {
+        return;
+    };
     let mut gpu = common::Gpu::new();
     let scene = common::load("assets/scenes/normal_tangent_mirror.toml");
     let frame = gpu.render(&scene, &RenderOptions::default());
     common::golden("normal_tangent_mirror", common::srgb(&frame), common::DEFAULT);
-    assert!(common::pipelines_used(&frame).iter().any(|p| p.contains("normal_map_tangent")));
+    assert!(common::pipelines_used(&frame)
+        .iter()
+        .any(|p| p.contains("normal_map_tangent")));
     let (good, where_good) = worst_cell_error(common::srgb(&frame), &scene, PPD);
 
-    let text = std::fs::read_to_string(&scene.file).unwrap().replace("mesh = \"gltf\"", "mesh = \"gltf\"\nnormal_convention = \"directx\"");
+    let text = std::fs::read_to_string(&scene.file)
+        .unwrap()
+        .replace("mesh = \"gltf\"", "mesh = \"gltf\"\nnormal_convention = \"directx\"");
     let wrong = tessera::scene::Scene::parse(&scene.file, &text).unwrap();
     let bad_frame = gpu.render(&wrong, &RenderOptions::default());
     let (bad, where_bad) = worst_cell_error(common::srgb(&bad_frame), &wrong, PPD);
@@ -72,7 +78,10 @@ fn mirrored_normal_maps_look_like_geometry() {
     // Measured on lavapipe (Mesa 22.3.6): worst correct cell 0.206, worst flipped-green cell
     // 0.491. A real hemisphere and a flat normal-mapped quad never match exactly (the silhouette
     // and the per-point light vector differ), so the bound leaves room for that and no more.
-    assert!(good < 0.25, "a cell does not match its geometry: {good} at {where_good}");
+    assert!(
+        good < 0.25,
+        "a cell does not match its geometry: {good} at {where_good}"
+    );
     assert!(bad > 2.0 * good, "the control should be clearly worse: {bad} vs {good}");
     gpu.finish();
 }

@@ -9,7 +9,11 @@ use tessera::render::{all_finite, Pixels, RenderOptions};
 use tessera_pipelines::levels::{effective_level, Spacing};
 use tessera_vk::ColorFormat;
 
-const SPACINGS: [(&str, Spacing); 3] = [("equal", Spacing::Equal), ("fractional_odd", Spacing::FractionalOdd), ("fractional_even", Spacing::FractionalEven)];
+const SPACINGS: [(&str, Spacing); 3] = [
+    ("equal", Spacing::Equal),
+    ("fractional_odd", Spacing::FractionalOdd),
+    ("fractional_even", Spacing::FractionalEven),
+];
 
 /// A flat grid of `cells` patches filling a 256² view from above, with the given tessellation.
 fn grid_scene(cells: u32, tess: &str, extra_material: &str) -> String {
@@ -41,7 +45,10 @@ tessellation = {tess}
 /// `2(i0−2)(i1−2) + 2(i0−2) + 2(i1−2) + o0+o1+o2+o3` on levels after clamping and rounding,
 /// with the spec's rule for inner level 1.
 fn cts_quad(outer: [f32; 4], inner: [f32; 2], s: Spacing) -> u64 {
-    let o: Vec<u64> = outer.iter().map(|&l| effective_level(l, s, 64, true).unwrap() as u64).collect();
+    let o: Vec<u64> = outer
+        .iter()
+        .map(|&l| effective_level(l, s, 64, true).unwrap() as u64)
+        .collect();
     let clamped_one = |l: f32| match s {
         Spacing::FractionalEven => false,
         _ => l <= 1.0,
@@ -51,7 +58,17 @@ fn cts_quad(outer: [f32; 4], inner: [f32; 2], s: Spacing) -> u64 {
     }
     let i: Vec<u64> = inner
         .iter()
-        .map(|&l| if clamped_one(l) { if s == Spacing::FractionalOdd { 3 } else { 2 } } else { effective_level(l, s, 64, false).unwrap() as u64 })
+        .map(|&l| {
+            if clamped_one(l) {
+                if s == Spacing::FractionalOdd {
+                    3
+                } else {
+                    2
+                }
+            } else {
+                effective_level(l, s, 64, false).unwrap() as u64
+            }
+        })
         .collect();
     2 * (i[0] - 2) * (i[1] - 2) + 2 * (i[0] - 2) + 2 * (i[1] - 2) + o.iter().sum::<u64>()
 }
@@ -76,9 +93,16 @@ fn quad_patches_follow_the_cts_counting_formula() {
             let f = gpu.render(&parse(&grid_scene(2, &tess, "")), &RenderOptions::default());
             let ps = f.stats.pipeline_statistics.expect("pipeline statistics");
             let expected = patches * cts_quad(outer, inner, spacing);
-            assert_eq!(ps.tessellation_control_shader_patches, patches, "{name} {outer:?} {inner:?}");
+            assert_eq!(
+                ps.tessellation_control_shader_patches, patches,
+                "{name} {outer:?} {inner:?}"
+            );
             assert_eq!(ps.clipping_invocations, expected, "{name} {outer:?} {inner:?}");
-            assert_eq!(f.stats.expected_tessellated_triangles, Some(expected), "CPU mirror, {name} {outer:?} {inner:?}");
+            assert_eq!(
+                f.stats.expected_tessellated_triangles,
+                Some(expected),
+                "CPU mirror, {name} {outer:?} {inner:?}"
+            );
         }
     }
     gpu.finish();
@@ -129,11 +153,22 @@ tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
 "#
         ))
     };
-    let all = gpu.render(&scene(false), &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    let all = gpu
+        .render(&scene(false), &RenderOptions::default())
+        .stats
+        .pipeline_statistics
+        .unwrap();
     let culled_scene = scene(true);
-    let culled = gpu.render(&culled_scene, &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    let culled = gpu
+        .render(&culled_scene, &RenderOptions::default())
+        .stats
+        .pipeline_statistics
+        .unwrap();
     assert_eq!(all.tessellation_control_shader_patches, 64);
-    assert_eq!(culled.tessellation_control_shader_patches, 64, "the hull stage runs for every patch");
+    assert_eq!(
+        culled.tessellation_control_shader_patches, 64,
+        "the hull stage runs for every patch"
+    );
     assert_eq!(all.tessellation_evaluation_shader_invocations, 64 * 100);
     // The CPU mirror of the hull stage's test: which patch boxes touch the frustum.
     let cam = &culled_scene.camera;
@@ -146,14 +181,25 @@ tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
             let hi = lo + Vec3::new(1.0, 0.0, 1.0);
             let outside = planes.iter().any(|p| {
                 let n = p.truncate();
-                let far = Vec3::new(if n.x >= 0.0 { hi.x } else { lo.x }, if n.y >= 0.0 { hi.y } else { lo.y }, if n.z >= 0.0 { hi.z } else { lo.z });
+                let far = Vec3::new(
+                    if n.x >= 0.0 { hi.x } else { lo.x },
+                    if n.y >= 0.0 { hi.y } else { lo.y },
+                    if n.z >= 0.0 { hi.z } else { lo.z },
+                );
                 n.dot(far) + p.w < 0.0
             });
             visible += (!outside) as u64;
         }
     }
-    assert!(visible > 0 && visible < 20, "the camera sees a corner: {visible} patches");
-    assert_eq!(culled.tessellation_evaluation_shader_invocations, visible * 100, "only visible patches are evaluated");
+    assert!(
+        visible > 0 && visible < 20,
+        "the camera sees a corner: {visible} patches"
+    );
+    assert_eq!(
+        culled.tessellation_evaluation_shader_invocations,
+        visible * 100,
+        "only visible patches are evaluated"
+    );
     assert_eq!(culled.clipping_invocations, visible * 2 * 81);
     gpu.finish();
 }
@@ -186,10 +232,19 @@ tessellation = {{ mode = "fixed", level = 6, cull_backfaces = {cull} }}
     let a = gpu.render(&scene(false), &RenderOptions::default());
     let b = gpu.render(&scene(true), &RenderOptions::default());
     let (ea, eb) = (
-        a.stats.pipeline_statistics.unwrap().tessellation_evaluation_shader_invocations,
-        b.stats.pipeline_statistics.unwrap().tessellation_evaluation_shader_invocations,
+        a.stats
+            .pipeline_statistics
+            .unwrap()
+            .tessellation_evaluation_shader_invocations,
+        b.stats
+            .pipeline_statistics
+            .unwrap()
+            .tessellation_evaluation_shader_invocations,
     );
-    assert!(eb * 10 < ea * 7, "back-face culling should drop about half the sphere: {eb} vs {ea}");
+    assert!(
+        eb * 10 < ea * 7,
+        "back-face culling should drop about half the sphere: {eb} vs {ea}"
+    );
     // Back faces were invisible anyway, so the image must not change.
     let (mean, _) = common::flip_stats(common::srgb(&a), common::srgb(&b), 0.99);
     assert!(mean < 1e-4, "culling changed the image: FLIP mean {mean}");
@@ -200,14 +255,21 @@ tessellation = {{ mode = "fixed", level = 6, cull_backfaces = {cull} }}
 fn extreme_and_invalid_levels_are_clamped_with_warnings() {
     let mut gpu = Gpu::new();
     let tess = "{ mode = \"fixed\", spacing = \"fractional_odd\", outer = [0, -7, 1000, 2.5], inner = [0.25, 65], frustum_cull = false }";
-    let f = gpu.render(&parse(&grid_scene(1, tess, "")), &RenderOptions { format: ColorFormat::Rgba32Float, ..Default::default() });
+    let f = gpu.render(
+        &parse(&grid_scene(1, tess, "")),
+        &RenderOptions {
+            format: ColorFormat::Rgba32Float,
+            ..Default::default()
+        },
+    );
     let w = f.stats.warnings.join("\n");
     assert!(w.contains("outer[0] = 0 is below 1"), "{w}");
     assert!(w.contains("outer[1] = -7 is below 1"), "{w}");
     assert!(w.contains("outer[2] = 1000 exceeds"), "{w}");
     assert!(w.contains("inner[1] = 65 exceeds"), "{w}");
     // After the CPU's clamping: outer (1, 1, 64, 2.5) and inner (1, 64), fractional odd.
-    let expected = tessera_pipelines::levels::quad_triangles([1.0, 1.0, 64.0, 2.5], [1.0, 64.0], Spacing::FractionalOdd, 64);
+    let expected =
+        tessera_pipelines::levels::quad_triangles([1.0, 1.0, 64.0, 2.5], [1.0, 64.0], Spacing::FractionalOdd, 64);
     assert_eq!(f.stats.pipeline_statistics.unwrap().clipping_invocations, expected);
     let Pixels::Float(img) = &f.pixels else { panic!() };
     assert!(all_finite(img));
@@ -220,7 +282,9 @@ fn extreme_and_invalid_levels_are_clamped_with_warnings() {
 
 /// Magenta pixels inside the ground: holes where neighbouring patches disagree on a shared edge.
 fn holes(img: &image::RgbaImage) -> usize {
-    img.pixels().filter(|p| p.0[0] == 255 && p.0[1] == 0 && p.0[2] == 255).count()
+    img.pixels()
+        .filter(|p| p.0[0] == 255 && p.0[1] == 0 && p.0[2] == 255)
+        .count()
 }
 
 #[test]
@@ -259,7 +323,10 @@ material = "paving"
         "{ mode = \"fixed\", level = 5, domain = \"triangles\" }",
     ];
     for v in variants {
-        let f = gpu.render(&parse(&format!("{base}tessellation = {v}\n")), &RenderOptions::default());
+        let f = gpu.render(
+            &parse(&format!("{base}tessellation = {v}\n")),
+            &RenderOptions::default(),
+        );
         assert_eq!(holes(common::srgb(&f)), 0, "cracks between patches with {v}");
     }
     gpu.finish();
@@ -273,17 +340,38 @@ fn zero_displacement_matches_the_undisplaced_surface_pixel_for_pixel() {
     let black = dir.path().join("black.png");
     image::GrayImage::new(16, 16).save(&black).unwrap();
     let scene = |material: &str| {
-        let text = grid_scene(2, "{ mode = \"fixed\", level = 11 }", material).replace("../textures/paving_albedo.png", &common::repo().join("assets/textures/paving_albedo.png").display().to_string());
+        let text = grid_scene(2, "{ mode = \"fixed\", level = 11 }", material).replace(
+            "../textures/paving_albedo.png",
+            &common::repo()
+                .join("assets/textures/paving_albedo.png")
+                .display()
+                .to_string(),
+        );
         tessera::scene::Scene::parse(&dir.path().join("s.toml"), &text).unwrap()
     };
     let flat = gpu.render(&scene(""), &RenderOptions::default());
-    let displaced = gpu.render(&scene("height = \"black.png\"\nheight_scale = 0.5\ndisplace = true"), &RenderOptions::default());
-    assert!(common::pipelines_used(&displaced).iter().any(|p| p.ends_with("_displaced")), "the displacing pipeline ran");
+    let displaced = gpu.render(
+        &scene("height = \"black.png\"\nheight_scale = 0.5\ndisplace = true"),
+        &RenderOptions::default(),
+    );
+    assert!(
+        common::pipelines_used(&displaced)
+            .iter()
+            .any(|p| p.ends_with("_displaced")),
+        "the displacing pipeline ran"
+    );
     assert_eq!(common::srgb(&flat).as_raw(), common::srgb(&displaced).as_raw());
     // A scale of exactly 0 is recognised on the CPU: no displacement work at all.
-    let zero = gpu.render(&scene("height = \"black.png\"\nheight_scale = 0.0\ndisplace = true"), &RenderOptions::default());
+    let zero = gpu.render(
+        &scene("height = \"black.png\"\nheight_scale = 0.0\ndisplace = true"),
+        &RenderOptions::default(),
+    );
     assert!(!zero.stats.objects[0].effects.contains(&"displacement".to_string()));
-    assert!(!zero.stats.textures.iter().any(|t| t.ends_with(".height")), "no height map uploaded: {:?}", zero.stats.textures);
+    assert!(
+        !zero.stats.textures.iter().any(|t| t.ends_with(".height")),
+        "no height map uploaded: {:?}",
+        zero.stats.textures
+    );
     assert_eq!(common::srgb(&flat).as_raw(), common::srgb(&zero).as_raw());
     gpu.finish();
 }
@@ -302,7 +390,11 @@ fn light_on_the_surface_and_grazing_views_stay_finite() {
         ("[0.5, 1.0, 0.5]", "[0.5, 0.0, 0.5]", "[0.0, 0.0, 0.0]", false),
     ];
     for (light, eye, target, tess) in cases {
-        let t = if tess { "tessellation = { mode = \"fixed\", level = 8 }" } else { "" };
+        let t = if tess {
+            "tessellation = { mode = \"fixed\", level = 8 }"
+        } else {
+            ""
+        };
         let text = format!(
             r#"
 [render]
@@ -328,7 +420,13 @@ material = "m"
 {t}
 "#
         );
-        let f = gpu.render(&parse(&text), &RenderOptions { format: ColorFormat::Rgba32Float, ..Default::default() });
+        let f = gpu.render(
+            &parse(&text),
+            &RenderOptions {
+                format: ColorFormat::Rgba32Float,
+                ..Default::default()
+            },
+        );
         let Pixels::Float(img) = &f.pixels else { panic!() };
         assert!(all_finite(img), "NaN or infinity with light {light}, eye {eye}");
     }
@@ -338,11 +436,30 @@ material = "m"
 #[test]
 fn adaptive_levels_follow_screen_size() {
     let mut gpu = Gpu::new();
-    let scene = |target: f32| parse(&grid_scene(2, &format!("{{ mode = \"adaptive\", target_px = {target}, spacing = \"equal\" }}"), ""));
-    let coarse = gpu.render(&scene(32.0), &RenderOptions::default()).stats.pipeline_statistics.unwrap();
-    let fine = gpu.render(&scene(4.0), &RenderOptions::default()).stats.pipeline_statistics.unwrap();
+    let scene = |target: f32| {
+        parse(&grid_scene(
+            2,
+            &format!("{{ mode = \"adaptive\", target_px = {target}, spacing = \"equal\" }}"),
+            "",
+        ))
+    };
+    let coarse = gpu
+        .render(&scene(32.0), &RenderOptions::default())
+        .stats
+        .pipeline_statistics
+        .unwrap();
+    let fine = gpu
+        .render(&scene(4.0), &RenderOptions::default())
+        .stats
+        .pipeline_statistics
+        .unwrap();
     // An 8× smaller target edge means roughly 64× the triangles (up to the level cap).
     let ratio = fine.clipping_invocations as f64 / coarse.clipping_invocations as f64;
-    assert!(ratio > 20.0, "fine {} vs coarse {}", fine.clipping_invocations, coarse.clipping_invocations);
+    assert!(
+        ratio > 20.0,
+        "fine {} vs coarse {}",
+        fine.clipping_invocations,
+        coarse.clipping_invocations
+    );
     gpu.finish();
 }

@@ -21,7 +21,9 @@ pub fn repo() -> PathBuf {
 /// `../shared/assets/<rel>`, or `None` with a printed notice when absent. With
 /// `TESSERA_REQUIRE_SHARED=1` (set by `.ci/run`) absence is a failure instead.
 pub fn shared_asset(rel: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("TESSERA_SHARED").map(PathBuf::from).unwrap_or_else(|| repo().join("../shared"));
+    let root = std::env::var_os("TESSERA_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo().join("../shared"));
     let p = root.join("assets").join(rel);
     if p.exists() {
         return Some(p);
@@ -29,7 +31,10 @@ pub fn shared_asset(rel: &str) -> Option<PathBuf> {
     if std::env::var("TESSERA_REQUIRE_SHARED").is_ok_and(|v| v == "1") {
         panic!("TESSERA_REQUIRE_SHARED=1 but {} is missing", p.display());
     }
-    eprintln!("skipping: shared asset {} is absent (set TESSERA_SHARED to its folder)", p.display());
+    eprintln!(
+        "skipping: shared asset {} is absent (set TESSERA_SHARED to its folder)",
+        p.display()
+    );
     None
 }
 
@@ -42,15 +47,21 @@ pub struct Gpu {
 impl Gpu {
     pub fn new() -> Gpu {
         let _ = env_logger::builder().is_test(true).try_init();
-        let desc = ContextDesc { validation: Validation::On, ..ContextDesc::from_env() };
-        let ctx = Arc::new(Context::new(&desc).expect("a Vulkan 1.3 device with the validation layer (run `make setup`)"));
+        let desc = ContextDesc {
+            validation: Validation::On,
+            ..ContextDesc::from_env()
+        };
+        let ctx =
+            Arc::new(Context::new(&desc).expect("a Vulkan 1.3 device with the validation layer (run `make setup`)"));
         let log = ctx.message_log();
         let renderer = Renderer::new(&ctx).expect("renderer");
         Gpu { renderer, log }
     }
 
     pub fn render(&mut self, scene: &Scene, opts: &RenderOptions) -> Frame {
-        self.renderer.render(scene, opts).unwrap_or_else(|e| panic!("render of {}: {e}", scene.file.display()))
+        self.renderer
+            .render(scene, opts)
+            .unwrap_or_else(|e| panic!("render of {}: {e}", scene.file.display()))
     }
 
     pub fn render_file(&mut self, rel: &str) -> Frame {
@@ -63,7 +74,16 @@ impl Gpu {
         let Gpu { renderer, log } = self;
         drop(renderer);
         let problems = log.take();
-        assert!(problems.is_empty(), "validation layer reported {} problem(s):\n{}", problems.len(), problems.iter().map(|m| format!("- {}", m.text)).collect::<Vec<_>>().join("\n"));
+        assert!(
+            problems.is_empty(),
+            "validation layer reported {} problem(s):\n{}",
+            problems.len(),
+            problems
+                .iter()
+                .map(|m| format!("- {}", m.text))
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
     }
 }
 
@@ -102,10 +122,18 @@ pub struct Tolerance {
 /// Set on lavapipe (Mesa 22.3.6, LLVM 15.0.6, 256-bit): its renders are deterministic, so the
 /// slack only absorbs harmless rounding between builds. Other drivers filter textures and
 /// rasterise edges differently and need their own references.
-pub const DEFAULT: Tolerance = Tolerance { mean: 0.005, percentile: 0.99, percentile_max: 0.05 };
+pub const DEFAULT: Tolerance = Tolerance {
+    mean: 0.005,
+    percentile: 0.99,
+    percentile_max: 0.05,
+};
 
 /// Exact match.
-pub const EXACT: Tolerance = Tolerance { mean: 0.0, percentile: 1.0, percentile_max: 0.0 };
+pub const EXACT: Tolerance = Tolerance {
+    mean: 0.0,
+    percentile: 1.0,
+    percentile_max: 0.0,
+};
 
 fn to_flip(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
     let rgb: Vec<u8> = img.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
@@ -164,15 +192,27 @@ pub fn compare_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol: Tolera
     };
     let reference = reference.to_rgba8();
     if reference.dimensions() != actual.dimensions() {
-        return Err(format!("{name}: size {:?} differs from the golden's {:?}; {}", actual.dimensions(), reference.dimensions(), write_outputs(None)));
+        return Err(format!(
+            "{name}: size {:?} differs from the golden's {:?}; {}",
+            actual.dimensions(),
+            reference.dimensions(),
+            write_outputs(None)
+        ));
     }
     let (map, mut pool) = flip(&reference, actual);
     let mean = pool.mean();
     let pct = pool.get_percentile(tol.percentile, false);
     let identical = reference.as_raw() == actual.as_raw();
-    let ok = if tol.mean == 0.0 && tol.percentile_max == 0.0 { identical } else { mean <= tol.mean && pct <= tol.percentile_max };
+    let ok = if tol.mean == 0.0 && tol.percentile_max == 0.0 {
+        identical
+    } else {
+        mean <= tol.mean && pct <= tol.percentile_max
+    };
     if ok {
-        Ok(format!("{name}: FLIP mean {mean:.5}, p{} {pct:.5}", tol.percentile * 100.0))
+        Ok(format!(
+            "{name}: FLIP mean {mean:.5}, p{} {pct:.5}",
+            tol.percentile * 100.0
+        ))
     } else {
         Err(format!(
             "{name}: FLIP mean {mean:.5} (limit {}), p{} {pct:.5} (limit {}); {}",

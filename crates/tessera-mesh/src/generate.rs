@@ -50,11 +50,7 @@ fn whole(m: &mut Mesh) {
 /// along X and Z, the texture repeated `uv_repeat` times. The image's top lies toward −Z.
 pub fn grid(size: Vec2, cells: [u32; 2], uv_repeat: Vec2) -> Mesh {
     param_grid(cells[0], cells[1], uv_repeat, |u, v| {
-        (
-            Vec3::new((u - 0.5) * size.x, 0.0, (v - 0.5) * size.y),
-            Vec3::Y,
-            Vec3::X,
-        )
+        (Vec3::new((u - 0.5) * size.x, 0.0, (v - 0.5) * size.y), Vec3::Y, Vec3::X)
     })
 }
 
@@ -88,7 +84,14 @@ pub fn grid_triangle_patches(size: Vec2, cells: [u32; 2], uv_repeat: Vec2) -> Me
 /// A grid displaced along +Y by `scale · (h(uv) − midlevel)`, with vertex normals taken from the
 /// displaced triangles (area-weighted) and tangents re-derived for them: real high-resolution
 /// geometry, the reference that normal mapping and tessellation imitate.
-pub fn heightfield(size: Vec2, cells: [u32; 2], uv_repeat: Vec2, height: impl Fn(Vec2) -> f32, scale: f32, midlevel: f32) -> Mesh {
+pub fn heightfield(
+    size: Vec2,
+    cells: [u32; 2],
+    uv_repeat: Vec2,
+    height: impl Fn(Vec2) -> f32,
+    scale: f32,
+    midlevel: f32,
+) -> Mesh {
     let mut m = grid(size, cells, uv_repeat);
     for (p, uv) in m.positions.iter_mut().zip(&m.uvs) {
         p.y += scale * (height(*uv) - midlevel);
@@ -130,7 +133,9 @@ pub fn cube(size: f32) -> Mesh {
     for (n, t) in faces {
         // Image down is −B = −cross(N, T).
         let down = -n.cross(t);
-        let face = param_grid(1, 1, Vec2::ONE, |u, v| (size * (0.5 * n + (u - 0.5) * t + (v - 0.5) * down), n, t));
+        let face = param_grid(1, 1, Vec2::ONE, |u, v| {
+            (size * (0.5 * n + (u - 0.5) * t + (v - 0.5) * down), n, t)
+        });
         let base = m.positions.len() as u32;
         m.positions.extend(face.positions);
         m.normals.extend(face.normals);
@@ -175,7 +180,11 @@ pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
     let mut m = param_grid(segments, 1, Vec2::ONE, |u, v| {
         let phi = TAU * u;
         let n = Vec3::new(phi.cos(), 0.0, -phi.sin());
-        (Vec3::new(radius * n.x, height * (0.5 - v), radius * n.z), n, Vec3::new(-phi.sin(), 0.0, -phi.cos()))
+        (
+            Vec3::new(radius * n.x, height * (0.5 - v), radius * n.z),
+            n,
+            Vec3::new(-phi.sin(), 0.0, -phi.cos()),
+        )
     });
     for (y, n, vsign) in [(0.5 * height, Vec3::Y, 1.0f32), (-0.5 * height, -Vec3::Y, -1.0)] {
         let centre = m.positions.len() as u32;
@@ -188,7 +197,8 @@ pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
             let (x, z) = (radius * phi.cos(), -radius * phi.sin());
             m.positions.push(Vec3::new(x, y, z));
             m.normals.push(n);
-            m.uvs.push(Vec2::new(0.5 + x / (2.0 * radius), 0.5 + vsign * z / (2.0 * radius)));
+            m.uvs
+                .push(Vec2::new(0.5 + x / (2.0 * radius), 0.5 + vsign * z / (2.0 * radius)));
             m.tangents.push(Vec4::new(1.0, 0.0, 0.0, 1.0));
         }
         for k in 0..segments {

@@ -126,13 +126,25 @@ impl Ctx<'_> {
             if end.is_none_or(|e| e > data_len.min(buf.length())) {
                 return Err(self.prim_err(
                     where_,
-                    format!("{name}: buffer view {} (bytes {}..{}) lies outside buffer {} of {} bytes", view.index(), view.offset(), view.offset() + view.length(), buf.index(), data_len),
+                    format!(
+                        "{name}: buffer view {} (bytes {}..{}) lies outside buffer {} of {} bytes",
+                        view.index(),
+                        view.offset(),
+                        view.offset() + view.length(),
+                        buf.index(),
+                        data_len
+                    ),
                 ));
             }
             if need > view.length() {
                 return Err(self.prim_err(
                     where_,
-                    format!("{name}: accessor {} needs {need} bytes but buffer view {} has {}", a.index(), view.index(), view.length()),
+                    format!(
+                        "{name}: accessor {} needs {need} bytes but buffer view {} has {}",
+                        a.index(),
+                        view.index(),
+                        view.length()
+                    ),
                 ));
             }
             Ok(())
@@ -145,7 +157,7 @@ impl Ctx<'_> {
             let stride = view.stride().unwrap_or(elem);
             let need = a
                 .offset()
-                .checked_add((a.count() - 1).checked_mul(stride).unwrap_or(usize::MAX))
+                .checked_add((a.count() - 1).saturating_mul(stride))
                 .and_then(|v| v.checked_add(elem))
                 .unwrap_or(usize::MAX);
             check_view(&view, need)?;
@@ -170,7 +182,7 @@ fn percent_decode(s: &str) -> String {
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() + 0 && i + 2 <= b.len() - 1 {
+        if b[i] == b'%' && i + 2 < b.len() {
             if let Ok(v) = u8::from_str_radix(&s[i + 1..i + 3], 16) {
                 out.push(v);
                 i += 3;
@@ -231,7 +243,10 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     }
     let base = path.parent().unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&document, Some(base), blob).map_err(gltf_err)?;
-    let ctx = Ctx { path, buffers: &buffers };
+    let ctx = Ctx {
+        path,
+        buffers: &buffers,
+    };
 
     let materials: Vec<Material> = document
         .materials()
@@ -269,13 +284,17 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             gltf::image::Source::Uri { uri, mime_type } => {
                 if let Some(rest) = uri.strip_prefix("data:") {
                     let (head, payload) = rest.split_once(',').unwrap_or(("", ""));
-                    let data = base64::engine::general_purpose::STANDARD.decode(payload).map_err(|e| Error::Gltf {
-                        path: path.to_path_buf(),
-                        msg: format!("image {}: bad data URI: {e}", img.index()),
-                    })?;
+                    let data = base64::engine::general_purpose::STANDARD
+                        .decode(payload)
+                        .map_err(|e| Error::Gltf {
+                            path: path.to_path_buf(),
+                            msg: format!("image {}: bad data URI: {e}", img.index()),
+                        })?;
                     ImageSource::Bytes {
                         data,
-                        mime: mime_type.map(str::to_string).or_else(|| head.split(';').next().map(str::to_string)),
+                        mime: mime_type
+                            .map(str::to_string)
+                            .or_else(|| head.split(';').next().map(str::to_string)),
                     }
                 } else {
                     ImageSource::File(base.join(percent_decode(uri)))
@@ -312,7 +331,12 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     for (mesh_index, world) in instances {
         let mesh = document.meshes().nth(mesh_index).expect("index from document");
         for prim in mesh.primitives() {
-            let where_ = format!("mesh {} {:?} primitive {}", mesh_index, mesh.name().unwrap_or(""), prim.index());
+            let where_ = format!(
+                "mesh {} {:?} primitive {}",
+                mesh_index,
+                mesh.name().unwrap_or(""),
+                prim.index()
+            );
             let Some((mut part, supplied)) = read_primitive(&ctx, &where_, &prim, &materials)? else {
                 continue;
             };
@@ -326,7 +350,11 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             }
             if !supplied {
                 all_supplied = false;
-                let needs = prim.material().index().and_then(|i| materials.get(i)).is_some_and(|m| m.normal_texture.is_some());
+                let needs = prim
+                    .material()
+                    .index()
+                    .and_then(|i| materials.get(i))
+                    .is_some_and(|m| m.normal_texture.is_some());
                 if needs {
                     generated.push(tangents::generate(&mut part, Method::Mikktspace));
                 }
@@ -381,7 +409,12 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     })
 }
 
-fn read_primitive(ctx: &Ctx<'_>, where_: &str, prim: &gltf::Primitive<'_>, materials: &[Material]) -> Result<Option<(Mesh, bool)>> {
+fn read_primitive(
+    ctx: &Ctx<'_>,
+    where_: &str,
+    prim: &gltf::Primitive<'_>,
+    materials: &[Material],
+) -> Result<Option<(Mesh, bool)>> {
     use gltf::mesh::Mode;
     let mode = prim.mode();
     if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
@@ -392,7 +425,11 @@ fn read_primitive(ctx: &Ctx<'_>, where_: &str, prim: &gltf::Primitive<'_>, mater
     if let Some(m) = material.and_then(|i| materials.get(i)) {
         for t in [m.base_color_texture, m.normal_texture].into_iter().flatten() {
             if t.texcoord != 0 {
-                log::warn!("{}: {where_}: texture uses TEXCOORD_{}; only TEXCOORD_0 is read", ctx.path.display(), t.texcoord);
+                log::warn!(
+                    "{}: {where_}: texture uses TEXCOORD_{}; only TEXCOORD_0 is read",
+                    ctx.path.display(),
+                    t.texcoord
+                );
             }
         }
     }
@@ -408,7 +445,10 @@ fn read_primitive(ctx: &Ctx<'_>, where_: &str, prim: &gltf::Primitive<'_>, mater
         if let Some(a) = prim.get(&sem) {
             ctx.check_accessor(where_, name, &a)?;
             if a.count() != pos_acc.count() {
-                return Err(ctx.prim_err(where_, format!("{name} has {} entries but POSITION has {}", a.count(), pos_acc.count())));
+                return Err(ctx.prim_err(
+                    where_,
+                    format!("{name} has {} entries but POSITION has {}", a.count(), pos_acc.count()),
+                ));
             }
         }
     }
@@ -441,7 +481,13 @@ fn read_primitive(ctx: &Ctx<'_>, where_: &str, prim: &gltf::Primitive<'_>, mater
     let indices: Vec<u32> = match mode {
         Mode::Triangles => raw.chunks_exact(3).flatten().copied().collect(),
         Mode::TriangleStrip => (2..raw.len())
-            .flat_map(|i| if i % 2 == 0 { [raw[i - 2], raw[i - 1], raw[i]] } else { [raw[i - 1], raw[i - 2], raw[i]] })
+            .flat_map(|i| {
+                if i % 2 == 0 {
+                    [raw[i - 2], raw[i - 1], raw[i]]
+                } else {
+                    [raw[i - 1], raw[i - 2], raw[i]]
+                }
+            })
             .collect(),
         Mode::TriangleFan => (2..raw.len()).flat_map(|i| [raw[0], raw[i - 1], raw[i]]).collect(),
         _ => unreachable!("filtered above"),
@@ -460,7 +506,10 @@ fn read_primitive(ctx: &Ctx<'_>, where_: &str, prim: &gltf::Primitive<'_>, mater
             mesh.normals = nrm;
             match tangents {
                 Some(t) => {
-                    mesh.tangents = t.into_iter().map(|t| Vec4::new(t.x, t.y, t.z, if t.w < 0.0 { -1.0 } else { 1.0 })).collect();
+                    mesh.tangents = t
+                        .into_iter()
+                        .map(|t| Vec4::new(t.x, t.y, t.z, if t.w < 0.0 { -1.0 } else { 1.0 }))
+                        .collect();
                     true
                 }
                 None => false,

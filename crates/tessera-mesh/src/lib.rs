@@ -31,9 +31,10 @@ use glam::{Vec2, Vec3, Vec4};
 pub use error::{Error, Result};
 
 /// How `indices` are to be read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Topology {
     /// Three indices per triangle, counter-clockwise from the front.
+    #[default]
     Triangles,
     /// Four indices per patch: control points at patch `(u, v)` = (0,0), (1,0), (1,1), (0,1),
     /// counter-clockwise from the front.
@@ -72,12 +73,6 @@ pub struct Mesh {
     pub indices: Vec<u32>,
     pub topology: Topology,
     pub submeshes: Vec<Submesh>,
-}
-
-impl Default for Topology {
-    fn default() -> Self {
-        Topology::Triangles
-    }
 }
 
 impl Mesh {
@@ -125,7 +120,11 @@ impl Mesh {
     pub fn transform(&mut self, m: glam::Mat4) {
         let m3 = glam::Mat3::from_mat4(m);
         let det = m3.determinant();
-        let nm = if det.abs() > f32::MIN_POSITIVE { m3.inverse().transpose() } else { m3 };
+        let nm = if det.abs() > f32::MIN_POSITIVE {
+            m3.inverse().transpose()
+        } else {
+            m3
+        };
         for p in &mut self.positions {
             *p = m.transform_point3(*p);
         }
@@ -152,7 +151,11 @@ impl Mesh {
     /// Axis-aligned bounds `(min, max)`; `None` for an empty mesh.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let first = *self.positions.first()?;
-        Some(self.positions.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))))
+        Some(
+            self.positions
+                .iter()
+                .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))),
+        )
     }
 
     /// World length per unit of UV, `sqrt(Σ area / Σ uv-area)` over non-degenerate triangles:

@@ -123,7 +123,9 @@ pub fn finish_frame(n: Vec3, t: Vec3, b: Vec3) -> (Vec4, bool) {
             fallback_tangent(n)
         });
     // Re-orthogonalise once more: cross(B, N) is already perpendicular, but rounding is not.
-    let tt = (tt - n * n.dot(tt)).try_normalize().unwrap_or_else(|| fallback_tangent(n));
+    let tt = (tt - n * n.dot(tt))
+        .try_normalize()
+        .unwrap_or_else(|| fallback_tangent(n));
     let w = if n.cross(tt).dot(b) < 0.0 { -1.0 } else { 1.0 };
     (tt.extend(w), fallback)
 }
@@ -140,12 +142,11 @@ fn triangle_frame(p: [Vec3; 3], uv: [glam::Vec2; 3]) -> Option<TriangleFrame> {
     let (du2, dv2) = (uv[2].x - uv[0].x, -(uv[2].y - uv[0].y));
     let det = du1 * dv2 - du2 * dv1;
     let extent = (du1 * du1 + dv1 * dv1).sqrt() * (du2 * du2 + dv2 * dv2).sqrt();
-    // `!(a > b)` also rejects NaN.
-    if !(det.abs() > 1e-7 * extent) || !(extent > 0.0) {
-        return None;
-    }
+    // Written as "is usable" so that NaN, which compares false, counts as degenerate.
+    let uv_ok = det.abs() > 1e-7 * extent && extent > 0.0;
     let area2 = e1.cross(e2).length();
-    if !(area2 > 1e-12 * e1.length() * e2.length()) || !area2.is_finite() {
+    let area_ok = area2 > 1e-12 * e1.length() * e2.length() && area2.is_finite();
+    if !uv_ok || !area_ok {
         return None;
     }
     let r = 1.0 / det;
@@ -166,9 +167,9 @@ fn triangle_frame(p: [Vec3; 3], uv: [glam::Vec2; 3]) -> Option<TriangleFrame> {
 /// For each triangle corner, the slot in the index buffer it reads (quad patches share slots).
 fn corner_slots(m: &Mesh) -> Vec<[usize; 3]> {
     match m.topology {
-        Topology::Triangles | Topology::TrianglePatches => {
-            (0..m.indices.len() / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect()
-        }
+        Topology::Triangles | Topology::TrianglePatches => (0..m.indices.len() / 3)
+            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+            .collect(),
         Topology::QuadPatches => (0..m.indices.len() / 4)
             .flat_map(|q| [[4 * q, 4 * q + 1, 4 * q + 2], [4 * q, 4 * q + 2, 4 * q + 3]])
             .collect(),
@@ -251,10 +252,9 @@ fn lecture(m: &mut Mesh) -> Report {
     let mut bacc = vec![Vec3::ZERO; m.positions.len()];
     for (t, f) in tris.iter().zip(&frames) {
         if let Some(f) = f {
-            for k in 0..3 {
-                let v = t[k] as usize;
-                tacc[v] += f.t * f.weights[k];
-                bacc[v] += f.b * f.weights[k];
+            for (&v, &w) in t.iter().zip(&f.weights) {
+                tacc[v as usize] += f.t * w;
+                bacc[v as usize] += f.b * w;
             }
         }
     }
@@ -420,7 +420,10 @@ pub fn compare(generated: &[Vec4], supplied: &[Vec4], source_vertex: &[u32]) -> 
     let n = angles.len().max(1);
     Comparison {
         mean_deg: angles.iter().sum::<f64>() / n as f64,
-        p99_deg: angles.get(((n as f64 * 0.99).ceil() as usize).saturating_sub(1)).copied().unwrap_or(0.0),
+        p99_deg: angles
+            .get(((n as f64 * 0.99).ceil() as usize).saturating_sub(1))
+            .copied()
+            .unwrap_or(0.0),
         max_deg: angles.last().copied().unwrap_or(0.0),
         w_agreement: agree as f64 / n as f64,
         vertices: angles.len(),

@@ -30,7 +30,7 @@ impl Default for Quad {
     fn default() -> Self {
         Quad {
             positions: vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0],
-            normals: Some(vec![0.0, 0.0, 1.0].repeat(4)),
+            normals: Some([0.0, 0.0, 1.0].repeat(4)),
             tangents: None,
             indices: vec![0, 1, 2, 0, 2, 3],
             mode: 4,
@@ -115,7 +115,10 @@ fn tmp() -> tempfile::TempDir {
 #[test]
 fn data_uri_external_and_glb_buffers_load_the_same_mesh() {
     let d = tmp();
-    let q = Quad { tangents: Some(vec![1.0, 0.0, 0.0, 1.0].repeat(4)), ..Quad::default() };
+    let q = Quad {
+        tangents: Some([1.0, 0.0, 0.0, 1.0].repeat(4)),
+        ..Quad::default()
+    };
     let a = load(&q.write_data_uri(d.path()), Limits::default()).unwrap();
 
     let (mut doc, bin) = q.build();
@@ -160,14 +163,21 @@ fn data_uri_external_and_glb_buffers_load_the_same_mesh() {
     assert_eq!(a.mesh, b.mesh);
     assert_eq!(a.mesh, c.mesh);
     // URIs are percent-decoded relative to the file.
-    assert_eq!(a.images[0], tessera_mesh::gltf::ImageSource::File(d.path().join("normal map.png")));
+    assert_eq!(
+        a.images[0],
+        tessera_mesh::gltf::ImageSource::File(d.path().join("normal map.png"))
+    );
 }
 
 #[test]
 fn strips_and_fans_become_lists() {
     let d = tmp();
     for (mode, indices) in [(5u32, vec![0u16, 1, 3, 2]), (6, vec![0, 1, 2, 3])] {
-        let q = Quad { mode, indices, ..Quad::default() };
+        let q = Quad {
+            mode,
+            indices,
+            ..Quad::default()
+        };
         let s = load(&q.write_data_uri(d.path()), Limits::default()).unwrap();
         assert_eq!(s.mesh.primitive_count(), 2, "mode {mode}");
         // Both triangles face +Z (counter-clockwise).
@@ -176,7 +186,10 @@ fn strips_and_fans_become_lists() {
             assert!((b - a).cross(c - a).z > 0.0, "mode {mode}: {t:?}");
         }
     }
-    let lines = Quad { mode: 1, ..Quad::default() };
+    let lines = Quad {
+        mode: 1,
+        ..Quad::default()
+    };
     let e = load(&lines.write_data_uri(d.path()), Limits::default()).unwrap_err();
     assert!(e.to_string().contains("no triangle primitives"), "{e}");
 }
@@ -184,13 +197,21 @@ fn strips_and_fans_become_lists() {
 #[test]
 fn missing_normals_give_flat_shading_and_drop_tangents() {
     let d = tmp();
-    let q = Quad { normals: None, tangents: Some(vec![0.0, 1.0, 0.0, -1.0].repeat(4)), ..Quad::default() };
+    let q = Quad {
+        normals: None,
+        tangents: Some([0.0, 1.0, 0.0, -1.0].repeat(4)),
+        ..Quad::default()
+    };
     let s = load(&q.write_data_uri(d.path()), Limits::default()).unwrap();
     assert_eq!(s.mesh.vertex_count(), 6, "flat shading unwelds the triangles");
     assert!(s.mesh.normals.iter().all(|n| (*n - glam::Vec3::Z).length() < 1e-6));
     assert!(!s.tangents_supplied);
     // The material has a normal texture, so tangents are generated (MikkTSpace): T = +X here.
-    assert!(s.mesh.tangents.iter().all(|t| (t.truncate() - glam::Vec3::X).length() < 1e-5 && t.w == 1.0));
+    assert!(s
+        .mesh
+        .tangents
+        .iter()
+        .all(|t| (t.truncate() - glam::Vec3::X).length() < 1e-5 && t.w == 1.0));
     assert_eq!(s.generated.len(), 1);
 }
 
@@ -209,12 +230,30 @@ fn expect_err(q: Quad, needle: &str) {
 
 #[test]
 fn bad_files_are_clear_errors() {
-    expect_err(Quad { indices: vec![0, 1, 9, 0, 2, 3], ..Quad::default() }, "index 2 is 9, out of range for 4 vertices");
+    expect_err(
+        Quad {
+            indices: vec![0, 1, 9, 0, 2, 3],
+            ..Quad::default()
+        },
+        "index 2 is 9, out of range for 4 vertices",
+    );
     let mut p = Quad::default().positions;
     p[4] = f32::NAN;
     // JSON cannot hold NaN, but the binary buffer can.
-    expect_err(Quad { positions: p, ..Quad::default() }, "POSITION 1");
-    expect_err(Quad { extra: json!({"extensionsRequired": ["KHR_draco_mesh_compression"], "extensionsUsed": ["KHR_draco_mesh_compression"]}), ..Quad::default() }, "KHR_draco_mesh_compression");
+    expect_err(
+        Quad {
+            positions: p,
+            ..Quad::default()
+        },
+        "POSITION 1",
+    );
+    expect_err(
+        Quad {
+            extra: json!({"extensionsRequired": ["KHR_draco_mesh_compression"], "extensionsUsed": ["KHR_draco_mesh_compression"]}),
+            ..Quad::default()
+        },
+        "KHR_draco_mesh_compression",
+    );
 
     // An accessor claiming more elements than its view holds.
     let d = tmp();
@@ -222,11 +261,17 @@ fn bad_files_are_clear_errors() {
     doc["accessors"][0]["count"] = json!(400);
     doc["accessors"][1]["count"] = json!(400);
     doc["accessors"][2]["count"] = json!(400);
-    doc["buffers"][0]["uri"] = json!(format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin)));
+    doc["buffers"][0]["uri"] = json!(format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bin)
+    ));
     let path = d.path().join("quad.gltf");
     std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
     let e = load(&path, Limits::default()).unwrap_err().to_string();
-    assert!(e.contains("mesh 0") && e.contains("primitive 0") && e.contains("bytes"), "{e}");
+    assert!(
+        e.contains("mesh 0") && e.contains("primitive 0") && e.contains("bytes"),
+        "{e}"
+    );
 
     // A view reaching past the end of its buffer.
     doc["accessors"][0]["count"] = json!(4);
@@ -239,7 +284,10 @@ fn bad_files_are_clear_errors() {
 
     // No POSITION at all.
     let (mut doc, _) = Quad::default().build();
-    doc["meshes"][0]["primitives"][0]["attributes"].as_object_mut().unwrap().remove("POSITION");
+    doc["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("POSITION");
     std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
     let e = load(&path, Limits::default()).unwrap_err().to_string();
     assert!(e.contains("POSITION"), "{e}");
@@ -247,10 +295,19 @@ fn bad_files_are_clear_errors() {
     // Not JSON, missing file, over the size limit.
     std::fs::write(&path, b"{ not json").unwrap();
     assert!(matches!(load(&path, Limits::default()), Err(Error::Gltf { .. })));
-    assert!(matches!(load(&d.path().join("nope.gltf"), Limits::default()), Err(Error::Io { .. })));
-    let small = Limits { max_file_bytes: 4, ..Limits::default() };
+    assert!(matches!(
+        load(&d.path().join("nope.gltf"), Limits::default()),
+        Err(Error::Io { .. })
+    ));
+    let small = Limits {
+        max_file_bytes: 4,
+        ..Limits::default()
+    };
     assert!(matches!(load(&path, small), Err(Error::TooLarge { .. })));
     let q = Quad::default().write_data_uri(d.path());
-    let few = Limits { max_vertices: 3, ..Limits::default() };
+    let few = Limits {
+        max_vertices: 3,
+        ..Limits::default()
+    };
     assert!(load(&q, few).unwrap_err().to_string().contains("vertex count"));
 }

@@ -18,8 +18,16 @@ fn assert_frames(m: &Mesh, what: &str) {
     for (i, (t, n)) in m.tangents.iter().zip(&m.normals).enumerate() {
         assert!(t.is_finite(), "{what}: tangent {i} {t:?}");
         assert!(t.w == 1.0 || t.w == -1.0, "{what}: w {}", t.w);
-        assert!((t.truncate().length() - 1.0).abs() < 1e-4, "{what}: |T| {}", t.truncate().length());
-        assert!(t.truncate().dot(n.normalize()).abs() < 1e-4, "{what}: T·N {}", t.truncate().dot(*n));
+        assert!(
+            (t.truncate().length() - 1.0).abs() < 1e-4,
+            "{what}: |T| {}",
+            t.truncate().length()
+        );
+        assert!(
+            t.truncate().dot(n.normalize()).abs() < 1e-4,
+            "{what}: T·N {}",
+            t.truncate().dot(*n)
+        );
     }
 }
 
@@ -29,7 +37,11 @@ fn plane_gives_exact_axes() {
         let mut m = generate::grid(Vec2::new(3.0, 2.0), [3, 2], Vec2::new(2.0, 1.0));
         m.tangents.clear();
         let r = tangents::generate(&mut m, method);
-        assert_eq!((r.split_vertices, r.degenerate_triangles, r.fallback_frames), (0, 0, 0), "{method:?}");
+        assert_eq!(
+            (r.split_vertices, r.degenerate_triangles, r.fallback_frames),
+            (0, 0, 0),
+            "{method:?}"
+        );
         for t in &m.tangents {
             assert!((t.truncate() - Vec3::X).length() < 1e-6, "{method:?}: {t:?}");
             assert_eq!(t.w, 1.0);
@@ -99,7 +111,11 @@ fn mirrored_pair() -> Mesh {
         tangents: vec![],
         indices: vec![0, 3, 4, 0, 4, 1, 1, 4, 5, 1, 5, 2],
         topology: Topology::Triangles,
-        submeshes: vec![Submesh { first_index: 0, index_count: 12, material: None }],
+        submeshes: vec![Submesh {
+            first_index: 0,
+            index_count: 12,
+            material: None,
+        }],
     }
 }
 
@@ -109,7 +125,10 @@ fn mirrored_quads_get_opposite_handedness_and_split() {
         let mut m = mirrored_pair();
         let r = tangents::generate(&mut m, method);
         assert_frames(&m, "mirror");
-        assert!(r.split_vertices >= 2, "{method:?}: shared mirror-line vertices must split: {r:?}");
+        assert!(
+            r.split_vertices >= 2,
+            "{method:?}: shared mirror-line vertices must split: {r:?}"
+        );
         // Left quad: T = +X, w = +1. Right quad (u mirrored): T = −X, and B still toward −Z, so w = −1.
         let left = m.tangents[0];
         let right = m.tangents[2];
@@ -140,17 +159,52 @@ fn uv_seam_is_not_averaged_across() {
         let mut g = m.clone();
         tangents::generate(&mut g, method);
         assert_frames(&g, "seam");
-        assert!((g.tangents[1].truncate() - Vec3::X).length() < 1e-5, "{method:?} left side {:?}", g.tangents[1]);
-        assert!((g.tangents[6].truncate() - Vec3::Z).length() < 1e-5, "{method:?} right side {:?}", g.tangents[6]);
+        assert!(
+            (g.tangents[1].truncate() - Vec3::X).length() < 1e-5,
+            "{method:?} left side {:?}",
+            g.tangents[1]
+        );
+        assert!(
+            (g.tangents[6].truncate() - Vec3::Z).length() < 1e-5,
+            "{method:?} right side {:?}",
+            g.tangents[6]
+        );
     }
 }
 
 #[test]
 fn degenerate_triangles_give_finite_frames() {
     let mut m = Mesh {
-        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Z, Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), Vec3::ONE, Vec3::ONE, Vec3::ONE],
-        normals: vec![Vec3::Y, Vec3::Y, Vec3::Y, Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::X, Vec3::Y, Vec3::Z],
-        uvs: vec![Vec2::ZERO, Vec2::ZERO, Vec2::ZERO, Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ZERO, Vec2::ONE],
+        positions: vec![
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::Z,
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::ONE,
+            Vec3::ONE,
+            Vec3::ONE,
+        ],
+        normals: vec![
+            Vec3::Y,
+            Vec3::Y,
+            Vec3::Y,
+            Vec3::ZERO,
+            Vec3::new(f32::NAN, 0.0, 0.0),
+            Vec3::X,
+            Vec3::Y,
+            Vec3::Z,
+        ],
+        uvs: vec![
+            Vec2::ZERO,
+            Vec2::ZERO,
+            Vec2::ZERO,
+            Vec2::ZERO,
+            Vec2::X,
+            Vec2::Y,
+            Vec2::ZERO,
+            Vec2::ONE,
+        ],
         tangents: vec![],
         // zero-UV-area, collinear (zero area), and all-same-position triangles
         indices: vec![0, 1, 2, 0, 3, 4, 5, 6, 7],
@@ -222,7 +276,9 @@ fn shared_asset(rel: &str) -> Option<PathBuf> {
 
 #[test]
 fn mikktspace_reproduces_the_supplied_tangents_of_normal_tangent_mirror_test() {
-    let Some(path) = shared_asset("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") else { return };
+    let Some(path) = shared_asset("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") else {
+        return;
+    };
     let scene = tessera_mesh::gltf::load(&path, Default::default()).unwrap();
     assert!(scene.tangents_supplied);
     assert_eq!(scene.mesh.vertex_count(), 2770);

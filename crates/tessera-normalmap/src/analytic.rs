@@ -9,7 +9,13 @@ pub enum Field {
     /// `h = c + a·x + b·y`.
     Plane { a: f64, b: f64, c: f64 },
     /// `h = base + amp·exp(−r²/(2σ²))` around `(cx, cy)`.
-    Gaussian { cx: f64, cy: f64, sigma: f64, amp: f64, base: f64 },
+    Gaussian {
+        cx: f64,
+        cy: f64,
+        sigma: f64,
+        amp: f64,
+        base: f64,
+    },
     /// `h = 0.5 + amp·sin(2πx/λ)·cos(2πy/λ)`.
     SinCos { amp: f64, wavelength: f64 },
 }
@@ -18,7 +24,13 @@ impl Field {
     pub fn height(&self, x: f64, y: f64) -> f64 {
         match *self {
             Field::Plane { a, b, c } => c + a * x + b * y,
-            Field::Gaussian { cx, cy, sigma, amp, base } => {
+            Field::Gaussian {
+                cx,
+                cy,
+                sigma,
+                amp,
+                base,
+            } => {
                 let r2 = (x - cx).powi(2) + (y - cy).powi(2);
                 base + amp * (-r2 / (2.0 * sigma * sigma)).exp()
             }
@@ -40,7 +52,10 @@ impl Field {
             }
             Field::SinCos { amp, wavelength } => {
                 let k = std::f64::consts::TAU / wavelength;
-                (amp * k * (k * x).cos() * (k * y).cos(), -amp * k * (k * x).sin() * (k * y).sin())
+                (
+                    amp * k * (k * x).cos() * (k * y).cos(),
+                    -amp * k * (k * x).sin() * (k * y).sin(),
+                )
             }
         }
     }

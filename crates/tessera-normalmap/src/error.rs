@@ -17,11 +17,7 @@ pub enum Error {
     UnsupportedFormat { path: PathBuf, format: String },
 
     #[error("{}: the image is empty ({width}x{height})", path.display())]
-    Empty {
-        path: PathBuf,
-        width: u32,
-        height: u32,
-    },
+    Empty { path: PathBuf, width: u32, height: u32 },
 
     #[error(
         "{}: {width}x{height} exceeds the size limit of {limit}x{limit}; raise it with --max-size",

@@ -39,9 +39,7 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits {
-            max_dimension: 16384,
-        }
+        Limits { max_dimension: 16384 }
     }
 }
 
@@ -86,10 +84,7 @@ impl LoadedImage {
                 msg: other.to_string(),
             },
         };
-        let reader = ImageReader::open(path)
-            .map_err(io)?
-            .with_guessed_format()
-            .map_err(io)?;
+        let reader = ImageReader::open(path).map_err(io)?.with_guessed_format().map_err(io)?;
         if reader.format().is_none() {
             return Err(Error::Decode {
                 path: path.to_path_buf(),
@@ -98,10 +93,7 @@ impl LoadedImage {
         }
         let (w, h) = reader.into_dimensions().map_err(decode)?;
         check_size(path, w, h, limits)?;
-        let mut reader = ImageReader::open(path)
-            .map_err(io)?
-            .with_guessed_format()
-            .map_err(io)?;
+        let mut reader = ImageReader::open(path).map_err(io)?.with_guessed_format().map_err(io)?;
         reader.no_limits();
         let image = reader.decode().map_err(decode)?;
         Ok(LoadedImage { image })
@@ -192,7 +184,11 @@ impl HeightMap {
             });
         }
         if len != width as usize * height as usize {
-            return Err(Error::SizeMismatch { width, height, got: len });
+            return Err(Error::SizeMismatch {
+                width,
+                height,
+                got: len,
+            });
         }
         Ok(())
     }
@@ -264,9 +260,9 @@ impl HeightMap {
     /// As a grey image, for writing.
     pub fn to_image(&self) -> DynamicImage {
         match &self.samples {
-            HeightSamples::U8(v) => DynamicImage::ImageLuma8(
-                image::GrayImage::from_raw(self.width, self.height, v.clone()).expect("sized"),
-            ),
+            HeightSamples::U8(v) => {
+                DynamicImage::ImageLuma8(image::GrayImage::from_raw(self.width, self.height, v.clone()).expect("sized"))
+            }
             HeightSamples::U16(v) => DynamicImage::ImageLuma16(
                 image::ImageBuffer::from_raw(self.width, self.height, v.clone()).expect("sized"),
             ),
@@ -278,13 +274,33 @@ impl HeightMap {
     pub fn from_image(img: &DynamicImage, channel: Channel, invert: bool, path: &Path) -> Result<Self> {
         use DynamicImage as D;
         let (w, h) = (img.width(), img.height());
-        check_size(path, w, h, Limits { max_dimension: u32::MAX })?;
-        let sixteen = matches!(img, D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_));
-        let grey = matches!(img, D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageLuma16(_) | D::ImageLumaA16(_));
+        check_size(
+            path,
+            w,
+            h,
+            Limits {
+                max_dimension: u32::MAX,
+            },
+        )?;
+        let sixteen = matches!(
+            img,
+            D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_)
+        );
+        let grey = matches!(
+            img,
+            D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageLuma16(_) | D::ImageLumaA16(_)
+        );
         let has_alpha = img.color().has_alpha();
         if !matches!(
             img,
-            D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_) | D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_)
+            D::ImageLuma8(_)
+                | D::ImageLumaA8(_)
+                | D::ImageRgb8(_)
+                | D::ImageRgba8(_)
+                | D::ImageLuma16(_)
+                | D::ImageLumaA16(_)
+                | D::ImageRgb16(_)
+                | D::ImageRgba16(_)
         ) {
             return Err(Error::UnsupportedFormat {
                 path: path.to_path_buf(),
@@ -371,7 +387,9 @@ mod tests {
 
     #[test]
     fn luma_uses_linearised_rec709() {
-        let img = DynamicImage::ImageRgb8(image::RgbImage::from_raw(3, 1, vec![255, 0, 0, 0, 255, 0, 128, 128, 128]).unwrap());
+        let img = DynamicImage::ImageRgb8(
+            image::RgbImage::from_raw(3, 1, vec![255, 0, 0, 0, 255, 0, 128, 128, 128]).unwrap(),
+        );
         let h = HeightMap::from_image(&img, Channel::Luma, false, Path::new("x.png")).unwrap();
         assert!((h.get(0, 0) - 0.2126).abs() < 1e-4);
         assert!((h.get(1, 0) - 0.7152).abs() < 1e-4);

@@ -242,6 +242,7 @@ fn normal(gx: f32, gy: f32) -> [f32; 3] {
 /// Runs the kernel over all rows. For each row it turns the derivatives into unit normals in
 /// three planar scratch rows (a loop the compiler vectorises, sqrt and division included) and
 /// hands them to `emit(nx, ny, nz, out_row)`.
+#[allow(clippy::too_many_arguments)]
 fn run<T: Sample, P: Send>(
     w: usize,
     h: usize,

@@ -28,10 +28,21 @@ fn halve<T: Send + Sync, U: Send>(src: &Level<T>, f: impl Fn([&T; 4]) -> U + Syn
         .flat_map_iter(|y| {
             let at = &at;
             let f = &f;
-            (0..w).map(move |x| f([at(2 * x, 2 * y), at(2 * x + 1, 2 * y), at(2 * x, 2 * y + 1), at(2 * x + 1, 2 * y + 1)]))
+            (0..w).map(move |x| {
+                f([
+                    at(2 * x, 2 * y),
+                    at(2 * x + 1, 2 * y),
+                    at(2 * x, 2 * y + 1),
+                    at(2 * x + 1, 2 * y + 1),
+                ])
+            })
         })
         .collect();
-    Level { width: w, height: h, texels }
+    Level {
+        width: w,
+        height: h,
+        texels,
+    }
 }
 
 fn renormalise(v: [f32; 3]) -> [f32; 3] {
@@ -95,7 +106,11 @@ pub fn encode_chain_rgba16(chain: &[Level<[f32; 3]>]) -> Vec<Vec<u16>> {
 /// The chain of an sRGB RGBA8 image (alpha averaged linearly), level 0 first.
 pub fn srgb_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
     let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
-    let mut levels = vec![Level { width, height, texels: rgba }];
+    let mut levels = vec![Level {
+        width,
+        height,
+        texels: rgba,
+    }];
     while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
         let next = halve(levels.last().expect("non-empty"), |t| {
             let mut out = [0u8; 4];
@@ -140,7 +155,12 @@ mod tests {
     #[test]
     fn srgb_chain_averages_in_linear_light() {
         // Black and white average to linear 0.5, which is sRGB 188, not 128.
-        let px = vec![[0, 0, 0, 255], [255, 255, 255, 255], [0, 0, 0, 255], [255, 255, 255, 255]];
+        let px = vec![
+            [0, 0, 0, 255],
+            [255, 255, 255, 255],
+            [0, 0, 0, 255],
+            [255, 255, 255, 255],
+        ];
         let chain = srgb_rgba8_chain(2, 2, px);
         assert_eq!(chain[1].texels[0], [188, 188, 188, 255]);
         let enc = encode_chain_rgba8(&normal_chain(1, 1, vec![[0.0, 0.0, 1.0]]));

@@ -4,7 +4,12 @@ use tessera_normalmap::analytic::{angular_error, Field};
 use tessera_normalmap::{normal_map_f32, Edge, HeightMap, Kernel, NormalOptions};
 
 fn opts(kernel: Kernel, s: f32, edge: Edge) -> NormalOptions {
-    NormalOptions { kernel, strength: [s, s], edge, y_down: false }
+    NormalOptions {
+        kernel,
+        strength: [s, s],
+        edge,
+        y_down: false,
+    }
 }
 
 #[test]
@@ -15,7 +20,11 @@ fn tilted_plane_is_exact_for_every_kernel() {
         .flat_map(|row| (0..w).map(move |col| (1000 + 37 * col + 23 * (h - 1 - row)) as u16))
         .collect();
     let map = HeightMap::from_u16(w, h, data).unwrap();
-    let field = Field::Plane { a: 37.0 / 65535.0, b: 23.0 / 65535.0, c: 0.0 };
+    let field = Field::Plane {
+        a: 37.0 / 65535.0,
+        b: 23.0 / 65535.0,
+        c: 0.0,
+    };
     for k in Kernel::ALL {
         for s in [1.0, 300.0, 3000.0] {
             let n = normal_map_f32(&map, &opts(k, s, Edge::Clamp)).unwrap();
@@ -44,12 +53,19 @@ fn sinusoids_stay_within_bounds_for_long_wavelengths() {
     for k in Kernel::ALL {
         let mut last_max = f64::INFINITY;
         for lambda in [4.0, 8.0, 16.0, 32.0, 64.0] {
-            let field = Field::SinCos { amp: 0.25, wavelength: lambda };
+            let field = Field::SinCos {
+                amp: 0.25,
+                wavelength: lambda,
+            };
             let n = normal_map_f32(&field.sample(size, size), &opts(k, s, Edge::Wrap)).unwrap();
             let (mean, max) = angular_error(&field, size, size, &n, s as f64, 0);
             println!("{:<8} {lambda:>3} {mean:>7.3} {max:>7.3}", k.name());
             if lambda >= 16.0 {
-                assert!(max <= bound_deg(k), "{k:?} λ={lambda}: max {max}° over {}°", bound_deg(k));
+                assert!(
+                    max <= bound_deg(k),
+                    "{k:?} λ={lambda}: max {max}° over {}°",
+                    bound_deg(k)
+                );
                 // Longer wavelengths are resolved better.
                 assert!(max <= last_max + 1e-9, "{k:?}: error grew with λ");
             }
@@ -61,7 +77,13 @@ fn sinusoids_stay_within_bounds_for_long_wavelengths() {
 #[test]
 fn gaussian_bump_is_accurate() {
     let (w, h) = (128, 128);
-    let field = Field::Gaussian { cx: 64.0, cy: 64.0, sigma: 12.0, amp: 0.5, base: 0.25 };
+    let field = Field::Gaussian {
+        cx: 64.0,
+        cy: 64.0,
+        sigma: 12.0,
+        amp: 0.5,
+        base: 0.25,
+    };
     for k in Kernel::ALL {
         let n = normal_map_f32(&field.sample(w, h), &opts(k, 20.0, Edge::Clamp)).unwrap();
         let (mean, max) = angular_error(&field, w, h, &n, 20.0, 2);
@@ -73,14 +95,21 @@ fn gaussian_bump_is_accurate() {
 
 #[test]
 fn y_down_flips_green_only() {
-    let field = Field::Plane { a: 0.01, b: 0.02, c: 0.2 };
+    let field = Field::Plane {
+        a: 0.01,
+        b: 0.02,
+        c: 0.2,
+    };
     let map = field.sample(16, 16);
     let up = normal_map_f32(&map, &opts(Kernel::Sobel, 1.0, Edge::Clamp)).unwrap();
     let mut o = opts(Kernel::Sobel, 1.0, Edge::Clamp);
     o.y_down = true;
     let down = normal_map_f32(&map, &o).unwrap();
     let i = 8 * 16 + 8;
-    assert!(up[i][1] < 0.0, "a height rising toward the top tilts the normal down in y");
+    assert!(
+        up[i][1] < 0.0,
+        "a height rising toward the top tilts the normal down in y"
+    );
     assert_eq!(up[i][0], down[i][0]);
     assert_eq!(up[i][1], -down[i][1]);
     assert_eq!(up[i][2], down[i][2]);

@@ -7,7 +7,12 @@ use tessera_normalmap::{
 };
 
 fn opts(kernel: Kernel, s: f32, edge: Edge) -> NormalOptions {
-    NormalOptions { kernel, strength: [s, s], edge, y_down: false }
+    NormalOptions {
+        kernel,
+        strength: [s, s],
+        edge,
+        y_down: false,
+    }
 }
 
 fn assert_unit(n: &[[f32; 3]], what: &str) {
@@ -48,7 +53,10 @@ fn tiny_and_odd_sizes() {
     }
     // A 1-pixel image has no slope at all.
     let one = HeightMap::from_u8(1, 1, vec![200]).unwrap();
-    assert_eq!(normal_map_f32(&one, &opts(Kernel::Sobel, 1e6, Edge::Wrap)).unwrap(), vec![[0.0, 0.0, 1.0]]);
+    assert_eq!(
+        normal_map_f32(&one, &opts(Kernel::Sobel, 1e6, Edge::Wrap)).unwrap(),
+        vec![[0.0, 0.0, 1.0]]
+    );
 }
 
 #[test]
@@ -85,7 +93,11 @@ fn invalid_strengths_are_refused() {
     }
     assert!(HeightMap::from_u8(0, 3, vec![]).is_err());
     assert!(HeightMap::from_u8(2, 2, vec![0; 3]).is_err());
-    assert!("laplace".parse::<Kernel>().unwrap_err().to_string().contains("central, sobel"));
+    assert!("laplace"
+        .parse::<Kernel>()
+        .unwrap_err()
+        .to_string()
+        .contains("central, sobel"));
 }
 
 proptest! {

@@ -38,7 +38,13 @@ pub struct DrawCounts {
 
 /// Records `draws`, splitting tessellated ones so that no single draw can exceed
 /// `max_evaluations_per_draw` evaluation-shader invocations (see [`crate::levels`]).
-pub fn record(ctx: &Context, cmd: vk::CommandBuffer, layouts: &Layouts, draws: &[Draw], max_evaluations_per_draw: u64) -> DrawCounts {
+pub fn record(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    layouts: &Layouts,
+    draws: &[Draw],
+    max_evaluations_per_draw: u64,
+) -> DrawCounts {
     let d = ctx.device();
     let mut counts = DrawCounts::default();
     let mut bound_pipeline = vk::Pipeline::null();
@@ -54,7 +60,14 @@ pub fn record(ctx: &Context, cmd: vk::CommandBuffer, layouts: &Layouts, draws: &
         if draw.material_set != bound_material {
             // SAFETY: the set matches set 1 of the shared pipeline layout.
             unsafe {
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layouts.pipeline, 1, &[draw.material_set], &[])
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    layouts.pipeline,
+                    1,
+                    &[draw.material_set],
+                    &[],
+                )
             };
             bound_material = draw.material_set;
         }
@@ -93,7 +106,14 @@ pub fn record(ctx: &Context, cmd: vk::CommandBuffer, layouts: &Layouts, draws: &
                 for (first, count) in split_draws(patches, per) {
                     // SAFETY: the index range lies inside the bound index buffer.
                     unsafe {
-                        d.cmd_draw_indexed(cmd, count * p.control_points, 1, draw.first_index + first * p.control_points, 0, 0)
+                        d.cmd_draw_indexed(
+                            cmd,
+                            count * p.control_points,
+                            1,
+                            draw.first_index + first * p.control_points,
+                            0,
+                            0,
+                        )
                     };
                     counts.draw_calls += 1;
                 }

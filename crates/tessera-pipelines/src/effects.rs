@@ -231,17 +231,29 @@ mod tests {
 
     #[test]
     fn only_requested_effects_appear() {
-        let plain = EffectSet { albedo_texture: true, specular: true, ..Default::default() };
+        let plain = EffectSet {
+            albedo_texture: true,
+            specular: true,
+            ..Default::default()
+        };
         assert_eq!(plain.names(), vec!["phong", "albedo_texture", "specular"]);
         let keys = plain.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT);
         assert_eq!(keys.len(), 1);
         assert!(!keys[0].is_tessellated());
-        assert_eq!(keys[0].label(), "shaded/vertex_normal/albedo_texture/specular/static_mesh");
+        assert_eq!(
+            keys[0].label(),
+            "shaded/vertex_normal/albedo_texture/specular/static_mesh"
+        );
 
         let paved = EffectSet {
             albedo_texture: true,
             normal_map: NormalMap::Tangent,
-            tessellation: Some(Tessellation { domain: Domain::Quads, spacing: Spacing::Equal, mode: LevelMode::Fixed, displace: true }),
+            tessellation: Some(Tessellation {
+                domain: Domain::Quads,
+                spacing: Spacing::Equal,
+                mode: LevelMode::Fixed,
+                displace: true,
+            }),
             wireframe: Wireframe::Overlay,
             specular: true,
             double_sided: false,
@@ -249,7 +261,11 @@ mod tests {
         let keys = paved.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT);
         assert_eq!(keys.len(), 2);
         assert_eq!(keys[1].pass, Pass::WireOverlay);
-        assert_eq!(keys[1].normal_map, NormalMap::None, "wireframe never needs the normal map");
+        assert_eq!(
+            keys[1].normal_map,
+            NormalMap::None,
+            "wireframe never needs the normal map"
+        );
         assert!(paved.names().contains(&"displacement".to_string()));
         assert!(paved.names().contains(&"tessellation_quads_equal_fixed".to_string()));
     }

@@ -105,7 +105,11 @@ impl ObjectData {
     pub fn from_model(model: Mat4) -> Self {
         let m3 = glam::Mat3::from_mat4(model);
         let det = m3.determinant();
-        let nm = if det.abs() > f32::MIN_POSITIVE { m3.inverse().transpose() } else { m3 };
+        let nm = if det.abs() > f32::MIN_POSITIVE {
+            m3.inverse().transpose()
+        } else {
+            m3
+        };
         let mut o = ObjectData::zeroed();
         o.model = model.to_cols_array_2d();
         o.normal_matrix = Mat4::from_mat3(nm).to_cols_array_2d();

@@ -234,13 +234,17 @@ pub fn sanitize_level(key: &str, value: f64, max: u32) -> Result<(f32, Option<St
     if value < 1.0 {
         return Ok((
             1.0,
-            Some(format!("{key} = {value} is below 1 and was raised to 1 (a level of 0 would discard every patch)")),
+            Some(format!(
+                "{key} = {value} is below 1 and was raised to 1 (a level of 0 would discard every patch)"
+            )),
         ));
     }
     if value > max as f64 {
         return Ok((
             max as f32,
-            Some(format!("{key} = {value} exceeds this device's maxTessellationGenerationLevel and was lowered to {max}")),
+            Some(format!(
+                "{key} = {value} exceeds this device's maxTessellationGenerationLevel and was lowered to {max}"
+            )),
         ));
     }
     Ok((value as f32, None))
@@ -276,7 +280,11 @@ mod tests {
         assert_eq!(quad_triangles([0.0, 1.0, 1.0, 1.0], [4.0, 4.0], Spacing::Equal, 64), 0);
         for n in 1..=20u64 {
             let nf = n as f32;
-            assert_eq!(triangle_triangles([nf; 3], nf, Spacing::Equal, 64), (3 * n * n - n % 2) / 2, "N = {n}");
+            assert_eq!(
+                triangle_triangles([nf; 3], nf, Spacing::Equal, 64),
+                (3 * n * n - n % 2) / 2,
+                "N = {n}"
+            );
         }
     }
 
@@ -288,7 +296,11 @@ mod tests {
         assert_eq!(split_draws(16, 15), vec![(0, 15), (15, 1)]);
         assert_eq!(split_draws(30, 15), vec![(0, 15), (15, 15)]);
         assert_eq!(split_draws(0, 15), vec![]);
-        for (l, s) in [(64.0, Spacing::FractionalOdd), (63.5, Spacing::FractionalEven), (7.2, Spacing::Equal)] {
+        for (l, s) in [
+            (64.0, Spacing::FractionalOdd),
+            (63.5, Spacing::FractionalEven),
+            (7.2, Spacing::Equal),
+        ] {
             let r = max_rounded_level(l, s, 64);
             let per = patches_per_draw(r, MAX_EVALUATIONS_PER_DRAW);
             assert!(per as u64 * max_evaluations_per_patch(r) <= MAX_EVALUATIONS_PER_DRAW);

@@ -101,8 +101,11 @@ impl Layouts {
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&frame_bindings);
         // SAFETY: valid create info on a live device.
-        let frame = unsafe { device.create_descriptor_set_layout(&info, None) }
-            .map_err(|result| tessera_vk::Error::Vk { call: "vkCreateDescriptorSetLayout", result })?;
+        let frame =
+            unsafe { device.create_descriptor_set_layout(&info, None) }.map_err(|result| tessera_vk::Error::Vk {
+                call: "vkCreateDescriptorSetLayout",
+                result,
+            })?;
         ctx.set_name(frame, "tessera.layout.frame");
         let sampled = |b: u32| {
             vk::DescriptorSetLayoutBinding::default()
@@ -128,7 +131,11 @@ impl Layouts {
             Err(result) => {
                 // SAFETY: `frame` is unused.
                 unsafe { device.destroy_descriptor_set_layout(frame, None) };
-                return Err(tessera_vk::Error::Vk { call: "vkCreateDescriptorSetLayout", result }.into());
+                return Err(tessera_vk::Error::Vk {
+                    call: "vkCreateDescriptorSetLayout",
+                    result,
+                }
+                .into());
             }
         };
         ctx.set_name(material, "tessera.layout.material");
@@ -145,17 +152,28 @@ impl Layouts {
                 unsafe { device.destroy_descriptor_set_layout(material, None) };
                 // SAFETY: as above.
                 unsafe { device.destroy_descriptor_set_layout(frame, None) };
-                return Err(tessera_vk::Error::Vk { call: "vkCreatePipelineLayout", result }.into());
+                return Err(tessera_vk::Error::Vk {
+                    call: "vkCreatePipelineLayout",
+                    result,
+                }
+                .into());
             }
         };
         ctx.set_name(pipeline, "tessera.layout.pipeline");
-        Ok(Layouts { ctx: ctx.clone(), frame, material, pipeline })
+        Ok(Layouts {
+            ctx: ctx.clone(),
+            frame,
+            material,
+            pipeline,
+        })
     }
 
     /// Writes set 0: the frame uniforms and the object array.
     pub fn write_frame_set(&self, set: vk::DescriptorSet, frame: vk::Buffer, objects: vk::Buffer) {
         let fb = [vk::DescriptorBufferInfo::default().buffer(frame).range(vk::WHOLE_SIZE)];
-        let ob = [vk::DescriptorBufferInfo::default().buffer(objects).range(vk::WHOLE_SIZE)];
+        let ob = [vk::DescriptorBufferInfo::default()
+            .buffer(objects)
+            .range(vk::WHOLE_SIZE)];
         let writes = [
             vk::WriteDescriptorSet::default()
                 .dst_set(set)
@@ -174,8 +192,15 @@ impl Layouts {
 
     /// Writes set 1. Every texture slot must be given (unused ones get the caller's 1×1 dummy,
     /// so no set ever holds an unwritten descriptor).
-    pub fn write_material_set(&self, set: vk::DescriptorSet, uniforms: vk::Buffer, textures: [(vk::ImageView, vk::Sampler); 3]) {
-        let ub = [vk::DescriptorBufferInfo::default().buffer(uniforms).range(vk::WHOLE_SIZE)];
+    pub fn write_material_set(
+        &self,
+        set: vk::DescriptorSet,
+        uniforms: vk::Buffer,
+        textures: [(vk::ImageView, vk::Sampler); 3],
+    ) {
+        let ub = [vk::DescriptorBufferInfo::default()
+            .buffer(uniforms)
+            .range(vk::WHOLE_SIZE)];
         let infos: Vec<[vk::DescriptorImageInfo; 1]> = textures
             .iter()
             .map(|&(view, sampler)| {
@@ -319,8 +344,11 @@ impl Pipelines {
         let words = self.words(name)?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by glslang at build time.
-        let m = unsafe { self.ctx.device().create_shader_module(&info, None) }
-            .map_err(|result| tessera_vk::Error::Vk { call: "vkCreateShaderModule", result })?;
+        let m =
+            unsafe { self.ctx.device().create_shader_module(&info, None) }.map_err(|result| tessera_vk::Error::Vk {
+                call: "vkCreateShaderModule",
+                result,
+            })?;
         self.ctx.set_name(m, &format!("tessera.shader.{name}"));
         self.modules.insert(name.into(), m);
         Ok(m)
@@ -352,7 +380,10 @@ impl Pipelines {
                 return Err(Error::PatchTooLarge { needed: cps, max });
             }
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::patch_vert(nm))?));
-            stages.push((vk::ShaderStageFlags::TESSELLATION_CONTROL, self.module(&n::patch_tesc(t.domain, nm))?));
+            stages.push((
+                vk::ShaderStageFlags::TESSELLATION_CONTROL,
+                self.module(&n::patch_tesc(t.domain, nm))?,
+            ));
             stages.push((
                 vk::ShaderStageFlags::TESSELLATION_EVALUATION,
                 self.module(&n::patch_tese(t.domain, t.spacing, nm))?,
@@ -373,19 +404,40 @@ impl Pipelines {
             displace: key.tessellation.is_some_and(|t| t.displace) as u32,
         };
         let entries = [
-            vk::SpecializationMapEntry { constant_id: 0, offset: 0, size: 4 },
-            vk::SpecializationMapEntry { constant_id: 1, offset: 4, size: 4 },
-            vk::SpecializationMapEntry { constant_id: 2, offset: 8, size: 4 },
-            vk::SpecializationMapEntry { constant_id: 4, offset: 12, size: 4 },
+            vk::SpecializationMapEntry {
+                constant_id: 0,
+                offset: 0,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 1,
+                offset: 4,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 2,
+                offset: 8,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 4,
+                offset: 12,
+                size: 4,
+            },
         ];
         let spec_bytes: [u8; 16] = {
             let mut b = [0u8; 16];
-            for (i, v) in [spec.albedo, spec.specular, spec.adaptive, spec.displace].iter().enumerate() {
+            for (i, v) in [spec.albedo, spec.specular, spec.adaptive, spec.displace]
+                .iter()
+                .enumerate()
+            {
                 b[i * 4..i * 4 + 4].copy_from_slice(&v.to_ne_bytes());
             }
             b
         };
-        let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(&spec_bytes);
+        let spec_info = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&spec_bytes);
         let stage_infos: Vec<vk::PipelineShaderStageCreateInfo> = stages
             .iter()
             .map(|&(stage, module)| {
@@ -412,7 +464,12 @@ impl Pipelines {
         let attributes: Vec<vk::VertexInputAttributeDescription> = all_attributes
             .iter()
             .filter(|(loc, _, _)| read.contains(loc))
-            .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
+            .map(|&(location, format, offset)| vk::VertexInputAttributeDescription {
+                location,
+                binding: 0,
+                format,
+                offset,
+            })
             .collect();
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
@@ -438,20 +495,34 @@ impl Pipelines {
             .scissor_count(1);
         let overlay = key.pass == Pass::WireOverlay;
         let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(if wire { vk::PolygonMode::LINE } else { vk::PolygonMode::FILL })
-            .cull_mode(if key.double_sided { vk::CullModeFlags::NONE } else { vk::CullModeFlags::BACK })
+            .polygon_mode(if wire {
+                vk::PolygonMode::LINE
+            } else {
+                vk::PolygonMode::FILL
+            })
+            .cull_mode(if key.double_sided {
+                vk::CullModeFlags::NONE
+            } else {
+                vk::CullModeFlags::BACK
+            })
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0)
             // Pull overlay lines toward the eye so they win the depth test against their own surface.
             .depth_bias_enable(overlay)
             .depth_bias_constant_factor(if overlay { -1.0 } else { 0.0 })
             .depth_bias_slope_factor(if overlay { -1.0 } else { 0.0 });
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
             .depth_write_enable(!overlay)
-            .depth_compare_op(if overlay { vk::CompareOp::LESS_OR_EQUAL } else { vk::CompareOp::LESS });
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+            .depth_compare_op(if overlay {
+                vk::CompareOp::LESS_OR_EQUAL
+            } else {
+                vk::CompareOp::LESS
+            });
+        let blend_attachments =
+            [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
@@ -480,7 +551,10 @@ impl Pipelines {
                 .device()
                 .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
         }
-        .map_err(|(_, result)| tessera_vk::Error::Vk { call: "vkCreateGraphicsPipelines", result })?;
+        .map_err(|(_, result)| tessera_vk::Error::Vk {
+            call: "vkCreateGraphicsPipelines",
+            result,
+        })?;
         let p = pipelines[0];
         self.ctx.set_name(p, &format!("tessera.pipeline.{}", key.label()));
         Ok(p)

@@ -52,11 +52,7 @@ impl Context {
     ///
     /// This is the synchronous path used for uploads, readback and offscreen frames: nothing
     /// submitted here is still running when it returns.
-    pub fn submit_and_wait<T>(
-        &self,
-        name: &str,
-        record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
-    ) -> Result<T> {
+    pub fn submit_and_wait<T>(&self, name: &str, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
         let device = self.device();
         let pool = self.command_pool();
         let alloc = vk::CommandBufferAllocateInfo::default()
@@ -64,8 +60,7 @@ impl Context {
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: the pool belongs to this device and is locked for this thread.
-        let cmd = unsafe { device.allocate_command_buffers(&alloc) }
-            .call("vkAllocateCommandBuffers")?[0];
+        let cmd = unsafe { device.allocate_command_buffers(&alloc) }.call("vkAllocateCommandBuffers")?[0];
         self.set_name(cmd, name);
         let result = self.record_and_submit(cmd, record);
         // SAFETY: the fence wait in record_and_submit (or a failed submit) means cmd is not pending.
@@ -79,8 +74,7 @@ impl Context {
         record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
     ) -> Result<T> {
         let device = self.device();
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: cmd was just allocated and is in the initial state.
         unsafe { device.begin_command_buffer(cmd, &begin) }.call("vkBeginCommandBuffer")?;
         let value = record(cmd);
@@ -89,8 +83,7 @@ impl Context {
         let value = value?;
         end?;
         // SAFETY: creating a fence on a live device.
-        let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
-            .call("vkCreateFence")?;
+        let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.call("vkCreateFence")?;
         let cmds = [cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&cmds);
         let submitted = {

@@ -31,14 +31,10 @@ impl ContextDesc {
     /// Reads `TESSERA_VALIDATION` (`1`/`true`/`on` enables) and `TESSERA_DEVICE`.
     pub fn from_env() -> Self {
         let validation = match std::env::var("TESSERA_VALIDATION") {
-            Ok(v) if matches!(v.to_ascii_lowercase().as_str(), "1" | "true" | "on" | "yes") => {
-                Validation::On
-            }
+            Ok(v) if matches!(v.to_ascii_lowercase().as_str(), "1" | "true" | "on" | "yes") => Validation::On,
             _ => Validation::Off,
         };
-        let device_filter = std::env::var("TESSERA_DEVICE")
-            .ok()
-            .filter(|s| !s.trim().is_empty());
+        let device_filter = std::env::var("TESSERA_DEVICE").ok().filter(|s| !s.trim().is_empty());
         ContextDesc {
             app_name: "tessera".into(),
             validation,
@@ -208,9 +204,7 @@ unsafe extern "system" fn debug_callback(
         String::new()
     } else {
         // SAFETY: p_message is a NUL-terminated string owned by the layer for this call.
-        unsafe { CStr::from_ptr(data.p_message) }
-            .to_string_lossy()
-            .into_owned()
+        unsafe { CStr::from_ptr(data.p_message) }.to_string_lossy().into_owned()
     };
     let id_name = if data.p_message_id_name.is_null() {
         String::new()
@@ -259,8 +253,8 @@ impl Context {
         let validation = desc.validation == Validation::On;
 
         // SAFETY: plain enumeration query on a loaded entry.
-        let layers = unsafe { entry.enumerate_instance_layer_properties() }
-            .call("vkEnumerateInstanceLayerProperties")?;
+        let layers =
+            unsafe { entry.enumerate_instance_layer_properties() }.call("vkEnumerateInstanceLayerProperties")?;
         let has_validation = layers
             .iter()
             .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
@@ -293,8 +287,7 @@ impl Context {
         let log = Arc::new(MessageLog::default());
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
-                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
             )
             .message_type(
                 vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -312,8 +305,7 @@ impl Context {
             instance_info = instance_info.push_next(&mut messenger_info);
         }
         // SAFETY: every pointer in instance_info refers to locals that outlive this call.
-        let instance =
-            unsafe { entry.create_instance(&instance_info, None) }.call("vkCreateInstance")?;
+        let instance = unsafe { entry.create_instance(&instance_info, None) }.call("vkCreateInstance")?;
 
         let mut ctx_debug_instance = None;
         let mut messenger = vk::DebugUtilsMessengerEXT::null();
@@ -378,16 +370,14 @@ impl Context {
     ) -> Result<(vk::PhysicalDevice, ash::Device, u32, EnabledFeatures)> {
         let _ = entry;
         // SAFETY: the instance is live.
-        let pds =
-            unsafe { instance.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
+        let pds = unsafe { instance.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
         let mut candidates: Vec<Candidate> = pds
             .iter()
             .map(|&pd| {
                 // SAFETY: pd comes from this instance.
                 let props = unsafe { instance.get_physical_device_properties(pd) };
                 // SAFETY: pd comes from this instance.
-                let families =
-                    unsafe { instance.get_physical_device_queue_family_properties(pd) };
+                let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
                 let queue_family = families
                     .iter()
                     .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
@@ -472,8 +462,7 @@ impl Context {
             .enabled_features(&enable_core)
             .push_next(&mut enable13);
         // SAFETY: pd is valid; device_info's pointers refer to live locals.
-        let device =
-            unsafe { instance.create_device(pd, &device_info, None) }.call("vkCreateDevice")?;
+        let device = unsafe { instance.create_device(pd, &device_info, None) }.call("vkCreateDevice")?;
         Ok((pd, device, qf, available))
     }
 
@@ -534,8 +523,7 @@ impl Context {
         // SAFETY: props2's chain points to a live local.
         unsafe { instance.get_physical_device_properties2(physical_device, &mut props2) };
         // SAFETY: physical_device is valid for the instance.
-        let families =
-            unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
+        let families = unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         let timestamp_valid_bits = families
             .get(queue_family_index as usize)
             .map(|f| f.timestamp_valid_bits)
@@ -567,8 +555,7 @@ impl Context {
             .queue_family_index(queue_family_index)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: the device is live.
-        let command_pool =
-            unsafe { device.create_command_pool(&pool_info, None) }.call("vkCreateCommandPool")?;
+        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }.call("vkCreateCommandPool")?;
 
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),

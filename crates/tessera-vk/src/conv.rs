@@ -210,10 +210,7 @@ impl PipelineStatistics {
 
 /// Spreads the packed results of a query with `flags` over the named counters. Counters the query
 /// did not ask for stay zero. `None` when `values` is shorter than the number of flags set.
-pub fn map_pipeline_statistics(
-    flags: vk::QueryPipelineStatisticFlags,
-    values: &[u64],
-) -> Option<PipelineStatistics> {
+pub fn map_pipeline_statistics(flags: vk::QueryPipelineStatisticFlags, values: &[u64]) -> Option<PipelineStatistics> {
     let mut out = PipelineStatistics::default();
     let mut next = values.iter();
     for (i, (bit, _)) in PIPELINE_STATISTIC_BITS.iter().enumerate() {
@@ -227,9 +224,7 @@ pub fn map_pipeline_statistics(
 /// The aspect a format's views and barriers use.
 pub fn map_format_aspect(f: vk::Format) -> vk::ImageAspectFlags {
     match f {
-        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => {
-            vk::ImageAspectFlags::DEPTH
-        }
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
         vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
             vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
         }
@@ -285,7 +280,12 @@ mod tests {
         assert_eq!(map_color_format(ColorFormat::Rgba8Srgb), vk::Format::R8G8B8A8_SRGB);
         assert_eq!(map_texture_format(TextureFormat::R16Unorm), vk::Format::R16_UNORM);
         // Height and normal maps are data: none of their formats may be sRGB.
-        for f in [TextureFormat::R8Unorm, TextureFormat::R16Unorm, TextureFormat::Rgba8Unorm, TextureFormat::Rgba16Unorm] {
+        for f in [
+            TextureFormat::R8Unorm,
+            TextureFormat::R16Unorm,
+            TextureFormat::Rgba8Unorm,
+            TextureFormat::Rgba16Unorm,
+        ] {
             assert!(!format!("{:?}", map_texture_format(f)).contains("SRGB"));
         }
         assert_eq!(format_texel_size(vk::Format::R32G32B32A32_SFLOAT), Some(16));

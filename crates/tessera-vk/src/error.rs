@@ -7,10 +7,7 @@ pub enum Error {
     Loader(String),
 
     #[error("{call} failed with {result:?}")]
-    Vk {
-        call: &'static str,
-        result: vk::Result,
-    },
+    Vk { call: &'static str, result: vk::Result },
 
     #[error(
         "validation was requested (TESSERA_VALIDATION) but VK_LAYER_KHRONOS_validation is not \
@@ -31,10 +28,7 @@ pub enum Error {
         "device {device:?} lacks required features: {}; pick another with TESSERA_DEVICE=<name>",
         missing.join(", ")
     )]
-    MissingFeatures {
-        device: String,
-        missing: Vec<&'static str>,
-    },
+    MissingFeatures { device: String, missing: Vec<&'static str> },
 
     #[error("GPU memory allocation for {name:?} failed: {source}")]
     Allocation {

@@ -48,13 +48,11 @@ mod resources;
 
 pub use commands::{image_barrier, ImageBarrier};
 pub use context::{
-    Context, ContextDesc, DeviceCaps, EnabledFeatures, ExternalContext, Message, MessageLog,
-    Severity, Validation,
+    Context, ContextDesc, DeviceCaps, EnabledFeatures, ExternalContext, Message, MessageLog, Severity, Validation,
 };
 pub use conv::{ColorFormat, PipelineStatistics, TextureFormat};
 pub use error::{Error, Result};
 pub use query::{PipelineStatisticsQuery, TimestampQueries};
 pub use resources::{
-    AddressMode, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryLocation, Sampler,
-    SamplerDesc,
+    AddressMode, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryLocation, Sampler, SamplerDesc,
 };

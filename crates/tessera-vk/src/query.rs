@@ -23,8 +23,7 @@ impl TimestampQueries {
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(count);
         // SAFETY: valid create info on a live device.
-        let pool = unsafe { ctx.device().create_query_pool(&info, None) }
-            .call("vkCreateQueryPool")?;
+        let pool = unsafe { ctx.device().create_query_pool(&info, None) }.call("vkCreateQueryPool")?;
         ctx.set_name(pool, name);
         Ok(Some(TimestampQueries {
             ctx: ctx.clone(),
@@ -110,8 +109,7 @@ impl PipelineStatisticsQuery {
             .query_count(count)
             .pipeline_statistics(flags);
         // SAFETY: valid create info; the feature is enabled on this device.
-        let pool = unsafe { ctx.device().create_query_pool(&info, None) }
-            .call("vkCreateQueryPool")?;
+        let pool = unsafe { ctx.device().create_query_pool(&info, None) }.call("vkCreateQueryPool")?;
         ctx.set_name(pool, name);
         Ok(Some(PipelineStatisticsQuery {
             ctx: ctx.clone(),

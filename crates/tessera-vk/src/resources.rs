@@ -71,8 +71,7 @@ impl Buffer {
         };
         let a = buffer.allocation.as_ref().expect("just set");
         // SAFETY: the allocation satisfies raw's requirements and is not bound elsewhere.
-        unsafe { device.bind_buffer_memory(raw, a.memory(), a.offset()) }
-            .call("vkBindBufferMemory")?;
+        unsafe { device.bind_buffer_memory(raw, a.memory(), a.offset()) }.call("vkBindBufferMemory")?;
         ctx.set_name(raw, desc.name);
         Ok(buffer)
     }
@@ -258,8 +257,7 @@ impl Image {
         };
         let a = image.allocation.as_ref().expect("just set");
         // SAFETY: the allocation satisfies raw's requirements.
-        unsafe { device.bind_image_memory(raw, a.memory(), a.offset()) }
-            .call("vkBindImageMemory")?;
+        unsafe { device.bind_image_memory(raw, a.memory(), a.offset()) }.call("vkBindImageMemory")?;
         let viewable = vk::ImageUsageFlags::SAMPLED
             | vk::ImageUsageFlags::STORAGE
             | vk::ImageUsageFlags::COLOR_ATTACHMENT
@@ -283,8 +281,7 @@ impl Image {
                     .layer_count(1),
             );
         // SAFETY: raw is bound to memory; the view covers existing subresources.
-        image.view =
-            unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;
+        image.view = unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;
         ctx.set_name(image.view, &format!("{}.view", desc.name));
         Ok(image)
     }
@@ -541,11 +538,7 @@ impl Image {
     }
 
     /// Reads an 8-bit RGBA target (sRGB or UNORM: the stored bytes, unconverted).
-    pub fn read_rgba8(
-        &self,
-        layout: vk::ImageLayout,
-        stage: vk::PipelineStageFlags2,
-    ) -> Result<image::RgbaImage> {
+    pub fn read_rgba8(&self, layout: vk::ImageLayout, stage: vk::PipelineStageFlags2) -> Result<image::RgbaImage> {
         if conv::format_texel_size(self.format) != Some(4) || self.format == vk::Format::D32_SFLOAT {
             return Err(Error::Invalid {
                 what: format!("read_rgba8 of {:?}", self.name),
@@ -560,11 +553,7 @@ impl Image {
     }
 
     /// Reads a float RGBA target (16- or 32-bit) as 32-bit floats.
-    pub fn read_rgba32f(
-        &self,
-        layout: vk::ImageLayout,
-        stage: vk::PipelineStageFlags2,
-    ) -> Result<image::Rgba32FImage> {
+    pub fn read_rgba32f(&self, layout: vk::ImageLayout, stage: vk::PipelineStageFlags2) -> Result<image::Rgba32FImage> {
         let bytes = self.read_bytes(layout, stage)?;
         let floats: Vec<f32> = match self.format {
             vk::Format::R32G32B32A32_SFLOAT => bytes
@@ -582,11 +571,9 @@ impl Image {
                 })
             }
         };
-        image::Rgba32FImage::from_raw(self.width, self.height, floats).ok_or_else(|| {
-            Error::Invalid {
-                what: format!("readback of {:?}", self.name),
-                why: "size mismatch".into(),
-            }
+        image::Rgba32FImage::from_raw(self.width, self.height, floats).ok_or_else(|| Error::Invalid {
+            what: format!("readback of {:?}", self.name),
+            why: "size mismatch".into(),
         })
     }
 }
@@ -654,10 +641,7 @@ impl Sampler {
         // SAFETY: valid create info on a live device.
         let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
         ctx.set_name(raw, desc.name);
-        Ok(Sampler {
-            ctx: ctx.clone(),
-            raw,
-        })
+        Ok(Sampler { ctx: ctx.clone(), raw })
     }
 
     pub fn raw(&self) -> vk::Sampler {
@@ -684,8 +668,7 @@ impl DescriptorPool {
             .max_sets(max_sets.max(1))
             .pool_sizes(sizes);
         // SAFETY: valid create info on a live device.
-        let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }
-            .call("vkCreateDescriptorPool")?;
+        let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }.call("vkCreateDescriptorPool")?;
         ctx.set_name(raw, name);
         Ok(DescriptorPool { ctx: ctx.clone(), raw })
     }
@@ -697,8 +680,7 @@ impl DescriptorPool {
             .descriptor_pool(self.raw)
             .set_layouts(&layouts);
         // SAFETY: the pool and layout belong to this device.
-        let set = unsafe { self.ctx.device().allocate_descriptor_sets(&info) }
-            .call("vkAllocateDescriptorSets")?[0];
+        let set = unsafe { self.ctx.device().allocate_descriptor_sets(&info) }.call("vkAllocateDescriptorSets")?[0];
         self.ctx.set_name(set, name);
         Ok(set)
     }

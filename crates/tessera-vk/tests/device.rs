@@ -3,9 +3,8 @@
 use std::sync::Arc;
 
 use tessera_vk::{
-    ash, vk, Buffer, BufferDesc, ColorFormat, Context, ContextDesc, EnabledFeatures,
-    ExternalContext, Image, MemoryLocation, PipelineStatisticsQuery, Sampler, SamplerDesc,
-    AddressMode, TextureFormat, TimestampQueries, Validation,
+    ash, vk, AddressMode, Buffer, BufferDesc, ColorFormat, Context, ContextDesc, EnabledFeatures, ExternalContext,
+    Image, MemoryLocation, PipelineStatisticsQuery, Sampler, SamplerDesc, TextureFormat, TimestampQueries, Validation,
 };
 
 fn context() -> Arc<Context> {
@@ -36,17 +35,21 @@ fn clear_and_read(ctx: &Arc<Context>, format: ColorFormat, value: [f32; 4]) -> I
     )
     .unwrap();
     ctx.submit_and_wait("test.clear", |cmd| {
-        tessera_vk::image_barrier(ctx, cmd, &[tessera_vk::ImageBarrier {
-            image: target.raw(),
-            aspect: vk::ImageAspectFlags::COLOR,
-            old_layout: vk::ImageLayout::UNDEFINED,
-            new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::NONE,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::CLEAR,
-            dst_access: vk::AccessFlags2::TRANSFER_WRITE,
-            mip_levels: 1,
-        }]);
+        tessera_vk::image_barrier(
+            ctx,
+            cmd,
+            &[tessera_vk::ImageBarrier {
+                image: target.raw(),
+                aspect: vk::ImageAspectFlags::COLOR,
+                old_layout: vk::ImageLayout::UNDEFINED,
+                new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::NONE,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::CLEAR,
+                dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+                mip_levels: 1,
+            }],
+        );
         let range = vk::ImageSubresourceRange::default()
             .aspect_mask(vk::ImageAspectFlags::COLOR)
             .level_count(1)
@@ -101,7 +104,9 @@ fn readback_of_every_color_format() {
             .read_rgba32f(vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::PipelineStageFlags2::CLEAR)
             .unwrap();
         assert_eq!(px.get_pixel(7, 3).0, [0.25, -2.0, 1000.0, 1.0], "{f:?}");
-        assert!(img.read_rgba8(vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::PipelineStageFlags2::CLEAR).is_err());
+        assert!(img
+            .read_rgba8(vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::PipelineStageFlags2::CLEAR)
+            .is_err());
     }
     drop(img);
     let log = ctx.message_log();
@@ -122,22 +127,44 @@ fn textures_buffers_samplers_queries_upload_and_free() {
     let data: Vec<u8> = (0..=255).collect();
     let gpu = Buffer::with_data(
         &ctx,
-        &BufferDesc { name: "test.vertices", size: 256, usage: vk::BufferUsageFlags::VERTEX_BUFFER, location: MemoryLocation::GpuOnly },
+        &BufferDesc {
+            name: "test.vertices",
+            size: 256,
+            usage: vk::BufferUsageFlags::VERTEX_BUFFER,
+            location: MemoryLocation::GpuOnly,
+        },
         &data,
     )
     .unwrap();
     assert_eq!(gpu.size(), 256);
     let mut host = Buffer::new(
         &ctx,
-        &BufferDesc { name: "test.host", size: 16, usage: vk::BufferUsageFlags::UNIFORM_BUFFER, location: MemoryLocation::CpuToGpu },
+        &BufferDesc {
+            name: "test.host",
+            size: 16,
+            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+            location: MemoryLocation::CpuToGpu,
+        },
     )
     .unwrap();
     host.write(4, &[1, 2, 3]).unwrap();
     assert_eq!(&host.read().unwrap()[4..7], &[1, 2, 3]);
     assert!(host.write(15, &[1, 2]).is_err(), "writes past the end are refused");
-    let sampler = Sampler::new(&ctx, &SamplerDesc { name: "test.sampler", address: AddressMode::Repeat, anisotropy: true }).unwrap();
-    let ts = TimestampQueries::new(&ctx, "test.timestamps", 2).unwrap().expect("timestamps");
-    let stats = PipelineStatisticsQuery::new(&ctx, "test.stats", 1).unwrap().expect("pipeline statistics");
+    let sampler = Sampler::new(
+        &ctx,
+        &SamplerDesc {
+            name: "test.sampler",
+            address: AddressMode::Repeat,
+            anisotropy: true,
+        },
+    )
+    .unwrap();
+    let ts = TimestampQueries::new(&ctx, "test.timestamps", 2)
+        .unwrap()
+        .expect("timestamps");
+    let stats = PipelineStatisticsQuery::new(&ctx, "test.stats", 1)
+        .unwrap()
+        .expect("pipeline statistics");
     ctx.submit_and_wait("test.queries", |cmd| {
         ts.reset(cmd);
         stats.reset(cmd);
@@ -161,14 +188,18 @@ fn textures_buffers_samplers_queries_upload_and_free() {
 fn leaked_object_is_reported_by_the_layer() {
     // Proves the leak check works: a buffer destroyed by nobody shows up at device destruction.
     let ctx = context();
-    let info = vk::BufferCreateInfo::default().size(64).usage(vk::BufferUsageFlags::UNIFORM_BUFFER);
+    let info = vk::BufferCreateInfo::default()
+        .size(64)
+        .usage(vk::BufferUsageFlags::UNIFORM_BUFFER);
     // SAFETY: creating a buffer that is deliberately never destroyed.
     let _leak = unsafe { ctx.device().create_buffer(&info, None) }.unwrap();
     let log = ctx.message_log();
     drop(ctx);
     let problems = log.take();
     assert!(
-        problems.iter().any(|m| m.text.contains("VkBuffer") || m.id_name.contains("ObjectTracker")),
+        problems
+            .iter()
+            .any(|m| m.text.contains("VkBuffer") || m.id_name.contains("ObjectTracker")),
         "expected a leak report, got {problems:#?}"
     );
 }
@@ -195,7 +226,11 @@ fn wraps_an_engine_owned_device_without_destroying_it() {
     // The "engine" watches validation itself: the wrapped context reports to the engine's messenger.
     let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
         .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
-        .message_type(vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION | vk::DebugUtilsMessageTypeFlagsEXT::GENERAL | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE)
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
         .pfn_user_callback(Some(engine_callback));
     let info = vk::InstanceCreateInfo::default()
         .application_info(&app)
@@ -206,11 +241,20 @@ fn wraps_an_engine_owned_device_without_destroying_it() {
     let instance = unsafe { entry.create_instance(&info, None) }.unwrap();
     // SAFETY: instance is live.
     let pd = unsafe { instance.enumerate_physical_devices() }.unwrap()[0];
-    let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
-    let core = vk::PhysicalDeviceFeatures::default().tessellation_shader(true).fill_mode_non_solid(true);
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true);
+    let core = vk::PhysicalDeviceFeatures::default()
+        .tessellation_shader(true)
+        .fill_mode_non_solid(true);
     let prio = [1.0];
-    let qi = [vk::DeviceQueueCreateInfo::default().queue_family_index(0).queue_priorities(&prio)];
-    let dinfo = vk::DeviceCreateInfo::default().queue_create_infos(&qi).enabled_features(&core).push_next(&mut f13);
+    let qi = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(0)
+        .queue_priorities(&prio)];
+    let dinfo = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&qi)
+        .enabled_features(&core)
+        .push_next(&mut f13);
     // SAFETY: valid create info for a live physical device.
     let device = unsafe { instance.create_device(pd, &dinfo, None) }.unwrap();
     // SAFETY: one queue was requested in family 0.
@@ -234,13 +278,21 @@ fn wraps_an_engine_owned_device_without_destroying_it() {
         debug_utils: true,
     };
     // Missing required features are named.
-    let err = Context::from_external(ExternalContext { enabled: EnabledFeatures { tessellation_shader: false, ..enabled }, ..ext.clone() })
-        .err()
-        .expect("must refuse");
+    let err = Context::from_external(ExternalContext {
+        enabled: EnabledFeatures {
+            tessellation_shader: false,
+            ..enabled
+        },
+        ..ext.clone()
+    })
+    .err()
+    .expect("must refuse");
     assert!(err.to_string().contains("tessellationShader"), "{err}");
     let ctx = Arc::new(Context::from_external(ext).unwrap());
     let img = clear_and_read(&ctx, ColorFormat::Rgba8Unorm, [0.0, 1.0, 0.0, 1.0]);
-    let px = img.read_rgba8(vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::PipelineStageFlags2::CLEAR).unwrap();
+    let px = img
+        .read_rgba8(vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::PipelineStageFlags2::CLEAR)
+        .unwrap();
     assert_eq!(px.get_pixel(0, 0).0, [0, 255, 0, 255]);
     drop(img);
     drop(ctx);
@@ -253,5 +305,9 @@ fn wraps_an_engine_owned_device_without_destroying_it() {
     unsafe { device.destroy_device(None) };
     // SAFETY: the device is gone.
     unsafe { instance.destroy_instance(None) };
-    assert_eq!(ENGINE_PROBLEMS.load(std::sync::atomic::Ordering::SeqCst), 0, "validation problems in the wrapped context");
+    assert_eq!(
+        ENGINE_PROBLEMS.load(std::sync::atomic::Ordering::SeqCst),
+        0,
+        "validation problems in the wrapped context"
+    );
 }

@@ -1,0 +1,316 @@
+//! The `tessera` binary: it works, and bad input gets one clear line, exit code 2, no panic and
+//! no (half-)written output.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn tessera(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(args)
+        .env("TESSERA_VALIDATION", "1")
+        .current_dir(common::repo())
+        .output()
+        .expect("run tessera")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Exit 2, a single `error:` line naming `needles`, no panic.
+fn assert_user_error(o: &Output, needles: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "stderr: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    let lines: Vec<&str> = e.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(lines.len(), 1, "one error line expected: {e}");
+    for n in needles {
+        assert!(lines[0].contains(n), "{:?} lacks {n:?}", lines[0]);
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn render_writes_the_image_and_stats() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out.png");
+    let stats = d.path().join("stats.json");
+    let o = tessera(&[
+        "render",
+        "assets/scenes/paved_ground.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "320",
+        "--height",
+        "180",
+        "--stats",
+        stats.to_str().unwrap(),
+        "--frames",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("vulkan:"), "validation messages: {}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(out.to_str().unwrap()),
+        "prints where the image went"
+    );
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (320, 180));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let ps = &j["pipeline_statistics"];
+    for k in [
+        "input_assembly_vertices",
+        "input_assembly_primitives",
+        "vertex_shader_invocations",
+        "tessellation_control_shader_patches",
+        "tessellation_evaluation_shader_invocations",
+        "clipping_invocations",
+        "clipping_primitives",
+        "fragment_shader_invocations",
+    ] {
+        assert!(ps[k].is_u64(), "missing {k}: {ps}");
+    }
+    assert_eq!(ps["clipping_invocations"], 11552);
+    assert_eq!(j["gpu_ms"]["frames"].as_array().unwrap().len(), 2);
+    assert!(j["effects"].as_array().unwrap().iter().any(|e| e == "displacement"));
+    assert!(j["pipelines_built"].as_array().unwrap().len() == 1);
+}
+
+#[test]
+fn info_prints_the_device_and_tessellation_limits() {
+    let o = tessera(&["info"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        s.contains("maxTessellationGenerationLevel") && s.contains("device:") && s.contains("api:"),
+        "{s}"
+    );
+}
+
+#[test]
+fn bad_scenes_are_one_line_errors_and_never_clobber_output() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("keep.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let o = out.to_str().unwrap();
+    let good = std::fs::read_to_string(common::repo().join("assets/scenes/quad_paving_texture.toml")).unwrap();
+    let good = good.replace(
+        "../textures/",
+        &format!("{}/", common::repo().join("assets/textures").display()),
+    );
+
+    let r = tessera(&["render", "no/such/scene.toml", "-o", o]);
+    assert_user_error(&r, &["no/such/scene.toml", "cannot read"]);
+
+    let f = write(d.path(), "syntax.toml", &good.replace("[camera]", "[camera"));
+    assert_user_error(&tessera(&["render", &f, "-o", o]), &["syntax.toml:"]);
+
+    let f = write(
+        d.path(),
+        "unknown.toml",
+        &good.replace("shininess = 24", "shininess = 24\nglossiness = 3"),
+    );
+    let r = tessera(&["render", &f, "-o", o]);
+    assert_user_error(&r, &["unknown.toml:", "glossiness"]);
+
+    let f = write(
+        d.path(),
+        "type.toml",
+        &good.replace("shininess = 24", "shininess = \"high\""),
+    );
+    assert_user_error(
+        &tessera(&["render", &f, "-o", o]),
+        &["type.toml:", "materials.paving.shininess"],
+    );
+
+    let f = write(
+        d.path(),
+        "texture.toml",
+        &good.replace("paving_albedo.png", "nothing_here.png"),
+    );
+    assert_user_error(
+        &tessera(&["render", &f, "-o", o]),
+        &["texture.toml:", "materials.paving.albedo", "nothing_here.png"],
+    );
+
+    let f = write(d.path(), "ok.toml", &good);
+    let r = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["render", &f, "-o", o])
+        .env("TESSERA_DEVICE", "no-such-gpu")
+        .output()
+        .unwrap();
+    assert_user_error(&r, &["TESSERA_DEVICE", "no-such-gpu"]);
+
+    assert_user_error(
+        &tessera(&["render", &f, "-o", "/no/such/dir/out.png"]),
+        &["/no/such/dir/out.png"],
+    );
+    assert_user_error(&tessera(&["render", &f, "-o", o, "--width", "0"]), &["--width"]);
+
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        b"precious",
+        "a failed run must not touch the output"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn height_and_normalmap_commands() {
+    let d = tempfile::tempdir().unwrap();
+    let h = d.path().join("h.png");
+    let n = d.path().join("n.png");
+    let r = tessera(&[
+        "height",
+        "assets/textures/paving_albedo.png",
+        "-o",
+        h.to_str().unwrap(),
+        "--bits",
+        "16",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert_eq!(image::open(&h).unwrap().color(), image::ColorType::L16);
+    let r = tessera(&[
+        "normalmap",
+        h.to_str().unwrap(),
+        "-o",
+        n.to_str().unwrap(),
+        "--kernel",
+        "scharr",
+        "--strength",
+        "4",
+        "--clamp",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let img = image::open(&n).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (512, 512));
+    // Normals point out of the surface: blue stays above half.
+    assert!(img.pixels().all(|p| p.0[2] >= 128));
+    let r = tessera(&[
+        "normalmap",
+        "assets/textures/paving_height.png",
+        "-o",
+        n.to_str().unwrap(),
+        "--y-down",
+        "--bits",
+        "16",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert_eq!(image::open(&n).unwrap().color(), image::ColorType::Rgb16);
+
+    let out = d.path().join("never.png");
+    let o = out.to_str().unwrap();
+    let corrupt = write(d.path(), "corrupt.png", "\u{89}PNG\r\n\u{1a}\nthis is not a png");
+    assert_user_error(&tessera(&["normalmap", &corrupt, "-o", o]), &["corrupt.png"]);
+    let text = write(d.path(), "text.png", "hello");
+    assert_user_error(&tessera(&["height", &text, "-o", o]), &["text.png"]);
+    assert_user_error(&tessera(&["normalmap", "no_such.png", "-o", o]), &["no_such.png"]);
+    assert_user_error(
+        &tessera(&[
+            "normalmap",
+            "assets/textures/paving_height.png",
+            "-o",
+            o,
+            "--max-size",
+            "100",
+        ]),
+        &["paving_height.png", "limit"],
+    );
+    assert_user_error(
+        &tessera(&[
+            "normalmap",
+            "assets/textures/paving_height.png",
+            "-o",
+            o,
+            "--strength",
+            "-1",
+        ]),
+        &["--strength"],
+    );
+    assert_user_error(
+        &tessera(&[
+            "normalmap",
+            "assets/textures/paving_height.png",
+            "-o",
+            o,
+            "--strength",
+            "NaN",
+        ]),
+        &["--strength"],
+    );
+    assert_user_error(
+        &tessera(&[
+            "normalmap",
+            "assets/textures/paving_height.png",
+            "-o",
+            o,
+            "--kernel",
+            "laplace",
+        ]),
+        &["--kernel", "laplace"],
+    );
+    assert_user_error(
+        &tessera(&["height", "assets/textures/paving_albedo.png", "-o", o, "--channel", "a"]),
+        &["alpha"],
+    );
+    // A zero-sized image: a PNG header claiming 0 × 0.
+    let mut zero =
+        b"\x89PNG\r\n\x1a\n\x00\x00\x00\x0dIHDR\x00\x00\x00\x00\x00\x00\x00\x00\x08\x00\x00\x00\x00".to_vec();
+    zero.extend([0u8; 4]);
+    let z = d.path().join("zero.png");
+    std::fs::write(&z, zero).unwrap();
+    assert_user_error(&tessera(&["normalmap", z.to_str().unwrap(), "-o", o]), &["zero.png"]);
+    assert!(!out.exists(), "no output file after a failure");
+}
+
+#[test]
+fn tangents_command_reports_and_compares() {
+    let Some(model) = common::shared_asset("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") else {
+        return;
+    };
+    let r = tessera(&[
+        "tangents",
+        model.to_str().unwrap(),
+        "--method",
+        "mikktspace",
+        "--compare-supplied",
+        "--json",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(j["triangles"], 5240);
+    assert!(j["compare_supplied"]["p99_deg"].as_f64().unwrap() <= 1.0, "{j}");
+    assert!(j["compare_supplied"]["w_agreement"].as_f64().unwrap() >= 0.999, "{j}");
+    let r = tessera(&[
+        "tangents",
+        model.to_str().unwrap(),
+        "--method",
+        "lecture",
+        "--compare-supplied",
+    ]);
+    assert!(r.status.success());
+    let s = String::from_utf8_lossy(&r.stdout);
+    assert!(s.contains("split vertices") && s.contains("vs supplied"), "{s}");
+
+    let d = tempfile::tempdir().unwrap();
+    let bad = write(
+        d.path(),
+        "bad.gltf",
+        r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{}}]}]}"#,
+    );
+    assert_user_error(&tessera(&["tangents", &bad]), &["bad.gltf"]);
+    assert_user_error(&tessera(&["tangents", "no_such.glb"]), &["no_such.glb"]);
+}
