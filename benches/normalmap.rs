@@ -82,10 +82,20 @@ fn read_dds_normals(path: &Path) -> Option<(u32, u32, Vec<[f32; 3]>)> {
     Some((w, h, n))
 }
 
-/// Mean angular error of `n` against `field` at strength `s`, after flipping x/y as given.
+/// Mean and max angular error of `n` against `field` at strength `s`, after flipping x/y as
+/// given, over every 8th texel in each direction (260k samples of a 4096² map).
 fn error_with(field: &Field, w: u32, h: u32, n: &[[f32; 3]], s: f64, flip: [f32; 2]) -> (f64, f64) {
-    let flipped: Vec<[f32; 3]> = n.iter().map(|v| [v[0] * flip[0], v[1] * flip[1], v[2]]).collect();
-    angular_error(field, w, h, &flipped, s, 2)
+    let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0usize);
+    for row in (2..h - 2).step_by(8) {
+        for col in (2..w - 2).step_by(8) {
+            let v = n[(row * w + col) as usize];
+            let e = tessera_normalmap::analytic::angle_deg([v[0] * flip[0], v[1] * flip[1], v[2]], field.normal(col as f64, (h - 1 - row) as f64, s));
+            sum += e;
+            max = max.max(e);
+            count += 1;
+        }
+    }
+    (sum / count as f64, max)
 }
 
 /// The strength and axis convention that best explain a foreign tool's normals (lowest mean
@@ -262,7 +272,7 @@ fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
     let (s, flip, nv_mean, nv_max) = fit_convention(field, w, h, &nv);
     // Tessera at the strength that best explains nvcompress, so both are judged on one scale.
     let ours = normal_map_f32(h8, &opts(Kernel::Sobel, s as f32)).unwrap();
-    let (t_mean, t_max) = angular_error(field, w, h, &ours, s, 2);
+    let (t_mean, t_max) = error_with(field, w, h, &ours, s, [1.0, 1.0]);
     let t_kernel = median_time(5, || {
         black_box(normal_map_rgb8(h8, &opts(Kernel::Sobel, s as f32)).unwrap());
     });

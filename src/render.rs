@@ -1183,20 +1183,20 @@ fn build_mesh(
             Some(Domain::Triangles) => generate::grid_triangle_patches(*size, *cells, *uv_repeat),
             None => generate::grid(*size, *cells, *uv_repeat),
         },
-        MeshSpec::Heightfield { size, cells, uv_repeat } => {
-            let hm = cached_height(
-                heights,
-                m.height.as_ref().expect("validated: heightfield needs a height map"),
-            )?;
+        MeshSpec::Heightfield { size, cells, uv_repeat, base_normals } => {
+            let hm = cached_height(heights, m.height.as_ref().expect("validated: heightfield needs a height map"))?;
             let wrap = m.address == AddressMode::Repeat;
-            generate::heightfield(
-                *size,
-                *cells,
-                *uv_repeat,
-                |uv| hm.sample_bilinear(uv.x, uv.y, wrap),
-                m.height_scale,
-                m.midlevel,
-            )
+            let height = |uv: Vec2| hm.sample_bilinear(uv.x, uv.y, wrap);
+            if *base_normals {
+                // Displaced positions with the flat grid's frames: what the domain stage computes.
+                let mut g = generate::grid(*size, *cells, *uv_repeat);
+                for (p, uv) in g.positions.iter_mut().zip(&g.uvs) {
+                    p.y += m.height_scale * (height(*uv) - m.midlevel);
+                }
+                g
+            } else {
+                generate::heightfield(*size, *cells, *uv_repeat, height, m.height_scale, m.midlevel)
+            }
         }
         MeshSpec::Cube { size } => generate::cube(*size),
         MeshSpec::Sphere {

@@ -223,6 +223,9 @@ struct FileObject {
     tangents: Option<String>,
     /// Overrides the green-channel convention of a glTF file's normal maps.
     normal_convention: Option<String>,
+    /// Heightfields: `"geometry"` (default) derives normals from the displaced triangles;
+    /// `"base"` keeps the flat grid's, exactly as the domain stage does.
+    normals: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -349,11 +352,13 @@ pub enum MeshSpec {
         cells: [u32; 2],
         uv_repeat: Vec2,
     },
-    /// A grid displaced on the CPU by the material's height map: real geometry.
+    /// A grid displaced on the CPU by the material's height map: real geometry, or (with
+    /// `base_normals`) the domain stage's output computed ahead of time.
     Heightfield {
         size: Vec2,
         cells: [u32; 2],
         uv_repeat: Vec2,
+        base_normals: bool,
     },
     Cube {
         size: f32,
@@ -825,7 +830,15 @@ impl Ctx<'_> {
                 cells: [1, 1],
                 uv_repeat,
             },
-            "heightfield" => MeshSpec::Heightfield { size, cells, uv_repeat },
+            "heightfield" => MeshSpec::Heightfield {
+                size,
+                cells,
+                uv_repeat,
+                base_normals: match o.normals.as_deref() {
+                    None => false,
+                    Some(n) => self.choice(&k("normals"), n, &[("geometry", false), ("base", true)])?,
+                },
+            },
             "cube" => MeshSpec::Cube {
                 size: positive("size", o.size.map(|s| s[0]), 1.0)?,
             },
@@ -861,6 +874,9 @@ impl Ctx<'_> {
                 ))
             }
         };
+        if o.normals.is_some() && !matches!(mesh, MeshSpec::Heightfield { .. }) {
+            return Err(self.err(k("normals"), "only mesh = \"heightfield\" takes `normals`"));
+        }
         if o.path.is_some() && !matches!(mesh, MeshSpec::Gltf { .. }) {
             return Err(self.err(k("path"), "only mesh = \"gltf\" reads a path"));
         }

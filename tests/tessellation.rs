@@ -463,3 +463,26 @@ fn adaptive_levels_follow_screen_size() {
     );
     gpu.finish();
 }
+
+#[test]
+fn the_domain_stage_computes_what_the_cpu_computes() {
+    // The paved ground tessellated on the GPU, and the same surface displaced on the CPU at the
+    // same density (4 × 19 = 76 cells a side) with the same frames: two renders of one surface.
+    let mut gpu = Gpu::new();
+    let text = std::fs::read_to_string(common::repo().join("assets/scenes/paved_ground.toml")).unwrap();
+    let cpu = text
+        .replace("mesh = \"grid\"", "mesh = \"heightfield\"\nnormals = \"base\"")
+        .replace("cells = [4, 4]", "cells = [76, 76]")
+        .replace("tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }", "");
+    let file = common::repo().join("assets/scenes/paved_ground.toml");
+    let gpu_frame = gpu.render(&tessera::scene::Scene::parse(&file, &text).unwrap(), &RenderOptions::default());
+    let cpu_frame = gpu.render(&tessera::scene::Scene::parse(&file, &cpu).unwrap(), &RenderOptions::default());
+    assert_eq!(cpu_frame.stats.static_triangles, 11_552);
+    assert_eq!(gpu_frame.stats.pipeline_statistics.unwrap().clipping_invocations, 11_552);
+    let (mean, p99) = common::flip_stats(common::srgb(&cpu_frame), common::srgb(&gpu_frame), 0.99);
+    println!("GPU-tessellated vs CPU-displaced: FLIP mean {mean:.4}, p99 {p99:.4}");
+    // Measured on lavapipe: mean 0.0136 (the tessellator and the grid split quads along different
+    // diagonals, so silhouettes and mortar edges move by a pixel here and there).
+    assert!(mean < 0.02, "mean {mean}");
+    gpu.finish();
+}
