@@ -89,7 +89,10 @@ fn error_with(field: &Field, w: u32, h: u32, n: &[[f32; 3]], s: f64, flip: [f32;
     for row in (2..h - 2).step_by(8) {
         for col in (2..w - 2).step_by(8) {
             let v = n[(row * w + col) as usize];
-            let e = tessera_normalmap::analytic::angle_deg([v[0] * flip[0], v[1] * flip[1], v[2]], field.normal(col as f64, (h - 1 - row) as f64, s));
+            let e = tessera_normalmap::analytic::angle_deg(
+                [v[0] * flip[0], v[1] * flip[1], v[2]],
+                field.normal(col as f64, (h - 1 - row) as f64, s),
+            );
             sum += e;
             max = max.max(e);
             count += 1;

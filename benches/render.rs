@@ -19,7 +19,9 @@ fn repo() -> PathBuf {
 }
 
 fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| repo().join("target"))
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo().join("target"))
 }
 
 struct Bench {
@@ -40,7 +42,15 @@ impl Bench {
         let scene = Scene::parse(&repo().join(scene_file), text).unwrap_or_else(|e| panic!("{e}"));
         let f: Frame = self
             .r
-            .render(&scene, &RenderOptions { width: Some(w), height: Some(h), frames: self.frames, ..Default::default() })
+            .render(
+                &scene,
+                &RenderOptions {
+                    width: Some(w),
+                    height: Some(h),
+                    frames: self.frames,
+                    ..Default::default()
+                },
+            )
             .unwrap_or_else(|e| panic!("{e}"));
         let ps = f.stats.pipeline_statistics.unwrap_or_default();
         Run {
@@ -81,8 +91,11 @@ fn tessellation_rms(h: &HeightMap, level: u32, patches: u32, uv_span: f32, scale
                 let (gx, gy) = (fu * level as f32, fv * level as f32);
                 let (ix, iy) = (gx.floor().min(level as f32 - 1.0), gy.floor().min(level as f32 - 1.0));
                 let (ax, ay) = (gx - ix, gy - iy);
-                let at = |i: f32, j: f32| h.sample_bilinear(u0 + i / level as f32 * uv_span, j / level as f32 * uv_span, true);
-                let approx = (at(ix, iy) * (1.0 - ax) + at(ix + 1.0, iy) * ax) * (1.0 - ay) + (at(ix, iy + 1.0) * (1.0 - ax) + at(ix + 1.0, iy + 1.0) * ax) * ay;
+                let at = |i: f32, j: f32| {
+                    h.sample_bilinear(u0 + i / level as f32 * uv_span, j / level as f32 * uv_span, true)
+                };
+                let approx = (at(ix, iy) * (1.0 - ax) + at(ix + 1.0, iy) * ax) * (1.0 - ay)
+                    + (at(ix, iy + 1.0) * (1.0 - ax) + at(ix + 1.0, iy + 1.0) * ax) * ay;
                 sum += ((truth - approx) as f64 * scale as f64).powi(2);
                 n += 1;
             }
@@ -93,24 +106,49 @@ fn tessellation_rms(h: &HeightMap, level: u32, patches: u32, uv_span: f32, scale
 
 fn main() {
     // cargo bench passes --bench; nothing else is read from the command line.
-    let frames = std::env::var("TESSERA_BENCH_FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
+    let frames = std::env::var("TESSERA_BENCH_FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
     let ctx = Arc::new(Context::new(&ContextDesc::from_env()).expect("Vulkan device"));
-    let device = format!("{} ({} {})", ctx.caps().device_name, ctx.caps().driver_name, ctx.caps().driver_info);
-    let mut b = Bench { r: Renderer::new(&ctx).expect("renderer"), frames };
+    let device = format!(
+        "{} ({} {})",
+        ctx.caps().device_name,
+        ctx.caps().driver_name,
+        ctx.caps().driver_info
+    );
+    let mut b = Bench {
+        r: Renderer::new(&ctx).expect("renderer"),
+        frames,
+    };
     let mut md = String::new();
     writeln!(md, "Device: {device}. GPU time: median of {frames} frames.\n").unwrap();
 
     // ---- 1. Hardware tessellation against the same triangles pre-tessellated on the CPU ------------
     let paved = read("assets/scenes/paved_ground.toml");
-    let static_mesh = paved.replace("mesh = \"grid\"", "mesh = \"heightfield\"").replace("cells = [4, 4]", "cells = [76, 76]\nnormals = \"base\"").replace("tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }", "");
+    let static_mesh = paved
+        .replace("mesh = \"grid\"", "mesh = \"heightfield\"")
+        .replace("cells = [4, 4]", "cells = [76, 76]\nnormals = \"base\"")
+        .replace(
+            "tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }",
+            "",
+        );
     // Warm up pipelines so JIT compilation is not timed.
     b.run("assets/scenes/paved_ground.toml", &paved, 64, 64);
     b.run("assets/scenes/paved_ground.toml", &static_mesh, 64, 64);
     let tess = b.run("assets/scenes/paved_ground.toml", &paved, 1920, 1080);
     let stat = b.run("assets/scenes/paved_ground.toml", &static_mesh, 1920, 1080);
     let height_bytes = 512u64 * 512 * 2;
-    writeln!(md, "### Paved ground at 1920×1080: hardware tessellation vs the same triangles pre-tessellated on the CPU\n").unwrap();
-    writeln!(md, "| path | GPU ms | × static | triangles | vertex + index bytes | FLIP vs other |").unwrap();
+    writeln!(
+        md,
+        "### Paved ground at 1920×1080: hardware tessellation vs the same triangles pre-tessellated on the CPU\n"
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| path | GPU ms | × static | triangles | vertex + index bytes | FLIP vs other |"
+    )
+    .unwrap();
     writeln!(md, "|---|---:|---:|---:|---:|---:|").unwrap();
     let f = flip(&stat.image, &tess.image);
     writeln!(md, "| tessellated: 16 patches at level 19, displaced in the domain stage | {:.2} | {:.2}× | {} | {} (+ {height_bytes} height map) | {f:.4} |", tess.ms, tess.ms / stat.ms, tess.triangles, tess.vertex_bytes).unwrap();
@@ -118,75 +156,179 @@ fn main() {
     writeln!(md, "\nVertex memory: static / tessellated = {:.0}× (the tessellated path also reads a {height_bytes}-byte height map, which the normal map derivation needs anyway).\n", stat.vertex_bytes as f64 / tess.vertex_bytes as f64).unwrap();
 
     // ---- 2. Tessellation level -------------------------------------------------------------------
-    let hm = HeightMap::load(&repo().join("assets/textures/paving_height.png"), tessera_normalmap::Channel::Luma, false, Default::default()).unwrap();
-    let with_level = |l: &str, spacing: &str| paved.replace("level = 19, spacing = \"equal\"", &format!("level = {l}, spacing = \"{spacing}\""));
+    let hm = HeightMap::load(
+        &repo().join("assets/textures/paving_height.png"),
+        tessera_normalmap::Channel::Luma,
+        false,
+        Default::default(),
+    )
+    .unwrap();
+    let with_level = |l: &str, spacing: &str| {
+        paved.replace(
+            "level = 19, spacing = \"equal\"",
+            &format!("level = {l}, spacing = \"{spacing}\""),
+        )
+    };
     let (w, h) = (1280, 720);
     let reference = b.run("assets/scenes/paved_ground.toml", &with_level("64", "equal"), w, h);
     writeln!(md, "### Tessellation level (equal spacing), paved ground at {w}×{h}\n").unwrap();
-    writeln!(md, "Reference: level 64. RMS height error: the tessellated surface against the height field it samples (CPU).\n").unwrap();
-    writeln!(md, "| level | triangles | GPU ms | RMS height error (mm) | FLIP vs level 64 |").unwrap();
+    writeln!(
+        md,
+        "Reference: level 64. RMS height error: the tessellated surface against the height field it samples (CPU).\n"
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| level | triangles | GPU ms | RMS height error (mm) | FLIP vs level 64 |"
+    )
+    .unwrap();
     writeln!(md, "|---:|---:|---:|---:|---:|").unwrap();
     for l in [1u32, 2, 4, 8, 12, 19, 32, 48, 64] {
-        let run = b.run("assets/scenes/paved_ground.toml", &with_level(&l.to_string(), "equal"), w, h);
+        let run = b.run(
+            "assets/scenes/paved_ground.toml",
+            &with_level(&l.to_string(), "equal"),
+            w,
+            h,
+        );
         let rms = tessellation_rms(&hm, l, 2, 0.5, 0.14) * 1e3;
-        writeln!(md, "| {l} | {} | {:.2} | {rms:.2} | {:.4} |", run.triangles, run.ms, flip(&reference.image, &run.image)).unwrap();
+        writeln!(
+            md,
+            "| {l} | {} | {:.2} | {rms:.2} | {:.4} |",
+            run.triangles,
+            run.ms,
+            flip(&reference.image, &run.image)
+        )
+        .unwrap();
     }
 
     // ---- 3. Spacing ------------------------------------------------------------------------------
-    writeln!(md, "\n### Tessellation spacing at fractional levels, {w}×{h} (reference: level 64)\n").unwrap();
+    writeln!(
+        md,
+        "\n### Tessellation spacing at fractional levels, {w}×{h} (reference: level 64)\n"
+    )
+    .unwrap();
     writeln!(md, "| level | spacing | triangles | GPU ms | FLIP vs level 64 |").unwrap();
     writeln!(md, "|---:|---|---:|---:|---:|").unwrap();
     for l in ["5.5", "12.5", "24.5"] {
         for s in ["equal", "fractional_odd", "fractional_even"] {
             let run = b.run("assets/scenes/paved_ground.toml", &with_level(l, s), w, h);
-            writeln!(md, "| {l} | {s} | {} | {:.2} | {:.4} |", run.triangles, run.ms, flip(&reference.image, &run.image)).unwrap();
+            writeln!(
+                md,
+                "| {l} | {s} | {} | {:.2} | {:.4} |",
+                run.triangles,
+                run.ms,
+                flip(&reference.image, &run.image)
+            )
+            .unwrap();
         }
     }
 
     // ---- 4. Adaptive targets ---------------------------------------------------------------------
-    writeln!(md, "\n### Adaptive levels (target edge length on screen, fractional odd), {w}×{h} (reference: level 64)\n").unwrap();
+    writeln!(
+        md,
+        "\n### Adaptive levels (target edge length on screen, fractional odd), {w}×{h} (reference: level 64)\n"
+    )
+    .unwrap();
     writeln!(md, "| target px | triangles | GPU ms | FLIP vs level 64 |").unwrap();
     writeln!(md, "|---:|---:|---:|---:|").unwrap();
     for t in [64.0, 32.0, 16.0, 8.0, 4.0, 2.0] {
-        let text = paved.replace("tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }", &format!("tessellation = {{ mode = \"adaptive\", target_px = {t}, spacing = \"fractional_odd\" }}"));
+        let text = paved.replace(
+            "tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }",
+            &format!("tessellation = {{ mode = \"adaptive\", target_px = {t}, spacing = \"fractional_odd\" }}"),
+        );
         let run = b.run("assets/scenes/paved_ground.toml", &text, w, h);
-        writeln!(md, "| {t} | {} | {:.2} | {:.4} |", run.triangles, run.ms, flip(&reference.image, &run.image)).unwrap();
+        writeln!(
+            md,
+            "| {t} | {} | {:.2} | {:.4} |",
+            run.triangles,
+            run.ms,
+            flip(&reference.image, &run.image)
+        )
+        .unwrap();
     }
 
     // ---- 5. Normal-map kernel and resolution -----------------------------------------------------
     // Seen from above, where parallax is small, against real geometry (512×512-cell heightfield).
-    let top = |t: String| t.replace("position = [0.0, 0.95, 1.55]", "position = [0.0, 2.6, 0.001]").replace("target = [0.0, 0.0, 0.1]", "target = [0.0, 0.0, 0.0]");
+    let top = |t: String| {
+        t.replace("position = [0.0, 0.95, 1.55]", "position = [0.0, 2.6, 0.001]")
+            .replace("target = [0.0, 0.0, 0.1]", "target = [0.0, 0.0, 0.0]")
+    };
     let nm = top(read("assets/scenes/compare_normalmap.toml"));
-    let geom_text = |cells: u32| read("assets/scenes/compare_highres.toml").replace("cells = [256, 256]", &format!("cells = [{cells}, {cells}]"));
+    let geom_text = |cells: u32| {
+        read("assets/scenes/compare_highres.toml").replace("cells = [256, 256]", &format!("cells = [{cells}, {cells}]"))
+    };
     let truth = b.run("assets/scenes/compare_highres.toml", &top(geom_text(512)), 512, 384);
     writeln!(md, "\n### Normal-map kernel × resolution, 2-triangle quad seen from above, 512×384 (reference: 512×512-cell real geometry)\n").unwrap();
-    writeln!(md, "CPU ms: preparing the scene, dominated by deriving the normal map and its mip chain.\n").unwrap();
+    writeln!(
+        md,
+        "CPU ms: preparing the scene, dominated by deriving the normal map and its mip chain.\n"
+    )
+    .unwrap();
     writeln!(md, "| kernel | map size | CPU ms | GPU ms | FLIP vs geometry |").unwrap();
     writeln!(md, "|---|---:|---:|---:|---:|").unwrap();
     for k in ["central", "sobel", "scharr", "prewitt", "sobel5"] {
         for size in [64, 128, 256, 512] {
-            let text = nm.replace("normal_map = \"derive\"", &format!("normal_map = \"derive\"\nnormal_kernel = \"{k}\"\nnormal_map_size = {size}"));
+            let text = nm.replace(
+                "normal_map = \"derive\"",
+                &format!("normal_map = \"derive\"\nnormal_kernel = \"{k}\"\nnormal_map_size = {size}"),
+            );
             let run = b.run("assets/scenes/compare_normalmap.toml", &text, 512, 384);
-            writeln!(md, "| {k} | {size}² | {:.1} | {:.2} | {:.4} |", run.prepare_ms, run.ms, flip(&truth.image, &run.image)).unwrap();
+            writeln!(
+                md,
+                "| {k} | {size}² | {:.1} | {:.2} | {:.4} |",
+                run.prepare_ms,
+                run.ms,
+                flip(&truth.image, &run.image)
+            )
+            .unwrap();
         }
     }
 
     // ---- 6. Normal mapping against real geometry -------------------------------------------------
-    writeln!(md, "\n### Normal mapping against real geometry, 512×384 (reference: 512×512-cell geometry from the same view)\n").unwrap();
-    writeln!(md, "| surface | triangles | vertex + index bytes | GPU ms (oblique) | FLIP oblique | FLIP from above |").unwrap();
+    writeln!(
+        md,
+        "\n### Normal mapping against real geometry, 512×384 (reference: 512×512-cell geometry from the same view)\n"
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| surface | triangles | vertex + index bytes | GPU ms (oblique) | FLIP oblique | FLIP from above |"
+    )
+    .unwrap();
     writeln!(md, "|---|---:|---:|---:|---:|---:|").unwrap();
     let oblique_truth = b.run("assets/scenes/compare_highres.toml", &geom_text(512), 512, 384);
     let mut rows: Vec<(String, String, String)> = vec![
-        ("2 triangles, texture only".into(), "assets/scenes/compare_lowres.toml".into(), read("assets/scenes/compare_lowres.toml")),
-        ("2 triangles + normal map (512²)".into(), "assets/scenes/compare_normalmap.toml".into(), read("assets/scenes/compare_normalmap.toml")),
+        (
+            "2 triangles, texture only".into(),
+            "assets/scenes/compare_lowres.toml".into(),
+            read("assets/scenes/compare_lowres.toml"),
+        ),
+        (
+            "2 triangles + normal map (512²)".into(),
+            "assets/scenes/compare_normalmap.toml".into(),
+            read("assets/scenes/compare_normalmap.toml"),
+        ),
     ];
     for cells in [32u32, 64, 128, 256] {
-        rows.push((format!("{cells}×{cells}-cell geometry"), "assets/scenes/compare_highres.toml".into(), geom_text(cells)));
+        rows.push((
+            format!("{cells}×{cells}-cell geometry"),
+            "assets/scenes/compare_highres.toml".into(),
+            geom_text(cells),
+        ));
     }
     for (label, file, text) in rows {
         let ob = b.run(&file, &text, 512, 384);
         let tp = b.run(&file, &top(text.clone()), 512, 384);
-        writeln!(md, "| {label} | {} | {} | {:.2} | {:.4} | {:.4} |", ob.triangles, ob.vertex_bytes, ob.ms, flip(&oblique_truth.image, &ob.image), flip(&truth.image, &tp.image)).unwrap();
+        writeln!(
+            md,
+            "| {label} | {} | {} | {:.2} | {:.4} | {:.4} |",
+            ob.triangles,
+            ob.vertex_bytes,
+            ob.ms,
+            flip(&oblique_truth.image, &ob.image),
+            flip(&truth.image, &tp.image)
+        )
+        .unwrap();
     }
 
     println!("\n{md}");

@@ -12,11 +12,18 @@ use tessera_mesh::generate;
 use tessera_mesh::tangents::{self, Method};
 
 fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
 }
 
 fn criterion_median(group: &str, id: &str) -> Option<f64> {
-    let p = target_dir().join("criterion").join(group).join(id).join("new").join("estimates.json");
+    let p = target_dir()
+        .join("criterion")
+        .join(group)
+        .join(id)
+        .join("new")
+        .join("estimates.json");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
     Some(v["median"]["point_estimate"].as_f64()? * 1e-9)
 }
@@ -38,7 +45,11 @@ fn main() {
         g.throughput(Throughput::Elements(tris as u64));
         for (name, m) in [("lecture", Method::Lecture), ("mikktspace", Method::Mikktspace)] {
             g.bench_function(name, |b| {
-                b.iter_batched(|| mesh.clone(), |mut mm| black_box(tangents::generate(&mut mm, m)), BatchSize::LargeInput)
+                b.iter_batched(
+                    || mesh.clone(),
+                    |mut mm| black_box(tangents::generate(&mut mm, m)),
+                    BatchSize::LargeInput,
+                )
             });
         }
         g.finish();
@@ -47,13 +58,30 @@ fn main() {
     c.final_summary();
 
     let mut md = String::new();
-    writeln!(md, "### Tangent generation, torus meshes, single thread (criterion medians)\n").unwrap();
-    writeln!(md, "| triangles | lecture (ms) | ns / triangle | mikktspace (ms) | ns / triangle | lecture speed-up |").unwrap();
+    writeln!(
+        md,
+        "### Tangent generation, torus meshes, single thread (criterion medians)\n"
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| triangles | lecture (ms) | ns / triangle | mikktspace (ms) | ns / triangle | lecture speed-up |"
+    )
+    .unwrap();
     writeln!(md, "|---:|---:|---:|---:|---:|---:|").unwrap();
     for (label, tris) in rows {
         let g = format!("tangents_{label}");
         if let (Some(l), Some(m)) = (criterion_median(&g, "lecture"), criterion_median(&g, "mikktspace")) {
-            writeln!(md, "| {tris} | {:.2} | {:.1} | {:.2} | {:.1} | {:.1}× |", l * 1e3, l * 1e9 / tris as f64, m * 1e3, m * 1e9 / tris as f64, m / l).unwrap();
+            writeln!(
+                md,
+                "| {tris} | {:.2} | {:.1} | {:.2} | {:.1} | {:.1}× |",
+                l * 1e3,
+                l * 1e9 / tris as f64,
+                m * 1e3,
+                m * 1e9 / tris as f64,
+                m / l
+            )
+            .unwrap();
         }
     }
     println!("\n{md}");

@@ -1183,8 +1183,16 @@ fn build_mesh(
             Some(Domain::Triangles) => generate::grid_triangle_patches(*size, *cells, *uv_repeat),
             None => generate::grid(*size, *cells, *uv_repeat),
         },
-        MeshSpec::Heightfield { size, cells, uv_repeat, base_normals } => {
-            let hm = cached_height(heights, m.height.as_ref().expect("validated: heightfield needs a height map"))?;
+        MeshSpec::Heightfield {
+            size,
+            cells,
+            uv_repeat,
+            base_normals,
+        } => {
+            let hm = cached_height(
+                heights,
+                m.height.as_ref().expect("validated: heightfield needs a height map"),
+            )?;
             let wrap = m.address == AddressMode::Repeat;
             let height = |uv: Vec2| hm.sample_bilinear(uv.x, uv.y, wrap);
             if *base_normals {

@@ -158,3 +158,21 @@ fn one_unsplit_draw_over_65536_evaluations_is_what_the_split_avoids() {
     }
     gpu.finish();
 }
+
+#[test]
+fn normal_map_only_look_and_wireframe_overlay() {
+    let mut gpu = Gpu::new();
+    let only = check(&mut gpu, "quad_paving_normalmap_only", "quad_paving_normalmap_only");
+    assert_eq!(
+        only.stats.objects[0].effects,
+        vec!["phong", "normal_map_tangent", "specular"],
+        "no albedo texture"
+    );
+    let overlay = check(&mut gpu, "paved_ground_overlay", "paved_ground_overlay");
+    let used = common::pipelines_used(&overlay);
+    assert!(
+        used.iter().any(|p| p.starts_with("wire_overlay/")) && used.iter().any(|p| p.starts_with("shaded/")),
+        "{used:?}"
+    );
+    gpu.finish();
+}

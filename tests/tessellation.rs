@@ -287,6 +287,26 @@ fn holes(img: &image::RgbaImage) -> usize {
         .count()
 }
 
+/// Magenta pixels with ground within 4 pixels to the left, right, above and below: holes in the
+/// surface rather than background around it.
+fn enclosed_holes(img: &image::RgbaImage) -> usize {
+    let (w, h) = img.dimensions();
+    let bg = |x: i64, y: i64| {
+        x < 0 || y < 0 || x >= w as i64 || y >= h as i64 || img.get_pixel(x as u32, y as u32).0 == [255, 0, 255, 255]
+    };
+    let ground_within = |x: i64, y: i64, dx: i64, dy: i64| (1..=4).any(|k| !bg(x + k * dx, y + k * dy));
+    img.enumerate_pixels()
+        .filter(|(x, y, _)| {
+            let (x, y) = (*x as i64, *y as i64);
+            bg(x, y)
+                && ground_within(x, y, 1, 0)
+                && ground_within(x, y, -1, 0)
+                && ground_within(x, y, 0, 1)
+                && ground_within(x, y, 0, -1)
+        })
+        .count()
+}
+
 #[test]
 fn displaced_patch_edges_are_watertight() {
     let mut gpu = Gpu::new();
@@ -473,16 +493,109 @@ fn the_domain_stage_computes_what_the_cpu_computes() {
     let cpu = text
         .replace("mesh = \"grid\"", "mesh = \"heightfield\"\nnormals = \"base\"")
         .replace("cells = [4, 4]", "cells = [76, 76]")
-        .replace("tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }", "");
+        .replace(
+            "tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }",
+            "",
+        );
     let file = common::repo().join("assets/scenes/paved_ground.toml");
-    let gpu_frame = gpu.render(&tessera::scene::Scene::parse(&file, &text).unwrap(), &RenderOptions::default());
-    let cpu_frame = gpu.render(&tessera::scene::Scene::parse(&file, &cpu).unwrap(), &RenderOptions::default());
+    let gpu_frame = gpu.render(
+        &tessera::scene::Scene::parse(&file, &text).unwrap(),
+        &RenderOptions::default(),
+    );
+    let cpu_frame = gpu.render(
+        &tessera::scene::Scene::parse(&file, &cpu).unwrap(),
+        &RenderOptions::default(),
+    );
     assert_eq!(cpu_frame.stats.static_triangles, 11_552);
-    assert_eq!(gpu_frame.stats.pipeline_statistics.unwrap().clipping_invocations, 11_552);
+    assert_eq!(
+        gpu_frame.stats.pipeline_statistics.unwrap().clipping_invocations,
+        11_552
+    );
     let (mean, p99) = common::flip_stats(common::srgb(&cpu_frame), common::srgb(&gpu_frame), 0.99);
     println!("GPU-tessellated vs CPU-displaced: FLIP mean {mean:.4}, p99 {p99:.4}");
     // Measured on lavapipe: mean 0.0136 (the tessellator and the grid split quads along different
     // diagonals, so silhouettes and mortar edges move by a pixel here and there).
     assert!(mean < 0.02, "mean {mean}");
+    gpu.finish();
+}
+
+#[test]
+fn a_full_range_cliff_stays_finite_and_closed() {
+    // Half the height map at 0 and half at 65535: the steepest displacement a map can ask for,
+    // with the derived normal map at its steepest too.
+    let mut gpu = Gpu::new();
+    let dir = tempfile::tempdir().unwrap();
+    let cliff: image::ImageBuffer<image::Luma<u16>, Vec<u16>> =
+        image::ImageBuffer::from_fn(64, 64, |x, _| image::Luma([if x < 32 { 0 } else { 65535 }]));
+    cliff.save(dir.path().join("cliff.png")).unwrap();
+    let text = r#"
+[render]
+width = 256
+height = 192
+background = [1.0, 0.0, 1.0]
+[camera]
+position = [1.2, 1.4, 1.6]
+target = [0.0, 0.1, 0.0]
+[[lights]]
+position = [-1.0, 2.0, 1.0]
+[materials.m]
+diffuse = [0.6, 0.6, 0.6]
+height = "cliff.png"
+height_scale = 0.5
+displace = true
+normal_map = "derive"
+normal_kernel = "central"
+address = "clamp"
+[[objects]]
+mesh = "grid"
+size = [2.0, 2.0]
+cells = [3, 3]
+material = "m"
+tessellation = { mode = "fixed", level = 13 }
+"#;
+    let scene = tessera::scene::Scene::parse(&dir.path().join("cliff.toml"), text).unwrap();
+    let f = gpu.render(
+        &scene,
+        &RenderOptions {
+            format: ColorFormat::Rgba32Float,
+            ..Default::default()
+        },
+    );
+    let Pixels::Float(img) = &f.pixels else { panic!() };
+    assert!(all_finite(img));
+    let srgb = gpu.render(&scene, &RenderOptions::default());
+    // Background shows around the ground, never through it: no magenta pixel is enclosed by
+    // ground within 4 pixels on all four sides.
+    let img = common::srgb(&srgb);
+    assert!(
+        holes(img) < (img.width() * img.height()) as usize * 4 / 5,
+        "the ground is in view"
+    );
+    assert_eq!(enclosed_holes(img), 0, "the cliff's walls must close the surface");
+    gpu.finish();
+}
+
+#[test]
+fn mirrored_and_seamed_uvs_of_a_real_asset_stay_finite() {
+    let Some(_) = common::shared_asset("NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf") else {
+        return;
+    };
+    let mut gpu = Gpu::new();
+    let scene = common::load("assets/scenes/normal_tangent_mirror.toml");
+    for tangents in ["", "tangents = \"lecture\"\n"] {
+        let text = std::fs::read_to_string(&scene.file)
+            .unwrap()
+            .replace("mesh = \"gltf\"", &format!("mesh = \"gltf\"\n{tangents}"));
+        let s = tessera::scene::Scene::parse(&scene.file, &text).unwrap();
+        let f = gpu.render(
+            &s,
+            &RenderOptions {
+                format: ColorFormat::Rgba32Float,
+                ..Default::default()
+            },
+        );
+        let Pixels::Float(img) = &f.pixels else { panic!() };
+        assert!(all_finite(img), "non-finite pixels ({tangents})");
+    }
     gpu.finish();
 }
