@@ -7,8 +7,13 @@
 layout(push_constant) uniform PushBlock { uint object_index; } push;
 
 layout(location = 0) in vec3 in_position;
+#if NM == NM_NONE || NM == NM_TANGENT
+// An object-space map replaces the vertex normal outright, and wireframes need none.
 layout(location = 1) in vec3 in_normal;
+#endif
+#if NM != NM_WIRE
 layout(location = 2) in vec2 in_uv;
+#endif
 #if NM == NM_TANGENT
 layout(location = 3) in vec4 in_tangent;
 #endif
@@ -16,13 +21,22 @@ layout(location = 3) in vec4 in_tangent;
 void main() {
     ObjectData o = objects[push.object_index];
     vec4 p = o.model * vec4(in_position, 1.0);
+#if NM == NM_NONE || NM == NM_TANGENT
     vec3 n = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
+#else
+    vec3 n = vec3(0.0, 1.0, 0.0);
+#endif
+#if NM != NM_WIRE
+    vec2 uv = in_uv;
+#else
+    vec2 uv = vec2(0.0);
+#endif
 #if NM == NM_TANGENT
     vec4 t = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(n)), in_tangent.w * o.misc.x);
 #else
     vec4 t = vec4(1.0, 0.0, 0.0, 1.0);
 #endif
-    write_varyings(p.xyz, n, t, in_uv, push.object_index);
+    write_varyings(p.xyz, n, t, uv, push.object_index);
     // `precise`: the same position gives the same clip coordinates in every variant (displaced
     // or not, any shading), so two pipelines that place a vertex alike rasterise it alike.
     precise vec4 clip = frame.view_proj * p;
