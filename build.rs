@@ -7,7 +7,7 @@
 //! variant names follow `tessera_pipelines::shader_names`.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use tessera_shaderc::shaderc;
 
@@ -144,5 +144,4 @@ fn main() {
     }
     table.push_str("];\n");
     std::fs::write(out.join("shaders.rs"), table).expect("write shader table");
-    let _ = Path::new("");
 }

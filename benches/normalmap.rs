@@ -5,11 +5,14 @@
 //! `cargo bench --bench normalmap` prints markdown tables and writes them to
 //! `target/bench-results/normalmap.md`.
 
+mod common;
+
+use common::*;
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::{Criterion, Throughput};
 use tessera_normalmap::analytic::{angular_error, Field};
@@ -26,36 +29,6 @@ fn opts(kernel: Kernel, s: f32) -> NormalOptions {
         edge: Edge::Wrap,
         y_down: false,
     }
-}
-
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
-}
-
-/// Criterion's median estimate for a benchmark, in seconds.
-fn criterion_median(group: &str, id: &str) -> Option<f64> {
-    let p = target_dir()
-        .join("criterion")
-        .join(group)
-        .join(id)
-        .join("new")
-        .join("estimates.json");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
-    Some(v["median"]["point_estimate"].as_f64()? * 1e-9)
-}
-
-fn median_time(runs: usize, mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
 }
 
 /// Reads an uncompressed 32-bit DDS as written by `nvcompress -rgb` into unit-less `[-1, 1]³`
@@ -234,10 +207,7 @@ fn main() {
 
     nvcompress_comparison(&mut md, &field, &h8);
 
-    println!("\n{md}");
-    let dir = target_dir().join("bench-results");
-    let _ = std::fs::create_dir_all(&dir);
-    let _ = std::fs::write(dir.join("normalmap.md"), &md);
+    publish("normalmap", &md);
 }
 
 fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {

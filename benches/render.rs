@@ -5,8 +5,11 @@
 //!
 //! `cargo bench --bench render` prints markdown tables and writes `target/bench-results/render.md`.
 
+mod common;
+
+use common::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use tessera::render::{Frame, RenderOptions, Renderer};
@@ -16,12 +19,6 @@ use tessera_vk::{Context, ContextDesc};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo().join("target"))
 }
 
 struct Bench {
@@ -331,10 +328,5 @@ fn main() {
         .unwrap();
     }
 
-    println!("\n{md}");
-    let dir = target_dir().join("bench-results");
-    let _ = std::fs::create_dir_all(&dir);
-    let _ = std::fs::write(dir.join("render.md"), &md);
-    drop(b);
-    let _ = Path::new("");
+    publish("render", &md);
 }

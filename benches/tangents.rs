@@ -2,31 +2,16 @@
 //! run, on tori of 10k, 100k and 1M triangles (to show scaling). Writes
 //! `target/bench-results/tangents.md`.
 
+mod common;
+
+use common::*;
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{BatchSize, Criterion, Throughput};
 use tessera_mesh::generate;
 use tessera_mesh::tangents::{self, Method};
-
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
-}
-
-fn criterion_median(group: &str, id: &str) -> Option<f64> {
-    let p = target_dir()
-        .join("criterion")
-        .join(group)
-        .join(id)
-        .join("new")
-        .join("estimates.json");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
-    Some(v["median"]["point_estimate"].as_f64()? * 1e-9)
-}
 
 fn main() {
     let mut c = Criterion::default()
@@ -84,8 +69,5 @@ fn main() {
             .unwrap();
         }
     }
-    println!("\n{md}");
-    let dir = target_dir().join("bench-results");
-    let _ = std::fs::create_dir_all(&dir);
-    let _ = std::fs::write(dir.join("tangents.md"), &md);
+    publish("tangents", &md);
 }

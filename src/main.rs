@@ -297,8 +297,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 y_down,
             };
             // Strength is checked before the (possibly large) input is decoded.
-            tessera_normalmap::normal_map_rgb8(&HeightMap::from_u8(1, 1, vec![0]).expect("1x1"), &opts)
-                .map_err(tessera::Error::from)?;
+            opts.validate().map_err(tessera::Error::from)?;
             let start = Instant::now();
             let h = HeightMap::load(
                 &height,

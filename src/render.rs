@@ -698,22 +698,9 @@ impl Renderer {
                 let idx = match albedo_cache.get(src) {
                     Some(&i) => i,
                     None => {
-                        let img = decode_image(src)?.to_rgba8();
-                        let (w, h) = img.dimensions();
-                        let px: Vec<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-                        let chain = mips::srgb_rgba8_chain(w, h, px);
-                        let levels: Vec<Vec<u8>> =
-                            chain.iter().map(|l| bytemuck::cast_slice(&l.texels).to_vec()).collect();
-                        let refs: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
-                        texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
-                        prepared.images.push(Image::texture(
-                            &ctx,
-                            &format!("{}.albedo", m.key),
-                            TextureFormat::Rgba8Srgb,
-                            w,
-                            h,
-                            &refs,
-                        )?);
+                        let (img, bytes) = upload_albedo(&ctx, &m.key, src)?;
+                        texture_bytes += bytes;
+                        prepared.images.push(img);
                         albedo_cache.insert(src.clone(), prepared.images.len() - 1);
                         prepared.images.len() - 1
                     }
@@ -721,56 +708,7 @@ impl Renderer {
                 slot[0] = (prepared.images[idx].view(), sampler);
             }
             if need_normal[mi] {
-                let (w, h, normals) = match &m.normal {
-                    NormalDesc::Derive => {
-                        let src = m.height.as_ref().expect("validated: derive needs a height map");
-                        let hm = cached_height(&mut height_cache, src)?;
-                        let hm = match m.normal_map_size {
-                            Some(s) => Arc::new(resample(&hm, s)),
-                            None => hm,
-                        };
-                        let strength = match m.strength {
-                            Strength::Value(v) => v,
-                            Strength::Auto => match texel_world[mi] {
-                                // One height texel spans world_per_uv / width metres.
-                                Some(wpu) if wpu > 0.0 => m.height_scale * hm.width() as f32 / wpu,
-                                _ => {
-                                    warnings.push(format!(
-                                        "{}: normal_strength \"auto\" needs UV area; using height_scale alone",
-                                        m.key
-                                    ));
-                                    m.height_scale
-                                }
-                            },
-                        };
-                        let opts = NormalOptions {
-                            kernel: m.kernel,
-                            strength: [strength.abs(), strength.abs()],
-                            edge: if m.address == AddressMode::Repeat {
-                                Edge::Wrap
-                            } else {
-                                Edge::Clamp
-                            },
-                            y_down: false,
-                        };
-                        let mut n = tessera_normalmap::normal_map_f32(&hm, &opts)?;
-                        if strength < 0.0 {
-                            // A negative relief carves instead of raising.
-                            n.iter_mut().for_each(|v| {
-                                v[0] = -v[0];
-                                v[1] = -v[1];
-                            });
-                        }
-                        (hm.width(), hm.height(), n)
-                    }
-                    NormalDesc::Map(src) => {
-                        let img = decode_image(src)?.to_rgb32f();
-                        let (w, h) = img.dimensions();
-                        let n: Vec<[f32; 3]> = img.pixels().map(|p| p.0.map(|c| c * 2.0 - 1.0)).collect();
-                        (w, h, n)
-                    }
-                    NormalDesc::None => unreachable!("need_normal implies a source"),
-                };
+                let (w, h, normals) = normal_vectors(m, texel_world[mi], &mut height_cache, &mut warnings)?;
                 let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
                     // A derived map is tangent-space; bake it onto the first mesh using the material.
                     let part = parts.iter().find(|p| p.material == mi).expect("a part uses it");
@@ -778,32 +716,8 @@ impl Renderer {
                 } else {
                     normals
                 };
-                let chain = mips::normal_chain(w, h, normals);
-                let img = if m.normal_bits == 16 {
-                    let levels: Vec<Vec<u16>> = mips::encode_chain_rgba16(&chain);
-                    let bytes: Vec<&[u8]> = levels.iter().map(|l| bytemuck::cast_slice::<u16, u8>(l)).collect();
-                    texture_bytes += bytes.iter().map(|b| b.len() as u64).sum::<u64>();
-                    Image::texture(
-                        &ctx,
-                        &format!("{}.normal", m.key),
-                        TextureFormat::Rgba16Unorm,
-                        w,
-                        h,
-                        &bytes,
-                    )?
-                } else {
-                    let levels = mips::encode_chain_rgba8(&chain);
-                    let bytes: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
-                    texture_bytes += bytes.iter().map(|b| b.len() as u64).sum::<u64>();
-                    Image::texture(
-                        &ctx,
-                        &format!("{}.normal", m.key),
-                        TextureFormat::Rgba8Unorm,
-                        w,
-                        h,
-                        &bytes,
-                    )?
-                };
+                let (img, bytes) = upload_normal_map(&ctx, m, w, h, normals)?;
+                texture_bytes += bytes;
                 prepared.images.push(img);
                 slot[1] = (prepared.images.last().expect("pushed").view(), sampler);
             }
@@ -951,7 +865,9 @@ impl Renderer {
         let mut static_triangles = 0u64;
         let mut expected_total = Some(0u64);
         for (oi, p) in parts.iter().enumerate() {
-            let culled = p.bounds.is_some_and(|(lo, hi)| outside(&planes, lo, hi));
+            let culled = p
+                .bounds
+                .is_some_and(|(lo, hi)| tessera_pipelines::gpu::box_outside(&planes, lo, hi));
             let keys = p.effects.pipeline_keys(color_format, depth_format);
             let mut labels = Vec::new();
             if !culled {
@@ -1008,107 +924,25 @@ impl Renderer {
         let mut gpu_ms = Vec::new();
         let mut stats = None;
         let mut counts = draw::DrawCounts::default();
-        let clear = scene.background;
         for f in 0..frames {
+            let target = FrameTarget {
+                color: &color,
+                depth: &depth,
+                width,
+                height,
+                clear: scene.background,
+            };
             counts = ctx.submit_and_wait(&format!("frame{f}"), |cmd| {
-                let d = ctx.device();
-                if let Some(t) = &prepared.timestamps {
-                    t.reset(cmd);
-                }
-                if let Some(q) = &prepared.queries {
-                    q.reset(cmd);
-                }
-                tessera_vk::image_barrier(
+                Ok(record_frame(
                     &ctx,
                     cmd,
-                    &[
-                        ImageBarrier {
-                            image: color.raw(),
-                            aspect: vk::ImageAspectFlags::COLOR,
-                            old_layout: vk::ImageLayout::UNDEFINED,
-                            new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                            src_access: vk::AccessFlags2::NONE,
-                            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                            mip_levels: 1,
-                        },
-                        ImageBarrier {
-                            image: depth.raw(),
-                            aspect: vk::ImageAspectFlags::DEPTH,
-                            old_layout: vk::ImageLayout::UNDEFINED,
-                            new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-                            src_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                            src_access: vk::AccessFlags2::NONE,
-                            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-                            mip_levels: 1,
-                        },
-                    ],
-                );
-                if let Some(t) = &prepared.timestamps {
-                    t.write(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
-                }
-                if let Some(q) = &prepared.queries {
-                    q.begin(cmd, 0);
-                }
-                let color_att = [vk::RenderingAttachmentInfo::default()
-                    .image_view(color.view())
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue {
-                            float32: [clear.x, clear.y, clear.z, 1.0],
-                        },
-                    })];
-                let depth_att = vk::RenderingAttachmentInfo::default()
-                    .image_view(depth.view())
-                    .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .clear_value(vk::ClearValue {
-                        depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
-                    });
-                let area = vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent: vk::Extent2D { width, height },
-                };
-                let info = vk::RenderingInfo::default()
-                    .render_area(area)
-                    .layer_count(1)
-                    .color_attachments(&color_att)
-                    .depth_attachment(&depth_att);
-                // SAFETY: attachments are in the layouts named above; cmd is recording.
-                unsafe { d.cmd_begin_rendering(cmd, &info) };
-                // SAFETY: the pipelines declare viewport and scissor as dynamic state.
-                unsafe { d.cmd_set_viewport(cmd, 0, &[tessera_pipelines::viewport(width, height)]) };
-                // SAFETY: as above.
-                unsafe { d.cmd_set_scissor(cmd, 0, &[area]) };
-                // SAFETY: the frame set matches set 0 of the shared layout.
-                unsafe {
-                    d.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        layouts.pipeline,
-                        0,
-                        &[frame_set],
-                        &[],
-                    )
-                };
-                let counts = draw::record(&ctx, cmd, layouts, &shaded, opts.max_evaluations_per_draw);
-                // SAFETY: matches cmd_begin_rendering above.
-                unsafe { d.cmd_end_rendering(cmd) };
-                if let Some(q) = &prepared.queries {
-                    q.end(cmd, 0);
-                }
-                if let Some(t) = &prepared.timestamps {
-                    t.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
-                }
-                Ok(counts)
+                    &target,
+                    &prepared,
+                    layouts,
+                    frame_set,
+                    &shaded,
+                    opts.max_evaluations_per_draw,
+                ))
             })?;
             if let Some(t) = &prepared.timestamps {
                 let ns = t.read_ns()?;
@@ -1159,6 +993,223 @@ impl Renderer {
                 warnings,
             },
         })
+    }
+}
+
+/// The render targets of one frame.
+struct FrameTarget<'a> {
+    color: &'a Image,
+    depth: &'a Image,
+    width: u32,
+    height: u32,
+    clear: Vec3,
+}
+
+/// Records one frame: query resets, layout transitions, the timed and counted render pass with
+/// every draw, and the closing timestamp.
+#[allow(clippy::too_many_arguments)]
+fn record_frame(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    t: &FrameTarget<'_>,
+    prepared: &Prepared,
+    layouts: &tessera_pipelines::Layouts,
+    frame_set: vk::DescriptorSet,
+    draws: &[Draw],
+    max_evaluations_per_draw: u64,
+) -> draw::DrawCounts {
+    let d = ctx.device();
+    if let Some(ts) = &prepared.timestamps {
+        ts.reset(cmd);
+    }
+    if let Some(q) = &prepared.queries {
+        q.reset(cmd);
+    }
+    tessera_vk::image_barrier(
+        ctx,
+        cmd,
+        &[
+            ImageBarrier {
+                image: t.color.raw(),
+                aspect: vk::ImageAspectFlags::COLOR,
+                old_layout: vk::ImageLayout::UNDEFINED,
+                new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                mip_levels: 1,
+            },
+            ImageBarrier {
+                image: t.depth.raw(),
+                aspect: vk::ImageAspectFlags::DEPTH,
+                old_layout: vk::ImageLayout::UNDEFINED,
+                new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+                mip_levels: 1,
+            },
+        ],
+    );
+    if let Some(ts) = &prepared.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
+    }
+    if let Some(q) = &prepared.queries {
+        q.begin(cmd, 0);
+    }
+    let color_att = [vk::RenderingAttachmentInfo::default()
+        .image_view(t.color.view())
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [t.clear.x, t.clear.y, t.clear.z, 1.0],
+            },
+        })];
+    let depth_att = vk::RenderingAttachmentInfo::default()
+        .image_view(t.depth.view())
+        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
+        });
+    let area = vk::Rect2D {
+        offset: vk::Offset2D { x: 0, y: 0 },
+        extent: vk::Extent2D {
+            width: t.width,
+            height: t.height,
+        },
+    };
+    let info = vk::RenderingInfo::default()
+        .render_area(area)
+        .layer_count(1)
+        .color_attachments(&color_att)
+        .depth_attachment(&depth_att);
+    // SAFETY: attachments are in the layouts named above; cmd is recording.
+    unsafe { d.cmd_begin_rendering(cmd, &info) };
+    // SAFETY: the pipelines declare viewport and scissor as dynamic state.
+    unsafe { d.cmd_set_viewport(cmd, 0, &[tessera_pipelines::viewport(t.width, t.height)]) };
+    // SAFETY: as above.
+    unsafe { d.cmd_set_scissor(cmd, 0, &[area]) };
+    // SAFETY: the frame set matches set 0 of the shared layout.
+    unsafe {
+        d.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::GRAPHICS,
+            layouts.pipeline,
+            0,
+            &[frame_set],
+            &[],
+        )
+    };
+    let counts = draw::record(ctx, cmd, layouts, draws, max_evaluations_per_draw);
+    // SAFETY: matches cmd_begin_rendering above.
+    unsafe { d.cmd_end_rendering(cmd) };
+    if let Some(q) = &prepared.queries {
+        q.end(cmd, 0);
+    }
+    if let Some(ts) = &prepared.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
+    }
+    counts
+}
+
+/// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
+fn upload_albedo(ctx: &Arc<Context>, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
+    let img = decode_image(src)?.to_rgba8();
+    let (w, h) = img.dimensions();
+    let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
+    let bytes = levels.iter().map(|l| l.len() as u64).sum();
+    let image = Image::texture(ctx, &format!("{key}.albedo"), TextureFormat::Rgba8Srgb, w, h, &levels)?;
+    Ok((image, bytes))
+}
+
+/// A material's tangent-space normals: derived from its height map, or decoded from its file.
+fn normal_vectors(
+    m: &MatDesc,
+    world_per_uv: Option<f32>,
+    heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
+    warnings: &mut Vec<String>,
+) -> Result<(u32, u32, Vec<[f32; 3]>)> {
+    match &m.normal {
+        NormalDesc::Derive => {
+            let hm = cached_height(
+                heights,
+                m.height.as_ref().expect("validated: derive needs a height map"),
+            )?;
+            let hm = match m.normal_map_size {
+                Some(s) => Arc::new(resample(&hm, s)),
+                None => hm,
+            };
+            let strength = match m.strength {
+                Strength::Value(v) => [v, v],
+                Strength::Auto => match world_per_uv {
+                    // A texel spans world_per_uv / size metres along each axis.
+                    Some(wpu) if wpu > 0.0 => [hm.width(), hm.height()].map(|n| m.height_scale * n as f32 / wpu),
+                    _ => {
+                        warnings.push(format!(
+                            "{}: normal_strength \"auto\" needs UV area; using height_scale alone",
+                            m.key
+                        ));
+                        [m.height_scale; 2]
+                    }
+                },
+            };
+            let opts = NormalOptions {
+                kernel: m.kernel,
+                strength: strength.map(f32::abs),
+                edge: if m.address == AddressMode::Repeat {
+                    Edge::Wrap
+                } else {
+                    Edge::Clamp
+                },
+                y_down: false,
+            };
+            let mut n = tessera_normalmap::normal_map_f32(&hm, &opts)?;
+            if strength[0] < 0.0 {
+                // A negative relief carves instead of raising.
+                n.iter_mut().for_each(|v| {
+                    v[0] = -v[0];
+                    v[1] = -v[1];
+                });
+            }
+            Ok((hm.width(), hm.height(), n))
+        }
+        NormalDesc::Map(src) => {
+            let img = decode_image(src)?.to_rgb32f();
+            let (w, h) = img.dimensions();
+            Ok((w, h, img.pixels().map(|p| p.0.map(|c| c * 2.0 - 1.0)).collect()))
+        }
+        NormalDesc::None => unreachable!("only materials with a normal map get here"),
+    }
+}
+
+/// Builds the renormalised mip chain of `normals` and uploads it as 8- or 16-bit UNORM.
+fn upload_normal_map(ctx: &Arc<Context>, m: &MatDesc, w: u32, h: u32, normals: Vec<[f32; 3]>) -> Result<(Image, u64)> {
+    let chain = mips::normal_chain(w, h, normals);
+    let name = format!("{}.normal", m.key);
+    if m.normal_bits == 16 {
+        let levels = mips::encode_chain_rgba16(&chain);
+        let bytes: Vec<&[u8]> = levels.iter().map(|l| bytemuck::cast_slice::<u16, u8>(l)).collect();
+        let total = bytes.iter().map(|b| b.len() as u64).sum();
+        Ok((
+            Image::texture(ctx, &name, TextureFormat::Rgba16Unorm, w, h, &bytes)?,
+            total,
+        ))
+    } else {
+        let levels = mips::encode_chain_rgba8(&chain);
+        let bytes: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
+        let total = bytes.iter().map(|b| b.len() as u64).sum();
+        Ok((
+            Image::texture(ctx, &name, TextureFormat::Rgba8Unorm, w, h, &bytes)?,
+            total,
+        ))
     }
 }
 
@@ -1325,18 +1376,6 @@ fn world_bounds(m: Mat4, lo: Vec3, hi: Vec3, pad: f32) -> (Vec3, Vec3) {
         b = b.max(w);
     }
     (a - Vec3::splat(pad), b + Vec3::splat(pad))
-}
-
-fn outside(planes: &[Vec4; 6], lo: Vec3, hi: Vec3) -> bool {
-    planes.iter().any(|p| {
-        let n = p.truncate();
-        let far = Vec3::new(
-            if n.x >= 0.0 { hi.x } else { lo.x },
-            if n.y >= 0.0 { hi.y } else { lo.y },
-            if n.z >= 0.0 { hi.z } else { lo.z },
-        );
-        n.dot(far) + p.w < 0.0
-    })
 }
 
 /// Every pixel of a float render is finite.

@@ -179,15 +179,7 @@ tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
         for i in 0..8 {
             let lo = Vec3::new(-4.0 + i as f32, 0.0, -4.0 + j as f32);
             let hi = lo + Vec3::new(1.0, 0.0, 1.0);
-            let outside = planes.iter().any(|p| {
-                let n = p.truncate();
-                let far = Vec3::new(
-                    if n.x >= 0.0 { hi.x } else { lo.x },
-                    if n.y >= 0.0 { hi.y } else { lo.y },
-                    if n.z >= 0.0 { hi.z } else { lo.z },
-                );
-                n.dot(far) + p.w < 0.0
-            });
+            let outside = tessera_pipelines::gpu::box_outside(&planes, lo, hi);
             visible += (!outside) as u64;
         }
     }

@@ -98,7 +98,9 @@ impl Default for NormalOptions {
 }
 
 impl NormalOptions {
-    fn validate(&self) -> Result<()> {
+    /// Checks the options (strength finite and in `0..=MAX_STRENGTH`) without touching a map,
+    /// so callers can refuse bad flags before decoding a large input.
+    pub fn validate(&self) -> Result<()> {
         for s in self.strength {
             if !s.is_finite() || !(0.0..=MAX_STRENGTH).contains(&s) {
                 return Err(Error::InvalidStrength(s));

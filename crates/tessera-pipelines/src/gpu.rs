@@ -54,6 +54,22 @@ pub fn frustum_planes(view_proj: Mat4) -> [Vec4; 6] {
     })
 }
 
+/// Whether the box `lo..hi` lies entirely outside one of `planes` (from [`frustum_planes`]):
+/// the test `patch.tesc` runs per patch, used on the CPU for whole objects and by tests that
+/// mirror the hull stage.
+pub fn box_outside(planes: &[Vec4; 6], lo: Vec3, hi: Vec3) -> bool {
+    planes.iter().any(|p| {
+        let n = p.truncate();
+        // The corner furthest along the plane normal.
+        let far = Vec3::new(
+            if n.x >= 0.0 { hi.x } else { lo.x },
+            if n.y >= 0.0 { hi.y } else { lo.y },
+            if n.z >= 0.0 { hi.z } else { lo.z },
+        );
+        n.dot(far) + p.w < 0.0
+    })
+}
+
 impl FrameUniforms {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
