@@ -84,6 +84,7 @@ impl Context {
         end?;
         // SAFETY: creating a fence on a live device.
         let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.call("vkCreateFence")?;
+        self.set_name(fence, "tessera.submit_fence");
         let cmds = [cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&cmds);
         let submitted = {
