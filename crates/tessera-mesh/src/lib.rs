@@ -184,10 +184,4 @@ impl Mesh {
                 .collect(),
         }
     }
-
-    /// Bytes the vertex and index buffers take on the GPU with the renderer's layout
-    /// (position, normal, uv, tangent: 48 bytes a vertex; 4 bytes an index).
-    pub fn gpu_bytes(&self) -> u64 {
-        self.positions.len() as u64 * 48 + self.indices.len() as u64 * 4
-    }
 }

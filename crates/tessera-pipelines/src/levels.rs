@@ -69,12 +69,6 @@ impl Domain {
             Domain::Triangles => 3,
         }
     }
-    pub fn outer_count(self) -> usize {
-        match self {
-            Domain::Quads => 4,
-            Domain::Triangles => 3,
-        }
-    }
 }
 
 /// Control points at the ends of the edge each outer level controls (same table as `patch.tesc`).
