@@ -1,4 +1,7 @@
-//! Compiles every shader in `shaders/` to SPIR-V with shaderc (glslang) at build time.
+//! Compiles every shader in `shaders/` to SPIR-V with shaderc (glslang) at build time (feature
+//! `compile-shaders`, on by default), or, without it, embeds the committed copies in
+//! `shaders/spirv/` so that engines need no C++ toolchain. `tests/spirv.rs` checks the two are
+//! byte-identical; `TESSERA_BLESS_SPIRV=1 cargo test --test spirv` refreshes the copies.
 //!
 //! Each stage file is compiled once per permutation in `permutations()` (macros that change
 //! interfaces or layout qualifiers, which specialization constants cannot). `*.glsl` files are
@@ -9,6 +12,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+#[cfg(feature = "compile-shaders")]
 use tessera_shaderc::shaderc;
 
 /// `(variant name, macros)` for a stage file.
@@ -63,6 +67,7 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
     }
 }
 
+#[cfg(feature = "compile-shaders")]
 fn kind(ext: &str) -> Option<shaderc::ShaderKind> {
     Some(match ext {
         "vert" => shaderc::ShaderKind::Vertex,
@@ -75,6 +80,42 @@ fn kind(ext: &str) -> Option<shaderc::ShaderKind> {
     })
 }
 
+fn table_entry(table: &mut String, variant: &str, path: &str) {
+    writeln!(table, "    ({variant:?}, include_bytes!({path:?})),").unwrap();
+}
+
+/// Embeds `shaders/spirv/*.spv` as they are.
+#[cfg(not(feature = "compile-shaders"))]
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
+    let dir = root.join("shaders/spirv");
+    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    println!("cargo:rerun-if-changed=shaders/spirv");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .expect("shaders/spirv/ exists (committed SPIR-V)")
+        .map(|e| {
+            e.expect("readable shaders/spirv/")
+                .file_name()
+                .to_string_lossy()
+                .to_string()
+        })
+        .filter(|n| n.ends_with(".spv"))
+        .collect();
+    names.sort();
+    // Every permutation build.rs would compile must be there.
+    let _ = permutations;
+    let mut table = String::from(
+        "/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static SHADERS: &[(&str, &[u8])] = &[\n",
+    );
+    for n in &names {
+        let variant = n.trim_end_matches(".spv");
+        table_entry(&mut table, variant, &dir.join(n).display().to_string());
+    }
+    table.push_str("];\n");
+    std::fs::write(out.join("shaders.rs"), table).expect("write shader table");
+}
+
+#[cfg(feature = "compile-shaders")]
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let dir = root.join("shaders");
@@ -123,11 +164,7 @@ fn main() {
                 Ok(art) => {
                     let spv = out.join(format!("{variant}.spv"));
                     std::fs::write(&spv, art.as_binary_u8()).expect("write SPIR-V");
-                    writeln!(
-                        table,
-                        "    ({variant:?}, include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{variant}.spv\"))),"
-                    )
-                    .unwrap();
+                    table_entry(&mut table, &variant, &spv.display().to_string());
                 }
                 Err(e) => errors.push(format!("{display} (variant {variant}, macros {macros:?}):\n{e}")),
             }

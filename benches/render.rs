@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use tessera::render::{Frame, RenderOptions, Renderer};
+use tessera::offscreen::{Frame, RenderOptions, Renderer};
 use tessera::scene::Scene;
 use tessera_normalmap::HeightMap;
 use tessera_vk::{Context, ContextDesc};

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand, ValueEnum};
-use tessera::render::{Pixels, RenderOptions, Renderer};
+use tessera::offscreen::{Pixels, RenderOptions, Renderer};
 use tessera::scene::Scene;
 use tessera_normalmap::{Channel, Edge, HeightMap, Kernel, Limits, NormalOptions};
 use tessera_vk::{conv, Context, ContextDesc};
@@ -43,6 +43,20 @@ enum Command {
         /// Render this many frames (timing); the image is the last.
         #[arg(long, default_value_t = 1)]
         frames: u32,
+    },
+    /// Compare two images with NVIDIA FLIP; exit 1 when over a limit.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Largest accepted FLIP mean.
+        #[arg(long)]
+        max_mean: Option<f32>,
+        /// Largest accepted FLIP 99th percentile.
+        #[arg(long)]
+        max_p99: Option<f32>,
+        /// Write the FLIP error map (magma colours) here.
+        #[arg(long)]
+        diff: Option<PathBuf>,
     },
     /// Print the Vulkan device, driver and tessellation limits.
     Info,
@@ -167,10 +181,17 @@ fn run(cmd: Command) -> Result<(), Failure> {
             if frames == 0 {
                 return Err(user("--frames 0: render at least one frame"));
             }
+            let parse = Instant::now();
             let s = Scene::load(&scene).map_err(tessera::Error::from)?;
+            let parse_ms = parse.elapsed().as_secs_f64() * 1e3;
             let ctx = context()?;
-            let mut r = Renderer::new(&ctx)?;
-            let frame = r.render(
+            let cache = tessera::pipeline_cache::PipelineCacheFile::for_context(&ctx);
+            let mut r = match cache.as_ref().and_then(|c| c.load()) {
+                Some(data) => Renderer::with_pipeline_cache(&ctx, &data)?,
+                None if cache.is_some() => Renderer::with_pipeline_cache(&ctx, &[])?,
+                None => Renderer::new(&ctx)?,
+            };
+            let mut frame = r.render(
                 &s,
                 &RenderOptions {
                     width,
@@ -179,6 +200,13 @@ fn run(cmd: Command) -> Result<(), Failure> {
                     ..RenderOptions::default()
                 },
             )?;
+            frame.stats.phases_ms.parse = parse_ms;
+            frame.stats.phases_ms.total += parse_ms;
+            if let Some(c) = &cache {
+                if let Ok(Some(data)) = r.pipeline_cache_data() {
+                    c.save(&data);
+                }
+            }
             let Pixels::Srgb8(img) = frame.pixels else {
                 unreachable!("the CLI renders to sRGB")
             };
@@ -204,6 +232,55 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 frame.stats.width,
                 frame.stats.height
             );
+            Ok(())
+        }
+        Command::Compare {
+            a,
+            b,
+            max_mean,
+            max_p99,
+            diff,
+        } => {
+            let open = |p: &Path| -> Result<image::RgbaImage, Failure> {
+                tessera_normalmap::LoadedImage::open(p, Limits::default())
+                    .map(|l| l.image.to_rgba8())
+                    .map_err(|e| Failure::from(tessera::Error::from(e)))
+            };
+            let (ia, ib) = (open(&a)?, open(&b)?);
+            if ia.dimensions() != ib.dimensions() {
+                return Err(user(format!(
+                    "{} is {:?} but {} is {:?}: compare images of the same size",
+                    a.display(),
+                    ia.dimensions(),
+                    b.display(),
+                    ib.dimensions()
+                )));
+            }
+            let tol = tessera::testing::Tolerance {
+                mean: max_mean.unwrap_or(f32::INFINITY),
+                percentile: 0.99,
+                percentile_max: max_p99.unwrap_or(f32::INFINITY),
+            };
+            for (flag, v) in [("--max-mean", max_mean), ("--max-p99", max_p99)] {
+                if v.is_some_and(|v| !(v >= 0.0)) {
+                    return Err(user(format!("{flag}: use a FLIP value ≥ 0")));
+                }
+            }
+            let r = tessera::testing::compare(&ib, &ia, tol)?;
+            if let Some(d) = diff {
+                tessera::testing::write_difference(&d, &ia, &ib)?;
+            }
+            println!("FLIP mean {:.5}  p99 {:.5}  max {:.5}", r.mean, r.p99, r.max);
+            if !r.passed {
+                return Err(Failure {
+                    user: false,
+                    err: anyhow::anyhow!(
+                        "over the limit (--max-mean {}, --max-p99 {})",
+                        max_mean.map(|v| v.to_string()).unwrap_or("-".into()),
+                        max_p99.map(|v| v.to_string()).unwrap_or("-".into())
+                    ),
+                });
+            }
             Ok(())
         }
         Command::Info => {

@@ -3,7 +3,7 @@
 
 use serde_json::{json, Map, Value};
 
-use crate::render::Stats;
+use crate::offscreen::Stats;
 
 pub fn to_json(s: &Stats) -> Value {
     let mut ps = Map::new();

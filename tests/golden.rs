@@ -4,7 +4,7 @@ mod common;
 
 use common::{golden, Gpu, DEFAULT};
 
-fn check(gpu: &mut Gpu, scene: &str, name: &str) -> tessera::render::Frame {
+fn check(gpu: &mut Gpu, scene: &str, name: &str) -> tessera::offscreen::Frame {
     let frame = gpu.render_file(&format!("assets/scenes/{scene}.toml"));
     golden(name, common::srgb(&frame), DEFAULT);
     frame
@@ -125,13 +125,13 @@ fn one_unsplit_draw_over_65536_evaluations_is_what_the_split_avoids() {
     let split = gpu.render(&s, &Default::default());
     let one = gpu.render(
         &s,
-        &tessera::render::RenderOptions {
+        &tessera::offscreen::RenderOptions {
             max_evaluations_per_draw: u64::MAX,
             ..Default::default()
         },
     );
     assert_eq!((one.stats.draw_calls, split.stats.draw_calls), (1, 2));
-    let tes = |f: &tessera::render::Frame| {
+    let tes = |f: &tessera::offscreen::Frame| {
         f.stats
             .pipeline_statistics
             .map(|p| p.tessellation_evaluation_shader_invocations)

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{parse, Gpu};
-use tessera::render::RenderOptions;
+use tessera::offscreen::RenderOptions;
 
 #[test]
 fn the_same_scene_renders_bit_identically() {

@@ -5,7 +5,7 @@ mod common;
 
 use common::{parse, Gpu};
 use glam::Vec3;
-use tessera::render::{all_finite, Pixels, RenderOptions};
+use tessera::offscreen::{all_finite, Pixels, RenderOptions};
 use tessera_pipelines::levels::{effective_level, Spacing};
 use tessera_vk::ColorFormat;
 

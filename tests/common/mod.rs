@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use tessera::render::{Frame, Pixels, RenderOptions, Renderer};
+use tessera::offscreen::{Frame, Pixels, RenderOptions, Renderer};
 use tessera::scene::Scene;
 use tessera_vk::{Context, ContextDesc, MessageLog, Validation};
 

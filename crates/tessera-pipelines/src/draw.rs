@@ -4,8 +4,8 @@
 
 use tessera_vk::{vk, Context};
 
+use crate::layouts::Layouts;
 use crate::levels::{patches_per_draw, split_draws};
-use crate::pipeline::Layouts;
 
 /// Patch information for a tessellated draw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

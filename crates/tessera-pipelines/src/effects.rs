@@ -113,8 +113,8 @@ impl EffectSet {
         v
     }
 
-    /// The pipelines drawing this object needs, in drawing order.
-    pub fn pipeline_keys(&self, color_format: vk::Format, depth_format: vk::Format) -> Vec<PipelineKey> {
+    /// The pipelines drawing this object into `target` needs, in drawing order.
+    pub fn pipeline_keys(&self, target: &TargetDesc) -> Vec<PipelineKey> {
         let tess = self.tessellation.map(|t| TessKey {
             domain: t.domain,
             spacing: t.spacing,
@@ -128,8 +128,7 @@ impl EffectSet {
             specular: self.specular,
             tessellation: tess,
             double_sided: self.double_sided,
-            color_format,
-            depth_format,
+            target: *target,
         };
         let wire = |pass| PipelineKey {
             pass,
@@ -174,8 +173,47 @@ pub struct PipelineKey {
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     pub double_sided: bool,
+    pub target: TargetDesc,
+}
+
+/// The attachments a pipeline draws into, as the caller's rendering pass has them.
+///
+/// `depth_compare` is `LESS` for the usual depth (cleared to 1) or `GREATER` for reversed-Z
+/// (cleared to 0, with a projection that maps near to 1). A depth format with stencil
+/// (`D32_SFLOAT_S8_UINT`, …) also sets the pipeline's stencil format; Tessera never tests or
+/// writes stencil.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TargetDesc {
     pub color_format: vk::Format,
     pub depth_format: vk::Format,
+    pub samples: vk::SampleCountFlags,
+    pub depth_compare: vk::CompareOp,
+}
+
+impl TargetDesc {
+    /// One sample, `LESS` depth.
+    pub fn new(color_format: vk::Format, depth_format: vk::Format) -> Self {
+        TargetDesc {
+            color_format,
+            depth_format,
+            samples: vk::SampleCountFlags::TYPE_1,
+            depth_compare: vk::CompareOp::LESS,
+        }
+    }
+
+    /// Whether nearer means greater depth.
+    pub fn reversed_z(&self) -> bool {
+        crate::pipeline::map_reversed(self.depth_compare)
+    }
+
+    /// The depth value that clears this target to "nothing drawn".
+    pub fn far_depth(&self) -> f32 {
+        if self.reversed_z() {
+            0.0
+        } else {
+            1.0
+        }
+    }
 }
 
 impl PipelineKey {
@@ -237,7 +275,7 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(plain.names(), vec!["phong", "albedo_texture", "specular"]);
-        let keys = plain.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT);
+        let keys = plain.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 1);
         assert!(!keys[0].is_tessellated());
         assert_eq!(
@@ -258,7 +296,7 @@ mod tests {
             specular: true,
             double_sided: false,
         };
-        let keys = paved.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT);
+        let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);
         assert_eq!(keys[1].pass, Pass::WireOverlay);
         assert_eq!(

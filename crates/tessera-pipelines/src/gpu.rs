@@ -39,6 +39,12 @@ pub fn projection(fov_y_rad: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
     glam::camera::rh::proj::directx::perspective(fov_y_rad, aspect, near, far)
 }
 
+/// Tessera's projection for reversed-Z targets (depth compare `GREATER`, cleared to 0): near
+/// maps to depth 1, an infinite far plane to 0.
+pub fn projection_reversed_z(fov_y_rad: f32, aspect: f32, near: f32) -> Mat4 {
+    glam::camera::rh::proj::directx::perspective_infinite_reverse(fov_y_rad, aspect, near)
+}
+
 /// World-space frustum planes `(n, d)` with `n·p + d ≥ 0` inside, from a Vulkan-style
 /// (depth 0..1) view-projection matrix (Gribb–Hartmann), normalised.
 pub fn frustum_planes(view_proj: Mat4) -> [Vec4; 6] {
@@ -71,6 +77,35 @@ pub fn box_outside(planes: &[Vec4; 6], lo: Vec3, hi: Vec3) -> bool {
 }
 
 impl FrameUniforms {
+    /// The frame block from a view and a projection matrix (any projection Tessera's conventions
+    /// allow: right-handed, y-up, depth 0..1, normal or reversed-Z), a `width × height` viewport,
+    /// the ambient term, up to [`MAX_LIGHTS`] lights and the wireframe colour.
+    pub fn from_matrices(
+        view: Mat4,
+        proj: Mat4,
+        width: u32,
+        height: u32,
+        ambient: Vec3,
+        lights: &[Light],
+        wire_color: Vec3,
+    ) -> Self {
+        let camera = view.inverse().w_axis.truncate();
+        // proj[1][1] = 1 / tan(fov_y / 2).
+        let fov_y = 2.0 * (1.0 / proj.y_axis.y).atan();
+        Self::new(
+            proj * view,
+            camera,
+            width,
+            height,
+            fov_y,
+            projection_near(proj),
+            ambient,
+            lights,
+            wire_color,
+        )
+    }
+
+    /// The frame block from camera parameters; prefer [`FrameUniforms::from_matrices`].
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         view_proj: Mat4,
@@ -98,6 +133,22 @@ impl FrameUniforms {
         f.counts[0] = lights.len().min(MAX_LIGHTS) as u32;
         f.wire_color = wire_color.extend(1.0).to_array();
         f
+    }
+}
+
+/// The near-plane distance of a perspective projection (depth 0 or 1 there, whichever is
+/// nearer: normal and reversed-Z both work). Small and positive for anything else.
+pub fn projection_near(proj: Mat4) -> f32 {
+    // View-space z = -d maps to depth (a·(-d) + b) / d, with a = proj[2][2] and b = proj[3][2].
+    let (a, b) = (proj.z_axis.z, proj.w_axis.z);
+    let at_depth = |depth: f32| {
+        let d = b / (depth + a);
+        (d.is_finite() && d > 0.0).then_some(d)
+    };
+    match (at_depth(0.0), at_depth(1.0)) {
+        (Some(x), Some(y)) => x.min(y),
+        (Some(x), None) | (None, Some(x)) => x,
+        (None, None) => 1e-4,
     }
 }
 
@@ -183,6 +234,23 @@ mod tests {
         assert!(!inside(Vec3::new(0.0, 0.0, 10.0)), "behind the camera");
         assert!(!inside(Vec3::new(100.0, 0.0, 0.0)), "far to the side");
         assert!(!inside(Vec3::new(0.0, 0.0, -200.0)), "beyond the far plane");
+    }
+
+    #[test]
+    fn frame_from_matrices_matches_camera_parameters() {
+        let proj = projection(0.8, 1.5, 0.1, 100.0);
+        let eye = Vec3::new(1.0, 2.0, 5.0);
+        let view = glam::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y);
+        let a = FrameUniforms::from_matrices(view, proj, 300, 200, Vec3::ONE, &[], Vec3::ONE);
+        let b = FrameUniforms::new(proj * view, eye, 300, 200, 0.8, 0.1, Vec3::ONE, &[], Vec3::ONE);
+        for i in 0..3 {
+            assert!((a.camera_pos[i] - b.camera_pos[i]).abs() < 1e-5);
+        }
+        assert!((a.viewport[2] - b.viewport[2]).abs() < 1e-3, "pixels per unit");
+        assert!((a.viewport[3] - 0.1).abs() < 1e-5, "near");
+        // Reversed-Z (near maps to 1) and an infinite far plane.
+        let rev = projection_reversed_z(0.8, 1.5, 0.1);
+        assert!((projection_near(rev) - 0.1).abs() < 1e-5);
     }
 
     #[test]

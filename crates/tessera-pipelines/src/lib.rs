@@ -10,14 +10,14 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use tessera_pipelines::{EffectSet, NormalMap, Pipelines};
+//! use tessera_pipelines::{EffectSet, NormalMap, Pipelines, TargetDesc};
 //! use tessera_vk::{vk, Context, ContextDesc};
 //!
 //! # fn shaders() -> &'static [(&'static str, &'static [u8])] { &[] }
 //! let ctx = Arc::new(Context::new(&ContextDesc::from_env())?);
 //! let mut pipelines = Pipelines::new(&ctx, shaders())?;
 //! let effects = EffectSet { normal_map: NormalMap::Tangent, specular: true, ..Default::default() };
-//! for key in effects.pipeline_keys(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT) {
+//! for key in effects.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT)) {
 //!     let _pipeline = pipelines.get(&key)?;
 //! }
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -27,10 +27,14 @@ pub mod draw;
 mod effects;
 mod error;
 pub mod gpu;
+mod layouts;
 pub mod levels;
 mod pipeline;
+pub mod vertex;
 
-pub use effects::{EffectSet, LevelMode, NormalMap, Pass, PipelineKey, TessKey, Tessellation, Wireframe};
+pub use effects::{EffectSet, LevelMode, NormalMap, Pass, PipelineKey, TargetDesc, TessKey, Tessellation, Wireframe};
 pub use error::{Error, Result};
+pub use layouts::Layouts;
 pub use levels::{Domain, Spacing};
-pub use pipeline::{shader_names, viewport, Layouts, Pipelines, VERTEX_STRIDE};
+pub use pipeline::{map_or_equal, map_reversed, map_stencil_format, shader_names, viewport, Pipelines};
+pub use vertex::{pack_vertices, VERTEX_STRIDE};

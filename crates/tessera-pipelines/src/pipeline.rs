@@ -15,9 +15,8 @@ use tessera_vk::{vk, Context};
 
 use crate::effects::{Pass, PipelineKey};
 use crate::error::{Error, Result};
-
-/// Bytes a vertex occupies: position (12), normal (12), uv (8), tangent (16).
-pub const VERTEX_STRIDE: u32 = 48;
+use crate::layouts::Layouts;
+use crate::vertex::{ATTRIBUTES, VERTEX_STRIDE};
 
 /// The viewport for a `width × height` target, flipped to y-up (see the module docs).
 pub fn viewport(width: u32, height: u32) -> vk::Viewport {
@@ -66,179 +65,6 @@ pub mod shader_names {
         format!("shade.nm{}.frag", nm.index())
     }
     pub const WIRE_FRAG: &str = "wire.frag";
-}
-
-/// Set and pipeline layouts shared by every pipeline.
-///
-/// * set 0 (per frame): 0 = `FrameBlock` uniform, 1 = `ObjectBlock` storage array.
-/// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height map.
-/// * push constant: the object's index into `ObjectBlock` (4 bytes).
-pub struct Layouts {
-    ctx: Arc<Context>,
-    pub frame: vk::DescriptorSetLayout,
-    pub material: vk::DescriptorSetLayout,
-    pub pipeline: vk::PipelineLayout,
-}
-
-impl Layouts {
-    pub fn new(ctx: &Arc<Context>) -> Result<Self> {
-        let device = ctx.device();
-        let geometry = vk::ShaderStageFlags::VERTEX
-            | vk::ShaderStageFlags::TESSELLATION_CONTROL
-            | vk::ShaderStageFlags::TESSELLATION_EVALUATION;
-        let all = geometry | vk::ShaderStageFlags::FRAGMENT;
-        let frame_bindings = [
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(all),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(1)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(all),
-        ];
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&frame_bindings);
-        // SAFETY: valid create info on a live device.
-        let frame =
-            unsafe { device.create_descriptor_set_layout(&info, None) }.map_err(|result| tessera_vk::Error::Vk {
-                call: "vkCreateDescriptorSetLayout",
-                result,
-            })?;
-        ctx.set_name(frame, "tessera.layout.frame");
-        let sampled = |b: u32| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(b)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT | vk::ShaderStageFlags::TESSELLATION_EVALUATION)
-        };
-        let material_bindings = [
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-            sampled(1),
-            sampled(2),
-            sampled(3),
-        ];
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&material_bindings);
-        // SAFETY: valid create info on a live device.
-        let material = match unsafe { device.create_descriptor_set_layout(&info, None) } {
-            Ok(l) => l,
-            Err(result) => {
-                // SAFETY: `frame` is unused.
-                unsafe { device.destroy_descriptor_set_layout(frame, None) };
-                return Err(tessera_vk::Error::Vk {
-                    call: "vkCreateDescriptorSetLayout",
-                    result,
-                }
-                .into());
-            }
-        };
-        ctx.set_name(material, "tessera.layout.material");
-        let sets = [frame, material];
-        let push = [vk::PushConstantRange::default().stage_flags(geometry).offset(0).size(4)];
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&sets)
-            .push_constant_ranges(&push);
-        // SAFETY: valid create info referencing live set layouts.
-        let pipeline = match unsafe { device.create_pipeline_layout(&info, None) } {
-            Ok(l) => l,
-            Err(result) => {
-                // SAFETY: the set layouts are unused.
-                unsafe { device.destroy_descriptor_set_layout(material, None) };
-                // SAFETY: as above.
-                unsafe { device.destroy_descriptor_set_layout(frame, None) };
-                return Err(tessera_vk::Error::Vk {
-                    call: "vkCreatePipelineLayout",
-                    result,
-                }
-                .into());
-            }
-        };
-        ctx.set_name(pipeline, "tessera.layout.pipeline");
-        Ok(Layouts {
-            ctx: ctx.clone(),
-            frame,
-            material,
-            pipeline,
-        })
-    }
-
-    /// Writes set 0: the frame uniforms and the object array.
-    pub fn write_frame_set(&self, set: vk::DescriptorSet, frame: vk::Buffer, objects: vk::Buffer) {
-        let fb = [vk::DescriptorBufferInfo::default().buffer(frame).range(vk::WHOLE_SIZE)];
-        let ob = [vk::DescriptorBufferInfo::default()
-            .buffer(objects)
-            .range(vk::WHOLE_SIZE)];
-        let writes = [
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .buffer_info(&fb),
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(1)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&ob),
-        ];
-        // SAFETY: the set and buffers are live and not in use by pending work.
-        unsafe { self.ctx.device().update_descriptor_sets(&writes, &[]) };
-    }
-
-    /// Writes set 1. Every texture slot must be given (unused ones get the caller's 1×1 dummy,
-    /// so no set ever holds an unwritten descriptor).
-    pub fn write_material_set(
-        &self,
-        set: vk::DescriptorSet,
-        uniforms: vk::Buffer,
-        textures: [(vk::ImageView, vk::Sampler); 3],
-    ) {
-        let ub = [vk::DescriptorBufferInfo::default()
-            .buffer(uniforms)
-            .range(vk::WHOLE_SIZE)];
-        let infos: Vec<[vk::DescriptorImageInfo; 1]> = textures
-            .iter()
-            .map(|&(view, sampler)| {
-                [vk::DescriptorImageInfo::default()
-                    .image_view(view)
-                    .sampler(sampler)
-                    .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
-            })
-            .collect();
-        let mut writes = vec![vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&ub)];
-        for (i, info) in infos.iter().enumerate() {
-            writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(1 + i as u32)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(info),
-            );
-        }
-        // SAFETY: the set, buffer, views and samplers are live and not in use by pending work.
-        unsafe { self.ctx.device().update_descriptor_sets(&writes, &[]) };
-    }
-}
-
-impl Drop for Layouts {
-    fn drop(&mut self) {
-        let d = self.ctx.device();
-        // SAFETY: the owner guarantees no pipeline using these layouts is in flight.
-        unsafe { d.destroy_pipeline_layout(self.pipeline, None) };
-        // SAFETY: as above.
-        unsafe { d.destroy_descriptor_set_layout(self.material, None) };
-        // SAFETY: as above.
-        unsafe { d.destroy_descriptor_set_layout(self.frame, None) };
-    }
 }
 
 /// The `Location`s of a vertex shader's input variables, read from its SPIR-V, so the vertex
@@ -300,6 +126,8 @@ pub struct Pipelines {
     modules: HashMap<String, vk::ShaderModule>,
     cache: HashMap<PipelineKey, vk::Pipeline>,
     built: Vec<String>,
+    /// A `VkPipelineCache` (null when none was asked for).
+    pipeline_cache: vk::PipelineCache,
 }
 
 impl Pipelines {
@@ -312,7 +140,44 @@ impl Pipelines {
             modules: HashMap::new(),
             cache: HashMap::new(),
             built: Vec::new(),
+            pipeline_cache: vk::PipelineCache::null(),
         })
+    }
+
+    /// As [`Pipelines::new`], building through a `VkPipelineCache` seeded with `initial` (data
+    /// from an earlier [`Pipelines::pipeline_cache_data`]; the driver ignores data that does not
+    /// match its device or version).
+    pub fn with_pipeline_cache(
+        ctx: &Arc<Context>,
+        library: &'static [(&'static str, &'static [u8])],
+        initial: &[u8],
+    ) -> Result<Self> {
+        let mut p = Pipelines::new(ctx, library)?;
+        let info = vk::PipelineCacheCreateInfo::default().initial_data(initial);
+        // SAFETY: valid create info on a live device; the driver validates the header of `initial`.
+        p.pipeline_cache =
+            unsafe { ctx.device().create_pipeline_cache(&info, None) }.map_err(|result| tessera_vk::Error::Vk {
+                call: "vkCreatePipelineCache",
+                result,
+            })?;
+        ctx.set_name(p.pipeline_cache, "tessera.pipeline_cache");
+        ctx.note_objects(1);
+        Ok(p)
+    }
+
+    /// The pipeline cache's contents, to store for the next run (`None` without a cache).
+    pub fn pipeline_cache_data(&self) -> Result<Option<Vec<u8>>> {
+        if self.pipeline_cache == vk::PipelineCache::null() {
+            return Ok(None);
+        }
+        // SAFETY: the cache belongs to this device.
+        let data = unsafe { self.ctx.device().get_pipeline_cache_data(self.pipeline_cache) }.map_err(|result| {
+            tessera_vk::Error::Vk {
+                call: "vkGetPipelineCacheData",
+                result,
+            }
+        })?;
+        Ok(Some(data))
     }
 
     pub fn layouts(&self) -> &Layouts {
@@ -350,6 +215,7 @@ impl Pipelines {
                 result,
             })?;
         self.ctx.set_name(m, &format!("tessera.shader.{name}"));
+        self.ctx.note_objects(1);
         self.modules.insert(name.into(), m);
         Ok(m)
     }
@@ -454,14 +320,8 @@ impl Pipelines {
             Some(_) => n::patch_vert(nm),
             None => n::mesh_vert(nm),
         };
-        let all_attributes = [
-            (0, vk::Format::R32G32B32_SFLOAT, 0),
-            (1, vk::Format::R32G32B32_SFLOAT, 12),
-            (2, vk::Format::R32G32_SFLOAT, 24),
-            (3, vk::Format::R32G32B32A32_SFLOAT, 32),
-        ];
         let read = spirv_input_locations(&self.words(&vert_name)?);
-        let attributes: Vec<vk::VertexInputAttributeDescription> = all_attributes
+        let attributes: Vec<vk::VertexInputAttributeDescription> = ATTRIBUTES
             .iter()
             .filter(|(loc, _, _)| read.contains(loc))
             .map(|&(location, format, offset)| vk::VertexInputAttributeDescription {
@@ -494,6 +354,12 @@ impl Pipelines {
             .viewport_count(1)
             .scissor_count(1);
         let overlay = key.pass == Pass::WireOverlay;
+        // Depth bias that moves a fragment toward the eye: down for LESS, up for reversed-Z.
+        let toward_eye = if map_reversed(key.target.depth_compare) {
+            1.0
+        } else {
+            -1.0
+        };
         let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(if wire {
                 vk::PolygonMode::LINE
@@ -509,27 +375,28 @@ impl Pipelines {
             .line_width(1.0)
             // Pull overlay lines toward the eye so they win the depth test against their own surface.
             .depth_bias_enable(overlay)
-            .depth_bias_constant_factor(if overlay { -1.0 } else { 0.0 })
-            .depth_bias_slope_factor(if overlay { -1.0 } else { 0.0 });
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            .depth_bias_constant_factor(if overlay { toward_eye } else { 0.0 })
+            .depth_bias_slope_factor(if overlay { toward_eye } else { 0.0 });
+        let t = &key.target;
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(t.samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
             .depth_write_enable(!overlay)
             .depth_compare_op(if overlay {
-                vk::CompareOp::LESS_OR_EQUAL
+                map_or_equal(t.depth_compare)
             } else {
-                vk::CompareOp::LESS
+                t.depth_compare
             });
         let blend_attachments =
             [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let color_formats = [key.color_format];
+        let color_formats = [t.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&color_formats)
-            .depth_attachment_format(key.depth_format);
+            .depth_attachment_format(t.depth_format)
+            .stencil_attachment_format(map_stencil_format(t.depth_format));
         let mut info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stage_infos)
             .vertex_input_state(&vertex_input)
@@ -549,13 +416,14 @@ impl Pipelines {
         let pipelines = unsafe {
             self.ctx
                 .device()
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+                .create_graphics_pipelines(self.pipeline_cache, &[info], None)
         }
         .map_err(|(_, result)| tessera_vk::Error::Vk {
             call: "vkCreateGraphicsPipelines",
             result,
         })?;
         let p = pipelines[0];
+        self.ctx.note_objects(1);
         self.ctx.set_name(p, &format!("tessera.pipeline.{}", key.label()));
         Ok(p)
     }
@@ -572,5 +440,52 @@ impl Drop for Pipelines {
             // SAFETY: modules are only referenced during pipeline creation.
             unsafe { d.destroy_shader_module(m, None) };
         }
+        if self.pipeline_cache != vk::PipelineCache::null() {
+            // SAFETY: no pipeline creation is in progress (we hold `&mut self`).
+            unsafe { d.destroy_pipeline_cache(self.pipeline_cache, None) };
+        }
+    }
+}
+
+/// The compare op that also passes equal depths (for overlays drawn over their own surface).
+pub fn map_or_equal(op: vk::CompareOp) -> vk::CompareOp {
+    match op {
+        vk::CompareOp::LESS => vk::CompareOp::LESS_OR_EQUAL,
+        vk::CompareOp::GREATER => vk::CompareOp::GREATER_OR_EQUAL,
+        other => other,
+    }
+}
+
+/// Whether nearer fragments have greater depth (reversed-Z).
+pub fn map_reversed(op: vk::CompareOp) -> bool {
+    matches!(op, vk::CompareOp::GREATER | vk::CompareOp::GREATER_OR_EQUAL)
+}
+
+/// The stencil attachment format that goes with a depth format (`UNDEFINED` if it has no stencil).
+pub fn map_stencil_format(depth: vk::Format) -> vk::Format {
+    match depth {
+        vk::Format::D32_SFLOAT_S8_UINT
+        | vk::Format::D24_UNORM_S8_UINT
+        | vk::Format::D16_UNORM_S8_UINT
+        | vk::Format::S8_UINT => depth,
+        _ => vk::Format::UNDEFINED,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_conversions() {
+        assert_eq!(map_or_equal(vk::CompareOp::LESS), vk::CompareOp::LESS_OR_EQUAL);
+        assert_eq!(map_or_equal(vk::CompareOp::GREATER), vk::CompareOp::GREATER_OR_EQUAL);
+        assert!(map_reversed(vk::CompareOp::GREATER));
+        assert!(!map_reversed(vk::CompareOp::LESS));
+        assert_eq!(
+            map_stencil_format(vk::Format::D32_SFLOAT_S8_UINT),
+            vk::Format::D32_SFLOAT_S8_UINT
+        );
+        assert_eq!(map_stencil_format(vk::Format::D32_SFLOAT), vk::Format::UNDEFINED);
     }
 }

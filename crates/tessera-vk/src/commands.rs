@@ -1,3 +1,5 @@
+//! Barriers and the synchronous submit path (record, submit, wait on a fence).
+
 use ash::vk;
 
 use crate::context::Context;
@@ -54,9 +56,10 @@ impl Context {
     /// submitted here is still running when it returns.
     pub fn submit_and_wait<T>(&self, name: &str, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
         let device = self.device();
-        let pool = self.command_pool();
+        let pool_guard = self.command_pool()?;
+        let pool = (*pool_guard).expect("created by command_pool()");
         let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(*pool)
+            .command_pool(pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: the pool belongs to this device and is locked for this thread.
@@ -64,7 +67,7 @@ impl Context {
         self.set_name(cmd, name);
         let result = self.record_and_submit(cmd, record);
         // SAFETY: the fence wait in record_and_submit (or a failed submit) means cmd is not pending.
-        unsafe { device.free_command_buffers(*pool, &[cmd]) };
+        unsafe { device.free_command_buffers(pool, &[cmd]) };
         result
     }
 
@@ -88,9 +91,10 @@ impl Context {
         let cmds = [cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&cmds);
         let submitted = {
-            let queue = self.queue();
+            let _queue = self.lock_queue();
+            self.note_submit();
             // SAFETY: the queue is externally synchronised by the lock; cmd is executable.
-            unsafe { device.queue_submit(*queue, &[submit], fence) }.call("vkQueueSubmit")
+            unsafe { device.queue_submit(self.raw_queue(), &[submit], fence) }.call("vkQueueSubmit")
         };
         let waited = submitted.and_then(|_| {
             // SAFETY: the fence was submitted above.

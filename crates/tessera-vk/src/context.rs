@@ -1,5 +1,7 @@
+//! The [`Context`]: instance, device, queue and allocator, owned or borrowed from an engine.
+
 use std::ffi::{c_void, CStr, CString};
-use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
@@ -7,6 +9,8 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use crate::conv;
 use crate::error::{Error, Result, VkResultExt};
+use crate::features::EnabledFeatures;
+use crate::messages::{debug_callback, MessageLog};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -69,42 +73,20 @@ impl DeviceCaps {
     }
 }
 
-/// The features a context relies on. Required ones are checked at creation; optional ones are
-/// used when `true`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct EnabledFeatures {
-    pub tessellation_shader: bool,
-    pub fill_mode_non_solid: bool,
-    pub dynamic_rendering: bool,
-    pub synchronization2: bool,
-    pub pipeline_statistics_query: bool,
-    pub sampler_anisotropy: bool,
-}
-
-impl EnabledFeatures {
-    fn missing_required(&self) -> Vec<&'static str> {
-        let mut m = Vec::new();
-        if !self.tessellation_shader {
-            m.push("tessellationShader");
-        }
-        if !self.fill_mode_non_solid {
-            m.push("fillModeNonSolid");
-        }
-        if !self.dynamic_rendering {
-            m.push("dynamicRendering");
-        }
-        if !self.synchronization2 {
-            m.push("synchronization2");
-        }
-        m
-    }
-}
-
-/// Handles created by someone else (a Vulkan engine), for [`Context::from_external`].
+/// Handles created by someone else (a Vulkan engine), for [`Context::from_external`]; the
+/// `*CreateDesc` of embedding, as gpu-allocator's `AllocatorCreateDesc` is.
 ///
-/// The caller keeps ownership: the context never destroys the instance or the device, and the
-/// caller must not destroy them before the context and all of its resources are dropped. The
-/// caller must also not use `queue` from another thread while Tessera submits to it.
+/// # Ownership and lifetimes
+/// * The caller keeps ownership of everything here. The context never destroys the instance,
+///   the device or the allocator, and never waits for the device to go idle.
+/// * The caller must not destroy the device before the context and every resource made from it
+///   (they hold an `Arc<Context>`) are dropped, and must not drop a resource while a command
+///   buffer that uses it is pending: wait on the engine's own fence first.
+/// * Memory comes from the caller's `allocator`; Tessera creates no allocator of its own.
+/// * `queue` is used only by the synchronous helpers ([`Context::submit_and_wait`], and uploads
+///   and readbacks built on it). Those take `queue_lock` when given; an engine that submits to
+///   the same queue from other threads passes the lock it uses. Tessera creates a command pool
+///   only on the first synchronous submit.
 #[derive(Clone)]
 pub struct ExternalContext {
     pub entry: ash::Entry,
@@ -113,53 +95,39 @@ pub struct ExternalContext {
     pub device: ash::Device,
     pub queue_family_index: u32,
     pub queue: vk::Queue,
-    /// The features the caller enabled on `device`.
+    /// The features the caller enabled on `device`; checked against what the device supports.
     pub enabled: EnabledFeatures,
     /// Whether `VK_EXT_debug_utils` is enabled on the instance (object names are set if so).
     pub debug_utils: bool,
+    /// The engine's allocator, shared.
+    pub allocator: Arc<Mutex<Allocator>>,
+    /// The engine's lock around `queue`, if it has one.
+    pub queue_lock: Option<Arc<Mutex<()>>>,
+    /// Where validation messages go: the engine can forward its messenger's messages into this
+    /// log ([`MessageLog::push`]) and read what Tessera sees. `None` makes a fresh log.
+    pub message_log: Option<Arc<MessageLog>>,
 }
 
-/// Validation-layer message severity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Severity {
-    Warning,
-    Error,
+/// What a context has created, counted as it happens (for tests that prove a frame creates
+/// nothing). Read with [`Context::counters`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Memory allocations made through the allocator.
+    pub allocations: u64,
+    /// Vulkan objects created (buffers, images, views, samplers, pools, descriptor sets, pipelines, …).
+    pub objects: u64,
+    /// Bytes copied from staging buffers to the device.
+    pub upload_bytes: u64,
+    /// Queue submissions made by Tessera itself.
+    pub submits: u64,
 }
 
-/// One message from the validation layer or the driver.
-#[derive(Debug, Clone)]
-pub struct Message {
-    pub severity: Severity,
-    pub id_name: String,
-    pub text: String,
-}
-
-/// Collects every validation warning and error. It outlives the context that fills it, so leak
-/// reports from device destruction can be checked.
-#[derive(Debug, Default)]
-pub struct MessageLog {
-    messages: Mutex<Vec<Message>>,
-}
-
-impl MessageLog {
-    fn push(&self, m: Message) {
-        if let Ok(mut v) = self.messages.lock() {
-            v.push(m);
-        }
-    }
-
-    /// All warnings and errors so far.
-    pub fn problems(&self) -> Vec<Message> {
-        self.messages.lock().map(|v| v.clone()).unwrap_or_default()
-    }
-
-    /// Removes and returns all messages so far.
-    pub fn take(&self) -> Vec<Message> {
-        self.messages
-            .lock()
-            .map(|mut v| std::mem::take(&mut *v))
-            .unwrap_or_default()
-    }
+#[derive(Default)]
+struct AtomicCounters {
+    allocations: AtomicU64,
+    objects: AtomicU64,
+    upload_bytes: AtomicU64,
+    submits: AtomicU64,
 }
 
 struct DebugUtils {
@@ -177,58 +145,18 @@ pub struct Context {
     physical_device: vk::PhysicalDevice,
     device: ash::Device,
     queue_family_index: u32,
-    queue: Mutex<vk::Queue>,
-    command_pool: Mutex<vk::CommandPool>,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    queue: vk::Queue,
+    queue_lock: Arc<Mutex<()>>,
+    /// Created on the first synchronous submit.
+    command_pool: Mutex<Option<vk::CommandPool>>,
+    /// `None` only during drop.
+    allocator: Option<Arc<Mutex<Allocator>>>,
+    counters: AtomicCounters,
     debug: Option<DebugUtils>,
     caps: DeviceCaps,
     log: Arc<MessageLog>,
     owns_device: bool,
     validation: bool,
-}
-
-unsafe extern "system" fn debug_callback(
-    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
-    _types: vk::DebugUtilsMessageTypeFlagsEXT,
-    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
-    user: *mut c_void,
-) -> vk::Bool32 {
-    let sev = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
-        Severity::Error
-    } else {
-        Severity::Warning
-    };
-    // SAFETY: the layer passes a valid callback-data struct for the duration of the call.
-    let data = unsafe { &*data };
-    let text = if data.p_message.is_null() {
-        String::new()
-    } else {
-        // SAFETY: p_message is a NUL-terminated string owned by the layer for this call.
-        unsafe { CStr::from_ptr(data.p_message) }.to_string_lossy().into_owned()
-    };
-    let id_name = if data.p_message_id_name.is_null() {
-        String::new()
-    } else {
-        // SAFETY: as above, NUL-terminated and valid for this call.
-        unsafe { CStr::from_ptr(data.p_message_id_name) }
-            .to_string_lossy()
-            .into_owned()
-    };
-    match sev {
-        Severity::Error => log::error!("vulkan: {text}"),
-        Severity::Warning => log::warn!("vulkan: {text}"),
-    }
-    if !user.is_null() {
-        // SAFETY: `user` is `Arc::as_ptr` of the context's MessageLog, which the context keeps alive
-        // until after the messenger is destroyed.
-        let log = unsafe { &*(user as *const MessageLog) };
-        log.push(Message {
-            severity: sev,
-            id_name,
-            text,
-        });
-    }
-    vk::FALSE
 }
 
 fn device_name(props: &vk::PhysicalDeviceProperties) -> String {
@@ -360,6 +288,8 @@ impl Context {
             log,
             true,
             validation,
+            None,
+            None,
         )
     }
 
@@ -429,25 +359,18 @@ impl Context {
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
         // SAFETY: pd is valid and f2's chain points to live locals.
         unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-        let core = f2.features;
-        let available = EnabledFeatures {
-            tessellation_shader: core.tessellation_shader == vk::TRUE,
-            fill_mode_non_solid: core.fill_mode_non_solid == vk::TRUE,
-            dynamic_rendering: f13.dynamic_rendering == vk::TRUE,
-            synchronization2: f13.synchronization2 == vk::TRUE,
-            pipeline_statistics_query: core.pipeline_statistics_query == vk::TRUE,
-            sampler_anisotropy: core.sampler_anisotropy == vk::TRUE,
-        };
-        let missing = available.missing_required();
+        let available = EnabledFeatures::map_supported(&f2.features, &f13);
+        let missing = EnabledFeatures::BASE.missing_from(&available);
         if !missing.is_empty() {
             return Err(Error::MissingFeatures {
                 device: chosen.name,
                 missing,
             });
         }
+        // Everything Tessera can use that the device has; each scene checks what it needs.
         let enable_core = vk::PhysicalDeviceFeatures::default()
-            .tessellation_shader(true)
-            .fill_mode_non_solid(true)
+            .tessellation_shader(available.tessellation_shader)
+            .fill_mode_non_solid(available.fill_mode_non_solid)
             .pipeline_statistics_query(available.pipeline_statistics_query)
             .sampler_anisotropy(available.sampler_anisotropy);
         let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
@@ -466,13 +389,34 @@ impl Context {
         Ok((pd, device, qf, available))
     }
 
-    /// Wraps an instance, device and queue that someone else created. Nothing the caller created
-    /// is destroyed when the context drops; see [`ExternalContext`] for the caller's duties.
+    /// Wraps an instance, device, queue and allocator that someone else created. Nothing the
+    /// caller created is destroyed when the context drops; see [`ExternalContext`] for the
+    /// caller's duties.
+    ///
+    /// Fails, naming the features, when `ext.enabled` lacks `dynamicRendering` or
+    /// `synchronization2`, or declares a feature the physical device does not support.
     pub fn from_external(ext: ExternalContext) -> Result<Self> {
-        let missing = ext.enabled.missing_required();
+        // SAFETY: physical_device belongs to the caller's live instance.
+        let props = unsafe { ext.instance.get_physical_device_properties(ext.physical_device) };
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        // SAFETY: the physical device is valid and f2's chain points to live locals.
+        unsafe { ext.instance.get_physical_device_features2(ext.physical_device, &mut f2) };
+        let supported = EnabledFeatures::map_supported(&f2.features, &f13);
+        let unsupported = ext.enabled.missing_from(&supported);
+        if !unsupported.is_empty() {
+            return Err(Error::Invalid {
+                what: "ExternalContext::enabled".into(),
+                why: format!(
+                    "declares {} but device {:?} does not support {}",
+                    unsupported.join(", "),
+                    device_name(&props),
+                    if unsupported.len() == 1 { "it" } else { "them" }
+                ),
+            });
+        }
+        let missing = EnabledFeatures::BASE.missing_from(&ext.enabled);
         if !missing.is_empty() {
-            // SAFETY: physical_device belongs to the caller's live instance.
-            let props = unsafe { ext.instance.get_physical_device_properties(ext.physical_device) };
             return Err(Error::MissingFeatures {
                 device: device_name(&props),
                 missing,
@@ -492,9 +436,11 @@ impl Context {
             Some(ext.queue),
             ext.enabled,
             debug,
-            Arc::new(MessageLog::default()),
+            ext.message_log.unwrap_or_default(),
             false,
             false,
+            Some(ext.allocator),
+            ext.queue_lock,
         )
     }
 
@@ -511,6 +457,8 @@ impl Context {
         log: Arc<MessageLog>,
         owns_device: bool,
         validation: bool,
+        allocator: Option<Arc<Mutex<Allocator>>>,
+        queue_lock: Option<Arc<Mutex<()>>>,
     ) -> Result<Self> {
         let queue = queue.unwrap_or_else(|| {
             // SAFETY: the device was created with one queue in this family.
@@ -551,28 +499,27 @@ impl Context {
             timestamp_valid_bits,
         };
 
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(queue_family_index)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: the device is live.
-        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }.call("vkCreateCommandPool")?;
-
-        let allocator = Allocator::new(&AllocatorCreateDesc {
-            instance: instance.clone(),
-            device: device.clone(),
-            physical_device,
-            debug_settings: {
-                let mut d = gpu_allocator::AllocatorDebugSettings::default();
-                d.log_leaks_on_shutdown = true;
-                d
-            },
-            buffer_device_address: false,
-            allocation_sizes: gpu_allocator::AllocationSizes::default(),
-        })
-        .map_err(|source| Error::Allocation {
-            name: "allocator".into(),
-            source,
-        })?;
+        let allocator = match allocator {
+            Some(a) => a,
+            None => Arc::new(Mutex::new(
+                Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.clone(),
+                    device: device.clone(),
+                    physical_device,
+                    debug_settings: {
+                        let mut d = gpu_allocator::AllocatorDebugSettings::default();
+                        d.log_leaks_on_shutdown = true;
+                        d
+                    },
+                    buffer_device_address: false,
+                    allocation_sizes: gpu_allocator::AllocationSizes::default(),
+                })
+                .map_err(|source| Error::Allocation {
+                    name: "allocator".into(),
+                    source,
+                })?,
+            )),
+        };
 
         let ctx = Context {
             _entry: entry,
@@ -580,16 +527,17 @@ impl Context {
             physical_device,
             device,
             queue_family_index,
-            queue: Mutex::new(queue),
-            command_pool: Mutex::new(command_pool),
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            queue,
+            queue_lock: queue_lock.unwrap_or_default(),
+            command_pool: Mutex::new(None),
+            allocator: Some(allocator),
+            counters: AtomicCounters::default(),
             debug,
             caps,
             log,
             owns_device,
             validation,
         };
-        ctx.set_name(command_pool, "tessera.command_pool");
         log::info!(
             "vulkan device: {} ({}), driver {} {}, API {}",
             ctx.caps.device_name,
@@ -626,14 +574,70 @@ impl Context {
     }
 
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        let a = self
+            .allocator
+            .as_ref()
+            .expect("the allocator lives until the context drops");
         // A poisoned allocator means a panic mid-allocation elsewhere; its state is still usable.
-        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+        a.lock().unwrap_or_else(|p| p.into_inner())
     }
-    pub(crate) fn queue(&self) -> MutexGuard<'_, vk::Queue> {
-        self.queue.lock().unwrap_or_else(|p| p.into_inner())
+
+    /// The allocator all of Tessera's memory comes from (the engine's, for an external context).
+    pub fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
+        self.allocator
+            .clone()
+            .expect("the allocator lives until the context drops")
     }
-    pub(crate) fn command_pool(&self) -> MutexGuard<'_, vk::CommandPool> {
-        self.command_pool.lock().unwrap_or_else(|p| p.into_inner())
+
+    /// The raw queue; submissions to it must hold [`Context::lock_queue`].
+    pub fn raw_queue(&self) -> vk::Queue {
+        self.queue
+    }
+
+    /// Locks the queue (the engine's lock for an external context that gave one).
+    pub fn lock_queue(&self) -> MutexGuard<'_, ()> {
+        self.queue_lock.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The command pool for synchronous submits, created on first use.
+    pub(crate) fn command_pool(&self) -> Result<MutexGuard<'_, Option<vk::CommandPool>>> {
+        let mut pool = self.command_pool.lock().unwrap_or_else(|p| p.into_inner());
+        if pool.is_none() {
+            let info = vk::CommandPoolCreateInfo::default()
+                .queue_family_index(self.queue_family_index)
+                .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+            // SAFETY: the device is live.
+            let p = unsafe { self.device.create_command_pool(&info, None) }.call("vkCreateCommandPool")?;
+            self.set_name(p, "tessera.command_pool");
+            self.note_objects(1);
+            *pool = Some(p);
+        }
+        Ok(pool)
+    }
+
+    /// What this context has created so far.
+    pub fn counters(&self) -> Counters {
+        let c = &self.counters;
+        Counters {
+            allocations: c.allocations.load(Ordering::Relaxed),
+            objects: c.objects.load(Ordering::Relaxed),
+            upload_bytes: c.upload_bytes.load(Ordering::Relaxed),
+            submits: c.submits.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Counts `n` Vulkan objects created on this device (crates that create objects call it).
+    pub fn note_objects(&self, n: u64) {
+        self.counters.objects.fetch_add(n, Ordering::Relaxed);
+    }
+    pub(crate) fn note_allocation(&self) {
+        self.counters.allocations.fetch_add(1, Ordering::Relaxed);
+    }
+    pub(crate) fn note_upload(&self, bytes: u64) {
+        self.counters.upload_bytes.fetch_add(bytes, Ordering::Relaxed);
+    }
+    pub(crate) fn note_submit(&self) {
+        self.counters.submits.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Gives a Vulkan object a debug name (shown by validation messages and debuggers).
@@ -656,10 +660,11 @@ impl Context {
         self.debug.is_some()
     }
 
-    /// Waits until the device has finished all submitted work.
+    /// Waits until the device has finished all submitted work. Tessera calls it only on
+    /// contexts it owns; an engine decides for its own device.
     pub fn wait_idle(&self) -> Result<()> {
         // Holding the queue lock keeps other threads from submitting while we wait.
-        let _q = self.queue();
+        let _q = self.lock_queue();
         // SAFETY: the device is live; queue access is externally synchronised by the lock above.
         unsafe { self.device.device_wait_idle() }.call("vkDeviceWaitIdle")
     }
@@ -677,15 +682,21 @@ impl Context {
 
 impl Drop for Context {
     fn drop(&mut self) {
-        // SAFETY: waiting on our own device; errors (device lost) still let us tear down.
-        if let Err(e) = unsafe { self.device.device_wait_idle() } {
-            log::error!("vkDeviceWaitIdle during teardown: {e:?}");
+        // Every synchronous submit waited for its fence, so no command buffer from the pool is
+        // pending; an engine's device is not waited on. Our own device is, before it is destroyed.
+        if self.owns_device {
+            // SAFETY: waiting on our own device; errors (device lost) still let us tear down.
+            if let Err(e) = unsafe { self.device.device_wait_idle() } {
+                log::error!("vkDeviceWaitIdle during teardown: {e:?}");
+            }
         }
-        let pool = *self.command_pool.get_mut().unwrap_or_else(|p| p.into_inner());
-        // SAFETY: the device is idle, so no command buffer from this pool is pending.
-        unsafe { self.device.destroy_command_pool(pool, None) };
-        // SAFETY: dropped exactly once, here, before the device it allocates from is destroyed.
-        unsafe { ManuallyDrop::drop(&mut self.allocator) };
+        if let Some(pool) = self.command_pool.get_mut().unwrap_or_else(|p| p.into_inner()).take() {
+            // SAFETY: no command buffer from this pool is pending (see above).
+            unsafe { self.device.destroy_command_pool(pool, None) };
+        }
+        // Our clone of the allocator goes first; when we own the device it is the last one, so
+        // the allocator frees its memory blocks before the device is destroyed.
+        drop(self.allocator.take());
         if !self.owns_device {
             return;
         }

@@ -13,7 +13,11 @@
 //!   call [`Context::wait_idle`] first and then drop their resources in reverse creation order.
 //! * The context itself, when dropped, waits for the device to go idle and then destroys what it
 //!   created, in reverse order: command pool, allocator, device, debug messenger, instance. A
-//!   context made with [`Context::from_external`] destroys only its own pool and allocator.
+//!   context made with [`Context::from_external`] borrows the engine's device, queue and
+//!   allocator: it never waits for that device to go idle and destroys only the command pool it
+//!   made for synchronous submits (if any). See [`ExternalContext`] for the engine's duties.
+//! * [`Uploads`] batches staged copies into one command buffer: the caller's, or one it submits
+//!   and waits for. [`Context::counters`] counts allocations, objects, uploads and submits.
 //!
 //! # Validation
 //! With validation on (`TESSERA_VALIDATION=1`, or [`Validation::On`]), the Khronos validation layer
@@ -43,16 +47,20 @@ mod commands;
 mod context;
 pub mod conv;
 mod error;
+mod features;
+mod messages;
 mod query;
 mod resources;
+mod upload;
 
 pub use commands::{image_barrier, ImageBarrier};
-pub use context::{
-    Context, ContextDesc, DeviceCaps, EnabledFeatures, ExternalContext, Message, MessageLog, Severity, Validation,
-};
+pub use context::{Context, ContextDesc, Counters, DeviceCaps, ExternalContext, Validation};
 pub use conv::{ColorFormat, PipelineStatistics, TextureFormat};
 pub use error::{Error, Result};
+pub use features::EnabledFeatures;
+pub use messages::{debug_callback, Message, MessageLog, Severity};
 pub use query::{PipelineStatisticsQuery, TimestampQueries};
 pub use resources::{
     AddressMode, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryLocation, Sampler, SamplerDesc,
 };
+pub use upload::Uploads;

@@ -1,3 +1,5 @@
+//! Buffers, images, samplers and descriptor pools: each owns its Vulkan object and memory and frees both on drop.
+
 use std::sync::Arc;
 
 use ash::vk;
@@ -8,6 +10,7 @@ use crate::commands::{image_barrier, ImageBarrier};
 use crate::context::Context;
 use crate::conv;
 use crate::error::{Error, Result, VkResultExt};
+use crate::upload::Uploads;
 
 /// A buffer to create.
 #[derive(Debug, Clone, Copy)]
@@ -73,43 +76,18 @@ impl Buffer {
         // SAFETY: the allocation satisfies raw's requirements and is not bound elsewhere.
         unsafe { device.bind_buffer_memory(raw, a.memory(), a.offset()) }.call("vkBindBufferMemory")?;
         ctx.set_name(raw, desc.name);
+        ctx.note_objects(1);
+        ctx.note_allocation();
         Ok(buffer)
     }
 
-    /// Creates a device-local buffer holding `data`, uploaded through a staging buffer.
+    /// Creates a device-local buffer holding `data`, uploaded through a staging buffer and
+    /// waited for. [`Uploads::buffer`] batches instead.
     pub fn with_data(ctx: &Arc<Context>, desc: &BufferDesc<'_>, data: &[u8]) -> Result<Self> {
-        let size = data.len() as u64;
-        if desc.location != MemoryLocation::GpuOnly {
-            let mut b = Buffer::new(ctx, &BufferDesc { size, ..*desc })?;
-            b.write(0, data)?;
-            return Ok(b);
-        }
-        let staging_name = format!("{}.staging", desc.name);
-        let mut staging = Buffer::new(
-            ctx,
-            &BufferDesc {
-                name: &staging_name,
-                size,
-                usage: vk::BufferUsageFlags::TRANSFER_SRC,
-                location: MemoryLocation::CpuToGpu,
-            },
-        )?;
-        staging.write(0, data)?;
-        let dst = Buffer::new(
-            ctx,
-            &BufferDesc {
-                size,
-                usage: desc.usage | vk::BufferUsageFlags::TRANSFER_DST,
-                ..*desc
-            },
-        )?;
-        ctx.submit_and_wait(&format!("{}.upload", desc.name), |cmd| {
-            let region = vk::BufferCopy::default().size(size);
-            // SAFETY: both buffers are live and large enough; cmd is recording.
-            unsafe { ctx.device().cmd_copy_buffer(cmd, staging.raw, dst.raw, &[region]) };
-            Ok(())
-        })?;
-        Ok(dst)
+        let mut uploads = Uploads::new(ctx);
+        let b = uploads.buffer(desc, data)?;
+        uploads.submit_and_wait(&format!("{}.upload", desc.name))?;
+        Ok(b)
     }
 
     pub fn raw(&self) -> vk::Buffer {
@@ -184,13 +162,13 @@ pub struct ImageDesc<'a> {
 /// A 2D image, its memory and a view of all its levels. Freed on drop.
 pub struct Image {
     ctx: Arc<Context>,
-    raw: vk::Image,
+    pub(crate) raw: vk::Image,
     view: vk::ImageView,
     allocation: Option<Allocation>,
     width: u32,
     height: u32,
     format: vk::Format,
-    mip_levels: u32,
+    pub(crate) mip_levels: u32,
     name: String,
 }
 
@@ -264,6 +242,8 @@ impl Image {
             | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
             | vk::ImageUsageFlags::INPUT_ATTACHMENT;
         ctx.set_name(raw, desc.name);
+        ctx.note_objects(1);
+        ctx.note_allocation();
         if !desc.usage.intersects(viewable) {
             // Transfer-only images (copy targets) cannot have views.
             return Ok(image);
@@ -283,6 +263,7 @@ impl Image {
         // SAFETY: raw is bound to memory; the view covers existing subresources.
         image.view = unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;
         ctx.set_name(image.view, &format!("{}.view", desc.name));
+        ctx.note_objects(1);
         Ok(image)
     }
 
@@ -323,7 +304,8 @@ impl Image {
     }
 
     /// A sampled texture with every mip level supplied by the caller (level 0 first, each level
-    /// tightly packed). It is left in `SHADER_READ_ONLY_OPTIMAL`.
+    /// tightly packed), uploaded and waited for. It is left in `SHADER_READ_ONLY_OPTIMAL`.
+    /// [`Uploads::texture`] batches instead.
     pub fn texture(
         ctx: &Arc<Context>,
         name: &str,
@@ -332,117 +314,9 @@ impl Image {
         height: u32,
         levels: &[&[u8]],
     ) -> Result<Self> {
-        let vk_format = conv::map_texture_format(format);
-        let texel = conv::format_texel_size(vk_format).unwrap_or(4) as u64;
-        if levels.is_empty() || levels.len() as u32 > conv::mip_level_count(width, height) {
-            return Err(Error::Invalid {
-                what: format!("texture {name:?}"),
-                why: format!("{} mip levels for a {width}x{height} image", levels.len()),
-            });
-        }
-        let mut offsets = Vec::with_capacity(levels.len());
-        let mut total = 0u64;
-        for (i, l) in levels.iter().enumerate() {
-            let (w, h) = ((width >> i).max(1) as u64, (height >> i).max(1) as u64);
-            if l.len() as u64 != w * h * texel {
-                return Err(Error::Invalid {
-                    what: format!("texture {name:?} level {i}"),
-                    why: format!("{} bytes given, {} expected for {w}x{h}", l.len(), w * h * texel),
-                });
-            }
-            // Copies need texel-aligned offsets; 16 covers every format here.
-            total = total.div_ceil(16) * 16;
-            offsets.push(total);
-            total += l.len() as u64;
-        }
-        let staging_name = format!("{name}.staging");
-        let mut staging = Buffer::new(
-            ctx,
-            &BufferDesc {
-                name: &staging_name,
-                size: total,
-                usage: vk::BufferUsageFlags::TRANSFER_SRC,
-                location: MemoryLocation::CpuToGpu,
-            },
-        )?;
-        for (l, &o) in levels.iter().zip(&offsets) {
-            staging.write(o, l)?;
-        }
-        let image = Image::new(
-            ctx,
-            &ImageDesc {
-                name,
-                width,
-                height,
-                format: vk_format,
-                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                mip_levels: levels.len() as u32,
-            },
-        )?;
-        ctx.submit_and_wait(&format!("{name}.upload"), |cmd| {
-            let aspect = vk::ImageAspectFlags::COLOR;
-            image_barrier(
-                ctx,
-                cmd,
-                &[ImageBarrier {
-                    image: image.raw,
-                    aspect,
-                    old_layout: vk::ImageLayout::UNDEFINED,
-                    new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    src_stage: vk::PipelineStageFlags2::NONE,
-                    src_access: vk::AccessFlags2::NONE,
-                    dst_stage: vk::PipelineStageFlags2::COPY,
-                    dst_access: vk::AccessFlags2::TRANSFER_WRITE,
-                    mip_levels: image.mip_levels,
-                }],
-            );
-            let regions: Vec<vk::BufferImageCopy> = offsets
-                .iter()
-                .enumerate()
-                .map(|(i, &o)| {
-                    vk::BufferImageCopy::default()
-                        .buffer_offset(o)
-                        .image_subresource(
-                            vk::ImageSubresourceLayers::default()
-                                .aspect_mask(aspect)
-                                .mip_level(i as u32)
-                                .base_array_layer(0)
-                                .layer_count(1),
-                        )
-                        .image_extent(vk::Extent3D {
-                            width: (width >> i).max(1),
-                            height: (height >> i).max(1),
-                            depth: 1,
-                        })
-                })
-                .collect();
-            // SAFETY: regions lie inside both the staging buffer and the image; cmd is recording.
-            unsafe {
-                ctx.device().cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw(),
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                )
-            };
-            image_barrier(
-                ctx,
-                cmd,
-                &[ImageBarrier {
-                    image: image.raw,
-                    aspect,
-                    old_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    src_stage: vk::PipelineStageFlags2::COPY,
-                    src_access: vk::AccessFlags2::TRANSFER_WRITE,
-                    dst_stage: vk::PipelineStageFlags2::ALL_GRAPHICS,
-                    dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-                    mip_levels: image.mip_levels,
-                }],
-            );
-            Ok(())
-        })?;
+        let mut uploads = Uploads::new(ctx);
+        let image = uploads.texture(name, format, width, height, levels)?;
+        uploads.submit_and_wait(&format!("{name}.upload"))?;
         Ok(image)
     }
 
@@ -641,6 +515,7 @@ impl Sampler {
         // SAFETY: valid create info on a live device.
         let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
         ctx.set_name(raw, desc.name);
+        ctx.note_objects(1);
         Ok(Sampler { ctx: ctx.clone(), raw })
     }
 
@@ -670,6 +545,7 @@ impl DescriptorPool {
         // SAFETY: valid create info on a live device.
         let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }.call("vkCreateDescriptorPool")?;
         ctx.set_name(raw, name);
+        ctx.note_objects(1);
         Ok(DescriptorPool { ctx: ctx.clone(), raw })
     }
 
@@ -682,6 +558,7 @@ impl DescriptorPool {
         // SAFETY: the pool and layout belong to this device.
         let set = unsafe { self.ctx.device().allocate_descriptor_sets(&info) }.call("vkAllocateDescriptorSets")?[0];
         self.ctx.set_name(set, name);
+        self.ctx.note_objects(1);
         Ok(set)
     }
 

@@ -267,6 +267,18 @@ fn wraps_an_engine_owned_device_without_destroying_it() {
         pipeline_statistics_query: false,
         sampler_anisotropy: false,
     };
+    // The engine's own allocator, shared with Tessera.
+    let allocator = Arc::new(std::sync::Mutex::new(
+        tessera_vk::gpu_allocator::vulkan::Allocator::new(&tessera_vk::gpu_allocator::vulkan::AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: pd,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .unwrap(),
+    ));
     let ext = ExternalContext {
         entry: entry.clone(),
         instance: instance.clone(),
@@ -276,26 +288,34 @@ fn wraps_an_engine_owned_device_without_destroying_it() {
         queue,
         enabled,
         debug_utils: true,
+        allocator: allocator.clone(),
+        queue_lock: None,
+        message_log: None,
     };
     // Missing required features are named.
     let err = Context::from_external(ExternalContext {
         enabled: EnabledFeatures {
-            tessellation_shader: false,
+            dynamic_rendering: false,
             ..enabled
         },
         ..ext.clone()
     })
     .err()
     .expect("must refuse");
-    assert!(err.to_string().contains("tessellationShader"), "{err}");
+    assert!(err.to_string().contains("dynamicRendering"), "{err}");
     let ctx = Arc::new(Context::from_external(ext).unwrap());
     let img = clear_and_read(&ctx, ColorFormat::Rgba8Unorm, [0.0, 1.0, 0.0, 1.0]);
     let px = img
         .read_rgba8(vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::PipelineStageFlags2::CLEAR)
         .unwrap();
     assert_eq!(px.get_pixel(0, 0).0, [0, 255, 0, 255]);
+    let before = allocator.lock().unwrap().generate_report().allocations.len();
     drop(img);
+    let after = allocator.lock().unwrap().generate_report().allocations.len();
+    assert_eq!(before, after + 1, "the image's memory came from the engine's allocator");
     drop(ctx);
+    assert_eq!(Arc::strong_count(&allocator), 1, "the context gave the allocator back");
+    drop(allocator);
     // The device is still ours to use and destroy.
     // SAFETY: the wrapped context and all its resources are gone.
     unsafe {

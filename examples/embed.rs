@@ -1,0 +1,642 @@
+//! An engine of its own that embeds Tessera. It owns its ash instance, device, queue,
+//! gpu-allocator, debug messenger, command buffers, fences, two frames in flight, and its own
+//! colour (R8G8B8A8_SRGB) and depth/stencil (D32_SFLOAT_S8_UINT) targets in its own dynamic
+//! rendering pass, where it draws a box of its own depth-tested against Tessera's displaced
+//! ground. Tessera only prepares the scene once and records into the engine's command buffers.
+//!
+//! `cargo run --example embed [SCENE.toml]` writes `target/embed/frame{0,1,2}.png`.
+//! `tests/embed.rs` runs it and checks every frame against `tessera render`.
+//!
+//! The glue to Tessera is between the `TESSERA GLUE` markers; everything else is the engine.
+#![allow(dead_code)]
+
+use std::ffi::{c_void, CStr};
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc};
+use gpu_allocator::MemoryLocation;
+use tessera_vk::{ash, gpu_allocator};
+
+type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// How the engine draws.
+#[derive(Debug, Clone, Copy)]
+pub struct EngineOptions {
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    /// Draw the engine's own box.
+    pub own_object: bool,
+    /// Let Tessera draw the ground (off: the box alone, for its silhouette).
+    pub tessera: bool,
+    /// Depth cleared to 0, compare GREATER, infinite reversed projection.
+    pub reversed_z: bool,
+    /// 1 or 4 (resolved into a single-sample image before readback).
+    pub samples: u32,
+}
+
+impl Default for EngineOptions {
+    fn default() -> Self {
+        EngineOptions {
+            width: 320,
+            height: 180,
+            frames: 3,
+            own_object: true,
+            tessera: true,
+            reversed_z: false,
+            samples: 1,
+        }
+    }
+}
+
+/// What the engine saw.
+pub struct EngineReport {
+    pub frames: Vec<image::RgbaImage>,
+    /// The camera position of each frame.
+    pub cameras: Vec<Vec3>,
+    /// Messages the engine's own debug messenger received (validation included), over the whole run.
+    pub messages: Vec<String>,
+    /// Tessera's counters and the engine allocator's live allocations, after frame 1 and after the last.
+    pub counters_after_first: (tessera_vk::Counters, usize),
+    pub counters_after_last: (tessera_vk::Counters, usize),
+}
+
+/// The camera of frame `i`: moving around the ground's centre.
+pub fn camera_for_frame(base: Vec3, target: Vec3, i: u32) -> Vec3 {
+    let r = base - target;
+    (Mat4::from_rotation_y(0.12 * i as f32).transform_vector3(r)) + target + Vec3::new(0.0, -0.3 * i as f32, 0.0)
+}
+
+/// The engine's box: a unit box scaled and placed half below the ground.
+pub fn box_model() -> Mat4 {
+    Mat4::from_translation(Vec3::new(0.6, 0.05, 0.8)) * Mat4::from_scale(Vec3::new(0.9, 0.3, 0.6))
+}
+
+static MESSAGES: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// The engine's own messenger: it keeps every message and forwards it into Tessera's log.
+unsafe extern "system" fn engine_messenger(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: the loader passes valid callback data for the duration of the call.
+    let text = unsafe { CStr::from_ptr((*data).p_message) }
+        .to_string_lossy()
+        .into_owned();
+    eprintln!("engine messenger: {text}");
+    if let Ok(mut m) = MESSAGES.lock() {
+        m.push(text.clone());
+    }
+    if !user.is_null() {
+        // SAFETY: user data is the Tessera MessageLog the engine keeps alive past the messenger.
+        let log = unsafe { &*(user as *const tessera_vk::MessageLog) };
+        let severity = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+            tessera_vk::Severity::Error
+        } else {
+            tessera_vk::Severity::Warning
+        };
+        log.push(tessera_vk::Message {
+            severity,
+            id_name: String::new(),
+            text,
+        });
+    }
+    vk::FALSE
+}
+
+struct EngineImage {
+    image: vk::Image,
+    view: vk::ImageView,
+    memory: Option<Allocation>,
+}
+
+fn engine_image(
+    device: &ash::Device,
+    alloc: &Mutex<Allocator>,
+    format: vk::Format,
+    (w, h): (u32, u32),
+    samples: vk::SampleCountFlags,
+    usage: vk::ImageUsageFlags,
+    aspect: vk::ImageAspectFlags,
+) -> AnyResult<EngineImage> {
+    let info = vk::ImageCreateInfo::default()
+        .image_type(vk::ImageType::TYPE_2D)
+        .format(format)
+        .extent(vk::Extent3D {
+            width: w,
+            height: h,
+            depth: 1,
+        })
+        .mip_levels(1)
+        .array_layers(1)
+        .samples(samples)
+        .usage(usage);
+    // SAFETY: valid create info on the engine's live device.
+    let image = unsafe { device.create_image(&info, None) }?;
+    // SAFETY: the image was just created.
+    let requirements = unsafe { device.get_image_memory_requirements(image) };
+    let memory = alloc.lock().unwrap().allocate(&AllocationCreateDesc {
+        name: "engine.target",
+        requirements,
+        location: MemoryLocation::GpuOnly,
+        linear: false,
+        allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+    })?;
+    // SAFETY: the allocation satisfies the image's requirements.
+    unsafe { device.bind_image_memory(image, memory.memory(), memory.offset()) }?;
+    let range = vk::ImageSubresourceRange::default()
+        .aspect_mask(aspect)
+        .level_count(1)
+        .layer_count(1);
+    let view_info = vk::ImageViewCreateInfo::default()
+        .image(image)
+        .view_type(vk::ImageViewType::TYPE_2D)
+        .format(format)
+        .subresource_range(range);
+    // SAFETY: the image is bound to memory.
+    let view = unsafe { device.create_image_view(&view_info, None) }?;
+    Ok(EngineImage {
+        image,
+        view,
+        memory: Some(memory),
+    })
+}
+
+fn barrier(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    aspect: vk::ImageAspectFlags,
+    (old, new): (vk::ImageLayout, vk::ImageLayout),
+    (src, dst): (vk::PipelineStageFlags2, vk::PipelineStageFlags2),
+) {
+    let b = [vk::ImageMemoryBarrier2::default()
+        .image(image)
+        .old_layout(old)
+        .new_layout(new)
+        .src_stage_mask(src)
+        .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
+        .dst_stage_mask(dst)
+        .dst_access_mask(vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE)
+        .subresource_range(
+            vk::ImageSubresourceRange::default()
+                .aspect_mask(aspect)
+                .level_count(1)
+                .layer_count(1),
+        )];
+    // SAFETY: cmd is recording outside a rendering pass.
+    unsafe { device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&b)) };
+}
+
+/// The engine's pipeline for its box.
+fn box_pipeline(
+    device: &ash::Device,
+    layout: vk::PipelineLayout,
+    color: vk::Format,
+    depth: vk::Format,
+    samples: vk::SampleCountFlags,
+    compare: vk::CompareOp,
+) -> AnyResult<(vk::Pipeline, [vk::ShaderModule; 2])> {
+    let module = |name: &str| -> AnyResult<vk::ShaderModule> {
+        let bytes = tessera::shaders::SHADERS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or("engine shader")?
+            .1;
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(bytes))?;
+        // SAFETY: valid SPIR-V compiled at build time.
+        Ok(unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) }?)
+    };
+    let modules = [module("engine_box.vert")?, module("engine_box.frag")?];
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(modules[0])
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(modules[1])
+            .name(c"main"),
+    ];
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+    let ia = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let vp = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let rs = vk::PipelineRasterizationStateCreateInfo::default()
+        .cull_mode(vk::CullModeFlags::NONE)
+        .line_width(1.0);
+    let ms = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+    let ds = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(true)
+        .depth_compare_op(compare);
+    let att = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&att);
+    let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dy = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+    let formats = [color];
+    let mut rendering = vk::PipelineRenderingCreateInfo::default()
+        .color_attachment_formats(&formats)
+        .depth_attachment_format(depth)
+        .stencil_attachment_format(depth);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&ia)
+        .viewport_state(&vp)
+        .rasterization_state(&rs)
+        .multisample_state(&ms)
+        .depth_stencil_state(&ds)
+        .color_blend_state(&cb)
+        .dynamic_state(&dy)
+        .layout(layout)
+        .push_next(&mut rendering);
+    // SAFETY: every pointer in `info` refers to locals alive for this call.
+    let p =
+        unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }.map_err(|(_, e)| e)?;
+    Ok((p[0], modules))
+}
+
+/// Runs the engine on `scene_path` and returns its frames.
+pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineReport> {
+    MESSAGES.lock().unwrap().clear();
+    // ---- the engine's own Vulkan set-up ------------------------------------------------------
+    // SAFETY: loading the system loader.
+    let entry = unsafe { ash::Entry::load() }?;
+    let tessera_log = Arc::new(tessera_vk::MessageLog::default());
+    let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(engine_messenger))
+        .user_data(Arc::as_ptr(&tessera_log) as *mut c_void);
+    let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
+    let exts = [ash::ext::debug_utils::NAME.as_ptr()];
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+    let info = vk::InstanceCreateInfo::default()
+        .application_info(&app)
+        .enabled_layer_names(&layers)
+        .enabled_extension_names(&exts)
+        .push_next(&mut messenger_info);
+    // SAFETY: valid create info.
+    let instance = unsafe { entry.create_instance(&info, None) }?;
+    let debug = ash::ext::debug_utils::Instance::new(&entry, &instance);
+    // SAFETY: the instance is live; the log outlives the messenger.
+    let messenger = unsafe { debug.create_debug_utils_messenger(&messenger_info, None) }?;
+    // SAFETY: the instance is live.
+    let pd = unsafe { instance.enumerate_physical_devices() }?[0];
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true);
+    let core = vk::PhysicalDeviceFeatures::default()
+        .tessellation_shader(true)
+        .sampler_anisotropy(true);
+    let prio = [1.0];
+    let qi = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(0)
+        .queue_priorities(&prio)];
+    let dinfo = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&qi)
+        .enabled_features(&core)
+        .push_next(&mut f13);
+    // SAFETY: valid create info for a live physical device.
+    let device = unsafe { instance.create_device(pd, &dinfo, None) }?;
+    // SAFETY: one queue was requested in family 0.
+    let queue = unsafe { device.get_device_queue(0, 0) };
+    let allocator = Arc::new(Mutex::new(Allocator::new(&AllocatorCreateDesc {
+        instance: instance.clone(),
+        device: device.clone(),
+        physical_device: pd,
+        debug_settings: Default::default(),
+        buffer_device_address: false,
+        allocation_sizes: Default::default(),
+    })?));
+    let pool_info = vk::CommandPoolCreateInfo::default()
+        .queue_family_index(0)
+        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+    // SAFETY: the device is live.
+    let pool = unsafe { device.create_command_pool(&pool_info, None) }?;
+    let alloc_info = vk::CommandBufferAllocateInfo::default()
+        .command_pool(pool)
+        .command_buffer_count(2);
+    // SAFETY: the pool is live.
+    let cmds = unsafe { device.allocate_command_buffers(&alloc_info) }?;
+    let signalled = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+    // SAFETY: the device is live.
+    let fences = [unsafe { device.create_fence(&signalled, None) }?, unsafe {
+        device.create_fence(&signalled, None)
+    }?];
+    let (color_fmt, depth_fmt) = (vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT_S8_UINT);
+    let samples = if o.samples == 4 {
+        vk::SampleCountFlags::TYPE_4
+    } else {
+        vk::SampleCountFlags::TYPE_1
+    };
+    let compare = if o.reversed_z {
+        vk::CompareOp::GREATER
+    } else {
+        vk::CompareOp::LESS
+    };
+    let size = (o.width, o.height);
+    let (ca, da) = (
+        vk::ImageAspectFlags::COLOR,
+        vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
+    );
+    let mut targets = Vec::new();
+    for _ in 0..2 {
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        let color = engine_image(&device, &allocator, color_fmt, size, samples, usage, ca)?;
+        let depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+        let depth = engine_image(&device, &allocator, depth_fmt, size, samples, depth_usage, da)?;
+        let resolve = if o.samples > 1 {
+            Some(engine_image(
+                &device,
+                &allocator,
+                color_fmt,
+                size,
+                vk::SampleCountFlags::TYPE_1,
+                usage,
+                ca,
+            )?)
+        } else {
+            None
+        };
+        targets.push((color, depth, resolve));
+    }
+    let bytes = (o.width * o.height * 4) as u64;
+    let mut readbacks = Vec::new();
+    for _ in 0..o.frames {
+        let info = vk::BufferCreateInfo::default()
+            .size(bytes)
+            .usage(vk::BufferUsageFlags::TRANSFER_DST);
+        // SAFETY: valid create info.
+        let buffer = unsafe { device.create_buffer(&info, None) }?;
+        // SAFETY: the buffer was just created.
+        let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
+        let memory = allocator.lock().unwrap().allocate(&AllocationCreateDesc {
+            name: "engine.readback",
+            requirements,
+            location: MemoryLocation::GpuToCpu,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })?;
+        // SAFETY: the allocation satisfies the buffer's requirements.
+        unsafe { device.bind_buffer_memory(buffer, memory.memory(), memory.offset()) }?;
+        readbacks.push((buffer, Some(memory)));
+    }
+    let push = [vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::VERTEX)
+        .size(64)];
+    // SAFETY: valid create info.
+    let box_layout = unsafe {
+        device.create_pipeline_layout(
+            &vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&push),
+            None,
+        )
+    }?;
+    let (box_pipe, box_modules) = box_pipeline(&device, box_layout, color_fmt, depth_fmt, samples, compare)?;
+
+    // ---- TESSERA GLUE (begin) ----------------------------------------------------------------
+    let scene = tessera::Scene::load(scene_path)?;
+    let features = tessera_vk::EnabledFeatures {
+        tessellation_shader: true,
+        sampler_anisotropy: true,
+        ..tessera_vk::EnabledFeatures::BASE
+    };
+    let ctx = Arc::new(tessera_vk::Context::from_external(tessera_vk::ExternalContext {
+        entry: entry.clone(),
+        instance: instance.clone(),
+        physical_device: pd,
+        device: device.clone(),
+        queue_family_index: 0,
+        queue,
+        enabled: features,
+        debug_utils: true,
+        allocator: allocator.clone(),
+        queue_lock: None,
+        message_log: Some(tessera_log.clone()),
+    })?);
+    let renderer = tessera::Renderer::new(&ctx)?;
+    let target = tessera::TargetDesc {
+        samples,
+        depth_compare: compare,
+        ..tessera::TargetDesc::new(color_fmt, depth_fmt)
+    };
+    let mut gpu_scene = tessera::GpuScene::prepare(&renderer, &scene, &target, &tessera::PrepareOptions::default())?;
+    let aspect = o.width as f32 / o.height as f32;
+    let projection = |c: &tessera::scene::Camera| {
+        if o.reversed_z {
+            tessera_pipelines::gpu::projection_reversed_z(c.fov_y_deg.to_radians(), aspect, c.near)
+        } else {
+            c.projection(aspect)
+        }
+    };
+    // Records Tessera's scene inside the engine's pass; called once per frame below.
+    let mut record_tessera = |cmd: vk::CommandBuffer, slot: u32, camera: &tessera::scene::Camera| {
+        let mut params = tessera::FrameParams::from_scene(&scene, o.width, o.height);
+        params.slot = slot;
+        params.view = camera.view();
+        params.proj = projection(camera);
+        gpu_scene.record(cmd, &params).map(|_| ())
+    };
+    // ---- TESSERA GLUE (end; teardown below) ----------------------------------------------------
+
+    let mut cameras = Vec::new();
+    let mut counters_after_first = (ctx.counters(), 0);
+    let area = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent: vk::Extent2D {
+            width: o.width,
+            height: o.height,
+        },
+    };
+    for f in 0..o.frames {
+        let slot = (f % 2) as usize;
+        let cmd = cmds[slot];
+        // SAFETY: the fence belongs to this device; waiting makes the slot's targets free.
+        unsafe { device.wait_for_fences(&[fences[slot]], true, u64::MAX) }?;
+        // SAFETY: the fence is signalled and unused.
+        unsafe { device.reset_fences(&[fences[slot]]) }?;
+        let mut camera = scene.camera.clone();
+        camera.position = camera_for_frame(scene.camera.position, scene.camera.target, f);
+        cameras.push(camera.position);
+        let (color, depth, resolve) = &targets[slot];
+        // SAFETY: the command buffer is not pending (its fence was waited for).
+        unsafe { device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()) }?;
+        let (u, ca_l, ds_l) = (
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        );
+        let all = vk::PipelineStageFlags2::ALL_COMMANDS;
+        barrier(&device, cmd, color.image, ca, (u, ca_l), (all, all));
+        barrier(&device, cmd, depth.image, da, (u, ds_l), (all, all));
+        if let Some(r) = resolve {
+            barrier(&device, cmd, r.image, ca, (u, ca_l), (all, all));
+        }
+        let bg = scene.background;
+        let mut color_att = vk::RenderingAttachmentInfo::default()
+            .image_view(color.view)
+            .image_layout(ca_l)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: [bg.x, bg.y, bg.z, 1.0],
+                },
+            });
+        if let Some(r) = resolve {
+            color_att = color_att
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(r.view)
+                .resolve_image_layout(ca_l);
+        }
+        let depth_clear = vk::ClearDepthStencilValue {
+            depth: if o.reversed_z { 0.0 } else { 1.0 },
+            stencil: 0,
+        };
+        let depth_att = vk::RenderingAttachmentInfo::default()
+            .image_view(depth.view)
+            .image_layout(ds_l)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue {
+                depth_stencil: depth_clear,
+            });
+        let color_atts = [color_att];
+        let info = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&color_atts)
+            .depth_attachment(&depth_att)
+            .stencil_attachment(&depth_att);
+        // SAFETY: the attachments are in the layouts named above.
+        unsafe { device.cmd_begin_rendering(cmd, &info) };
+        if o.tessera {
+            record_tessera(cmd, slot as u32, &camera)?;
+        }
+        if o.own_object {
+            let mvp = projection(&camera) * camera.view() * box_model();
+            // SAFETY: cmd is recording inside the engine's pass; the engine rebinds all of its state.
+            unsafe {
+                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, box_pipe);
+                device.cmd_set_viewport(cmd, 0, &[tessera_pipelines::viewport(o.width, o.height)]);
+                device.cmd_set_scissor(cmd, 0, &[area]);
+                device.cmd_push_constants(
+                    cmd,
+                    box_layout,
+                    vk::ShaderStageFlags::VERTEX,
+                    0,
+                    bytemuck::cast_slice(&mvp.to_cols_array()),
+                );
+                device.cmd_draw(cmd, 36, 1, 0, 0);
+            }
+        }
+        // SAFETY: matches cmd_begin_rendering.
+        unsafe { device.cmd_end_rendering(cmd) };
+        let out = resolve.as_ref().unwrap_or(color).image;
+        let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+        barrier(&device, cmd, out, ca, (ca_l, src), (all, all));
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(ca).layer_count(1))
+            .image_extent(vk::Extent3D {
+                width: o.width,
+                height: o.height,
+                depth: 1,
+            });
+        // SAFETY: the buffer holds the whole image; cmd is recording.
+        unsafe { device.cmd_copy_image_to_buffer(cmd, out, src, readbacks[f as usize].0, &[region]) };
+        // SAFETY: cmd is recording.
+        unsafe { device.end_command_buffer(cmd) }?;
+        let submit = [vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&cmd))];
+        // SAFETY: the engine owns the queue; cmd is executable.
+        unsafe { device.queue_submit(queue, &submit, fences[slot]) }?;
+        if f == 0 {
+            counters_after_first = (
+                ctx.counters(),
+                allocator.lock().unwrap().generate_report().allocations.len(),
+            );
+        }
+    }
+    // SAFETY: waiting for the engine's own fences.
+    unsafe { device.wait_for_fences(&fences, true, u64::MAX) }?;
+    let counters_after_last = (
+        ctx.counters(),
+        allocator.lock().unwrap().generate_report().allocations.len(),
+    );
+    let mut frames = Vec::new();
+    for (_, mem) in &readbacks {
+        let data = mem
+            .as_ref()
+            .and_then(|m| m.mapped_slice())
+            .ok_or("readback is host-visible")?;
+        frames.push(image::RgbaImage::from_raw(o.width, o.height, data[..bytes as usize].to_vec()).ok_or("size")?);
+    }
+
+    // ---- teardown: Tessera first (its frames are done: the fences were waited for) -----------
+    drop(record_tessera);
+    drop(gpu_scene);
+    drop(renderer);
+    drop(ctx);
+    // SAFETY: every submitted frame has completed; nothing below is in use.
+    unsafe {
+        device.destroy_pipeline(box_pipe, None);
+        for m in box_modules {
+            device.destroy_shader_module(m, None);
+        }
+        device.destroy_pipeline_layout(box_layout, None);
+        for (buffer, mem) in readbacks {
+            device.destroy_buffer(buffer, None);
+            allocator.lock().unwrap().free(mem.expect("allocated"))?;
+        }
+        for (c, d, r) in targets {
+            for mut img in [Some(c), Some(d), r].into_iter().flatten() {
+                device.destroy_image_view(img.view, None);
+                device.destroy_image(img.image, None);
+                allocator.lock().unwrap().free(img.memory.take().expect("allocated"))?;
+            }
+        }
+        for f in fences {
+            device.destroy_fence(f, None);
+        }
+        device.destroy_command_pool(pool, None);
+    }
+    drop(Arc::try_unwrap(allocator).map_err(|_| "Tessera kept the engine's allocator")?);
+    // SAFETY: no child objects of the device remain.
+    unsafe { device.destroy_device(None) };
+    // SAFETY: the device is gone; the messenger goes before the instance.
+    unsafe { debug.destroy_debug_utils_messenger(messenger, None) };
+    // SAFETY: no child objects remain.
+    unsafe { instance.destroy_instance(None) };
+    let messages = MESSAGES.lock().unwrap().clone();
+    Ok(EngineReport {
+        frames,
+        cameras,
+        messages,
+        counters_after_first,
+        counters_after_last,
+    })
+}
+
+fn main() -> AnyResult<()> {
+    let scene = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "assets/scenes/paved_ground.toml".into());
+    let report = run(std::path::Path::new(&scene), &EngineOptions::default())?;
+    std::fs::create_dir_all("target/embed")?;
+    for (i, f) in report.frames.iter().enumerate() {
+        let p = format!("target/embed/frame{i}.png");
+        f.save(&p)?;
+        println!("wrote {p} (camera at {:?})", report.cameras[i]);
+    }
+    println!("engine messenger: {} message(s)", report.messages.len());
+    Ok(())
+}

@@ -1,0 +1,356 @@
+//! The offscreen renderer (what the CLI and the tests use): prepare once, then for each frame
+//! record into Tessera's own command buffer and targets, submit, wait, and read the image back.
+
+use std::time::Instant;
+
+use tessera_pipelines::draw::DrawCounts;
+use tessera_pipelines::{levels, TargetDesc};
+use tessera_vk::{vk, ColorFormat, Image, ImageBarrier, PipelineStatistics, PipelineStatisticsQuery, TimestampQueries};
+
+pub use crate::prepare::ObjectEffects;
+use crate::prepare::{GpuScene, PrepareOptions};
+use crate::record::FrameParams;
+pub use crate::renderer::Renderer;
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// Per-render options.
+#[derive(Debug, Clone, Copy)]
+pub struct RenderOptions {
+    /// Overrides the scene's size.
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub format: ColorFormat,
+    /// Frames to render (GPU time is reported for each; the image is the last one). The scene
+    /// is prepared once and recorded this many times.
+    pub frames: u32,
+    /// Upper bound on tessellation-evaluation invocations in one draw.
+    pub max_evaluations_per_draw: u64,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: None,
+            height: None,
+            format: ColorFormat::Rgba8Srgb,
+            frames: 1,
+            max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
+        }
+    }
+}
+
+/// The rendered pixels.
+#[derive(Debug, Clone)]
+pub enum Pixels {
+    /// sRGB-encoded 8-bit RGBA.
+    Srgb8(image::RgbaImage),
+    /// Linear floats exactly as the shader wrote them.
+    Float(image::Rgba32FImage),
+}
+
+impl Pixels {
+    pub fn as_srgb8(&self) -> Option<&image::RgbaImage> {
+        match self {
+            Pixels::Srgb8(i) => Some(i),
+            Pixels::Float(_) => None,
+        }
+    }
+}
+
+/// Wall-clock time of each phase of a render, in milliseconds (`--stats` `phases_ms`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Phases {
+    /// Reading and validating the scene file (filled in by whoever parsed it).
+    pub parse: f64,
+    /// Decoding images and height maps, loading glTF, generating meshes.
+    pub load: f64,
+    /// Deriving normal maps, mip chains and tangents.
+    pub derive: f64,
+    /// Creating buffers and textures and copying them to the device.
+    pub upload: f64,
+    /// Building pipelines (or finding them in the cache).
+    pub pipelines: f64,
+    /// CPU time recording every frame's commands.
+    pub record: f64,
+    /// GPU time of every frame (timestamps), summed.
+    pub gpu: f64,
+    /// Reading the image back.
+    pub readback: f64,
+    /// The whole render call, plus `parse`.
+    pub total: f64,
+}
+
+/// What a render did and measured.
+#[derive(Debug, Clone, Default)]
+pub struct Stats {
+    pub width: u32,
+    pub height: u32,
+    pub device: String,
+    pub driver: String,
+    pub frames: u32,
+    /// GPU time of each frame, from timestamps around the render pass.
+    pub gpu_ms: Vec<f64>,
+    /// CPU time spent preparing the scene (loading, generating, uploading, building pipelines).
+    pub prepare_ms: f64,
+    pub phases_ms: Phases,
+    pub pipeline_statistics: Option<PipelineStatistics>,
+    pub objects: Vec<ObjectEffects>,
+    pub pipelines_built: Vec<String>,
+    pub draw_calls: u32,
+    pub patches: u64,
+    /// Triangles the CPU mirror of the tessellator predicts for fixed-level objects with every
+    /// patch visible (`None` if any object is adaptive).
+    pub expected_tessellated_triangles: Option<u64>,
+    pub static_triangles: u64,
+    pub vertex_bytes: u64,
+    pub index_bytes: u64,
+    pub texture_bytes: u64,
+    /// Debug names of the textures this render created (e.g. `materials.paving.normal`).
+    pub textures: Vec<String>,
+    pub warnings: Vec<String>,
+}
+
+impl Stats {
+    pub fn median_gpu_ms(&self) -> Option<f64> {
+        let mut v = self.gpu_ms.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        Some(if v.len() % 2 == 1 {
+            v[v.len() / 2]
+        } else {
+            0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+        })
+    }
+}
+
+/// A finished render.
+pub struct Frame {
+    pub pixels: Pixels,
+    pub stats: Stats,
+}
+
+/// Tessera's own targets and queries for one offscreen render.
+struct Targets {
+    color: Image,
+    depth: Image,
+    queries: Option<PipelineStatisticsQuery>,
+    timestamps: Option<TimestampQueries>,
+}
+
+impl Renderer {
+    /// Renders `scene` offscreen: [`GpuScene::prepare`], then `opts.frames` times record, submit
+    /// and wait, then read the last image back.
+    pub fn render(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<Frame> {
+        let start = Instant::now();
+        let ctx = self.context().clone();
+        let caps = ctx.caps().clone();
+        let width = opts.width.unwrap_or(scene.width);
+        let height = opts.height.unwrap_or(scene.height);
+        if width == 0 || height == 0 || width > caps.max_image_dimension_2d || height > caps.max_image_dimension_2d {
+            return Err(Error::Input(format!(
+                "--width/--height {width}x{height}: must be 1..={} on this device",
+                caps.max_image_dimension_2d
+            )));
+        }
+        let target = TargetDesc::new(tessera_vk::conv::map_color_format(opts.format), vk::Format::D32_SFLOAT);
+        let params = FrameParams::from_scene(scene, width, height);
+        let prepare = PrepareOptions {
+            frames_in_flight: 1,
+            max_evaluations_per_draw: opts.max_evaluations_per_draw,
+            static_view_proj: Some(params.proj * params.view),
+        };
+        let mut gpu_scene = GpuScene::prepare(self, scene, &target, &prepare)?;
+        let t = Targets {
+            color: Image::color_target(&ctx, "frame.color", width, height, opts.format)?,
+            depth: Image::depth_target(&ctx, "frame.depth", width, height)?,
+            queries: PipelineStatisticsQuery::new(&ctx, "frame.pipeline_statistics", 1)?,
+            timestamps: TimestampQueries::new(&ctx, "frame.timestamps", 2)?,
+        };
+        let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
+        let frames = opts.frames.max(1);
+        let mut gpu_ms = Vec::new();
+        let mut stats = None;
+        let mut counts = DrawCounts::default();
+        let mut record_ms = 0.0;
+        for f in 0..frames {
+            counts = ctx.submit_and_wait(&format!("frame{f}"), |cmd| {
+                let r = Instant::now();
+                let c = record_frame(cmd, &t, &mut gpu_scene, &params, scene.background, width, height);
+                record_ms += r.elapsed().as_secs_f64() * 1e3;
+                c.map_err(|e| match e {
+                    Error::Vk(v) => v,
+                    other => tessera_vk::Error::Invalid {
+                        what: "frame".into(),
+                        why: other.to_string(),
+                    },
+                })
+            })?;
+            if let Some(ts) = &t.timestamps {
+                let ns = ts.read_ns()?;
+                gpu_ms.push((ns[1] - ns[0]) / 1e6);
+            }
+            if let Some(q) = &t.queries {
+                stats = Some(q.read(0)?);
+            }
+        }
+        let readback = Instant::now();
+        let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let stage = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
+        let pixels = match opts.format {
+            ColorFormat::Rgba8Srgb | ColorFormat::Rgba8Unorm => Pixels::Srgb8(t.color.read_rgba8(layout, stage)?),
+            ColorFormat::Rgba16Float | ColorFormat::Rgba32Float => Pixels::Float(t.color.read_rgba32f(layout, stage)?),
+        };
+        let readback_ms = readback.elapsed().as_secs_f64() * 1e3;
+        let prepared = gpu_scene.stats().clone();
+        let (static_triangles, expected) = gpu_scene.triangle_counts();
+        let objects = gpu_scene.object_effects();
+        // Every submit above waited for its fence, so nothing is pending: drop in reverse order.
+        drop(t);
+        drop(gpu_scene);
+        let p = prepared.phases;
+        Ok(Frame {
+            pixels,
+            stats: Stats {
+                width,
+                height,
+                device: caps.device_name.clone(),
+                driver: format!("{} {}", caps.driver_name, caps.driver_info),
+                frames,
+                phases_ms: Phases {
+                    parse: 0.0,
+                    load: p.load_ms,
+                    derive: p.derive_ms,
+                    upload: p.upload_ms,
+                    pipelines: p.pipelines_ms,
+                    record: record_ms,
+                    gpu: gpu_ms.iter().sum(),
+                    readback: readback_ms,
+                    total: start.elapsed().as_secs_f64() * 1e3,
+                },
+                gpu_ms,
+                prepare_ms,
+                pipeline_statistics: stats,
+                objects,
+                pipelines_built: prepared.pipelines_built,
+                draw_calls: counts.draw_calls,
+                patches: counts.patches,
+                expected_tessellated_triangles: expected,
+                static_triangles,
+                vertex_bytes: prepared.vertex_bytes,
+                index_bytes: prepared.index_bytes,
+                texture_bytes: prepared.texture_bytes,
+                textures: prepared.textures,
+                warnings: prepared.warnings,
+            },
+        })
+    }
+}
+
+/// Records one offscreen frame: query resets, layout transitions, the timed and counted
+/// rendering pass around [`GpuScene::record`], and the closing timestamp.
+fn record_frame(
+    cmd: vk::CommandBuffer,
+    t: &Targets,
+    scene: &mut GpuScene,
+    params: &FrameParams<'_>,
+    clear: glam::Vec3,
+    width: u32,
+    height: u32,
+) -> Result<DrawCounts> {
+    let ctx = scene.context().clone();
+    let d = ctx.device();
+    if let Some(ts) = &t.timestamps {
+        ts.reset(cmd);
+    }
+    if let Some(q) = &t.queries {
+        q.reset(cmd);
+    }
+    let depth_access =
+        vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ;
+    let fragment_tests = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
+    tessera_vk::image_barrier(
+        &ctx,
+        cmd,
+        &[
+            ImageBarrier {
+                image: t.color.raw(),
+                aspect: vk::ImageAspectFlags::COLOR,
+                old_layout: vk::ImageLayout::UNDEFINED,
+                new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                mip_levels: 1,
+            },
+            ImageBarrier {
+                image: t.depth.raw(),
+                aspect: vk::ImageAspectFlags::DEPTH,
+                old_layout: vk::ImageLayout::UNDEFINED,
+                new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                src_stage: fragment_tests,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: fragment_tests,
+                dst_access: depth_access,
+                mip_levels: 1,
+            },
+        ],
+    );
+    if let Some(ts) = &t.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
+    }
+    if let Some(q) = &t.queries {
+        q.begin(cmd, 0);
+    }
+    let color_att = [vk::RenderingAttachmentInfo::default()
+        .image_view(t.color.view())
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [clear.x, clear.y, clear.z, 1.0],
+            },
+        })];
+    let depth_att = vk::RenderingAttachmentInfo::default()
+        .image_view(t.depth.view())
+        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: scene.target().far_depth(),
+                stencil: 0,
+            },
+        });
+    let area = vk::Rect2D {
+        offset: vk::Offset2D { x: 0, y: 0 },
+        extent: vk::Extent2D { width, height },
+    };
+    let info = vk::RenderingInfo::default()
+        .render_area(area)
+        .layer_count(1)
+        .color_attachments(&color_att)
+        .depth_attachment(&depth_att);
+    // SAFETY: attachments are in the layouts named above; cmd is recording.
+    unsafe { d.cmd_begin_rendering(cmd, &info) };
+    let counts = scene.record(cmd, params);
+    // SAFETY: matches cmd_begin_rendering above (also when recording failed, so cmd can end).
+    unsafe { d.cmd_end_rendering(cmd) };
+    let counts = counts?;
+    if let Some(q) = &t.queries {
+        q.end(cmd, 0);
+    }
+    if let Some(ts) = &t.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
+    }
+    Ok(counts)
+}
+
+/// Every pixel of a float render is finite.
+pub fn all_finite(img: &image::Rgba32FImage) -> bool {
+    img.pixels().all(|p| p.0.iter().all(|c| c.is_finite()))
+}

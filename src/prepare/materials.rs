@@ -1,0 +1,170 @@
+//! Materials after resolving scene or glTF settings, and their uniform block.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::Vec3;
+use tessera_pipelines::gpu::MaterialUniforms;
+use tessera_pipelines::NormalMap;
+use tessera_vk::AddressMode;
+
+use crate::scene::{NormalSource, Strength};
+
+/// Where a texture's encoded bytes come from.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum TexSrc {
+    File(PathBuf),
+    Bytes(Arc<Vec<u8>>, String),
+}
+
+impl TexSrc {
+    pub fn name(&self) -> String {
+        match self {
+            TexSrc::File(p) => p.display().to_string(),
+            TexSrc::Bytes(_, n) => n.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub enum NormalDesc {
+    None,
+    Derive,
+    Map(TexSrc),
+}
+
+/// A material after resolving scene or glTF settings: what preparing it needs to know.
+#[derive(Debug, Clone)]
+pub struct MatDesc {
+    pub key: String,
+    pub albedo: Option<TexSrc>,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub shininess: f32,
+    pub ambient: Vec3,
+    pub emissive: Vec3,
+    pub height: Option<TexSrc>,
+    pub height_scale: f32,
+    pub midlevel: f32,
+    pub displace: bool,
+    pub normal: NormalDesc,
+    pub normal_space: NormalMap,
+    pub kernel: tessera_normalmap::Kernel,
+    pub strength: Strength,
+    pub normal_scale: f32,
+    pub normal_map_size: Option<u32>,
+    pub normal_bits: u8,
+    pub address: AddressMode,
+    pub double_sided: bool,
+    pub normal_green_up: bool,
+}
+
+impl MatDesc {
+    /// The material as a scene file defines it.
+    pub fn from_scene(m: &crate::scene::Material) -> MatDesc {
+        MatDesc {
+            key: format!("materials.{}", m.name),
+            albedo: m.albedo.clone().map(TexSrc::File),
+            diffuse: m.diffuse,
+            specular: m.specular,
+            shininess: m.shininess,
+            ambient: m.ambient,
+            emissive: m.emissive,
+            height: m.height.clone().map(TexSrc::File),
+            height_scale: m.height_scale,
+            midlevel: m.midlevel,
+            displace: m.displace,
+            normal: match &m.normal {
+                NormalSource::None => NormalDesc::None,
+                NormalSource::Derive => NormalDesc::Derive,
+                NormalSource::File(p) => NormalDesc::Map(TexSrc::File(p.clone())),
+            },
+            normal_space: m.normal_space,
+            kernel: m.normal_kernel,
+            strength: m.normal_strength,
+            normal_scale: m.normal_scale,
+            normal_map_size: m.normal_map_size,
+            normal_bits: m.normal_bits,
+            address: m.address,
+            double_sided: m.double_sided,
+            normal_green_up: m.normal_green_up,
+        }
+    }
+
+    /// A glTF material, mapped onto Phong (see the README for what is kept).
+    pub fn from_gltf(
+        file: &Path,
+        index: Option<usize>,
+        m: Option<&tessera_mesh::gltf::Material>,
+        images: &[tessera_mesh::gltf::ImageSource],
+    ) -> MatDesc {
+        let default = tessera_mesh::gltf::Material::default();
+        let m = m.unwrap_or(&default);
+        let tex = |t: Option<tessera_mesh::gltf::TextureRef>| {
+            t.and_then(|t| images.get(t.image)).map(|s| match s {
+                tessera_mesh::gltf::ImageSource::File(p) => TexSrc::File(p.clone()),
+                tessera_mesh::gltf::ImageSource::Bytes { data, .. } => {
+                    TexSrc::Bytes(Arc::new(data.clone()), format!("{}#image", file.display()))
+                }
+            })
+        };
+        let bc = m.base_color_factor;
+        let normal = tex(m.normal_texture);
+        MatDesc {
+            key: format!(
+                "{}#material{}",
+                file.display(),
+                index.map(|i| i.to_string()).unwrap_or_default()
+            ),
+            albedo: tex(m.base_color_texture),
+            diffuse: Vec3::new(bc[0], bc[1], bc[2]),
+            specular: Vec3::splat(0.25),
+            shininess: 32.0,
+            ambient: Vec3::new(bc[0], bc[1], bc[2]),
+            emissive: Vec3::from(m.emissive_factor),
+            height: None,
+            height_scale: 0.0,
+            midlevel: 0.0,
+            displace: false,
+            normal: normal.map(NormalDesc::Map).unwrap_or(NormalDesc::None),
+            normal_space: NormalMap::Tangent,
+            kernel: tessera_normalmap::Kernel::Sobel,
+            strength: Strength::Auto,
+            normal_scale: m.normal_scale,
+            normal_map_size: None,
+            normal_bits: 8,
+            address: AddressMode::Repeat,
+            double_sided: m.double_sided,
+            // glTF normal maps follow the OpenGL convention.
+            normal_green_up: true,
+        }
+    }
+}
+
+/// The `MaterialBlock` of `m`, exactly as the shaders read it.
+pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
+    MaterialUniforms {
+        diffuse: m.diffuse.extend(1.0).to_array(),
+        specular: m.specular.extend(m.shininess).to_array(),
+        ambient: m.ambient.extend(1.0).to_array(),
+        emissive: m.emissive.extend(1.0).to_array(),
+        params: [m.normal_scale, if m.normal_green_up { 1.0 } else { -1.0 }, 0.0, 0.0],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniforms_carry_shininess_and_the_green_convention() {
+        let mut m = MatDesc::from_gltf(Path::new("x.gltf"), None, None, &[]);
+        m.shininess = 7.0;
+        m.normal_green_up = false;
+        let u = material_uniforms(&m);
+        assert_eq!(u.specular[3], 7.0);
+        assert_eq!(u.params[1], -1.0);
+        assert_eq!(m.address, AddressMode::Repeat);
+        let _ = PathBuf::new();
+    }
+}

@@ -1,0 +1,541 @@
+//! Prepare once: a [`Scene`] becomes a [`GpuScene`] holding only what its effects need (meshes,
+//! textures, uniforms, descriptor sets, pipelines from the shared cache), ready to be recorded
+//! any number of times into any command buffer (see [`crate::record`]).
+
+pub mod materials;
+mod meshes;
+mod parts;
+pub mod textures;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Mat4, Vec3};
+use tessera_pipelines::draw::Draw;
+use tessera_pipelines::gpu::ObjectData;
+use tessera_pipelines::{levels, NormalMap, Pass, TargetDesc, Wireframe};
+use tessera_vk::{vk, Buffer, BufferDesc, Context, DescriptorPool, EnabledFeatures, Image, MemoryLocation, Uploads};
+
+use crate::renderer::{Renderer, Shared};
+use crate::scene::Scene;
+use crate::{Error, Result};
+use materials::{material_uniforms, NormalDesc};
+use meshes::world_bounds;
+use parts::Part;
+use textures::{
+    bake_object_space, cached_height, height_texture_bytes, normal_vectors, upload_albedo, upload_normal_map,
+};
+
+/// How a [`GpuScene`] is prepared.
+#[derive(Debug, Clone, Copy)]
+pub struct PrepareOptions {
+    /// Frames that may be in flight at once: each has its own frame-uniform and object buffers
+    /// (a "slot"), so recording slot `i` never touches memory a pending frame reads.
+    pub frames_in_flight: u32,
+    /// Upper bound on tessellation-evaluation invocations in one draw (see
+    /// [`tessera_pipelines::levels`]); tessellated draws are split to stay under it.
+    pub max_evaluations_per_draw: u64,
+    /// A view-projection every frame will use (the offscreen renderer's fixed camera), or
+    /// `None` when the camera moves. With it, objects entirely outside that view build no
+    /// pipeline and are never drawn.
+    pub static_view_proj: Option<Mat4>,
+}
+
+impl Default for PrepareOptions {
+    fn default() -> Self {
+        PrepareOptions {
+            frames_in_flight: 2,
+            max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
+            static_view_proj: None,
+        }
+    }
+}
+
+/// Where preparation spent its time, in milliseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Decoding images and height maps, loading glTF files, generating meshes.
+    pub load_ms: f64,
+    /// Deriving normal maps, mip chains and tangents.
+    pub derive_ms: f64,
+    /// Creating buffers and images and running the staged copies.
+    pub upload_ms: f64,
+    /// Building (or finding) pipelines.
+    pub pipelines_ms: f64,
+    /// All of preparation.
+    pub total_ms: f64,
+}
+
+/// Effects of one drawn object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectEffects {
+    pub object: usize,
+    /// Submesh within a glTF object.
+    pub part: usize,
+    pub effects: Vec<String>,
+    pub pipelines: Vec<String>,
+    pub culled_on_cpu: bool,
+}
+
+/// What preparation made, for `--stats`.
+#[derive(Debug, Clone, Default)]
+pub struct PreparedStats {
+    pub pipelines_built: Vec<String>,
+    pub vertex_bytes: u64,
+    pub index_bytes: u64,
+    pub texture_bytes: u64,
+    /// Debug names of the textures created (e.g. `materials.paving.normal`).
+    pub textures: Vec<String>,
+    pub warnings: Vec<String>,
+    pub phases: PhaseTimes,
+}
+
+/// Per-frame-in-flight data: the frame block, the object array and the set 0 that binds them.
+pub(crate) struct Slot {
+    pub frame: Buffer,
+    pub objects: Buffer,
+    pub set: vk::DescriptorSet,
+}
+
+/// A part's draws, built once: the shaded (or wire-only) draw and an optional overlay.
+pub(crate) struct PartDraws {
+    pub labels: Vec<String>,
+    pub draws: Vec<(Pass, Draw)>,
+    /// Outside the static view: nothing was built for it.
+    pub never_seen: bool,
+}
+
+/// A scene on the GPU: everything needed to record it, and nothing else.
+///
+/// # Lifetime
+/// It holds an `Arc` of the [`Renderer`]'s shared state (pipelines, samplers) and of the
+/// [`Context`], so those outlive it. Dropping it frees its buffers, images and descriptor pool
+/// at once, without waiting: the caller must make sure no command buffer that recorded it is
+/// still pending (wait on the fence of the last frame first). It never waits for the device.
+pub struct GpuScene {
+    // Field order is drop order.
+    pub(crate) slots: Vec<Slot>,
+    // Held, never read: they own the GPU objects the recorded draws use.
+    #[allow(dead_code)]
+    pub(crate) pool: DescriptorPool,
+    #[allow(dead_code)]
+    pub(crate) buffers: Vec<Buffer>,
+    #[allow(dead_code)]
+    pub(crate) images: Vec<Image>,
+    pub(crate) parts: Vec<Part>,
+    pub(crate) part_draws: Vec<PartDraws>,
+    /// Reused by every `record` (capacity reserved here, so recording does not reallocate).
+    pub(crate) scratch: Vec<Draw>,
+    pub(crate) scratch_overlay: Vec<Draw>,
+    pub(crate) objects: Vec<ObjectData>,
+    pub(crate) culled: Vec<bool>,
+    pub(crate) target: TargetDesc,
+    pub(crate) max_evaluations_per_draw: u64,
+    pub(crate) wire_color: Vec3,
+    pub(crate) stats: PreparedStats,
+    pub(crate) _shared: Arc<Shared>,
+    pub(crate) ctx: Arc<Context>,
+}
+
+/// The device features `scene` needs: tessellation only where something tessellates,
+/// `fillModeNonSolid` only for wireframes.
+pub fn required_features(scene: &Scene) -> EnabledFeatures {
+    let mut f = EnabledFeatures::BASE;
+    for o in &scene.objects {
+        f.tessellation_shader |= o.tessellation.is_some();
+        f.fill_mode_non_solid |= o.wireframe != Wireframe::Off;
+    }
+    f
+}
+
+impl GpuScene {
+    /// Prepares `scene` for drawing into targets like `target`, uploading synchronously (one
+    /// submission, waited for).
+    pub fn prepare(renderer: &Renderer, scene: &Scene, target: &TargetDesc, opts: &PrepareOptions) -> Result<Self> {
+        let ctx = renderer.context().clone();
+        let mut uploads = Uploads::new(&ctx);
+        let mut s = Self::prepare_into(renderer, scene, target, opts, &mut uploads)?;
+        let t = Instant::now();
+        uploads.submit_and_wait("tessera.prepare.uploads")?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        s.stats.phases.upload_ms += ms;
+        s.stats.phases.total_ms += ms;
+        Ok(s)
+    }
+
+    /// Prepares `scene` and records its uploads into `cmd`, which the caller submits (outside a
+    /// rendering pass, before any frame that draws the scene). The returned [`Uploads`] holds
+    /// the staging memory: drop it only after `cmd` has completed.
+    pub fn prepare_async(
+        renderer: &Renderer,
+        scene: &Scene,
+        target: &TargetDesc,
+        opts: &PrepareOptions,
+        cmd: vk::CommandBuffer,
+    ) -> Result<(Self, Uploads)> {
+        let mut uploads = Uploads::new(renderer.context());
+        let s = Self::prepare_into(renderer, scene, target, opts, &mut uploads)?;
+        uploads.record(cmd);
+        Ok((s, uploads))
+    }
+
+    fn prepare_into(
+        renderer: &Renderer,
+        scene: &Scene,
+        target: &TargetDesc,
+        opts: &PrepareOptions,
+        up: &mut Uploads,
+    ) -> Result<Self> {
+        let start = Instant::now();
+        let shared = renderer.shared().clone();
+        let ctx = shared.ctx.clone();
+        let missing = required_features(scene).missing_from(&ctx.caps().enabled);
+        if !missing.is_empty() {
+            return Err(Error::Input(format!(
+                "{}: this scene needs the device feature(s) {}, which the device was not created with; \
+                 enable them (an engine declares them in ExternalContext::enabled) or pick another device",
+                scene.file.display(),
+                missing.join(", ")
+            )));
+        }
+        let mut warnings = Vec::new();
+        let mut phases = PhaseTimes::default();
+        let max_level = ctx.caps().max_tessellation_generation_level;
+        let mut p = parts::build(scene, max_level, &mut warnings, &mut phases)?;
+
+        // ---- what each material must provide, given the effects that use it -------------------
+        let n = p.materials.len();
+        let (mut need_albedo, mut need_normal, mut need_height) = (vec![false; n], vec![false; n], vec![false; n]);
+        let mut texel_world: Vec<Option<f32>> = vec![None; n];
+        for part in &p.parts {
+            let e = &part.effects;
+            need_albedo[part.material] |= e.albedo_texture;
+            need_normal[part.material] |= e.normal_map != NormalMap::None;
+            need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace);
+            if texel_world[part.material].is_none() {
+                texel_world[part.material] = part.world_per_uv;
+            }
+        }
+
+        let mut images: Vec<Image> = Vec::new();
+        let mut buffers: Vec<Buffer> = Vec::new();
+        let mut texture_bytes = 0u64;
+        // Views per material slot: albedo, normal, height.
+        let mut views: Vec<[(vk::ImageView, vk::Sampler); 3]> = Vec::new();
+        let dummy = (
+            shared.dummy.view(),
+            shared.sampler(tessera_vk::AddressMode::Repeat, false),
+        );
+        let mut albedo_cache = std::collections::HashMap::new();
+        for (mi, m) in p.materials.iter().enumerate() {
+            let sampler = shared.sampler(m.address, true);
+            let height_sampler = shared.sampler(m.address, false);
+            let mut slot = [dummy; 3];
+            if need_albedo[mi] {
+                let src = m.albedo.as_ref().expect("albedo effect implies a texture");
+                let idx = match albedo_cache.get(src) {
+                    Some(&i) => i,
+                    None => {
+                        let t = Instant::now();
+                        let (img, bytes) = upload_albedo(up, &m.key, src)?;
+                        phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
+                        texture_bytes += bytes;
+                        images.push(img);
+                        albedo_cache.insert(src.clone(), images.len() - 1);
+                        images.len() - 1
+                    }
+                };
+                slot[0] = (images[idx].view(), sampler);
+            }
+            if need_normal[mi] {
+                let t = Instant::now();
+                let (w, h, normals) = normal_vectors(m, texel_world[mi], &mut p.heights, &mut warnings)?;
+                let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
+                    // A derived map is tangent-space; bake it onto the first mesh using the material.
+                    let part = p.parts.iter().find(|q| q.material == mi).expect("a part uses it");
+                    bake_object_space(&p.meshes[part.mesh_index], w, h, &normals)
+                } else {
+                    normals
+                };
+                let (img, bytes) = upload_normal_map(up, m, w, h, normals)?;
+                phases.derive_ms += t.elapsed().as_secs_f64() * 1e3;
+                texture_bytes += bytes;
+                images.push(img);
+                slot[1] = (images.last().expect("pushed").view(), sampler);
+            }
+            if need_height[mi] {
+                let t = Instant::now();
+                let hm = cached_height(
+                    &mut p.heights,
+                    m.height.as_ref().expect("displacement implies a height map"),
+                )?;
+                let (fmt, bytes) = height_texture_bytes(&hm);
+                texture_bytes += bytes.len() as u64;
+                images.push(up.texture(&format!("{}.height", m.key), fmt, hm.width(), hm.height(), &[&bytes])?);
+                phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
+                slot[2] = (images.last().expect("pushed").view(), height_sampler);
+            }
+            views.push(slot);
+        }
+        let textures: Vec<String> = images.iter().map(|i| i.name().to_string()).collect();
+
+        // ---- geometry, per-slot frame data, materials, descriptor sets -----------------------
+        let upload_start = Instant::now();
+        let (mut vertex_bytes, mut index_bytes) = (0u64, 0u64);
+        let mut mesh_buffers = Vec::new();
+        for (i, m) in p.meshes.iter().enumerate() {
+            let vb = tessera_pipelines::pack_vertices(m);
+            let ib: &[u8] = bytemuck::cast_slice(&m.indices);
+            vertex_bytes += vb.len() as u64;
+            index_bytes += ib.len() as u64;
+            let name = format!("mesh{i}.vertices");
+            let v = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &vb)?;
+            let name = format!("mesh{i}.indices");
+            let x = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::INDEX_BUFFER), ib)?;
+            mesh_buffers.push((v.raw(), x.raw()));
+            buffers.push(v);
+            buffers.push(x);
+        }
+        let slots_n = opts.frames_in_flight.max(1);
+        let mats = p.materials.len() as u32;
+        let pool = DescriptorPool::new(
+            &ctx,
+            "scene.descriptor_pool",
+            slots_n + mats,
+            &[
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER,
+                    descriptor_count: slots_n + mats,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: slots_n,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: 3 * mats.max(1),
+                },
+            ],
+        )?;
+        let objects: Vec<ObjectData> = p.parts.iter().map(|q| q.object_data).collect();
+        let pipelines = shared.pipelines();
+        let layouts = pipelines.layouts();
+        let mut slots = Vec::new();
+        for i in 0..slots_n {
+            let frame = Buffer::new(
+                &ctx,
+                &host_buffer(
+                    &format!("frame{i}.uniforms"),
+                    std::mem::size_of::<tessera_pipelines::gpu::FrameUniforms>() as u64,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER,
+                ),
+            )?;
+            let size = (std::mem::size_of::<ObjectData>() * objects.len().max(1)) as u64;
+            let mut obj_buf = Buffer::new(
+                &ctx,
+                &host_buffer(&format!("frame{i}.objects"), size, vk::BufferUsageFlags::STORAGE_BUFFER),
+            )?;
+            if !objects.is_empty() {
+                obj_buf.write(0, bytemuck::cast_slice(&objects))?;
+            }
+            let set = pool.allocate(&format!("frame{i}.set"), layouts.frame)?;
+            layouts.write_frame_set(set, frame.raw(), obj_buf.raw());
+            slots.push(Slot {
+                frame,
+                objects: obj_buf,
+                set,
+            });
+        }
+        let mut material_sets = Vec::new();
+        for (mi, m) in p.materials.iter().enumerate() {
+            let u = material_uniforms(m);
+            let b = up.buffer(
+                &host_buffer(&format!("{}.uniforms", m.key), 0, vk::BufferUsageFlags::UNIFORM_BUFFER),
+                bytemuck::bytes_of(&u),
+            )?;
+            let set = pool.allocate(&format!("{}.set", m.key), layouts.material)?;
+            layouts.write_material_set(set, b.raw(), views[mi]);
+            buffers.push(b);
+            material_sets.push(set);
+        }
+        drop(pipelines);
+        phases.upload_ms += upload_start.elapsed().as_secs_f64() * 1e3;
+
+        // ---- pipelines and draws ---------------------------------------------------------------
+        let pipelines_start = Instant::now();
+        let mut pipelines = shared.pipelines();
+        let built_before = pipelines.built().len();
+        let static_planes = opts.static_view_proj.map(tessera_pipelines::gpu::frustum_planes);
+        let mut part_draws = Vec::new();
+        for (oi, q) in p.parts.iter().enumerate() {
+            let mut labels = Vec::new();
+            let mut draws = Vec::new();
+            let never_seen = match (&static_planes, q.bounds) {
+                (Some(planes), Some((lo, hi))) => tessera_pipelines::gpu::box_outside(planes, lo, hi),
+                _ => false,
+            };
+            let keys = if never_seen {
+                Vec::new()
+            } else {
+                q.effects.pipeline_keys(target)
+            };
+            for key in keys {
+                let pipeline = pipelines.get(&key)?;
+                labels.push(key.label());
+                let (vb, ib) = mesh_buffers[q.mesh_index];
+                draws.push((
+                    key.pass,
+                    Draw {
+                        pipeline,
+                        vertex_buffer: vb,
+                        index_buffer: ib,
+                        first_index: q.first_index,
+                        index_count: q.index_count,
+                        object_index: oi as u32,
+                        material_set: material_sets[q.material],
+                        patch: q.patch,
+                    },
+                ));
+            }
+            part_draws.push(PartDraws {
+                labels,
+                draws,
+                never_seen,
+            });
+        }
+        let pipelines_built = pipelines.built()[built_before..].to_vec();
+        drop(pipelines);
+        phases.pipelines_ms += pipelines_start.elapsed().as_secs_f64() * 1e3;
+        phases.total_ms = start.elapsed().as_secs_f64() * 1e3;
+        for w in &warnings {
+            log::warn!("{w}");
+        }
+        let draw_count: usize = part_draws.iter().map(|d| d.draws.len()).sum();
+        let n_parts = p.parts.len();
+        Ok(GpuScene {
+            slots,
+            pool,
+            buffers,
+            images,
+            parts: p.parts,
+            part_draws,
+            scratch: Vec::with_capacity(draw_count),
+            scratch_overlay: Vec::with_capacity(draw_count),
+            objects,
+            culled: vec![false; n_parts],
+            target: *target,
+            max_evaluations_per_draw: opts.max_evaluations_per_draw,
+            wire_color: scene.wire_color,
+            stats: PreparedStats {
+                pipelines_built,
+                vertex_bytes,
+                index_bytes,
+                texture_bytes,
+                textures,
+                warnings,
+                phases,
+            },
+            _shared: shared,
+            ctx,
+        })
+    }
+
+    /// The context the scene lives on.
+    pub fn context(&self) -> &Arc<Context> {
+        &self.ctx
+    }
+
+    /// What preparation made and measured.
+    pub fn stats(&self) -> &PreparedStats {
+        &self.stats
+    }
+
+    /// The target description the pipelines were built for.
+    pub fn target(&self) -> &TargetDesc {
+        &self.target
+    }
+
+    /// Frame slots (frames in flight) this scene was prepared with.
+    pub fn frames_in_flight(&self) -> u32 {
+        self.slots.len() as u32
+    }
+
+    /// Sets the model matrix of scene object `object` (its index in `[[objects]]`), for every
+    /// frame recorded from now on. Its world bounds (for CPU culling) follow.
+    pub fn set_transform(&mut self, object: usize, model: Mat4) -> Result<()> {
+        let mut found = false;
+        for (i, part) in self.parts.iter_mut().enumerate() {
+            if part.object != object {
+                continue;
+            }
+            found = true;
+            let t = ObjectData::from_model(model);
+            let od = &mut self.objects[i];
+            od.model = t.model;
+            od.normal_matrix = t.normal_matrix;
+            od.misc[0] = t.misc[0];
+            part.bounds = part.local_bounds.map(|(lo, hi)| world_bounds(model, lo, hi, part.pad));
+        }
+        if !found {
+            return Err(Error::Input(format!(
+                "set_transform: the scene has no drawn object {object} (it has {} parts)",
+                self.parts.len()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Per drawn part, the object it belongs to, its effects and pipelines, and whether the
+    /// last [`GpuScene::record`] culled it on the CPU.
+    pub fn object_effects(&self) -> Vec<ObjectEffects> {
+        self.parts
+            .iter()
+            .zip(&self.part_draws)
+            .zip(&self.culled)
+            .map(|((p, d), &culled)| ObjectEffects {
+                object: p.object,
+                part: p.part,
+                effects: p.effects.names(),
+                pipelines: if culled { Vec::new() } else { d.labels.clone() },
+                culled_on_cpu: culled,
+            })
+            .collect()
+    }
+
+    /// Triangles drawn from vertex buffers and, for fixed-level tessellation with every patch
+    /// visible, triangles the CPU mirror of the tessellator predicts (`None` if any drawn
+    /// object is adaptive), in the last recorded frame.
+    pub fn triangle_counts(&self) -> (u64, Option<u64>) {
+        let mut static_triangles = 0u64;
+        let mut expected = Some(0u64);
+        for (p, &culled) in self.parts.iter().zip(&self.culled) {
+            if p.patch.is_none() && !culled {
+                static_triangles += (p.index_count / 3) as u64;
+            }
+            expected = match (expected, p.patch, p.expected_triangles) {
+                (Some(t), None, _) => Some(t),
+                (Some(t), Some(_), Some(e)) => Some(t + if culled { 0 } else { e }),
+                _ => None,
+            };
+        }
+        (static_triangles, expected)
+    }
+}
+
+fn gpu_buffer(name: &str, usage: vk::BufferUsageFlags) -> BufferDesc<'_> {
+    BufferDesc {
+        name,
+        size: 0,
+        usage,
+        location: MemoryLocation::GpuOnly,
+    }
+}
+
+fn host_buffer(name: &str, size: u64, usage: vk::BufferUsageFlags) -> BufferDesc<'_> {
+    BufferDesc {
+        name,
+        size,
+        usage,
+        location: MemoryLocation::CpuToGpu,
+    }
+}

@@ -1,0 +1,226 @@
+//! Textures: decoding, height maps, deriving normal maps (and baking them to object space), and
+//! staging their uploads.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3, Vec4};
+use tessera_mesh::{tangents, Mesh};
+use tessera_normalmap::{mips, Edge, HeightMap, HeightSamples, Limits, NormalOptions};
+use tessera_vk::{AddressMode, Image, TextureFormat, Uploads};
+
+use super::materials::{MatDesc, NormalDesc, TexSrc};
+use crate::scene::Strength;
+use crate::{Error, Result};
+
+pub(crate) fn decode_image(src: &TexSrc) -> Result<image::DynamicImage> {
+    match src {
+        TexSrc::File(p) => tessera_normalmap::LoadedImage::open(p, Limits::default())
+            .map(|l| l.image)
+            .map_err(Error::from),
+        TexSrc::Bytes(b, name) => {
+            image::load_from_memory(b).map_err(|e| Error::Input(format!("{name}: cannot decode embedded image: {e}")))
+        }
+    }
+}
+
+pub(crate) fn load_height(src: &TexSrc) -> Result<HeightMap> {
+    match src {
+        TexSrc::File(p) => {
+            HeightMap::load(p, tessera_normalmap::Channel::Luma, false, Limits::default()).map_err(Error::from)
+        }
+        TexSrc::Bytes(..) => {
+            let img = decode_image(src)?;
+            HeightMap::from_image(&img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name()))
+                .map_err(Error::from)
+        }
+    }
+}
+
+/// Box-resamples a height map to `size × size` (for the normal-map resolution knob).
+pub(crate) fn resample(h: &HeightMap, size: u32) -> HeightMap {
+    if h.width() == size && h.height() == size {
+        return h.clone();
+    }
+    let (w, hh) = (h.width() as f32, h.height() as f32);
+    HeightMap::from_fn(size, size, |x, y| {
+        // Average the source texels this target texel covers (at least one, bilinear when enlarging).
+        let x0 = x as f32 * w / size as f32;
+        let x1 = (x + 1) as f32 * w / size as f32;
+        let y0 = y as f32 * hh / size as f32;
+        let y1 = (y + 1) as f32 * hh / size as f32;
+        if x1 - x0 <= 1.0 || y1 - y0 <= 1.0 {
+            return h.sample_bilinear((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32, true);
+        }
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        for sy in y0.floor() as u32..(y1.ceil() as u32).min(h.height()) {
+            for sx in x0.floor() as u32..(x1.ceil() as u32).min(h.width()) {
+                sum += h.get(sx, sy);
+                n += 1.0;
+            }
+        }
+        sum / n
+    })
+}
+
+pub(crate) fn height_texture_bytes(h: &HeightMap) -> (TextureFormat, Vec<u8>) {
+    match h.samples() {
+        HeightSamples::U8(v) => (TextureFormat::R8Unorm, v.clone()),
+        HeightSamples::U16(v) => (TextureFormat::R16Unorm, bytemuck::cast_slice(v).to_vec()),
+    }
+}
+
+/// Converts a tangent-space normal map to object space for `mesh` by rasterising its triangles
+/// in UV space; texels no triangle covers get the mesh's first normal.
+pub(crate) fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    let uncovered = mesh.normals.first().copied().unwrap_or(Vec3::Y).to_array();
+    let mut out = vec![[f32::NAN; 3]; (w * h) as usize];
+    let tan4 = |i: u32| {
+        mesh.tangents
+            .get(i as usize)
+            .copied()
+            .unwrap_or(Vec4::new(1.0, 0.0, 0.0, 1.0))
+    };
+    for t in mesh.triangles() {
+        let uv = t.map(|i| mesh.uvs[i as usize]);
+        let px = uv.map(|u| Vec2::new(u.x * w as f32, u.y * h as f32));
+        let area = (px[1] - px[0]).perp_dot(px[2] - px[0]);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let lo = px[0].min(px[1]).min(px[2]).floor();
+        let hi = px[0].max(px[1]).max(px[2]).ceil();
+        for y in lo.y as i64..hi.y as i64 {
+            for x in lo.x as i64..hi.x as i64 {
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let l = [
+                    (px[1] - p).perp_dot(px[2] - p) / area,
+                    (px[2] - p).perp_dot(px[0] - p) / area,
+                    (px[0] - p).perp_dot(px[1] - p) / area,
+                ];
+                if l.iter().any(|&v| v < -1e-4) {
+                    continue;
+                }
+                let mix = |f: &dyn Fn(u32) -> Vec3| f(t[0]) * l[0] + f(t[1]) * l[1] + f(t[2]) * l[2];
+                let n = mix(&|i| mesh.normals[i as usize]).normalize_or(Vec3::Y);
+                let tt = mix(&|i| tan4(i).truncate());
+                let tt = (tt - n * n.dot(tt)).normalize_or(tangents::fallback_tangent(n));
+                let b = n.cross(tt) * tan4(t[0]).w.signum();
+                let (tx, ty) = (x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32);
+                let ts = Vec3::from(tangent[(ty * w + tx) as usize]);
+                out[(ty * w + tx) as usize] = (tt * ts.x + b * ts.y + n * ts.z).normalize_or(n).to_array();
+            }
+        }
+    }
+    for v in &mut out {
+        if v[0].is_nan() {
+            *v = uncovered;
+        }
+    }
+    out
+}
+
+/// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
+pub(crate) fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
+    let img = decode_image(src)?.to_rgba8();
+    let (w, h) = img.dimensions();
+    let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
+    let bytes = levels.iter().map(|l| l.len() as u64).sum();
+    let image = up.texture(&format!("{key}.albedo"), TextureFormat::Rgba8Srgb, w, h, &levels)?;
+    Ok((image, bytes))
+}
+
+/// A material's tangent-space normals: derived from its height map, or decoded from its file.
+pub(crate) fn normal_vectors(
+    m: &MatDesc,
+    world_per_uv: Option<f32>,
+    heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
+    warnings: &mut Vec<String>,
+) -> Result<(u32, u32, Vec<[f32; 3]>)> {
+    match &m.normal {
+        NormalDesc::Derive => {
+            let hm = cached_height(
+                heights,
+                m.height.as_ref().expect("validated: derive needs a height map"),
+            )?;
+            let hm = match m.normal_map_size {
+                Some(s) => Arc::new(resample(&hm, s)),
+                None => hm,
+            };
+            let strength = match m.strength {
+                Strength::Value(v) => [v, v],
+                Strength::Auto => match world_per_uv {
+                    // A texel spans world_per_uv / size metres along each axis.
+                    Some(wpu) if wpu > 0.0 => [hm.width(), hm.height()].map(|n| m.height_scale * n as f32 / wpu),
+                    _ => {
+                        warnings.push(format!(
+                            "{}: normal_strength \"auto\" needs UV area; using height_scale alone",
+                            m.key
+                        ));
+                        [m.height_scale; 2]
+                    }
+                },
+            };
+            let opts = NormalOptions {
+                kernel: m.kernel,
+                strength: strength.map(f32::abs),
+                edge: if m.address == AddressMode::Repeat {
+                    Edge::Wrap
+                } else {
+                    Edge::Clamp
+                },
+                y_down: false,
+            };
+            let mut n = tessera_normalmap::normal_map_f32(&hm, &opts)?;
+            if strength[0] < 0.0 {
+                // A negative relief carves instead of raising.
+                n.iter_mut().for_each(|v| {
+                    v[0] = -v[0];
+                    v[1] = -v[1];
+                });
+            }
+            Ok((hm.width(), hm.height(), n))
+        }
+        NormalDesc::Map(src) => {
+            let img = decode_image(src)?.to_rgb32f();
+            let (w, h) = img.dimensions();
+            Ok((w, h, img.pixels().map(|p| p.0.map(|c| c * 2.0 - 1.0)).collect()))
+        }
+        NormalDesc::None => unreachable!("only materials with a normal map get here"),
+    }
+}
+
+/// Builds the renormalised mip chain of `normals` and uploads it as 8- or 16-bit UNORM.
+pub(crate) fn upload_normal_map(
+    up: &mut Uploads,
+    m: &MatDesc,
+    w: u32,
+    h: u32,
+    normals: Vec<[f32; 3]>,
+) -> Result<(Image, u64)> {
+    let chain = mips::normal_chain(w, h, normals);
+    let name = format!("{}.normal", m.key);
+    if m.normal_bits == 16 {
+        let levels = mips::encode_chain_rgba16(&chain);
+        let bytes: Vec<&[u8]> = levels.iter().map(|l| bytemuck::cast_slice::<u16, u8>(l)).collect();
+        let total = bytes.iter().map(|b| b.len() as u64).sum();
+        Ok((up.texture(&name, TextureFormat::Rgba16Unorm, w, h, &bytes)?, total))
+    } else {
+        let levels = mips::encode_chain_rgba8(&chain);
+        let bytes: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
+        let total = bytes.iter().map(|b| b.len() as u64).sum();
+        Ok((up.texture(&name, TextureFormat::Rgba8Unorm, w, h, &bytes)?, total))
+    }
+}
+
+pub(crate) fn cached_height(cache: &mut HashMap<TexSrc, Arc<HeightMap>>, src: &TexSrc) -> Result<Arc<HeightMap>> {
+    if let Some(h) = cache.get(src) {
+        return Ok(h.clone());
+    }
+    let h = Arc::new(load_height(src)?);
+    cache.insert(src.clone(), h.clone());
+    Ok(h)
+}

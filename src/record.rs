@@ -1,0 +1,159 @@
+//! Record anywhere: [`GpuScene::record`] draws a prepared scene into a command buffer the caller
+//! owns, inside a rendering pass the caller began. It allocates, uploads and creates nothing:
+//! per-frame data goes into the frame slot's host-visible buffers.
+
+use glam::{Mat4, Vec3};
+use tessera_pipelines::draw::{self, DrawCounts};
+use tessera_pipelines::gpu::{box_outside, frustum_planes, FrameUniforms, Light};
+use tessera_pipelines::Pass;
+use tessera_vk::vk;
+
+use crate::prepare::GpuScene;
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// What one frame needs: which slot, the camera, the area drawn, and the lighting.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameParams<'a> {
+    /// The frame-in-flight slot, `0..frames_in_flight`. Slot `i` must not be used again until
+    /// the frame that last used it has completed on the GPU.
+    pub slot: u32,
+    pub view: Mat4,
+    /// Right-handed, y-up, depth 0..1: [`tessera_pipelines::gpu::projection`], or
+    /// [`tessera_pipelines::gpu::projection_reversed_z`] with a `GREATER` target.
+    pub proj: Mat4,
+    /// The area drawn, in pixels of the attachment. Tessera flips y with a negative viewport
+    /// height inside it (see [`tessera_pipelines::viewport`]).
+    pub viewport: vk::Rect2D,
+    pub scissor: vk::Rect2D,
+    /// At most [`tessera_pipelines::gpu::MAX_LIGHTS`] point lights; more are ignored.
+    pub lights: &'a [Light],
+    /// The ambient light `s_a`.
+    pub ambient: Vec3,
+}
+
+impl<'a> FrameParams<'a> {
+    /// The scene's own camera, lights and ambient term, drawing all of a `width × height` target.
+    pub fn from_scene(scene: &'a Scene, width: u32, height: u32) -> Self {
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: vk::Extent2D { width, height },
+        };
+        FrameParams {
+            slot: 0,
+            view: scene.camera.view(),
+            proj: scene.camera.projection(width as f32 / height as f32),
+            viewport: area,
+            scissor: area,
+            lights: &scene.lights,
+            ambient: scene.ambient,
+        }
+    }
+}
+
+/// The viewport for `area`, flipped to y-up as [`tessera_pipelines::viewport`] does.
+pub fn map_viewport(area: vk::Rect2D) -> vk::Viewport {
+    let mut v = tessera_pipelines::viewport(area.extent.width, area.extent.height);
+    v.x += area.offset.x as f32;
+    v.y += area.offset.y as f32;
+    v
+}
+
+impl GpuScene {
+    /// Records the scene into `cmd`, which must be recording inside a dynamic rendering pass
+    /// whose attachments match the [`TargetDesc`](tessera_pipelines::TargetDesc) the scene was
+    /// prepared for. It sets the viewport, scissor and every binding it uses; afterwards the
+    /// engine must rebind its own state.
+    ///
+    /// Objects entirely outside the view are skipped on the CPU; patches outside it are culled
+    /// in the hull stage.
+    pub fn record(&mut self, cmd: vk::CommandBuffer, params: &FrameParams<'_>) -> Result<DrawCounts> {
+        let slot = params.slot as usize;
+        if slot >= self.slots.len() {
+            return Err(Error::Input(format!(
+                "FrameParams::slot {} is out of range: the scene was prepared with {} frames in flight",
+                params.slot,
+                self.slots.len()
+            )));
+        }
+        let extent = params.viewport.extent;
+        let frame = FrameUniforms::from_matrices(
+            params.view,
+            params.proj,
+            extent.width,
+            extent.height,
+            params.ambient,
+            params.lights,
+            self.wire_color,
+        );
+        let s = &mut self.slots[slot];
+        s.frame.write(0, bytemuck::bytes_of(&frame))?;
+        if !self.objects.is_empty() {
+            s.objects.write(0, bytemuck::cast_slice(&self.objects))?;
+        }
+        let planes = frustum_planes(params.proj * params.view);
+        self.scratch.clear();
+        self.scratch_overlay.clear();
+        for (i, (part, pd)) in self.parts.iter().zip(&self.part_draws).enumerate() {
+            let culled = pd.never_seen || part.bounds.is_some_and(|(lo, hi)| box_outside(&planes, lo, hi));
+            self.culled[i] = culled;
+            if culled {
+                continue;
+            }
+            for (pass, d) in &pd.draws {
+                if *pass == Pass::WireOverlay {
+                    self.scratch_overlay.push(*d);
+                } else {
+                    self.scratch.push(*d);
+                }
+            }
+        }
+        // Draw in pipeline order so each pipeline is bound once, and in part order within one
+        // (an in-place sort: recording must not allocate); overlays last, over the surfaces.
+        self.scratch
+            .sort_unstable_by_key(|d| (vk::Handle::as_raw(d.pipeline), d.object_index, d.first_index));
+        self.scratch.extend_from_slice(&self.scratch_overlay);
+
+        let d = self.ctx.device();
+        let shared = self._shared.clone();
+        let pipelines = shared.pipelines();
+        let layouts = pipelines.layouts();
+        // SAFETY: the pipelines declare viewport and scissor as dynamic state; cmd is recording.
+        unsafe { d.cmd_set_viewport(cmd, 0, &[map_viewport(params.viewport)]) };
+        // SAFETY: as above.
+        unsafe { d.cmd_set_scissor(cmd, 0, &[params.scissor]) };
+        // SAFETY: the slot's set matches set 0 of the shared layout and lives as long as the scene.
+        unsafe {
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layouts.pipeline,
+                0,
+                &[self.slots[slot].set],
+                &[],
+            )
+        };
+        Ok(draw::record(
+            &self.ctx,
+            cmd,
+            layouts,
+            &self.scratch,
+            self.max_evaluations_per_draw,
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viewports_flip_inside_their_area() {
+        let v = map_viewport(vk::Rect2D {
+            offset: vk::Offset2D { x: 10, y: 20 },
+            extent: vk::Extent2D { width: 100, height: 50 },
+        });
+        assert_eq!((v.x, v.y, v.width, v.height), (10.0, 70.0, 100.0, -50.0));
+        assert_eq!((v.min_depth, v.max_depth), (0.0, 1.0));
+    }
+}

@@ -1,0 +1,291 @@
+//! The scene format (TOML), parsed strictly and validated with errors that name the file, line
+//! and key. The reference for every key is the README's "Scene format" section.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec2, Vec3};
+use tessera_normalmap::Kernel;
+use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
+
+mod error;
+mod file;
+mod validate;
+
+use error::line_col;
+pub use error::SceneError;
+use file::FileScene;
+use validate::Ctx;
+
+/// A validated scene. Paths are resolved against the scene file's folder.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub file: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB.
+    pub background: Vec3,
+    /// `s_a`.
+    pub ambient: Vec3,
+    pub wire_color: Vec3,
+    pub camera: Camera,
+    pub lights: Vec<tessera_pipelines::gpu::Light>,
+    pub materials: BTreeMap<String, Material>,
+    pub objects: Vec<Object>,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct Camera {
+    pub position: Vec3,
+    pub target: Vec3,
+    pub fov_y_deg: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+impl Camera {
+    pub fn view(&self) -> Mat4 {
+        let up = if (self.target - self.position).normalize().cross(Vec3::Y).length() < 1e-4 {
+            Vec3::NEG_Z
+        } else {
+            Vec3::Y
+        };
+        glam::camera::rh::view::look_at_mat4(self.position, self.target, up)
+    }
+    pub fn projection(&self, aspect: f32) -> Mat4 {
+        tessera_pipelines::gpu::projection(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
+    }
+}
+
+/// Where a material's normal map comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NormalSource {
+    None,
+    /// Derived from the material's height map with `tessera-normalmap`.
+    Derive,
+    File(PathBuf),
+}
+
+/// Strength of a derived normal map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Strength {
+    /// `height_scale` over the world size of one height texel, so shading matches the
+    /// displaced geometry.
+    Auto,
+    Value(f32),
+}
+
+#[derive(Debug, Clone)]
+pub struct Material {
+    pub name: String,
+    pub albedo: Option<PathBuf>,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub shininess: f32,
+    pub ambient: Vec3,
+    pub emissive: Vec3,
+    pub height: Option<PathBuf>,
+    pub height_scale: f32,
+    pub midlevel: f32,
+    pub displace: bool,
+    pub normal: NormalSource,
+    pub normal_space: NormalMap,
+    pub normal_kernel: Kernel,
+    pub normal_strength: Strength,
+    pub normal_scale: f32,
+    pub normal_map_size: Option<u32>,
+    pub normal_bits: u8,
+    pub address: tessera_vk::AddressMode,
+    pub double_sided: bool,
+    /// `false` for DirectX-style maps whose green channel points down the image.
+    pub normal_green_up: bool,
+}
+
+/// Procedural and imported meshes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeshSpec {
+    Grid {
+        size: Vec2,
+        cells: [u32; 2],
+        uv_repeat: Vec2,
+    },
+    /// A grid displaced on the CPU by the material's height map: real geometry, or (with
+    /// `base_normals`) the domain stage's output computed ahead of time.
+    Heightfield {
+        size: Vec2,
+        cells: [u32; 2],
+        uv_repeat: Vec2,
+        base_normals: bool,
+    },
+    Cube {
+        size: f32,
+    },
+    Sphere {
+        radius: f32,
+        segments: u32,
+        rings: u32,
+    },
+    Torus {
+        radius: f32,
+        minor_radius: f32,
+        segments: u32,
+        rings: u32,
+    },
+    Cylinder {
+        radius: f32,
+        length: f32,
+        segments: u32,
+    },
+    Gltf {
+        path: PathBuf,
+    },
+}
+
+/// Tessellation settings as given (levels are checked against the device when rendering).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TessellationSpec {
+    pub mode: LevelMode,
+    pub domain: Domain,
+    pub spacing: Spacing,
+    /// Raw outer levels (4 for quads, 3 for triangles) and inner (2 or 1), fixed mode.
+    pub outer: Vec<f64>,
+    pub inner: Vec<f64>,
+    pub target_px: f32,
+    pub min_level: f64,
+    pub max_level: f64,
+    pub cull_backfaces: bool,
+    pub frustum_cull: bool,
+    /// `objects[i].tessellation`, for messages.
+    pub key: String,
+}
+
+#[derive(Debug, Clone)]
+pub struct Object {
+    pub index: usize,
+    pub mesh: MeshSpec,
+    /// `None` only for glTF objects, which bring their own materials.
+    pub material: Option<String>,
+    pub transform: Mat4,
+    pub wireframe: Wireframe,
+    pub tessellation: Option<TessellationSpec>,
+    pub tangent_method: tessera_mesh::tangents::Method,
+    /// For glTF objects: `Some(false)` reads their normal maps as DirectX (green down).
+    pub normal_green_up: Option<bool>,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let src = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: path.to_path_buf(),
+            line: None,
+            column: None,
+            key: String::new(),
+            message: format!("cannot read the scene file: {e}"),
+        })?;
+        Self::parse(path, &src)
+    }
+
+    /// Parses scene text as if read from `path` (for relative paths and messages).
+    pub fn parse(path: &Path, src: &str) -> Result<Scene, SceneError> {
+        let syntax = |e: toml::de::Error, key: String| {
+            let (line, column) = e
+                .span()
+                .map(|r| {
+                    let (l, c) = line_col(src, r.start);
+                    (Some(l), Some(c))
+                })
+                .unwrap_or((None, None));
+            let msg = e.message().trim().replace('\n', " ");
+            SceneError {
+                file: path.to_path_buf(),
+                line,
+                column,
+                key,
+                message: format!("{msg}; see the README's scene format"),
+            }
+        };
+        let de = toml::Deserializer::parse(src).map_err(|e| syntax(e, String::new()))?;
+        let file: FileScene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let key = e.path().to_string();
+            let key = if key == "." { String::new() } else { key };
+            syntax(e.into_inner(), key)
+        })?;
+        let ctx = Ctx {
+            file: path,
+            src,
+            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        };
+        ctx.validate(file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(src: &str) -> Result<Scene, SceneError> {
+        Scene::parse(Path::new("/nonexistent/scene.toml"), src)
+    }
+
+    const MIN: &str = "[camera]\nposition = [0, 1, 3]\ntarget = [0, 0, 0]\n[materials.m]\n[[objects]]\nmesh = \"grid\"\nmaterial = \"m\"\n";
+
+    #[test]
+    fn minimal_scene_parses() {
+        let s = parse(MIN).unwrap();
+        assert_eq!(s.objects.len(), 1);
+        assert_eq!((s.width, s.height), (960, 540));
+        assert!(s.objects[0].tessellation.is_none());
+    }
+
+    #[test]
+    fn errors_name_line_and_key() {
+        let e = parse(&MIN.replace("[materials.m]", "[materials.m]\nshininess = \"shiny\"")).unwrap_err();
+        assert_eq!(e.line, Some(5), "{e}");
+        assert!(e.key.contains("materials.m.shininess"), "{e}");
+        let e = parse(&MIN.replace("[materials.m]", "[materials.m]\nshinyness = 3")).unwrap_err();
+        assert!(e.to_string().contains("shinyness"), "{e}");
+        assert_eq!(e.line, Some(5), "{e}");
+        let e = parse(&MIN.replace("material = \"m\"", "material = \"nope\"")).unwrap_err();
+        assert_eq!(e.key, "objects[0].material");
+        assert_eq!(e.line, Some(7), "{e}");
+        assert!(e.to_string().contains("no material named \"nope\""));
+        let e = parse("[camera\nposition = 1").unwrap_err();
+        assert_eq!(e.line, Some(1), "{e}");
+        let e = parse(&MIN.replace("[materials.m]", "[materials.m]\nalbedo = \"missing.png\"")).unwrap_err();
+        assert!(
+            e.to_string().contains("missing.png") && e.to_string().contains("does not exist"),
+            "{e}"
+        );
+        let e = parse(&MIN.replace("position = [0, 1, 3]", "position = [0, 0, 0]")).unwrap_err();
+        assert_eq!(e.key, "camera.target");
+    }
+
+    #[test]
+    fn tessellation_levels_are_checked() {
+        let with = |t: &str| parse(&format!("{MIN}tessellation = {t}\n"));
+        let s = with("{ level = 19 }").unwrap();
+        let t = s.objects[0].tessellation.as_ref().unwrap();
+        assert_eq!(
+            (t.outer.clone(), t.inner.clone(), t.mode),
+            (vec![19.0; 4], vec![19.0; 2], LevelMode::Fixed)
+        );
+        let e = with("{ outer = [1, nan, 1, 1], inner = [1, 1] }").unwrap_err();
+        assert_eq!(e.key, "objects[0].tessellation.outer[1]", "{e}");
+        assert!(with("{ outer = [1, 1, 1], inner = [1, 1] }")
+            .unwrap_err()
+            .to_string()
+            .contains("4 outer levels"));
+        assert!(with("{ target_px = 0 }").is_err());
+        assert_eq!(
+            with("{ target_px = 4 }").unwrap().objects[0]
+                .tessellation
+                .as_ref()
+                .unwrap()
+                .mode,
+            LevelMode::Adaptive
+        );
+        // Zero and negative levels pass parsing; the renderer raises them to 1 with a warning.
+        assert!(with("{ outer = [0, -3, 1, 1], inner = [0.5, 100] }").is_ok());
+    }
+}

@@ -1,0 +1,269 @@
+//! The offscreen test harness, public: render a scene file under the validation layer, and
+//! compare images with NVIDIA FLIP against golden references (as wgpu's `tests/src/image.rs`).
+//!
+//! A comparison fails when the FLIP mean or the error at a percentile exceeds its
+//! [`Tolerance`]. [`assert_golden`] then writes `<out>/<name>-actual.png` and
+//! `<name>-difference.png` (FLIP error in magma colours) and names them. `TESSERA_BLESS=1`
+//! rewrites the reference instead; a missing reference always fails.
+//!
+//! ```no_run
+//! use tessera::testing::{assert_golden, render_scene, RenderSceneOptions, DEFAULT};
+//!
+//! let image = render_scene("assets/scenes/paved_ground.toml".as_ref(), &RenderSceneOptions::default())?;
+//! assert_golden("paved_ground_d_shaded", &image, DEFAULT);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use tessera_vk::{Context, ContextDesc, Validation};
+
+use crate::offscreen::{Pixels, RenderOptions};
+use crate::renderer::Renderer;
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// FLIP thresholds: the mean error, and the error at a percentile of pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    pub mean: f32,
+    /// Which percentile `percentile_max` bounds, 0..=1 (0.99: the 99th).
+    pub percentile: f32,
+    pub percentile_max: f32,
+}
+
+/// Set on lavapipe (Mesa 22.3.6, LLVM 15.0.6, 256-bit): its renders are deterministic, so the
+/// slack only absorbs harmless rounding between builds. Other drivers filter textures and
+/// rasterise edges differently and need their own references.
+pub const DEFAULT: Tolerance = Tolerance {
+    mean: 0.005,
+    percentile: 0.99,
+    percentile_max: 0.05,
+};
+
+/// Exact match: every byte equal.
+pub const EXACT: Tolerance = Tolerance {
+    mean: 0.0,
+    percentile: 1.0,
+    percentile_max: 0.0,
+};
+
+/// What a FLIP comparison found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlipReport {
+    pub mean: f32,
+    /// The error at the tolerance's percentile.
+    pub percentile_value: f32,
+    pub p99: f32,
+    pub max: f32,
+    /// Whether every byte is equal.
+    pub identical: bool,
+    /// Whether it is within the tolerance it was compared with.
+    pub passed: bool,
+}
+
+fn to_flip(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
+    let rgb: Vec<u8> = img.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
+    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &rgb)
+}
+
+/// The FLIP error map of `test` against `reference` (same size) at the default viewing distance.
+pub fn flip_map(reference: &image::RgbaImage, test: &image::RgbaImage) -> nv_flip::FlipImageFloat {
+    nv_flip::flip(to_flip(reference), to_flip(test), nv_flip::DEFAULT_PIXELS_PER_DEGREE)
+}
+
+/// FLIP mean at a given viewing distance, in pixels per degree of visual angle.
+pub fn flip_mean_at(reference: &image::RgbaImage, test: &image::RgbaImage, pixels_per_degree: f32) -> f32 {
+    let map = nv_flip::flip(to_flip(reference), to_flip(test), pixels_per_degree);
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
+/// `(mean, value at percentile)` of the FLIP error.
+pub fn flip_stats(reference: &image::RgbaImage, test: &image::RgbaImage, percentile: f32) -> (f32, f32) {
+    let mut pool = nv_flip::FlipPool::from_image(&flip_map(reference, test));
+    (pool.mean(), pool.get_percentile(percentile, false))
+}
+
+fn report(map: &nv_flip::FlipImageFloat, identical: bool, tol: Tolerance) -> FlipReport {
+    let mut pool = nv_flip::FlipPool::from_image(map);
+    let mean = pool.mean();
+    let percentile_value = pool.get_percentile(tol.percentile, false);
+    let p99 = pool.get_percentile(0.99, false);
+    let max = pool.max_value();
+    let passed = if tol.mean == 0.0 && tol.percentile_max == 0.0 {
+        identical
+    } else {
+        mean <= tol.mean && percentile_value <= tol.percentile_max
+    };
+    FlipReport {
+        mean,
+        percentile_value,
+        p99,
+        max,
+        identical,
+        passed,
+    }
+}
+
+/// Compares `actual` with `golden` under `tol`. Sizes must match.
+pub fn compare(actual: &image::RgbaImage, golden: &image::RgbaImage, tol: Tolerance) -> Result<FlipReport> {
+    if actual.dimensions() != golden.dimensions() {
+        return Err(Error::Input(format!(
+            "image sizes differ: {:?} against {:?}",
+            actual.dimensions(),
+            golden.dimensions()
+        )));
+    }
+    Ok(report(
+        &flip_map(golden, actual),
+        golden.as_raw() == actual.as_raw(),
+        tol,
+    ))
+}
+
+/// Writes a FLIP error map as a magma-coloured PNG (atomically).
+pub fn write_difference(path: &Path, reference: &image::RgbaImage, test: &image::RgbaImage) -> Result<()> {
+    let d = flip_map(reference, test);
+    let rgb = d.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    let img = image::RgbImage::from_raw(d.width(), d.height(), rgb)
+        .ok_or_else(|| Error::Input("FLIP map has an unexpected size".into()))?;
+    crate::output::write_png(path, &image::DynamicImage::ImageRgb8(img))
+}
+
+/// Where `-actual`/`-difference` images go: `$CARGO_TARGET_DIR/golden`, else `target/golden`.
+pub fn output_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("target"))
+        .join("golden")
+}
+
+/// Compares `actual` with the reference `dir/<name>.png`; `Ok` carries a one-line summary and
+/// `Err` the failure with the paths of the images it wrote.
+pub fn compare_golden_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol: Tolerance) -> Result<String, String> {
+    let reference_path = dir.join(format!("{name}.png"));
+    let out_dir = output_dir();
+    let write_outputs = |reference: Option<&image::RgbaImage>| -> String {
+        let _ = std::fs::create_dir_all(&out_dir);
+        let a = out_dir.join(format!("{name}-actual.png"));
+        let rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
+        let _ = crate::output::write_png(&a, &image::DynamicImage::ImageRgb8(rgb));
+        let mut msg = format!("actual: {}", a.display());
+        if let Some(r) = reference {
+            let p = out_dir.join(format!("{name}-difference.png"));
+            if write_difference(&p, r, actual).is_ok() {
+                msg += &format!(", difference: {}", p.display());
+            }
+        }
+        msg
+    };
+    if std::env::var("TESSERA_BLESS").is_ok_and(|v| v == "1") {
+        let rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
+        crate::output::write_png(&reference_path, &image::DynamicImage::ImageRgb8(rgb)).map_err(|e| e.to_string())?;
+        return Ok(format!("blessed {}", reference_path.display()));
+    }
+    let Ok(reference) = image::open(&reference_path) else {
+        return Err(format!(
+            "golden {} is missing; look at the render ({}) and bless it with TESSERA_BLESS=1",
+            reference_path.display(),
+            write_outputs(None)
+        ));
+    };
+    let reference = reference.to_rgba8();
+    if reference.dimensions() != actual.dimensions() {
+        return Err(format!(
+            "{name}: size {:?} differs from the golden's {:?}; {}",
+            actual.dimensions(),
+            reference.dimensions(),
+            write_outputs(None)
+        ));
+    }
+    let r = report(
+        &flip_map(&reference, actual),
+        reference.as_raw() == actual.as_raw(),
+        tol,
+    );
+    let pct = tol.percentile * 100.0;
+    if r.passed {
+        Ok(format!(
+            "{name}: FLIP mean {:.5}, p{pct} {:.5}",
+            r.mean, r.percentile_value
+        ))
+    } else {
+        Err(format!(
+            "{name}: FLIP mean {:.5} (limit {}), p{pct} {:.5} (limit {}); {}",
+            r.mean,
+            tol.mean,
+            r.percentile_value,
+            tol.percentile_max,
+            write_outputs(Some(&reference))
+        ))
+    }
+}
+
+/// Compares `image` with `tests/golden/<name>.png` (under `TESSERA_GOLDEN_DIR` if set, else the
+/// current folder, which is the package root under `cargo test`), panicking with the report on
+/// failure.
+pub fn assert_golden(name: &str, image: &image::RgbaImage, tol: Tolerance) {
+    let dir = std::env::var_os("TESSERA_GOLDEN_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("tests/golden"));
+    match compare_golden_in(&dir, name, image, tol) {
+        Ok(msg) => println!("{msg}"),
+        Err(msg) => panic!("{msg}"),
+    }
+}
+
+/// Options for [`render_scene`].
+#[derive(Debug, Clone, Copy)]
+pub struct RenderSceneOptions {
+    pub render: RenderOptions,
+    /// Run under `VK_LAYER_KHRONOS_validation` and fail on any message (leaks included).
+    pub validation: bool,
+}
+
+impl Default for RenderSceneOptions {
+    fn default() -> Self {
+        RenderSceneOptions {
+            render: RenderOptions::default(),
+            validation: true,
+        }
+    }
+}
+
+/// Loads the scene at `path`, renders it offscreen on a fresh context (validated unless turned
+/// off) and returns the sRGB image. Any validation message is an error.
+pub fn render_scene(path: &Path, options: &RenderSceneOptions) -> Result<image::RgbaImage> {
+    let scene = Scene::load(path)?;
+    let desc = ContextDesc {
+        validation: if options.validation {
+            Validation::On
+        } else {
+            Validation::Off
+        },
+        ..ContextDesc::from_env()
+    };
+    let ctx = Arc::new(Context::new(&desc)?);
+    let log = ctx.message_log();
+    let mut renderer = Renderer::new(&ctx)?;
+    let frame = renderer.render(&scene, &options.render);
+    drop(renderer);
+    drop(ctx);
+    let frame = frame?;
+    let problems = log.take();
+    if !problems.is_empty() {
+        return Err(Error::Input(format!(
+            "{}: the validation layer reported {} problem(s), first: {}",
+            path.display(),
+            problems.len(),
+            problems[0].text
+        )));
+    }
+    match frame.pixels {
+        Pixels::Srgb8(i) => Ok(i),
+        Pixels::Float(_) => Err(Error::Input(
+            "render_scene returns sRGB images; use an 8-bit RenderOptions::format".into(),
+        )),
+    }
+}
