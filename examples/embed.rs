@@ -430,7 +430,11 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
         depth_compare: compare,
         ..tessera::TargetDesc::new(color_fmt, depth_fmt)
     };
-    let mut gpu_scene = tessera::GpuScene::prepare(&renderer, &scene, &target, &tessera::PrepareOptions::default())?;
+    // The uploads go into the first frame's command buffer; `uploads` lives until it completed.
+    // SAFETY: the command buffer is new (its fence starts signalled and nothing was submitted).
+    unsafe { device.begin_command_buffer(cmds[0], &vk::CommandBufferBeginInfo::default()) }?;
+    let prepare = tessera::PrepareOptions::default(); // 2 frames in flight, as the engine has
+    let (mut gpu_scene, uploads) = tessera::GpuScene::prepare_async(&renderer, &scene, &target, &prepare, cmds[0])?;
     let aspect = o.width as f32 / o.height as f32;
     let projection = |c: &tessera::scene::Camera| {
         if o.reversed_z {
@@ -469,8 +473,10 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
         camera.position = camera_for_frame(scene.camera.position, scene.camera.target, f);
         cameras.push(camera.position);
         let (color, depth, resolve) = &targets[slot];
-        // SAFETY: the command buffer is not pending (its fence was waited for).
-        unsafe { device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()) }?;
+        if f > 0 {
+            // SAFETY: the command buffer is not pending (its fence was waited for).
+            unsafe { device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()) }?;
+        }
         let (u, ca_l, ds_l) = (
             vk::ImageLayout::UNDEFINED,
             vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -583,6 +589,7 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
 
     // ---- teardown: Tessera first (its frames are done: the fences were waited for) -----------
     drop(record_tessera);
+    drop(uploads);
     drop(gpu_scene);
     drop(renderer);
     drop(ctx);

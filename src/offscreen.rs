@@ -132,12 +132,96 @@ pub struct Frame {
     pub stats: Stats,
 }
 
-/// Tessera's own targets and queries for one offscreen render.
-struct Targets {
+/// Tessera's own colour and depth targets and queries: draws a [`GpuScene`] with any
+/// [`FrameParams`] and reads the image back. [`Renderer::render`] uses one; tests and tools that
+/// move the camera or objects between frames use it directly.
+pub struct OffscreenTarget {
     color: Image,
     depth: Image,
+    format: ColorFormat,
     queries: Option<PipelineStatisticsQuery>,
     timestamps: Option<TimestampQueries>,
+}
+
+/// One frame drawn by [`OffscreenTarget::draw`].
+pub struct DrawnFrame {
+    pub counts: DrawCounts,
+    /// GPU time of the rendering pass, from timestamps (`None` where the queue has none).
+    pub gpu_ms: Option<f64>,
+    pub pipeline_statistics: Option<PipelineStatistics>,
+    /// CPU time spent recording.
+    pub record_ms: f64,
+}
+
+impl OffscreenTarget {
+    /// Targets of `width × height` in `format`, with `D32_SFLOAT` depth.
+    pub fn new(
+        ctx: &std::sync::Arc<tessera_vk::Context>,
+        width: u32,
+        height: u32,
+        format: ColorFormat,
+    ) -> Result<Self> {
+        Ok(OffscreenTarget {
+            color: Image::color_target(ctx, "frame.color", width, height, format)?,
+            depth: Image::depth_target(ctx, "frame.depth", width, height)?,
+            format,
+            queries: PipelineStatisticsQuery::new(ctx, "frame.pipeline_statistics", 1)?,
+            timestamps: TimestampQueries::new(ctx, "frame.timestamps", 2)?,
+        })
+    }
+
+    /// The [`TargetDesc`] a scene drawn here must be prepared for.
+    pub fn desc(&self) -> TargetDesc {
+        TargetDesc::new(tessera_vk::conv::map_color_format(self.format), vk::Format::D32_SFLOAT)
+    }
+
+    /// Clears to `background`, records `scene` with `params`, submits and waits.
+    pub fn draw(&self, scene: &mut GpuScene, params: &FrameParams<'_>, background: glam::Vec3) -> Result<DrawnFrame> {
+        let ctx = scene.context().clone();
+        let (w, h) = (self.color.width(), self.color.height());
+        let mut record_ms = 0.0;
+        let counts = ctx.submit_and_wait("frame", |cmd| {
+            let r = Instant::now();
+            let c = record_frame(cmd, self, scene, params, background, w, h);
+            record_ms = r.elapsed().as_secs_f64() * 1e3;
+            c.map_err(|e| match e {
+                Error::Vk(v) => v,
+                other => tessera_vk::Error::Invalid {
+                    what: "frame".into(),
+                    why: other.to_string(),
+                },
+            })
+        })?;
+        let gpu_ms = match &self.timestamps {
+            Some(ts) => {
+                let ns = ts.read_ns()?;
+                Some((ns[1] - ns[0]) / 1e6)
+            }
+            None => None,
+        };
+        let pipeline_statistics = match &self.queries {
+            Some(q) => Some(q.read(0)?),
+            None => None,
+        };
+        Ok(DrawnFrame {
+            counts,
+            gpu_ms,
+            pipeline_statistics,
+            record_ms,
+        })
+    }
+
+    /// Reads the last drawn image back.
+    pub fn read(&self) -> Result<Pixels> {
+        let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let stage = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
+        Ok(match self.format {
+            ColorFormat::Rgba8Srgb | ColorFormat::Rgba8Unorm => Pixels::Srgb8(self.color.read_rgba8(layout, stage)?),
+            ColorFormat::Rgba16Float | ColorFormat::Rgba32Float => {
+                Pixels::Float(self.color.read_rgba32f(layout, stage)?)
+            }
+        })
+    }
 }
 
 impl Renderer {
@@ -155,54 +239,29 @@ impl Renderer {
                 caps.max_image_dimension_2d
             )));
         }
-        let target = TargetDesc::new(tessera_vk::conv::map_color_format(opts.format), vk::Format::D32_SFLOAT);
         let params = FrameParams::from_scene(scene, width, height);
         let prepare = PrepareOptions {
             frames_in_flight: 1,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             static_view_proj: Some(params.proj * params.view),
         };
-        let mut gpu_scene = GpuScene::prepare(self, scene, &target, &prepare)?;
-        let t = Targets {
-            color: Image::color_target(&ctx, "frame.color", width, height, opts.format)?,
-            depth: Image::depth_target(&ctx, "frame.depth", width, height)?,
-            queries: PipelineStatisticsQuery::new(&ctx, "frame.pipeline_statistics", 1)?,
-            timestamps: TimestampQueries::new(&ctx, "frame.timestamps", 2)?,
-        };
+        let t = OffscreenTarget::new(&ctx, width, height, opts.format)?;
+        let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;
         let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
         let frames = opts.frames.max(1);
         let mut gpu_ms = Vec::new();
         let mut stats = None;
         let mut counts = DrawCounts::default();
         let mut record_ms = 0.0;
-        for f in 0..frames {
-            counts = ctx.submit_and_wait(&format!("frame{f}"), |cmd| {
-                let r = Instant::now();
-                let c = record_frame(cmd, &t, &mut gpu_scene, &params, scene.background, width, height);
-                record_ms += r.elapsed().as_secs_f64() * 1e3;
-                c.map_err(|e| match e {
-                    Error::Vk(v) => v,
-                    other => tessera_vk::Error::Invalid {
-                        what: "frame".into(),
-                        why: other.to_string(),
-                    },
-                })
-            })?;
-            if let Some(ts) = &t.timestamps {
-                let ns = ts.read_ns()?;
-                gpu_ms.push((ns[1] - ns[0]) / 1e6);
-            }
-            if let Some(q) = &t.queries {
-                stats = Some(q.read(0)?);
-            }
+        for _ in 0..frames {
+            let f = t.draw(&mut gpu_scene, &params, scene.background)?;
+            counts = f.counts;
+            record_ms += f.record_ms;
+            gpu_ms.extend(f.gpu_ms);
+            stats = f.pipeline_statistics;
         }
         let readback = Instant::now();
-        let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let stage = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
-        let pixels = match opts.format {
-            ColorFormat::Rgba8Srgb | ColorFormat::Rgba8Unorm => Pixels::Srgb8(t.color.read_rgba8(layout, stage)?),
-            ColorFormat::Rgba16Float | ColorFormat::Rgba32Float => Pixels::Float(t.color.read_rgba32f(layout, stage)?),
-        };
+        let pixels = t.read()?;
         let readback_ms = readback.elapsed().as_secs_f64() * 1e3;
         let prepared = gpu_scene.stats().clone();
         let (static_triangles, expected) = gpu_scene.triangle_counts();
@@ -253,7 +312,7 @@ impl Renderer {
 /// rendering pass around [`GpuScene::record`], and the closing timestamp.
 fn record_frame(
     cmd: vk::CommandBuffer,
-    t: &Targets,
+    t: &OffscreenTarget,
     scene: &mut GpuScene,
     params: &FrameParams<'_>,
     clear: glam::Vec3,

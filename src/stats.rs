@@ -32,6 +32,17 @@ pub fn to_json(s: &Stats) -> Value {
             "frames": s.gpu_ms,
         },
         "prepare_ms": s.prepare_ms,
+        "phases_ms": {
+            "parse": s.phases_ms.parse,
+            "load": s.phases_ms.load,
+            "derive": s.phases_ms.derive,
+            "upload": s.phases_ms.upload,
+            "pipelines": s.phases_ms.pipelines,
+            "record": s.phases_ms.record,
+            "gpu": s.phases_ms.gpu,
+            "readback": s.phases_ms.readback,
+            "total": s.phases_ms.total,
+        },
         "pipeline_statistics": if s.pipeline_statistics.is_some() { Value::Object(ps) } else { Value::Null },
         "effects": effects,
         "objects": s.objects.iter().map(|o| json!({

@@ -7,8 +7,13 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn tessera(args: &[&str]) -> Output {
+    tessera_with(args, &[("TESSERA_PIPELINE_CACHE", "off")])
+}
+
+fn tessera_with(args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(args)
+        .envs(env.iter().copied())
         .env("TESSERA_VALIDATION", "1")
         .current_dir(common::repo())
         .output()
@@ -82,6 +87,94 @@ fn render_writes_the_image_and_stats() {
     assert_eq!(j["gpu_ms"]["frames"].as_array().unwrap().len(), 2);
     assert!(j["effects"].as_array().unwrap().iter().any(|e| e == "displacement"));
     assert!(j["pipelines_built"].as_array().unwrap().len() == 1);
+    let ph = &j["phases_ms"];
+    let mut parts = 0.0;
+    for k in [
+        "parse",
+        "load",
+        "derive",
+        "upload",
+        "pipelines",
+        "record",
+        "gpu",
+        "readback",
+    ] {
+        let v = ph[k].as_f64().unwrap_or_else(|| panic!("phases_ms.{k} missing: {ph}"));
+        assert!(v >= 0.0, "{k}: {v}");
+        parts += v;
+    }
+    let total = ph["total"].as_f64().unwrap();
+    assert!(
+        ph["gpu"].as_f64().unwrap() > 0.0 && ph["load"].as_f64().unwrap() > 0.0,
+        "{ph}"
+    );
+    assert!(
+        parts <= total * 1.05 + 1.0,
+        "phases ({parts} ms) fit in the total ({total} ms): {ph}"
+    );
+}
+
+#[test]
+fn the_pipeline_cache_is_written_to_the_cache_folder_and_read_back() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out.png");
+    let cache = d.path().join("cache");
+    let env = [("TESSERA_PIPELINE_CACHE", cache.to_str().unwrap())];
+    let args = [
+        "render",
+        "assets/scenes/quad_paving_texture.toml",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let o = tessera_with(&args, &env);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let files: Vec<_> = std::fs::read_dir(&cache).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    assert!(std::fs::metadata(&files[0]).unwrap().len() > 0);
+    // A second run reads it; a corrupt file is only an empty cache.
+    let o = tessera_with(&args, &env);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(&files[0], b"not a pipeline cache").unwrap();
+    let o = tessera_with(&args, &env);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("vulkan:"), "{}", stderr(&o));
+}
+
+#[test]
+fn compare_reports_flip_and_fails_over_its_limits() {
+    let d = tempfile::tempdir().unwrap();
+    let golden = common::repo().join("tests/golden/quad_paving_texture.png");
+    let g = golden.to_str().unwrap();
+    let o = tessera(&["compare", g, g]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("FLIP mean 0.00000"));
+    let other = common::repo().join("tests/golden/quad_paving_normalmap.png");
+    let diff = d.path().join("diff.png");
+    let o = tessera(&[
+        "compare",
+        g,
+        other.to_str().unwrap(),
+        "--max-mean",
+        "0.001",
+        "--diff",
+        diff.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("over the limit"), "{}", stderr(&o));
+    assert!(image::open(&diff).is_ok(), "the difference image is written");
+    let o = tessera(&[
+        "compare",
+        g,
+        other.to_str().unwrap(),
+        "--max-mean",
+        "1",
+        "--max-p99",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let small = common::repo().join("tests/golden/compare_lowres.png");
+    assert_user_error(&tessera(&["compare", g, small.to_str().unwrap()]), &["same size"]);
+    assert_user_error(&tessera(&["compare", g, "no/such.png"]), &["no/such.png"]);
 }
 
 #[test]

@@ -169,3 +169,139 @@ fn committed_textures_are_what_the_generator_makes() {
         );
     }
 }
+
+const TWO_OBJECTS: &str = r#"
+[render]
+width = 256
+height = 160
+[camera]
+position = [0.0, 3.0, 5.0]
+target = [0.0, 0.0, 0.0]
+[[lights]]
+position = [2.0, 4.0, 3.0]
+[materials.ground]
+albedo = "../textures/paving_albedo.png"
+height = "../textures/paving_height.png"
+height_scale = 0.2
+normal_map = "derive"
+[materials.box]
+diffuse = [0.8, 0.3, 0.2]
+[[objects]]
+mesh = "grid"
+material = "ground"
+size = [4.0, 4.0]
+cells = [2, 2]
+tessellation = { level = 8 }
+[[objects]]
+mesh = "cube"
+material = "box"
+size = [0.8, 0.8]
+translation = [TX, 0.4, 0.0]
+"#;
+
+/// Prepared once, a scene follows `set_transform` and camera moves frame by frame, and each
+/// frame equals a fresh render of the scene as moved.
+#[test]
+fn a_prepared_scene_follows_moved_objects_and_cameras() {
+    use tessera::offscreen::OffscreenTarget;
+    use tessera::{FrameParams, GpuScene, PrepareOptions};
+    let mut gpu = Gpu::new();
+    let at = |x: f32| parse(&TWO_OBJECTS.replace("TX", &x.to_string()));
+    let first = at(-1.0);
+    let ctx = gpu.renderer.context().clone();
+    let target = OffscreenTarget::new(&ctx, 256, 160, tessera_vk::ColorFormat::Rgba8Srgb).unwrap();
+    let opts = PrepareOptions {
+        frames_in_flight: 2,
+        ..Default::default()
+    };
+    let mut prepared = GpuScene::prepare(&gpu.renderer, &first, &target.desc(), &opts).unwrap();
+    let draw = |p: &mut GpuScene, scene: &tessera::Scene, slot: u32| {
+        let mut params = FrameParams::from_scene(scene, 256, 160);
+        params.slot = slot;
+        let before = ctx.counters();
+        target.draw(p, &params, scene.background).unwrap();
+        let after = ctx.counters();
+        assert_eq!(
+            (before.allocations, before.objects, before.upload_bytes),
+            (after.allocations, after.objects, after.upload_bytes),
+            "recording and drawing a prepared scene allocates, creates and uploads nothing"
+        );
+        target.read().unwrap().as_srgb8().unwrap().clone()
+    };
+    let a = draw(&mut prepared, &first, 0);
+    assert_eq!(
+        a.as_raw(),
+        common::srgb(&gpu.render(&first, &Default::default())).as_raw()
+    );
+    // Move the box.
+    let moved = at(1.2);
+    prepared.set_transform(1, moved.objects[1].transform).unwrap();
+    let b = draw(&mut prepared, &moved, 1);
+    assert_ne!(a.as_raw(), b.as_raw(), "the box moved");
+    assert_eq!(
+        b.as_raw(),
+        common::srgb(&gpu.render(&moved, &Default::default())).as_raw()
+    );
+    // Move the camera.
+    let mut orbit = moved.clone();
+    orbit.camera.position = glam::Vec3::new(3.0, 2.0, 3.5);
+    let c = draw(&mut prepared, &orbit, 0);
+    assert_eq!(
+        c.as_raw(),
+        common::srgb(&gpu.render(&orbit, &Default::default())).as_raw()
+    );
+    // Bad slots and objects are errors, not panics.
+    let mut params = FrameParams::from_scene(&first, 256, 160);
+    params.slot = 2;
+    let e = ctx
+        .submit_and_wait("bad", |cmd| Ok(prepared.record(cmd, &params).err()))
+        .unwrap();
+    assert!(e.unwrap().to_string().contains("2 frames in flight"));
+    assert!(prepared.set_transform(7, glam::Mat4::IDENTITY).is_err());
+    drop(prepared);
+    drop(target);
+    gpu.finish();
+}
+
+/// A context needs only what its scenes use: tessellation for tessellated scenes,
+/// `fillModeNonSolid` for wireframes; preparing a scene the device lacks names the feature.
+#[test]
+fn required_features_follow_the_scene() {
+    use std::sync::Arc;
+    use tessera_vk::{Context, ContextDesc, EnabledFeatures, Validation};
+    let ctx = Arc::new(
+        Context::new(&ContextDesc {
+            validation: Validation::On,
+            features: Some(EnabledFeatures::BASE),
+            ..ContextDesc::from_env()
+        })
+        .unwrap(),
+    );
+    let log = ctx.message_log();
+    assert!(!ctx.caps().enabled.tessellation_shader && !ctx.caps().enabled.fill_mode_non_solid);
+    let mut r = tessera::Renderer::new(&ctx).unwrap();
+    let plain = common::load("assets/scenes/quad_paving_normalmap.toml");
+    assert_eq!(tessera::prepare::required_features(&plain), EnabledFeatures::BASE);
+    r.render(&plain, &RenderOptions::default())
+        .expect("a static scene needs no tessellation");
+    let paved = common::load("assets/scenes/paved_ground.toml");
+    let e = r
+        .render(&paved, &RenderOptions::default())
+        .err()
+        .expect("must refuse")
+        .to_string();
+    assert!(
+        e.contains("tessellationShader") && !e.contains("fillModeNonSolid"),
+        "{e}"
+    );
+    let wire = common::load("assets/scenes/paved_ground_b.toml");
+    let e = r
+        .render(&wire, &RenderOptions::default())
+        .err()
+        .expect("must refuse")
+        .to_string();
+    assert!(e.contains("fillModeNonSolid"), "{e}");
+    drop(r);
+    drop(ctx);
+    assert!(log.take().is_empty());
+}

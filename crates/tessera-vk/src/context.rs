@@ -29,6 +29,9 @@ pub struct ContextDesc {
     pub validation: Validation,
     /// Case-insensitive substring of the device name to pick (`TESSERA_DEVICE`).
     pub device_filter: Option<String>,
+    /// Enable only these of the optional features (`None`: every one the device has). The
+    /// base features ([`EnabledFeatures::BASE`]) are always enabled.
+    pub features: Option<EnabledFeatures>,
 }
 
 impl ContextDesc {
@@ -43,6 +46,7 @@ impl ContextDesc {
             app_name: "tessera".into(),
             validation,
             device_filter,
+            features: None,
         }
     }
 }
@@ -359,15 +363,24 @@ impl Context {
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
         // SAFETY: pd is valid and f2's chain points to live locals.
         unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-        let available = EnabledFeatures::map_supported(&f2.features, &f13);
-        let missing = EnabledFeatures::BASE.missing_from(&available);
+        let supported = EnabledFeatures::map_supported(&f2.features, &f13);
+        let missing = EnabledFeatures::BASE.missing_from(&supported);
         if !missing.is_empty() {
             return Err(Error::MissingFeatures {
                 device: chosen.name,
                 missing,
             });
         }
-        // Everything Tessera can use that the device has; each scene checks what it needs.
+        // Everything Tessera can use that the device has (or what was asked for); each scene
+        // checks what it needs when it is prepared.
+        let wanted = desc.features.unwrap_or(supported).union(&EnabledFeatures::BASE);
+        let available = EnabledFeatures {
+            tessellation_shader: supported.tessellation_shader && wanted.tessellation_shader,
+            fill_mode_non_solid: supported.fill_mode_non_solid && wanted.fill_mode_non_solid,
+            pipeline_statistics_query: supported.pipeline_statistics_query && wanted.pipeline_statistics_query,
+            sampler_anisotropy: supported.sampler_anisotropy && wanted.sampler_anisotropy,
+            ..supported
+        };
         let enable_core = vk::PhysicalDeviceFeatures::default()
             .tessellation_shader(available.tessellation_shader)
             .fill_mode_non_solid(available.fill_mode_non_solid)
