@@ -469,7 +469,7 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
         unsafe { device.wait_for_fences(&[fences[slot]], true, u64::MAX) }?;
         // SAFETY: the fence is signalled and unused.
         unsafe { device.reset_fences(&[fences[slot]]) }?;
-        let mut camera = scene.camera.clone();
+        let mut camera = scene.camera;
         camera.position = camera_for_frame(scene.camera.position, scene.camera.target, f);
         cameras.push(camera.position);
         let (color, depth, resolve) = &targets[slot];
@@ -588,7 +588,6 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
     }
 
     // ---- teardown: Tessera first (its frames are done: the fences were waited for) -----------
-    drop(record_tessera);
     drop(uploads);
     drop(gpu_scene);
     drop(renderer);

@@ -262,7 +262,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 percentile_max: max_p99.unwrap_or(f32::INFINITY),
             };
             for (flag, v) in [("--max-mean", max_mean), ("--max-p99", max_p99)] {
-                if v.is_some_and(|v| !(v >= 0.0)) {
+                if v.is_some_and(|v| v.is_nan() || v < 0.0) {
                     return Err(user(format!("{flag}: use a FLIP value ≥ 0")));
                 }
             }

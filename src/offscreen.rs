@@ -50,6 +50,7 @@ pub enum Pixels {
 }
 
 impl Pixels {
+    /// The 8-bit image, if this is one.
     pub fn as_srgb8(&self) -> Option<&image::RgbaImage> {
         match self {
             Pixels::Srgb8(i) => Some(i),
@@ -112,6 +113,7 @@ pub struct Stats {
 }
 
 impl Stats {
+    /// The median of `gpu_ms`.
     pub fn median_gpu_ms(&self) -> Option<f64> {
         let mut v = self.gpu_ms.clone();
         if v.is_empty() {

@@ -94,6 +94,7 @@ impl Renderer {
         })
     }
 
+    /// The context everything is created on.
     pub fn context(&self) -> &Arc<Context> {
         &self.shared.ctx
     }

@@ -5,6 +5,7 @@ use serde_json::{json, Map, Value};
 
 use crate::offscreen::Stats;
 
+/// The `--stats` JSON of a render.
 pub fn to_json(s: &Stats) -> Value {
     let mut ps = Map::new();
     if let Some(p) = &s.pipeline_statistics {

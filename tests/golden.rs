@@ -176,3 +176,23 @@ fn normal_map_only_look_and_wireframe_overlay() {
     );
     gpu.finish();
 }
+
+/// The public harness end to end, as a user's own tests would call it: `render_scene` under
+/// validation, then `assert_golden` against the same reference the figure tests use.
+#[test]
+fn the_public_harness_renders_and_compares_a_scene_file() {
+    use tessera::testing::{assert_golden, render_scene, RenderSceneOptions};
+    let img = render_scene(
+        &common::repo().join("assets/scenes/quad_bricks_normalmap.toml"),
+        &RenderSceneOptions::default(),
+    )
+    .unwrap();
+    assert_golden("quad_bricks_normalmap", &img, DEFAULT);
+    let e = render_scene(
+        &common::repo().join("assets/scenes/missing.toml"),
+        &RenderSceneOptions::default(),
+    )
+    .err()
+    .expect("a missing scene is an error");
+    assert!(e.to_string().contains("missing.toml"), "{e}");
+}

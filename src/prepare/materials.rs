@@ -18,6 +18,7 @@ pub enum TexSrc {
 }
 
 impl TexSrc {
+    /// A name for messages and debug labels.
     pub fn name(&self) -> String {
         match self {
             TexSrc::File(p) => p.display().to_string(),
@@ -26,6 +27,7 @@ impl TexSrc {
     }
 }
 
+/// Where a material's normal map comes from.
 #[derive(Debug, Clone)]
 pub enum NormalDesc {
     None,

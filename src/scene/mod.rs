@@ -34,6 +34,7 @@ pub struct Scene {
     pub objects: Vec<Object>,
 }
 
+/// The scene's camera (`[camera]`).
 #[derive(Debug, Clone, Copy)]
 pub struct Camera {
     pub position: Vec3,
@@ -44,6 +45,7 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// The view matrix (right-handed, looking at `target`).
     pub fn view(&self) -> Mat4 {
         let up = if (self.target - self.position).normalize().cross(Vec3::Y).length() < 1e-4 {
             Vec3::NEG_Z
@@ -52,6 +54,7 @@ impl Camera {
         };
         glam::camera::rh::view::look_at_mat4(self.position, self.target, up)
     }
+    /// Tessera's projection for a target of `aspect` = width / height.
     pub fn projection(&self, aspect: f32) -> Mat4 {
         tessera_pipelines::gpu::projection(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
     }
@@ -75,6 +78,7 @@ pub enum Strength {
     Value(f32),
 }
 
+/// A validated `[materials.<name>]` table.
 #[derive(Debug, Clone)]
 pub struct Material {
     pub name: String,
@@ -159,6 +163,7 @@ pub struct TessellationSpec {
     pub key: String,
 }
 
+/// A validated `[[objects]]` entry.
 #[derive(Debug, Clone)]
 pub struct Object {
     pub index: usize,

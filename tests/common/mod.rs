@@ -111,117 +111,13 @@ pub fn srgb(frame: &Frame) -> &image::RgbaImage {
     }
 }
 
-/// FLIP thresholds: the mean error and the error at a percentile of pixels.
-#[derive(Debug, Clone, Copy)]
-pub struct Tolerance {
-    pub mean: f32,
-    pub percentile: f32,
-    pub percentile_max: f32,
-}
-
-/// Set on lavapipe (Mesa 22.3.6, LLVM 15.0.6, 256-bit): its renders are deterministic, so the
-/// slack only absorbs harmless rounding between builds. Other drivers filter textures and
-/// rasterise edges differently and need their own references.
-pub const DEFAULT: Tolerance = Tolerance {
-    mean: 0.005,
-    percentile: 0.99,
-    percentile_max: 0.05,
-};
-
-/// Exact match.
-pub const EXACT: Tolerance = Tolerance {
-    mean: 0.0,
-    percentile: 1.0,
-    percentile_max: 0.0,
-};
-
-fn to_flip(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
-    let rgb: Vec<u8> = img.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
-    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &rgb)
-}
-
-/// FLIP error map and its pool of `reference` against `test` (same size).
-pub fn flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> (nv_flip::FlipImageFloat, nv_flip::FlipPool) {
-    let map = nv_flip::flip(to_flip(reference), to_flip(test), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    let pool = nv_flip::FlipPool::from_image(&map);
-    (map, pool)
-}
-
-/// FLIP mean at a given viewing distance, in pixels per degree of visual angle.
-pub fn flip_mean_at(reference: &image::RgbaImage, test: &image::RgbaImage, pixels_per_degree: f32) -> f32 {
-    let map = nv_flip::flip(to_flip(reference), to_flip(test), pixels_per_degree);
-    nv_flip::FlipPool::from_image(&map).mean()
-}
-
-/// `(mean, value at percentile)` of the FLIP error.
-pub fn flip_stats(reference: &image::RgbaImage, test: &image::RgbaImage, percentile: f32) -> (f32, f32) {
-    let (_, mut pool) = flip(reference, test);
-    (pool.mean(), pool.get_percentile(percentile, false))
-}
+// The golden harness is Tessera's public one (`tessera::testing`); these names keep the tests short.
+#[allow(unused_imports)]
+pub use tessera::testing::{flip_mean_at, flip_stats, Tolerance, DEFAULT, EXACT};
 
 /// Compares `actual` with `images` reference `dir/<name>.png`.
 pub fn compare_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol: Tolerance) -> Result<String, String> {
-    let reference_path = dir.join(format!("{name}.png"));
-    let out_dir = repo().join("target/golden");
-    let write_outputs = |diff: Option<&nv_flip::FlipImageFloat>| -> String {
-        let _ = std::fs::create_dir_all(&out_dir);
-        let a = out_dir.join(format!("{name}-actual.png"));
-        let _ = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8().save(&a);
-        let mut msg = format!("actual: {}", a.display());
-        if let Some(d) = diff {
-            let p = out_dir.join(format!("{name}-difference.png"));
-            let rgb = d.apply_color_lut(&nv_flip::magma_lut()).to_vec();
-            if let Some(img) = image::RgbImage::from_raw(d.width(), d.height(), rgb) {
-                let _ = img.save(&p);
-            }
-            msg += &format!(", difference: {}", p.display());
-        }
-        msg
-    };
-    if std::env::var("TESSERA_BLESS").is_ok_and(|v| v == "1") {
-        let rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
-        tessera::output::write_png(&reference_path, &image::DynamicImage::ImageRgb8(rgb)).map_err(|e| e.to_string())?;
-        return Ok(format!("blessed {}", reference_path.display()));
-    }
-    let Ok(reference) = image::open(&reference_path) else {
-        return Err(format!(
-            "golden {} is missing; look at the render ({}) and bless it with TESSERA_BLESS=1",
-            reference_path.display(),
-            write_outputs(None)
-        ));
-    };
-    let reference = reference.to_rgba8();
-    if reference.dimensions() != actual.dimensions() {
-        return Err(format!(
-            "{name}: size {:?} differs from the golden's {:?}; {}",
-            actual.dimensions(),
-            reference.dimensions(),
-            write_outputs(None)
-        ));
-    }
-    let (map, mut pool) = flip(&reference, actual);
-    let mean = pool.mean();
-    let pct = pool.get_percentile(tol.percentile, false);
-    let identical = reference.as_raw() == actual.as_raw();
-    let ok = if tol.mean == 0.0 && tol.percentile_max == 0.0 {
-        identical
-    } else {
-        mean <= tol.mean && pct <= tol.percentile_max
-    };
-    if ok {
-        Ok(format!(
-            "{name}: FLIP mean {mean:.5}, p{} {pct:.5}",
-            tol.percentile * 100.0
-        ))
-    } else {
-        Err(format!(
-            "{name}: FLIP mean {mean:.5} (limit {}), p{} {pct:.5} (limit {}); {}",
-            tol.mean,
-            tol.percentile * 100.0,
-            tol.percentile_max,
-            write_outputs(Some(&map))
-        ))
-    }
+    tessera::testing::compare_golden_in(dir, name, actual, tol)
 }
 
 /// Compares `actual` with `tests/golden/<name>.png`, panicking with the report on failure.
