@@ -1,9 +1,12 @@
-//! A `VkPipelineCache` kept on disk between runs, one file per device and driver, under the
-//! user's cache folder (`$XDG_CACHE_HOME/tessera`, else `~/.cache/tessera`).
+//! A `VkPipelineCache` kept on disk between runs, one file per device and driver.
 //!
-//! `TESSERA_PIPELINE_CACHE=off` turns it off; `TESSERA_PIPELINE_CACHE=<folder>` puts it there.
-//! A missing, unreadable or foreign file only means an empty cache (the driver checks the
-//! header); failing to write it is logged, never an error.
+//! Off by default: on lavapipe (Mesa 22.3) it does not measurably shorten a cold start (the
+//! README's startup table: 390 ms against 421 ms, inside the run-to-run spread), because
+//! lavapipe compiles shaders at first draw, not at pipeline creation, and Mesa's own disk cache
+//! already covers the warm case. `TESSERA_PIPELINE_CACHE=on` keeps it under the user's cache
+//! folder (`$XDG_CACHE_HOME/tessera`, else `~/.cache/tessera`); `TESSERA_PIPELINE_CACHE=<folder>`
+//! puts it there. A missing, unreadable or foreign file only means an empty cache (the driver
+//! checks the header); failing to write it is logged, never an error.
 
 use std::path::PathBuf;
 
@@ -33,15 +36,17 @@ pub fn map_file_stem(s: &str) -> String {
 }
 
 impl PipelineCacheFile {
-    /// The cache file for `ctx`'s device, or `None` when turned off or no cache folder is known.
+    /// The cache file for `ctx`'s device, or `None` when off (the default) or no cache folder
+    /// is known.
     pub fn for_context(ctx: &Context) -> Option<Self> {
-        let dir = match std::env::var("TESSERA_PIPELINE_CACHE") {
-            Ok(v) if matches!(v.to_ascii_lowercase().as_str(), "off" | "0" | "no" | "false") => return None,
-            Ok(v) if !v.trim().is_empty() => PathBuf::from(v),
-            _ => std::env::var_os("XDG_CACHE_HOME")
+        let v = std::env::var("TESSERA_PIPELINE_CACHE").ok()?;
+        let dir = match v.to_ascii_lowercase().as_str() {
+            "" | "off" | "0" | "no" | "false" => return None,
+            "on" | "1" | "yes" | "true" => std::env::var_os("XDG_CACHE_HOME")
                 .map(PathBuf::from)
                 .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?
                 .join("tessera"),
+            _ => PathBuf::from(v),
         };
         let c = ctx.caps();
         let stem = map_file_stem(&format!(
