@@ -281,11 +281,14 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
     let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
     let exts = [ash::ext::debug_utils::NAME.as_ptr()];
     let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+    let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+    let mut validation_features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
     let info = vk::InstanceCreateInfo::default()
         .application_info(&app)
         .enabled_layer_names(&layers)
         .enabled_extension_names(&exts)
-        .push_next(&mut messenger_info);
+        .push_next(&mut messenger_info)
+        .push_next(&mut validation_features);
     // SAFETY: valid create info.
     let instance = unsafe { entry.create_instance(&info, None) }?;
     let debug = ash::ext::debug_utils::Instance::new(&entry, &instance);

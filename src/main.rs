@@ -260,6 +260,8 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 mean: max_mean.unwrap_or(f32::INFINITY),
                 percentile: 0.99,
                 percentile_max: max_p99.unwrap_or(f32::INFINITY),
+                max_bad_fraction: 1.0,
+                max_channel_delta: None,
             };
             for (flag, v) in [("--max-mean", max_mean), ("--max-p99", max_p99)] {
                 if v.is_some_and(|v| v.is_nan() || v < 0.0) {

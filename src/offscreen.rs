@@ -26,6 +26,8 @@ pub struct RenderOptions {
     pub frames: u32,
     /// Upper bound on tessellation-evaluation invocations in one draw.
     pub max_evaluations_per_draw: u64,
+    /// See [`PrepareOptions::anisotropic_height_sampler`]: for positive-control tests only.
+    pub anisotropic_height_sampler: bool,
 }
 
 impl Default for RenderOptions {
@@ -36,6 +38,7 @@ impl Default for RenderOptions {
             format: ColorFormat::Rgba8Srgb,
             frames: 1,
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
+            anisotropic_height_sampler: false,
         }
     }
 }
@@ -246,6 +249,7 @@ impl Renderer {
             frames_in_flight: 1,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             static_view_proj: Some(params.proj * params.view),
+            anisotropic_height_sampler: opts.anisotropic_height_sampler,
         };
         let t = OffscreenTarget::new(&ctx, width, height, opts.format)?;
         let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;

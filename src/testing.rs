@@ -24,22 +24,47 @@ use crate::renderer::Renderer;
 use crate::scene::Scene;
 use crate::{Error, Result};
 
-/// FLIP thresholds: the mean error, and the error at a percentile of pixels.
+/// What an image may differ by: FLIP thresholds (the mean, the error at a percentile, and the
+/// share of clearly wrong pixels) and, optionally, a bound on every channel of every pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerance {
     pub mean: f32,
     /// Which percentile `percentile_max` bounds, 0..=1 (0.99: the 99th).
     pub percentile: f32,
     pub percentile_max: f32,
+    /// Largest fraction of pixels whose FLIP error exceeds [`BAD_PIXEL_FLIP`].
+    pub max_bad_fraction: f32,
+    /// If set, no channel of any pixel may differ by more than this many LSBs.
+    pub max_channel_delta: Option<u8>,
 }
 
-/// Set on lavapipe (Mesa 22.3.6, LLVM 15.0.6, 256-bit): its renders are deterministic, so the
-/// slack only absorbs harmless rounding between builds. Other drivers filter textures and
-/// rasterise edges differently and need their own references.
+/// A pixel with a FLIP error above this is counted as wrong.
+pub const BAD_PIXEL_FLIP: f32 = 0.1;
+
+/// FLIP limits for comparing renders that should show the same thing. Set on lavapipe
+/// (Mesa 22.3.6, LLVM 15.0.6, 256-bit): at most 0.01% clearly wrong pixels (51 of a 960×540
+/// image; a 40-pixel crack in a 256² image fails, see `tests/render.rs`), a mean of 0.001 and a
+/// 99th percentile of 0.02.
 pub const DEFAULT: Tolerance = Tolerance {
-    mean: 0.005,
+    mean: 0.001,
     percentile: 0.99,
-    percentile_max: 0.05,
+    percentile_max: 0.02,
+    max_bad_fraction: 1e-4,
+    max_channel_delta: None,
+};
+
+/// The golden references, rendered on lavapipe (Mesa 22.3.6, LLVM 15.0.6): every channel of
+/// every pixel within 1 LSB, which is what holds there and is far stricter than any FLIP limit
+/// (FLIP is still reported). lavapipe is deterministic; debug and release builds differ by 1 LSB
+/// in some pixels (the CPU's normal-map and mip arithmetic is vectorised differently), so
+/// `.ci/run` tests both profiles against one reference. Other drivers need references of their
+/// own, compared with [`DEFAULT`].
+pub const GOLDEN: Tolerance = Tolerance {
+    mean: 1.0,
+    percentile: 0.99,
+    percentile_max: 1.0,
+    max_bad_fraction: 1.0,
+    max_channel_delta: Some(1),
 };
 
 /// Exact match: every byte equal.
@@ -47,6 +72,8 @@ pub const EXACT: Tolerance = Tolerance {
     mean: 0.0,
     percentile: 1.0,
     percentile_max: 0.0,
+    max_bad_fraction: 0.0,
+    max_channel_delta: Some(0),
 };
 
 /// What a FLIP comparison found.
@@ -57,6 +84,10 @@ pub struct FlipReport {
     pub percentile_value: f32,
     pub p99: f32,
     pub max: f32,
+    /// Pixels whose FLIP error exceeds [`BAD_PIXEL_FLIP`].
+    pub bad_pixels: usize,
+    /// The largest difference of any channel of any pixel, in LSBs.
+    pub max_channel_delta: u8,
     /// Whether every byte is equal.
     pub identical: bool,
     /// Whether it is within the tolerance it was compared with.
@@ -85,22 +116,36 @@ pub fn flip_stats(reference: &image::RgbaImage, test: &image::RgbaImage, percent
     (pool.mean(), pool.get_percentile(percentile, false))
 }
 
-fn report(map: &nv_flip::FlipImageFloat, identical: bool, tol: Tolerance) -> FlipReport {
+fn report(map: &nv_flip::FlipImageFloat, a: &image::RgbaImage, b: &image::RgbaImage, tol: Tolerance) -> FlipReport {
+    let identical = a.as_raw() == b.as_raw();
     let mut pool = nv_flip::FlipPool::from_image(map);
     let mean = pool.mean();
     let percentile_value = pool.get_percentile(tol.percentile, false);
     let p99 = pool.get_percentile(0.99, false);
     let max = pool.max_value();
+    let bad_pixels = map.to_vec().iter().filter(|&&e| e > BAD_PIXEL_FLIP).count();
+    let max_channel_delta = a
+        .pixels()
+        .zip(b.pixels())
+        .flat_map(|(p, q)| (0..3).map(move |c| p.0[c].abs_diff(q.0[c])))
+        .max()
+        .unwrap_or(0);
+    let pixels = (a.width() as usize * a.height() as usize).max(1);
     let passed = if tol.mean == 0.0 && tol.percentile_max == 0.0 {
         identical
     } else {
-        mean <= tol.mean && percentile_value <= tol.percentile_max
+        mean <= tol.mean
+            && percentile_value <= tol.percentile_max
+            && bad_pixels as f64 <= tol.max_bad_fraction as f64 * pixels as f64
+            && tol.max_channel_delta.is_none_or(|d| max_channel_delta <= d)
     };
     FlipReport {
         mean,
         percentile_value,
         p99,
         max,
+        bad_pixels,
+        max_channel_delta,
         identical,
         passed,
     }
@@ -115,11 +160,7 @@ pub fn compare(actual: &image::RgbaImage, golden: &image::RgbaImage, tol: Tolera
             golden.dimensions()
         )));
     }
-    Ok(report(
-        &flip_map(golden, actual),
-        golden.as_raw() == actual.as_raw(),
-        tol,
-    ))
+    Ok(report(&flip_map(golden, actual), golden, actual, tol))
 }
 
 /// Writes a FLIP error map as a magma-coloured PNG (atomically).
@@ -158,9 +199,10 @@ pub fn compare_golden_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol:
         }
         msg
     };
-    if std::env::var("TESSERA_BLESS").is_ok_and(|v| v == "1") {
+    if blessing() {
         let rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
         crate::output::write_png(&reference_path, &image::DynamicImage::ImageRgb8(rgb)).map_err(|e| e.to_string())?;
+        BLESSED.with(|b| b.set(b.get() + 1));
         return Ok(format!("blessed {}", reference_path.display()));
     }
     let Ok(reference) = image::open(&reference_path) else {
@@ -179,32 +221,59 @@ pub fn compare_golden_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol:
             write_outputs(None)
         ));
     }
-    let r = report(
-        &flip_map(&reference, actual),
-        reference.as_raw() == actual.as_raw(),
-        tol,
-    );
+    let r = report(&flip_map(&reference, actual), &reference, actual, tol);
     let pct = tol.percentile * 100.0;
+    let summary = format!(
+        "FLIP mean {:.5} (limit {}), p{pct} {:.5} (limit {}), {} pixels over {BAD_PIXEL_FLIP} (limit {:.0}), \
+         largest channel difference {} (limit {})",
+        r.mean,
+        tol.mean,
+        r.percentile_value,
+        tol.percentile_max,
+        r.bad_pixels,
+        (tol.max_bad_fraction as f64 * (actual.width() * actual.height()) as f64).floor(),
+        r.max_channel_delta,
+        tol.max_channel_delta
+            .map(|d| d.to_string())
+            .unwrap_or_else(|| "none".into())
+    );
     if r.passed {
-        Ok(format!(
-            "{name}: FLIP mean {:.5}, p{pct} {:.5}",
-            r.mean, r.percentile_value
-        ))
+        Ok(format!("{name}: {summary}"))
     } else {
-        Err(format!(
-            "{name}: FLIP mean {:.5} (limit {}), p{pct} {:.5} (limit {}); {}",
-            r.mean,
-            tol.mean,
-            r.percentile_value,
-            tol.percentile_max,
-            write_outputs(Some(&reference))
-        ))
+        Err(format!("{name}: {summary}; {}", write_outputs(Some(&reference))))
+    }
+}
+
+thread_local! {
+    static BLESSED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Whether `TESSERA_BLESS=1` asks comparisons to rewrite their references.
+pub fn blessing() -> bool {
+    std::env::var("TESSERA_BLESS").is_ok_and(|v| v == "1")
+}
+
+/// References this thread (one test) has rewritten so far. A test that blessed must still fail:
+/// [`assert_golden`] and Tessera's own harness panic with "blessed N goldens; re-run without
+/// TESSERA_BLESS", so a blessing run never passes.
+pub fn blessed_count() -> usize {
+    BLESSED.with(|b| b.get())
+}
+
+/// Panics if this test blessed anything (see [`blessed_count`]).
+pub fn fail_if_blessed() {
+    let n = blessed_count();
+    if n > 0 {
+        panic!(
+            "blessed {n} golden{}; look at them, then re-run without TESSERA_BLESS",
+            if n == 1 { "" } else { "s" }
+        );
     }
 }
 
 /// Compares `image` with `tests/golden/<name>.png` (under `TESSERA_GOLDEN_DIR` if set, else the
 /// current folder, which is the package root under `cargo test`), panicking with the report on
-/// failure.
+/// failure, and after blessing.
 pub fn assert_golden(name: &str, image: &image::RgbaImage, tol: Tolerance) {
     let dir = std::env::var_os("TESSERA_GOLDEN_DIR")
         .map(PathBuf::from)
@@ -213,6 +282,7 @@ pub fn assert_golden(name: &str, image: &image::RgbaImage, tol: Tolerance) {
         Ok(msg) => println!("{msg}"),
         Err(msg) => panic!("{msg}"),
     }
+    fail_if_blessed();
 }
 
 /// Options for [`render_scene`].

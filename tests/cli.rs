@@ -29,6 +29,8 @@ fn assert_user_error(o: &Output, needles: &[&str]) {
     let e = stderr(o);
     assert_eq!(o.status.code(), Some(2), "stderr: {e}");
     assert!(!e.contains("panicked"), "{e}");
+    // Error paths that got as far as creating a Vulkan context leave no validation messages.
+    assert!(!e.contains("vulkan:"), "validation messages on an error path: {e}");
     let lines: Vec<&str> = e.lines().filter(|l| l.starts_with("error:")).collect();
     assert_eq!(lines.len(), 1, "one error line expected: {e}");
     for n in needles {

@@ -2,11 +2,11 @@
 
 mod common;
 
-use common::{golden, Gpu, DEFAULT};
+use common::{golden, Gpu, GOLDEN};
 
 fn check(gpu: &mut Gpu, scene: &str, name: &str) -> tessera::offscreen::Frame {
     let frame = gpu.render_file(&format!("assets/scenes/{scene}.toml"));
-    golden(name, common::srgb(&frame), DEFAULT);
+    golden(name, common::srgb(&frame), GOLDEN);
     frame
 }
 
@@ -187,7 +187,7 @@ fn the_public_harness_renders_and_compares_a_scene_file() {
         &RenderSceneOptions::default(),
     )
     .unwrap();
-    assert_golden("quad_bricks_normalmap", &img, DEFAULT);
+    assert_golden("quad_bricks_normalmap", &img, GOLDEN);
     let e = render_scene(
         &common::repo().join("assets/scenes/missing.toml"),
         &RenderSceneOptions::default(),

@@ -62,7 +62,7 @@ fn mirrored_normal_maps_look_like_geometry() {
     let mut gpu = common::Gpu::new();
     let scene = common::load("assets/scenes/normal_tangent_mirror.toml");
     let frame = gpu.render(&scene, &RenderOptions::default());
-    common::golden("normal_tangent_mirror", common::srgb(&frame), common::DEFAULT);
+    common::golden("normal_tangent_mirror", common::srgb(&frame), common::GOLDEN);
     assert!(common::pipelines_used(&frame)
         .iter()
         .any(|p| p.contains("normal_map_tangent")));

@@ -142,6 +142,21 @@ fn harness_catches_one_pixel_at_zero_tolerance_and_real_differences_by_default()
     img.put_pixel(100, 37, image::Rgba([0, 255, 0, 255]));
     let e = common::compare_in(dir.path(), "ref", &img, common::EXACT).unwrap_err();
     assert!(e.contains("actual:") && e.contains("difference:"), "{e}");
+    // A crack-sized defect (40 wrong pixels, the size of the cracks anisotropic height sampling
+    // opened) fails the default tolerance.
+    let mut crack = image::open(dir.path().join("ref.png")).unwrap().to_rgba8();
+    for i in 0..40 {
+        crack.put_pixel(60 + i, 90 + i / 8, image::Rgba([255, 0, 255, 255]));
+    }
+    let e = common::compare_in(dir.path(), "ref", &crack, common::DEFAULT).unwrap_err();
+    assert!(e.contains("pixels over 0.1 (limit 6)"), "{e}");
+    // One LSB everywhere passes GOLDEN; two LSBs in one pixel does not.
+    let mut lsb = image::open(dir.path().join("ref.png")).unwrap().to_rgba8();
+    lsb.pixels_mut().for_each(|p| p.0[0] = p.0[0].saturating_add(1));
+    assert!(common::compare_in(dir.path(), "ref", &lsb, common::GOLDEN).is_ok());
+    let p = lsb.get_pixel(10, 10).0;
+    lsb.put_pixel(10, 10, image::Rgba([p[0].saturating_add(1), p[1], p[2], 255]));
+    assert!(common::compare_in(dir.path(), "ref", &lsb, common::GOLDEN).is_err());
     // A clearly different image fails at the default tolerance.
     let other = image::RgbaImage::from_fn(256, 256, |x, y| image::Rgba([((x + y) % 256) as u8, 40, 200, 255]));
     assert!(common::compare_in(dir.path(), "ref", &other, common::DEFAULT).is_err());
@@ -260,6 +275,7 @@ fn a_prepared_scene_follows_moved_objects_and_cameras() {
     assert!(prepared.set_transform(7, glam::Mat4::IDENTITY).is_err());
     drop(prepared);
     drop(target);
+    drop(ctx);
     gpu.finish();
 }
 

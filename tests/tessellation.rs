@@ -272,45 +272,51 @@ fn extreme_and_invalid_levels_are_clamped_with_warnings() {
     gpu.finish();
 }
 
-/// Magenta pixels inside the ground: holes where neighbouring patches disagree on a shared edge.
+/// An unlit, pure-green plane just under a ground of `size` (and a little smaller, so that it
+/// never peeks out at the ground's own edges): any green pixel is a hole through the ground,
+/// however wide, while the background around the ground stays magenta.
+fn under_plane(size: f32, depth: f32) -> String {
+    format!(
+        r#"
+[materials.hole_marker]
+diffuse = [0.0, 0.0, 0.0]
+ambient = [0.0, 0.0, 0.0]
+specular = [0.0, 0.0, 0.0]
+emissive = [0.0, 1.0, 0.0]
+[[objects]]
+mesh = "grid"
+size = [{s}, {s}]
+material = "hole_marker"
+translation = [0.0, {y}, 0.0]
+"#,
+        s = size * 0.95,
+        y = -depth
+    )
+}
+
+fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
+    img.pixels().filter(|p| p.0[..3] == rgb).count()
+}
+
+/// Holes through the ground: the green plane under it shows.
 fn holes(img: &image::RgbaImage) -> usize {
-    img.pixels()
-        .filter(|p| p.0[0] == 255 && p.0[1] == 0 && p.0[2] == 255)
-        .count()
+    count(img, [0, 255, 0])
 }
 
-/// Magenta pixels with ground within 4 pixels to the left, right, above and below: holes in the
-/// surface rather than background around it.
-fn enclosed_holes(img: &image::RgbaImage) -> usize {
-    let (w, h) = img.dimensions();
-    let bg = |x: i64, y: i64| {
-        x < 0 || y < 0 || x >= w as i64 || y >= h as i64 || img.get_pixel(x as u32, y as u32).0 == [255, 0, 255, 255]
-    };
-    let ground_within = |x: i64, y: i64, dx: i64, dy: i64| (1..=4).any(|k| !bg(x + k * dx, y + k * dy));
-    img.enumerate_pixels()
-        .filter(|(x, y, _)| {
-            let (x, y) = (*x as i64, *y as i64);
-            bg(x, y)
-                && ground_within(x, y, 1, 0)
-                && ground_within(x, y, -1, 0)
-                && ground_within(x, y, 0, 1)
-                && ground_within(x, y, 0, -1)
-        })
-        .count()
+/// Background (magenta) pixels.
+fn background(img: &image::RgbaImage) -> usize {
+    count(img, [255, 0, 255])
 }
 
-#[test]
-fn displaced_patch_edges_are_watertight() {
-    let mut gpu = Gpu::new();
-    let base = r#"
+const WATERTIGHT_GROUND: &str = r#"
 [render]
 width = 400
 height = 300
 background = [1.0, 0.0, 1.0]
 [camera]
-position = [0.4, 0.9, 0.9]
+position = [3.0, 6.0, 9.5]
 target = [0.0, 0.0, 0.0]
-fov_y_deg = 40
+fov_y_deg = 45
 [[lights]]
 position = [-3.0, 3.0, 3.5]
 [materials.paving]
@@ -325,22 +331,69 @@ cells = [4, 4]
 uv_repeat = [2.0, 2.0]
 material = "paving"
 "#;
+
+#[test]
+fn displaced_patch_edges_are_watertight() {
+    let mut gpu = Gpu::new();
+    let scene = |tess: &str| {
+        parse(&format!(
+            "{WATERTIGHT_GROUND}tessellation = {tess}\n{}",
+            under_plane(8.0, 0.01)
+        ))
+    };
     let variants = [
         "{ mode = \"fixed\", level = 7, spacing = \"equal\" }",
         "{ mode = \"fixed\", level = 19, spacing = \"equal\" }",
         "{ mode = \"fixed\", level = 6.3, spacing = \"fractional_odd\" }",
         "{ mode = \"fixed\", level = 6.3, spacing = \"fractional_even\" }",
+        // Adaptive levels differ from patch to patch (near patches are finer), so neighbours
+        // with different inner levels must still agree on every shared edge.
         "{ mode = \"adaptive\", target_px = 6, spacing = \"fractional_odd\" }",
-        "{ mode = \"adaptive\", target_px = 10, spacing = \"equal\" }",
+        "{ mode = \"adaptive\", target_px = 3, spacing = \"equal\" }",
+        "{ mode = \"adaptive\", target_px = 10, spacing = \"fractional_even\" }",
         "{ mode = \"fixed\", level = 5, domain = \"triangles\" }",
     ];
     for v in variants {
-        let f = gpu.render(
-            &parse(&format!("{base}tessellation = {v}\n")),
-            &RenderOptions::default(),
+        let f = gpu.render(&scene(v), &RenderOptions::default());
+        let img = common::srgb(&f);
+        let px = (img.width() * img.height()) as usize;
+        assert!(
+            background(img) > px / 20,
+            "the background shows around the ground ({v})"
         );
-        assert_eq!(holes(common::srgb(&f)), 0, "cracks between patches with {v}");
+        assert!(
+            background(img) + holes(img) < px * 3 / 4,
+            "the ground fills the middle ({v})"
+        );
+        assert_eq!(holes(img), 0, "cracks between patches with {v}");
+        if v.contains("adaptive") {
+            // Mixed levels: the triangle count is not that of any one uniform level.
+            let tris = f.stats.pipeline_statistics.unwrap().clipping_invocations;
+            let uniform: Vec<u64> = (1..=64u64).map(|l| 16 * 2 * l * l).collect();
+            assert!(!uniform.contains(&tris), "{v}: {tris} triangles look uniform");
+        }
     }
+    // Positive control: the anisotropic height sampler that cracked edges on lavapipe must make
+    // this check fail, at the levels and views above.
+    let mut cracked = 0;
+    for v in variants {
+        let f = gpu.render(
+            &scene(v),
+            &RenderOptions {
+                anisotropic_height_sampler: true,
+                ..Default::default()
+            },
+        );
+        cracked += holes(common::srgb(&f));
+    }
+    println!(
+        "anisotropic height sampling: {cracked} hole pixels over {} variants",
+        variants.len()
+    );
+    assert!(
+        cracked > 0,
+        "the hole check must see the cracks anisotropic height sampling opens"
+    );
     gpu.finish();
 }
 
@@ -388,20 +441,70 @@ fn zero_displacement_matches_the_undisplaced_surface_pixel_for_pixel() {
     gpu.finish();
 }
 
+/// Non-background pixels of a float render over the magenta background.
+fn surface_pixels(img: &image::Rgba32FImage) -> usize {
+    img.pixels().filter(|p| p.0 != [1.0, 0.0, 1.0, 1.0]).count()
+}
+
 #[test]
 fn light_on_the_surface_and_grazing_views_stay_finite() {
     let mut gpu = Gpu::new();
+    // The displaced surface at the grid's centre, a patch corner and so a vertex of every
+    // tessellation: uv (0.5, 0.5), sampled bilinearly as the domain stage samples it.
+    let h = tessera_normalmap::HeightMap::load(
+        &common::repo().join("assets/textures/paving_height.png"),
+        tessera_normalmap::Channel::Luma,
+        false,
+        Default::default(),
+    )
+    .unwrap();
+    let y0 = 0.1 * h.sample_bilinear(0.5, 0.5, true);
+    assert!(y0 > 0.0, "the centre is raised ({y0})");
+    let on_surface = format!("[0.0, {y0}, 0.0]");
+    // (what, light, eye, target, tessellated, at least this many surface pixels of 128²)
     let cases = [
-        // The light sits exactly on the surface, at a vertex, for a tessellated normal-mapped ground.
-        ("[0.0, 0.0, 0.0]", "[0.0, 2.0, 0.0001]", "[0.0, 0.0, 0.0]", true),
-        // A grazing camera, almost in the plane.
-        ("[0.3, 1.0, 0.2]", "[0.0, 0.0001, 3.0]", "[0.0, 0.0, 0.0]", true),
-        // A grazing light and the eye on the surface plane, static mesh.
-        ("[5.0, 0.00001, 0.0]", "[0.0, 0.0, 1.5]", "[0.0, 0.0, 0.0]", false),
-        // The eye exactly at a surface point.
-        ("[0.5, 1.0, 0.5]", "[0.5, 0.0, 0.5]", "[0.0, 0.0, 0.0]", false),
+        (
+            "light exactly on the displaced surface, at a vertex",
+            on_surface.clone(),
+            "[0.0, 2.0, 0.0001]".to_string(),
+            "[0.0, 0.0, 0.0]",
+            true,
+            16_000,
+        ),
+        (
+            "grazing camera, 0.1 mm above the base plane",
+            "[0.3, 1.0, 0.2]".into(),
+            "[0.0, 0.0001, 3.0]".into(),
+            "[0.0, 0.0, 0.0]",
+            true,
+            300,
+        ),
+        (
+            "grazing light and the eye in the base plane, below the displaced bumps",
+            "[5.0, 0.00001, 0.0]".into(),
+            "[0.0, 0.0, 1.5]".into(),
+            "[0.0, 0.0, 0.0]",
+            true,
+            1_000,
+        ),
+        (
+            "the eye exactly on the displaced surface, looking along it",
+            "[0.5, 1.0, 0.5]".into(),
+            on_surface.clone(),
+            "[-1.0, 0.0, -1.0]",
+            true,
+            2_000,
+        ),
+        (
+            "static mesh lit from exactly its own plane, seen from above",
+            "[0.25, 0.0, 0.25]".into(),
+            "[0.0, 2.0, 0.0001]".into(),
+            "[0.0, 0.0, 0.0]",
+            false,
+            16_000,
+        ),
     ];
-    for (light, eye, target, tess) in cases {
+    for (what, light, eye, target, tess, min_pixels) in cases {
         let t = if tess {
             "tessellation = { mode = \"fixed\", level = 8 }"
         } else {
@@ -412,9 +515,11 @@ fn light_on_the_surface_and_grazing_views_stay_finite() {
 [render]
 width = 128
 height = 128
+background = [1.0, 0.0, 1.0]
 [camera]
 position = {eye}
 target = {target}
+near = 0.001
 [[lights]]
 position = {light}
 [materials.m]
@@ -440,7 +545,10 @@ material = "m"
             },
         );
         let Pixels::Float(img) = &f.pixels else { panic!() };
-        assert!(all_finite(img), "NaN or infinity with light {light}, eye {eye}");
+        assert!(all_finite(img), "NaN or infinity: {what}");
+        let n = surface_pixels(img);
+        println!("{what}: {n} surface pixels");
+        assert!(n >= min_pixels, "{what}: only {n} surface pixels (want {min_pixels})");
     }
     gpu.finish();
 }
@@ -513,12 +621,15 @@ fn the_domain_stage_computes_what_the_cpu_computes() {
 
 #[test]
 fn a_full_range_cliff_stays_finite_and_closed() {
-    // Half the height map at 0 and half at 65535: the steepest displacement a map can ask for,
-    // with the derived normal map at its steepest too.
+    // A block at 65535 on a ground at 0: the steepest displacement a map can ask for, with the
+    // derived normal map at its steepest too. Its four cliffs run along u, v = 0.5 and 0.75,
+    // shared edges of the 4×4 patches, so the walls of neighbouring patches meet on them.
     let mut gpu = Gpu::new();
     let dir = tempfile::tempdir().unwrap();
-    let cliff: image::ImageBuffer<image::Luma<u16>, Vec<u16>> =
-        image::ImageBuffer::from_fn(64, 64, |x, _| image::Luma([if x < 32 { 0 } else { 65535 }]));
+    let cliff: image::ImageBuffer<image::Luma<u16>, Vec<u16>> = image::ImageBuffer::from_fn(64, 64, |x, y| {
+        let up = (32..48).contains(&x) && (32..48).contains(&y);
+        image::Luma([if up { 65535 } else { 0 }])
+    });
     cliff.save(dir.path().join("cliff.png")).unwrap();
     let text = r#"
 [render]
@@ -526,7 +637,7 @@ width = 256
 height = 192
 background = [1.0, 0.0, 1.0]
 [camera]
-position = [1.2, 1.4, 1.6]
+position = [1.9, 2.2, 2.6]
 target = [0.0, 0.1, 0.0]
 [[lights]]
 position = [-1.0, 2.0, 1.0]
@@ -541,11 +652,12 @@ address = "clamp"
 [[objects]]
 mesh = "grid"
 size = [2.0, 2.0]
-cells = [3, 3]
+cells = [4, 4]
 material = "m"
 tessellation = { mode = "fixed", level = 13 }
 "#;
-    let scene = tessera::scene::Scene::parse(&dir.path().join("cliff.toml"), text).unwrap();
+    let text = format!("{text}{}", under_plane(2.0, 0.01));
+    let scene = tessera::scene::Scene::parse(&dir.path().join("cliff.toml"), &text).unwrap();
     let f = gpu.render(
         &scene,
         &RenderOptions {
@@ -556,14 +668,26 @@ tessellation = { mode = "fixed", level = 13 }
     let Pixels::Float(img) = &f.pixels else { panic!() };
     assert!(all_finite(img));
     let srgb = gpu.render(&scene, &RenderOptions::default());
-    // Background shows around the ground, never through it: no magenta pixel is enclosed by
-    // ground within 4 pixels on all four sides.
+    // Background shows around the ground, never through it: the green plane under the ground
+    // shows through any gap, however wide.
     let img = common::srgb(&srgb);
+    let px = (img.width() * img.height()) as usize;
     assert!(
-        holes(img) < (img.width() * img.height()) as usize * 4 / 5,
-        "the ground is in view"
+        background(img) > px / 20 && background(img) < px * 9 / 10,
+        "the ground is in view, framed"
     );
-    assert_eq!(enclosed_holes(img), 0, "the cliff's walls must close the surface");
+    assert_eq!(holes(img), 0, "the cliff's walls must close the surface");
+    // Positive control: with the crack-prone anisotropic height sampler, the walls open.
+    let cracked = gpu.render(
+        &scene,
+        &RenderOptions {
+            anisotropic_height_sampler: true,
+            ..Default::default()
+        },
+    );
+    let n = holes(common::srgb(&cracked));
+    println!("cliff with anisotropic height sampling: {n} hole pixels");
+    assert!(n > 0, "the hole check must see cracks along the cliff");
     gpu.finish();
 }
 

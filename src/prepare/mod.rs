@@ -39,6 +39,10 @@ pub struct PrepareOptions {
     /// `None` when the camera moves. With it, objects entirely outside that view build no
     /// pipeline and are never drawn.
     pub static_view_proj: Option<Mat4>,
+    /// Sample height maps with the anisotropic sampler, which cracks shared patch edges on
+    /// lavapipe (see the README's driver defects). Only for tests that prove a crack check
+    /// sees cracks; never on otherwise.
+    pub anisotropic_height_sampler: bool,
 }
 
 impl Default for PrepareOptions {
@@ -47,6 +51,7 @@ impl Default for PrepareOptions {
             frames_in_flight: 2,
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             static_view_proj: None,
+            anisotropic_height_sampler: false,
         }
     }
 }
@@ -229,7 +234,7 @@ impl GpuScene {
         let mut albedo_cache = std::collections::HashMap::new();
         for (mi, m) in p.materials.iter().enumerate() {
             let sampler = shared.sampler(m.address, true);
-            let height_sampler = shared.sampler(m.address, false);
+            let height_sampler = shared.sampler(m.address, opts.anisotropic_height_sampler);
             let mut slot = [dummy; 3];
             if need_albedo[mi] {
                 let src = m.albedo.as_ref().expect("albedo effect implies a texture");

@@ -42,6 +42,7 @@ pub fn shared_asset(rel: &str) -> Option<PathBuf> {
 pub struct Gpu {
     pub renderer: Renderer,
     log: Arc<MessageLog>,
+    ctx: std::sync::Weak<Context>,
 }
 
 impl Gpu {
@@ -55,7 +56,11 @@ impl Gpu {
             Arc::new(Context::new(&desc).expect("a Vulkan 1.3 device with the validation layer (run `make setup`)"));
         let log = ctx.message_log();
         let renderer = Renderer::new(&ctx).expect("renderer");
-        Gpu { renderer, log }
+        Gpu {
+            renderer,
+            log,
+            ctx: Arc::downgrade(&ctx),
+        }
     }
 
     pub fn render(&mut self, scene: &Scene, opts: &RenderOptions) -> Frame {
@@ -71,8 +76,14 @@ impl Gpu {
 
     /// Tears everything down and fails on any validation warning or error, leaks included.
     pub fn finish(self) {
-        let Gpu { renderer, log } = self;
+        let Gpu { renderer, log, ctx } = self;
         drop(renderer);
+        // Without this, a leaked Arc<Context> would mean no vkDestroyDevice and no leak report.
+        assert!(
+            ctx.upgrade().is_none(),
+            "the Context outlived the test: something still holds an Arc<Context>"
+        );
+        tessera::testing::fail_if_blessed();
         let problems = log.take();
         assert!(
             problems.is_empty(),
@@ -113,7 +124,7 @@ pub fn srgb(frame: &Frame) -> &image::RgbaImage {
 
 // The golden harness is Tessera's public one (`tessera::testing`); these names keep the tests short.
 #[allow(unused_imports)]
-pub use tessera::testing::{flip_mean_at, flip_stats, Tolerance, DEFAULT, EXACT};
+pub use tessera::testing::{flip_mean_at, flip_stats, Tolerance, DEFAULT, EXACT, GOLDEN};
 
 /// Compares `actual` with `images` reference `dir/<name>.png`.
 pub fn compare_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol: Tolerance) -> Result<String, String> {

@@ -236,6 +236,13 @@ impl Context {
             // Chained so that messages from vkCreateInstance/vkDestroyInstance are caught too.
             instance_info = instance_info.push_next(&mut messenger_info);
         }
+        // Synchronization validation (hazards between commands and submissions) on top of the
+        // layer's default checks, through VK_EXT_validation_features, which the layer provides.
+        let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
+        if validation {
+            instance_info = instance_info.push_next(&mut features);
+        }
         // SAFETY: every pointer in instance_info refers to locals that outlive this call.
         let instance = unsafe { entry.create_instance(&instance_info, None) }.call("vkCreateInstance")?;
 
@@ -708,8 +715,26 @@ impl Drop for Context {
             unsafe { self.device.destroy_command_pool(pool, None) };
         }
         // Our clone of the allocator goes first; when we own the device it is the last one, so
-        // the allocator frees its memory blocks before the device is destroyed.
-        drop(self.allocator.take());
+        // the allocator frees its memory blocks before the device is destroyed. gpu-allocator
+        // would only log a leaked allocation and free its block itself, so the layer never sees
+        // it: report every allocation still live in our own allocator as an error instead.
+        if let Some(a) = self.allocator.take() {
+            if self.owns_device {
+                let report = a.lock().unwrap_or_else(|p| p.into_inner()).generate_report();
+                for leak in &report.allocations {
+                    self.log.push(crate::messages::Message {
+                        severity: crate::messages::Severity::Error,
+                        id_name: "tessera-allocation-leak".into(),
+                        text: format!(
+                            "allocation {:?} ({} bytes) was never freed before the context was destroyed",
+                            leak.name, leak.size
+                        ),
+                    });
+                    log::error!("leaked GPU allocation {:?} ({} bytes)", leak.name, leak.size);
+                }
+            }
+            drop(a);
+        }
         if !self.owns_device {
             return;
         }

@@ -204,6 +204,79 @@ fn leaked_object_is_reported_by_the_layer() {
     );
 }
 
+#[test]
+fn leaked_allocation_is_reported_as_an_error() {
+    // gpu-allocator frees leaked blocks itself, so the layer never sees them; the context must.
+    let ctx = context();
+    let a = ctx.shared_allocator();
+    let info = vk::BufferCreateInfo::default()
+        .size(256)
+        .usage(vk::BufferUsageFlags::UNIFORM_BUFFER);
+    // SAFETY: valid create info; the buffer is destroyed below, its memory deliberately not freed.
+    let buffer = unsafe { ctx.device().create_buffer(&info, None) }.unwrap();
+    // SAFETY: the buffer was just created.
+    let requirements = unsafe { ctx.device().get_buffer_memory_requirements(buffer) };
+    let leaked = a
+        .lock()
+        .unwrap()
+        .allocate(&tessera_vk::gpu_allocator::vulkan::AllocationCreateDesc {
+            name: "deliberately.leaked",
+            requirements,
+            location: tessera_vk::MemoryLocation::CpuToGpu,
+            linear: true,
+            allocation_scheme: tessera_vk::gpu_allocator::vulkan::AllocationScheme::GpuAllocatorManaged,
+        })
+        .unwrap();
+    std::mem::forget(leaked);
+    // SAFETY: the buffer never had memory bound and is unused.
+    unsafe { ctx.device().destroy_buffer(buffer, None) };
+    drop(a);
+    let log = ctx.message_log();
+    drop(ctx);
+    let problems = log.take();
+    assert!(
+        problems
+            .iter()
+            .any(|m| m.id_name == "tessera-allocation-leak" && m.text.contains("deliberately.leaked")),
+        "expected an allocation leak report, got {problems:#?}"
+    );
+}
+
+#[test]
+fn synchronization_validation_is_on() {
+    // Two transfer writes to one buffer with no barrier between them: only synchronization
+    // validation reports it (a write-after-write hazard).
+    let ctx = context();
+    let b = Buffer::new(
+        &ctx,
+        &BufferDesc {
+            name: "test.hazard",
+            size: 256,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: tessera_vk::MemoryLocation::GpuOnly,
+        },
+    )
+    .unwrap();
+    ctx.submit_and_wait("hazard", |cmd| {
+        // SAFETY: the buffer is live and has TRANSFER_DST usage; the missing barrier is the point.
+        unsafe { ctx.device().cmd_fill_buffer(cmd, b.raw(), 0, 256, 1) };
+        // SAFETY: as above.
+        unsafe { ctx.device().cmd_fill_buffer(cmd, b.raw(), 0, 256, 2) };
+        Ok(())
+    })
+    .unwrap();
+    drop(b);
+    let log = ctx.message_log();
+    drop(ctx);
+    let problems = log.take();
+    assert!(
+        problems
+            .iter()
+            .any(|m| m.id_name.contains("SYNC-HAZARD") || m.text.contains("SYNC-HAZARD")),
+        "expected a synchronization hazard report, got {problems:#?}"
+    );
+}
+
 static ENGINE_PROBLEMS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 unsafe extern "system" fn engine_callback(
