@@ -192,7 +192,6 @@ fn the_public_harness_renders_and_compares_a_scene_file() {
         &common::repo().join("assets/scenes/missing.toml"),
         &RenderSceneOptions::default(),
     )
-    .err()
-    .expect("a missing scene is an error");
+    .expect_err("a missing scene is an error");
     assert!(e.to_string().contains("missing.toml"), "{e}");
 }
