@@ -128,6 +128,104 @@ fn triangle_patches_follow_the_cts_counting_formula() {
     gpu.finish();
 }
 
+/// The CTS count for one triangle patch with any outer levels, written out independently of
+/// `levels::triangle_triangles`: the outer ring has `o_i + N − 2` triangles per edge, each inner
+/// ring of `m` segments `6m − 6`, and an innermost single triangle when N is odd.
+fn cts_triangle(outer: [f32; 3], inner: f32, s: Spacing) -> u64 {
+    let o: Vec<u64> = outer
+        .iter()
+        .map(|&l| effective_level(l, s, 64, true).unwrap() as u64)
+        .collect();
+    let mut n = effective_level(inner, s, 64, false).unwrap() as u64;
+    if n == 1 && o.iter().all(|&x| x == 1) {
+        return 1;
+    }
+    if n == 1 {
+        // The spec treats inner 1 as 1 + ε when an outer level exceeds 1.
+        n = effective_level(1.0 + 1e-6, s, 64, false).unwrap() as u64;
+    }
+    let mut count: u64 = o.iter().map(|&x| x + n - 2).sum();
+    let mut m = n as i64 - 2;
+    while m >= 2 {
+        count += (6 * m - 6) as u64;
+        m -= 2;
+    }
+    if m == 1 {
+        count += 1;
+    }
+    count
+}
+
+#[test]
+fn non_uniform_triangle_levels_follow_the_cts_formula() {
+    let mut gpu = Gpu::new();
+    let cases: [([f32; 3], f32); 6] = [
+        ([3.0, 5.0, 7.0], 4.0),
+        ([1.0, 2.0, 9.0], 6.0),
+        ([4.0, 4.0, 4.0], 1.0),
+        ([2.5, 7.2, 3.3], 5.5),
+        ([1.0, 1.0, 1.0], 7.0),
+        ([16.0, 1.0, 33.0], 3.0),
+    ];
+    for (name, spacing) in SPACINGS {
+        for (outer, inner) in cases {
+            let tess = format!("{{ mode = \"fixed\", domain = \"triangles\", spacing = \"{name}\", outer = {outer:?}, inner = [{inner}], frustum_cull = false }}");
+            let f = gpu.render(&parse(&grid_scene(2, &tess, "")), &RenderOptions::default());
+            let ps = f.stats.pipeline_statistics.unwrap();
+            let expected = 8 * cts_triangle(outer, inner, spacing);
+            assert_eq!(ps.clipping_invocations, expected, "{name} {outer:?} {inner}");
+            assert_eq!(f.stats.expected_tessellated_triangles, Some(expected), "CPU mirror");
+        }
+    }
+    gpu.finish();
+}
+
+/// Bright (wireframe) pixels in a strip just inside each side of the one-patch view, with the
+/// patch at pixels 54..202 on both axes: (u = 0: left, v = 0: bottom, u = 1: right, v = 1: top).
+fn edge_strips(img: &image::RgbaImage) -> [usize; 4] {
+    let bright = |x: u32, y: u32| img.get_pixel(x, y).0[..3].iter().all(|&c| c > 128);
+    let strip = |xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+        xs.flat_map(|x| ys.clone().map(move |y| (x, y)))
+            .filter(|&(x, y)| bright(x, y))
+            .count()
+    };
+    [
+        strip(57..66, 70..186),
+        strip(70..186, 190..199),
+        strip(190..199, 70..186),
+        strip(70..186, 57..66),
+    ]
+}
+
+#[test]
+fn each_outer_level_subdivides_the_edge_the_table_names() {
+    // EDGE_TABLE_QUADS in patch.tesc and levels.rs: outer 0 is u = 0, 1 is v = 0, 2 is u = 1,
+    // 3 is v = 1. With one outer level at 1 and the rest at 12, the strip of wireframe along
+    // that edge looks unlike the other three (no subdivision vertices: long fan lines to the two
+    // corners instead of short ones), which look alike; so the odd strip names the edge.
+    let mut gpu = Gpu::new();
+    let names = ["u = 0 (left)", "v = 0 (bottom)", "u = 1 (right)", "v = 1 (top)"];
+    for odd in 0..4 {
+        let mut outer = [12.0f32; 4];
+        outer[odd] = 1.0;
+        let tess = format!("{{ mode = \"fixed\", outer = {outer:?}, inner = [12.0, 12.0] }}\nwireframe = \"only\"");
+        let f = gpu.render(&parse(&grid_scene(1, &tess, "")), &RenderOptions::default());
+        let strips = edge_strips(common::srgb(&f));
+        println!("outer[{odd}] = 1: line pixels along each side {strips:?}");
+        let others: Vec<usize> = (0..4).filter(|&i| i != odd).map(|i| strips[i]).collect();
+        let (lo, hi) = (*others.iter().min().unwrap(), *others.iter().max().unwrap());
+        assert!(hi - lo <= hi / 20, "the three level-12 sides look alike: {strips:?}");
+        let odd_one = (0..4).max_by_key(|&i| strips[i].abs_diff(others[0])).unwrap();
+        assert_eq!(
+            odd_one, odd,
+            "outer[{odd}] should change {}, not {}",
+            names[odd], names[odd_one]
+        );
+        assert!(strips[odd].abs_diff(lo) > lo / 5, "{strips:?}");
+    }
+    gpu.finish();
+}
+
 #[test]
 fn invisible_patches_are_not_tessellated() {
     // An 8×8 grid with the camera on one corner: the hull stage culls the patches outside the
@@ -170,16 +268,43 @@ tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
         "the hull stage runs for every patch"
     );
     assert_eq!(all.tessellation_evaluation_shader_invocations, 64 * 100);
-    // The CPU mirror of the hull stage's test: which patch boxes touch the frustum.
+    // An oracle that shares no code with the renderer: glam's own look-at and perspective
+    // matrices (not Tessera's camera or `frustum_planes`), each patch's 8 box corners taken to
+    // clip space, and the clip-space inequalities -w <= x, y <= w, 0 <= z <= w. A box is outside
+    // when all its corners break the same inequality.
     let cam = &culled_scene.camera;
-    let vp = cam.projection(320.0 / 240.0) * cam.view();
-    let planes = tessera_pipelines::gpu::frustum_planes(vp);
+    let clip = |p: Vec3| -> glam::Vec4 {
+        // View space by hand: right s, up u, forward f (looking down -z).
+        let f = (cam.target - cam.position).normalize();
+        let s = f.cross(Vec3::Y).normalize();
+        let u = s.cross(f);
+        let d = p - cam.position;
+        let (x, y, z) = (s.dot(d), u.dot(d), -f.dot(d));
+        // Right-handed perspective, depth 0..1.
+        let ys = 1.0 / (0.5 * cam.fov_y_deg.to_radians()).tan();
+        let xs = ys / (320.0 / 240.0);
+        let (n, fa) = (cam.near, cam.far);
+        glam::Vec4::new(xs * x, ys * y, fa / (n - fa) * z + n * fa / (n - fa), -z)
+    };
     let mut visible = 0;
     for j in 0..8 {
         for i in 0..8 {
             let lo = Vec3::new(-4.0 + i as f32, 0.0, -4.0 + j as f32);
-            let hi = lo + Vec3::new(1.0, 0.0, 1.0);
-            let outside = tessera_pipelines::gpu::box_outside(&planes, lo, hi);
+            let corners: Vec<glam::Vec4> = (0..8)
+                .map(|c| {
+                    let p = lo + Vec3::new((c & 1) as f32, 0.0, ((c >> 2) & 1) as f32);
+                    clip(p)
+                })
+                .collect();
+            let tests: [fn(glam::Vec4) -> bool; 6] = [
+                |c| c.x < -c.w,
+                |c| c.x > c.w,
+                |c| c.y < -c.w,
+                |c| c.y > c.w,
+                |c| c.z < 0.0,
+                |c| c.z > c.w,
+            ];
+            let outside = tests.iter().any(|t| corners.iter().all(|&c| t(c)));
             visible += (!outside) as u64;
         }
     }
@@ -193,6 +318,14 @@ tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
         "only visible patches are evaluated"
     );
     assert_eq!(culled.clipping_invocations, visible * 2 * 81);
+    // And culling changes no pixel: the culled patches were really out of view.
+    let a = gpu.render(&scene(false), &RenderOptions::default());
+    let b = gpu.render(&culled_scene, &RenderOptions::default());
+    assert_eq!(
+        common::srgb(&a).as_raw(),
+        common::srgb(&b).as_raw(),
+        "culling is invisible"
+    );
     gpu.finish();
 }
 
@@ -555,32 +688,38 @@ material = "m"
 
 #[test]
 fn adaptive_levels_follow_screen_size() {
+    // One 2 m patch seen from straight above at 3 m, 60° over 256 px: each edge projects to
+    // 2 · (256 / (2 tan 30°)) / 3 = 147.8 px. The hull stage's rule is level = on-screen length
+    // / target, with the length estimated from the edge's midpoint distance (3.16 m, so up to
+    // 5.1% short of the projection here). Equal spacing rounds up, so the GPU's count must be
+    // that of a uniform level in ceil(0.94 L)..=ceil(L), for L = 147.8 / target.
     let mut gpu = Gpu::new();
-    let scene = |target: f32| {
-        parse(&grid_scene(
-            2,
-            &format!("{{ mode = \"adaptive\", target_px = {target}, spacing = \"equal\" }}"),
+    let projected = 2.0 * (256.0 / (2.0 * 30f32.to_radians().tan())) / 3.0;
+    for target in [4.0f32, 10.0, 25.0] {
+        let scene = parse(&grid_scene(
+            1,
+            &format!(
+                "{{ mode = \"adaptive\", target_px = {target}, spacing = \"equal\", min_level = 1, max_level = 64 }}"
+            ),
             "",
-        ))
-    };
-    let coarse = gpu
-        .render(&scene(32.0), &RenderOptions::default())
-        .stats
-        .pipeline_statistics
-        .unwrap();
-    let fine = gpu
-        .render(&scene(4.0), &RenderOptions::default())
-        .stats
-        .pipeline_statistics
-        .unwrap();
-    // An 8× smaller target edge means roughly 64× the triangles (up to the level cap).
-    let ratio = fine.clipping_invocations as f64 / coarse.clipping_invocations as f64;
-    assert!(
-        ratio > 20.0,
-        "fine {} vs coarse {}",
-        fine.clipping_invocations,
-        coarse.clipping_invocations
-    );
+        ));
+        let tris = gpu
+            .render(&scene, &RenderOptions::default())
+            .stats
+            .pipeline_statistics
+            .unwrap()
+            .clipping_invocations;
+        let l = projected / target;
+        let (lo, hi) = ((0.94 * l).ceil() as u32, l.ceil() as u32);
+        let allowed: Vec<(u32, u64)> = (lo..=hi)
+            .map(|n| (n, cts_quad([n as f32; 4], [n as f32; 2], Spacing::Equal)))
+            .collect();
+        println!("target {target} px: L = {l:.2}, GPU {tris} triangles, allowed {allowed:?}");
+        assert!(
+            allowed.iter().any(|&(_, c)| c == tris),
+            "target {target}: {tris} triangles is no level in {lo}..={hi}"
+        );
+    }
     gpu.finish();
 }
 
@@ -613,9 +752,11 @@ fn the_domain_stage_computes_what_the_cpu_computes() {
     );
     let (mean, p99) = common::flip_stats(common::srgb(&cpu_frame), common::srgb(&gpu_frame), 0.99);
     println!("GPU-tessellated vs CPU-displaced: FLIP mean {mean:.4}, p99 {p99:.4}");
-    // Measured on lavapipe: mean 0.0136 (the tessellator and the grid split quads along different
-    // diagonals, so silhouettes and mortar edges move by a pixel here and there).
+    // Measured on lavapipe: mean 0.0136, p99 0.155 (the tessellator and the grid split
+    // quads along different diagonals, so silhouettes and mortar edges move by a pixel here and
+    // there).
     assert!(mean < 0.02, "mean {mean}");
+    assert!(p99 < 0.2, "p99 {p99}");
     gpu.finish();
 }
 
