@@ -215,5 +215,39 @@ mod tests {
         assert!(lo < 12000 && hi > 40000, "{lo}..{hi}");
         let br = bricks(64);
         assert_ne!(br.height, a.height);
+        // Both tile: across the wrap (last column to first, last row to first) the heights step
+        // no more than twice as much as between neighbours inside the image.
+        for (name, g) in [("paving", paving(128)), ("bricks", bricks(128))] {
+            let [(inside_x, wrap_x), (inside_y, wrap_y)] = seams(&g.height);
+            assert!(
+                wrap_x <= 2.0 * inside_x,
+                "{name}: seam across x {wrap_x:.0} vs {inside_x:.0}"
+            );
+            assert!(
+                wrap_y <= 2.0 * inside_y,
+                "{name}: seam across y {wrap_y:.0} vs {inside_y:.0}"
+            );
+        }
+        // The check's positive control: a ramp does not tile, and the check sees it.
+        let ramp = image::ImageBuffer::from_fn(128, 128, |x, _| image::Luma([(x * 500) as u16]));
+        let [(inside, wrap), _] = seams(&ramp);
+        assert!(wrap > 2.0 * inside, "a ramp's seam: {wrap} vs {inside}");
+    }
+
+    /// Mean absolute height step `[(inside, across the wrap)]` along x and along y.
+    fn seams(h: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>) -> [(f64, f64); 2] {
+        let (w, hh) = h.dimensions();
+        let v = |x: u32, y: u32| h.get_pixel(x % w, y % hh).0[0] as f64;
+        let mean = |f: &dyn Fn(u32) -> f64, n: u32| (0..n).map(f).sum::<f64>() / n as f64;
+        [
+            (
+                mean(&|y| mean(&|x| (v(x, y) - v(x + 1, y)).abs(), w - 1), hh),
+                mean(&|y| (v(w - 1, y) - v(0, y)).abs(), hh),
+            ),
+            (
+                mean(&|x| mean(&|y| (v(x, y) - v(x, y + 1)).abs(), hh - 1), w),
+                mean(&|x| (v(x, hh - 1) - v(x, 0)).abs(), w),
+            ),
+        ]
     }
 }

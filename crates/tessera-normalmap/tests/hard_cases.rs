@@ -134,10 +134,40 @@ proptest! {
                 prop_assert!((d16[c] - v[c]).abs() <= 1.0 / 65535.0 + 1e-6);
             }
         }
-        // The encoded paths agree with the float path texel for texel.
-        let rgb = normal_map_rgb8(&map, &o).unwrap();
-        for (c, v) in rgb.chunks(3).zip(&n) {
-            prop_assert_eq!(c, &encode_rgb8(*v)[..]);
+    }
+
+    /// The 8-bit path against an expectation computed here by hand: on a linear ramp
+    /// h = (a + bx·x + by·row) / 255, every kernel gives the exact slope, so each interior texel
+    /// is round(255 · (n + 1) / 2) of n = normalize(−s·bx/255, +s·by/255, 1) (y up, against rows).
+    #[test]
+    fn rgb8_ramps_match_a_hand_computed_encoding(
+        bx in -6i32..=6,
+        by in -6i32..=6,
+        s in 0.0f32..40.0,
+        k in prop::sample::select(Kernel::ALL.to_vec()),
+    ) {
+        let (w, h) = (16u32, 12u32);
+        let a = 100i32;
+        let map = HeightMap::from_u8(
+            w,
+            h,
+            (0..h).flat_map(|r| (0..w).map(move |x| (a + bx * (x as i32 - 8) + by * (r as i32 - 6)) as u8)).collect(),
+        )
+        .unwrap();
+        let rgb = normal_map_rgb8(&map, &opts(k, s, Edge::Clamp)).unwrap();
+        let (gx, gy) = (-(s as f64) * bx as f64 / 255.0, (s as f64) * by as f64 / 255.0);
+        let len = (gx * gx + gy * gy + 1.0).sqrt();
+        let expect = [gx / len, gy / len, 1.0 / len].map(|c| ((c + 1.0) * 0.5 * 255.0).round() as i32);
+        // Away from the clamped border (sobel5 reads two texels out).
+        for r in 2..h - 2 {
+            for x in 2..w - 2 {
+                let i = ((r * w + x) * 3) as usize;
+                for c in 0..3 {
+                    let got = rgb[i + c] as i32;
+                    // Exactly representable halves may round either way after f32 arithmetic.
+                    prop_assert!((got - expect[c]).abs() <= 1, "texel ({}, {}) channel {}: {} vs {}", x, r, c, got, expect[c]);
+                }
+            }
         }
     }
 }
