@@ -243,17 +243,28 @@ fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
         return;
     };
     let (s, flip, nv_mean, nv_max) = fit_convention(field, w, h, &nv);
-    // Tessera at the strength that best explains nvcompress, so both are judged on one scale.
-    let ours = normal_map_f32(h8, &opts(Kernel::Sobel, s as f32)).unwrap();
-    let (t_mean, t_max) = error_with(field, w, h, &ours, s, [1.0, 1.0]);
-    let t_kernel = median_time(5, || {
-        black_box(normal_map_rgb8(h8, &opts(Kernel::Sobel, s as f32)).unwrap());
-    });
+    // Tessera at the strength that best explains nvcompress, so both are judged on one scale,
+    // and judged as the peer is: from the 8-bit file its command wrote, not its f32 normals.
+    let single = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("1-thread pool");
+    let kernel = |pool: Option<&rayon::ThreadPool>| {
+        let run = || {
+            black_box(normal_map_rgb8(h8, &opts(Kernel::Sobel, s as f32)).unwrap());
+        };
+        median_time(5, || match pool {
+            Some(p) => p.install(run),
+            None => run(),
+        })
+    };
+    let (t_kernel, t_kernel1) = (kernel(None), kernel(Some(&single)));
+    let out = dir.path().join("ours.png");
     let cli = option_env!("CARGO_BIN_EXE_tessera").map(|exe| {
-        let out = dir.path().join("ours.png");
-        median_time(3, || {
-            let o = Command::new(exe)
-                .args([
+        let run = |threads: Option<&str>| {
+            median_time(3, || {
+                let mut c = Command::new(exe);
+                c.args([
                     "normalmap",
                     "--kernel",
                     "sobel",
@@ -263,37 +274,57 @@ fn nvcompress_comparison(md: &mut String, field: &Field, h8: &HeightMap) {
                     "-o",
                 ])
                 .arg(&out)
-                .arg(&input)
-                .output()
-                .expect("run tessera");
-            assert!(
-                o.status.success(),
-                "tessera normalmap failed: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        })
+                .arg(&input);
+                if let Some(t) = threads {
+                    c.env("RAYON_NUM_THREADS", t);
+                }
+                let o = c.output().expect("run tessera");
+                assert!(
+                    o.status.success(),
+                    "tessera normalmap failed: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+            })
+        };
+        (run(None), run(Some("1")))
     });
-    writeln!(md, "nvcompress's normals are best explained by strength {s:.3} with axes flipped {flip:?}; Tessera is measured at that strength.\n").unwrap();
+    // Both tools' errors from their 8-bit outputs.
+    let (t_mean, t_max) = match image::open(&out) {
+        Ok(img) => {
+            let rgb = img.to_rgb8();
+            let decoded: Vec<[f32; 3]> = rgb
+                .pixels()
+                .map(|p| {
+                    let v = p.0.map(|c| c as f32 / 255.0 * 2.0 - 1.0);
+                    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-12);
+                    v.map(|c| c / l)
+                })
+                .collect();
+            error_with(field, w, h, &decoded, s, [1.0, 1.0])
+        }
+        Err(_) => (f64::NAN, f64::NAN),
+    };
+    let threads = rayon::current_num_threads();
+    writeln!(md, "nvcompress's normals are best explained by strength {s:.3} with axes flipped {flip:?}; Tessera is measured at that strength. Both errors are measured from the tools' 8-bit outputs (nvcompress's DDS, Tessera's PNG), decoded and renormalised. nvcompress (NVIDIA Texture Tools 2.0, no CUDA) runs single-threaded.\n").unwrap();
     writeln!(
         md,
-        "| tool | time | speed-up vs nvcompress | mean error (°) | max error (°) |"
+        "| tool | threads | time | speed-up vs nvcompress | mean error (°) | max error (°) |"
     )
     .unwrap();
-    writeln!(md, "|---|---:|---:|---:|---:|").unwrap();
+    writeln!(md, "|---|---:|---:|---:|---:|---:|").unwrap();
     writeln!(
         md,
-        "| `nvcompress -tonormal -rgb -nomips` (whole process) | {:.0} ms | 1× | {nv_mean:.3} | {nv_max:.3} |",
+        "| `nvcompress -tonormal -rgb -nomips -repeat` (whole process) | 1 | {:.0} ms | 1× | {nv_mean:.3} | {nv_max:.3} |",
         t_nv * 1e3
     )
     .unwrap();
-    if let Some(t_cli) = cli {
-        writeln!(md, "| `tessera normalmap --kernel sobel` (whole process: PNG in, PNG out) | {:.0} ms | {:.1}× | {t_mean:.3} | {t_max:.3} |", t_cli * 1e3, t_nv / t_cli).unwrap();
+    if let Some((t_cli, t_cli1)) = cli {
+        writeln!(md, "| `tessera normalmap --kernel sobel --wrap` (whole process: PNG in, PNG out) | 1 | {:.0} ms | {:.1}× | {t_mean:.3} | {t_max:.3} |", t_cli1 * 1e3, t_nv / t_cli1).unwrap();
+        writeln!(md, "| `tessera normalmap --kernel sobel --wrap` (whole process: PNG in, PNG out) | {threads} | {:.0} ms | {:.1}× | {t_mean:.3} | {t_max:.3} |", t_cli * 1e3, t_nv / t_cli).unwrap();
     }
-    writeln!(
-        md,
-        "| `tessera_normalmap::normal_map_rgb8` (sobel, kernel only) | {:.1} ms | {:.0}× | {t_mean:.3} | {t_max:.3} |",
-        t_kernel * 1e3,
-        t_nv / t_kernel
-    )
-    .unwrap();
+    writeln!(md, "\nIn-process kernel only (no decode, no encode, no process start), for scale; not comparable with the whole-process rows above:\n").unwrap();
+    writeln!(md, "| `tessera_normalmap::normal_map_rgb8` (sobel) | threads | time |").unwrap();
+    writeln!(md, "|---|---:|---:|").unwrap();
+    writeln!(md, "| kernel only | 1 | {:.1} ms |", t_kernel1 * 1e3).unwrap();
+    writeln!(md, "| kernel only | {threads} | {:.1} ms |", t_kernel * 1e3).unwrap();
 }

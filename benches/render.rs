@@ -30,7 +30,6 @@ struct Run {
     ms: f64,
     triangles: u64,
     vertex_bytes: u64,
-    prepare_ms: f64,
     image: image::RgbaImage,
 }
 
@@ -54,7 +53,6 @@ impl Bench {
             ms: f.stats.median_gpu_ms().unwrap_or(f64::NAN),
             triangles: ps.clipping_invocations,
             vertex_bytes: f.stats.vertex_bytes + f.stats.index_bytes,
-            prepare_ms: f.stats.prepare_ms,
             image: f.pixels.as_srgb8().expect("sRGB").clone(),
         }
     }
@@ -73,32 +71,70 @@ fn read(rel: &str) -> String {
     std::fs::read_to_string(repo().join(rel)).unwrap()
 }
 
-/// RMS height error (metres) of a patch grid tessellated at equal-spacing `level` against the
-/// bilinear height field it samples: each patch spans `uv_span` of the map, heights scaled by `scale`.
-fn tessellation_rms(h: &HeightMap, level: u32, patches: u32, uv_span: f32, scale: f32) -> f64 {
-    let texels = (h.width() as f32 * uv_span) as u32;
-    let (mut sum, mut n) = (0.0f64, 0u64);
-    for p in 0..patches {
-        let u0 = (p as f32 * uv_span).fract();
-        for ty in 0..texels {
-            for tx in 0..texels {
-                let (fu, fv) = ((tx as f32 + 0.5) / texels as f32, (ty as f32 + 0.5) / texels as f32);
-                let truth = h.sample_bilinear(u0 + fu * uv_span, fv * uv_span, true);
-                // The tessellated surface between its grid points (bilinear within each cell).
-                let (gx, gy) = (fu * level as f32, fv * level as f32);
-                let (ix, iy) = (gx.floor().min(level as f32 - 1.0), gy.floor().min(level as f32 - 1.0));
-                let (ax, ay) = (gx - ix, gy - iy);
-                let at = |i: f32, j: f32| {
-                    h.sample_bilinear(u0 + i / level as f32 * uv_span, j / level as f32 * uv_span, true)
-                };
-                let approx = (at(ix, iy) * (1.0 - ax) + at(ix + 1.0, iy) * ax) * (1.0 - ay)
-                    + (at(ix, iy + 1.0) * (1.0 - ax) + at(ix + 1.0, iy + 1.0) * ax) * ay;
-                sum += ((truth - approx) as f64 * scale as f64).powi(2);
-                n += 1;
+/// Height error (metres) of what the GPU drew: the paved ground `text` seen from straight above
+/// (near-orthographic, 1024²), its depth read back and turned into world positions, each
+/// compared with the height field at the same x, z (bilinear in the same texels the domain stage
+/// samples, over the whole map). Returns (RMS, p99, max) over every ground pixel.
+fn gpu_height_error(r: &Renderer, text: &str, h: &HeightMap) -> (f64, f64, f64) {
+    use tessera::offscreen::OffscreenTarget;
+    use tessera::{FrameParams, GpuScene, PrepareOptions};
+    let top = text
+        .replace("position = [0.0, 6.2, 8.6]", "position = [0.0, 20.0, 0.0001]")
+        .replace("target = [0.0, -0.2, 0.6]", "target = [0.0, 0.0, 0.0]")
+        .replace("fov_y_deg = 45", "fov_y_deg = 24\nnear = 10.0\nfar = 40.0");
+    let scene = Scene::parse(&repo().join("assets/scenes/paved_ground.toml"), &top).unwrap();
+    let size = 1024u32;
+    let target = OffscreenTarget::new(r.context(), size, size, tessera_vk::ColorFormat::Rgba8Srgb).unwrap();
+    let mut g = GpuScene::prepare(r, &scene, &target.desc(), &PrepareOptions::default()).unwrap();
+    let params = FrameParams::from_scene(&scene, size, size);
+    target.draw(&mut g, &params, scene.background).unwrap();
+    let depth = target.read_depth().unwrap();
+    let inv = (params.proj * params.view).inverse();
+    let mut errors = Vec::new();
+    for py in 0..size {
+        for px in 0..size {
+            let d = depth[(py * size + px) as usize];
+            if d >= 1.0 {
+                continue;
             }
+            let ndc = glam::Vec4::new(
+                (px as f32 + 0.5) / size as f32 * 2.0 - 1.0,
+                1.0 - (py as f32 + 0.5) / size as f32 * 2.0,
+                d,
+                1.0,
+            );
+            let w = inv * ndc;
+            let p = w.truncate() / w.w;
+            // The ground: 8 m, uv repeated twice, so uv = (p / 8 + 0.5) · 2, wrapping.
+            let (u, v) = ((p.x / 8.0 + 0.5) * 2.0, (p.z / 8.0 + 0.5) * 2.0);
+            let truth = 0.14 * h.sample_bilinear(u, v, true) as f64;
+            errors.push((p.y as f64 - truth).abs());
         }
     }
-    (sum / n as f64).sqrt()
+    drop(g);
+    drop(target);
+    errors.sort_by(f64::total_cmp);
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    let p99 = errors[(errors.len() as f64 * 0.99) as usize];
+    (rms, p99, *errors.last().unwrap())
+}
+
+/// Median wall time (ms) of preparing `text` 5 times: loading, deriving, uploading, pipelines.
+fn prepare_ms(r: &Renderer, file: &str, text: &str) -> f64 {
+    use tessera::{GpuScene, PrepareOptions, TargetDesc};
+    let scene = Scene::parse(&repo().join(file), text).unwrap();
+    let t = TargetDesc::new(
+        tessera_vk::vk::Format::R8G8B8A8_SRGB,
+        tessera_vk::vk::Format::D32_SFLOAT,
+    );
+    let mut v: Vec<f64> = (0..5)
+        .map(|_| {
+            let g = GpuScene::prepare(r, &scene, &t, &PrepareOptions::default()).unwrap();
+            g.stats().phases.total_ms
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[2]
 }
 
 fn main() {
@@ -171,12 +207,12 @@ fn main() {
     writeln!(md, "### Tessellation level (equal spacing), paved ground at {w}×{h}\n").unwrap();
     writeln!(
         md,
-        "Reference: level 64. RMS height error: the tessellated surface against the height field it samples (CPU).\n"
+        "Reference: level 64. Height error: what the GPU drew (depth read back from straight above, 1024², every ground pixel) against the height field at the same x, z, over the whole map.\n"
     )
     .unwrap();
     writeln!(
         md,
-        "| level | triangles | GPU ms | RMS height error (mm) | FLIP vs level 64 |"
+        "| level | triangles | GPU ms | height error RMS / p99 / max (mm) | FLIP vs level 64 |"
     )
     .unwrap();
     writeln!(md, "|---:|---:|---:|---:|---:|").unwrap();
@@ -187,12 +223,15 @@ fn main() {
             w,
             h,
         );
-        let rms = tessellation_rms(&hm, l, 2, 0.5, 0.14) * 1e3;
+        let (rms, p99, max) = gpu_height_error(&b.r, &with_level(&l.to_string(), "equal"), &hm);
         writeln!(
             md,
-            "| {l} | {} | {:.2} | {rms:.2} | {:.4} |",
+            "| {l} | {} | {:.2} | {:.2} / {:.2} / {:.2} | {:.4} |",
             run.triangles,
             run.ms,
+            rms * 1e3,
+            p99 * 1e3,
+            max * 1e3,
             flip(&reference.image, &run.image)
         )
         .unwrap();
@@ -258,7 +297,7 @@ fn main() {
     writeln!(md, "\n### Normal-map kernel × resolution, 2-triangle quad seen from above, 512×384 (reference: 512×512-cell real geometry)\n").unwrap();
     writeln!(
         md,
-        "CPU ms: preparing the scene, dominated by deriving the normal map and its mip chain.\n"
+        "CPU ms: preparing the scene (median of 5), dominated by deriving the normal map and its mip chain.\n"
     )
     .unwrap();
     writeln!(md, "| kernel | map size | CPU ms | GPU ms | FLIP vs geometry |").unwrap();
@@ -270,10 +309,10 @@ fn main() {
                 &format!("normal_map = \"derive\"\nnormal_kernel = \"{k}\"\nnormal_map_size = {size}"),
             );
             let run = b.run("assets/scenes/compare_normalmap.toml", &text, 512, 384);
+            let cpu = prepare_ms(&b.r, "assets/scenes/compare_normalmap.toml", &text);
             writeln!(
                 md,
-                "| {k} | {size}² | {:.1} | {:.2} | {:.4} |",
-                run.prepare_ms,
+                "| {k} | {size}² | {cpu:.1} | {:.2} | {:.4} |",
                 run.ms,
                 flip(&truth.image, &run.image)
             )
@@ -289,10 +328,10 @@ fn main() {
     .unwrap();
     writeln!(
         md,
-        "| surface | triangles | vertex + index bytes | GPU ms (oblique) | FLIP oblique | FLIP from above |"
+        "| surface | triangles | vertex + index bytes | GPU ms oblique | FLIP oblique | GPU ms from above | FLIP from above |"
     )
     .unwrap();
-    writeln!(md, "|---|---:|---:|---:|---:|---:|").unwrap();
+    writeln!(md, "|---|---:|---:|---:|---:|---:|---:|").unwrap();
     let oblique_truth = b.run("assets/scenes/compare_highres.toml", &geom_text(512), 512, 384);
     let mut rows: Vec<(String, String, String)> = vec![
         (
@@ -318,11 +357,12 @@ fn main() {
         let tp = b.run(&file, &top(text.clone()), 512, 384);
         writeln!(
             md,
-            "| {label} | {} | {} | {:.2} | {:.4} | {:.4} |",
+            "| {label} | {} | {} | {:.2} | {:.4} | {:.2} | {:.4} |",
             ob.triangles,
             ob.vertex_bytes,
             ob.ms,
             flip(&oblique_truth.image, &ob.image),
+            tp.ms,
             flip(&truth.image, &tp.image)
         )
         .unwrap();

@@ -216,6 +216,14 @@ impl OffscreenTarget {
         })
     }
 
+    /// Reads the last drawn depth back (`D32_SFLOAT`, rows from the top of the image).
+    pub fn read_depth(&self) -> Result<Vec<f32>> {
+        let stage = vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
+        Ok(self
+            .depth
+            .read_depth(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL, stage)?)
+    }
+
     /// Reads the last drawn image back.
     pub fn read(&self) -> Result<Pixels> {
         let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
@@ -384,7 +392,8 @@ fn record_frame(
         .image_view(t.depth.view())
         .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
         .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        // Stored so that it can be read back (OffscreenTarget::read_depth).
+        .store_op(vk::AttachmentStoreOp::STORE)
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: scene.target().far_depth(),

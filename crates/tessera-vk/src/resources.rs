@@ -288,7 +288,7 @@ impl Image {
         )
     }
 
-    /// A 32-bit float depth target.
+    /// A 32-bit float depth target that can be read back ([`Image::read_depth`]).
     pub fn depth_target(ctx: &Arc<Context>, name: &str, width: u32, height: u32) -> Result<Self> {
         Image::new(
             ctx,
@@ -297,7 +297,7 @@ impl Image {
                 width,
                 height,
                 format: vk::Format::D32_SFLOAT,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 mip_levels: 1,
             },
         )
@@ -424,6 +424,21 @@ impl Image {
             what: format!("readback of {:?}", self.name),
             why: "size mismatch".into(),
         })
+    }
+
+    /// Reads a `D32_SFLOAT` depth target, row by row from the top.
+    pub fn read_depth(&self, layout: vk::ImageLayout, stage: vk::PipelineStageFlags2) -> Result<Vec<f32>> {
+        if self.format != vk::Format::D32_SFLOAT {
+            return Err(Error::Invalid {
+                what: format!("read_depth of {:?}", self.name),
+                why: format!("format is {:?}", self.format),
+            });
+        }
+        let bytes = self.read_bytes(layout, stage)?;
+        Ok(bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
     }
 
     /// Reads a float RGBA target (16- or 32-bit) as 32-bit floats.
