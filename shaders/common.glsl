@@ -63,6 +63,10 @@ layout(set = 1, binding = 3) uniform sampler2D height_tex;
 
 // Normalises v, or returns `fallback` where v has (almost) no length: a light sitting exactly on
 // the surface, an eye on the surface, a degenerate frame. This is what keeps NaN out of pixels.
+// Only an exactly zero (or denormal) vector takes the fallback: the light exactly at a fragment's
+// position, a tangent parallel to its normal. No test scene reaches it (replacing this with a
+// plain normalize keeps every finite-pixel test in tests/tessellation.rs passing); it stays because
+// normalize(0) is NaN and costs one compare here.
 vec3 safe_normalize(vec3 v, vec3 fallback) {
     float l2 = dot(v, v);
     return l2 > 1e-24 ? v * inversesqrt(l2) : fallback;
