@@ -55,10 +55,11 @@ pub const DEFAULT: Tolerance = Tolerance {
 
 /// The golden references, rendered on lavapipe (Mesa 22.3.6, LLVM 15.0.6): every channel of
 /// every pixel within 1 LSB, which is what holds there and is far stricter than any FLIP limit
-/// (FLIP is still reported). lavapipe is deterministic; debug and release builds differ by 1 LSB
-/// in some pixels (the CPU's normal-map and mip arithmetic is vectorised differently), so
-/// `.ci/run` tests both profiles against one reference. Other drivers need references of their
-/// own, compared with [`DEFAULT`].
+/// (FLIP is still reported). lavapipe is deterministic; debug and release builds may differ by
+/// 1 LSB (the CPU's normal-map and mip arithmetic is vectorised differently; measured: 2 pixels of
+/// paved_ground_d_shaded between the debug golden and the release CLI, max 1 LSB), so `.ci/run`
+/// tests both profiles against one reference. Other drivers need references of their own,
+/// compared with [`DEFAULT`].
 pub const GOLDEN: Tolerance = Tolerance {
     mean: 1.0,
     percentile: 0.99,
