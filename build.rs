@@ -28,14 +28,30 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
     ];
     let (stem, ext) = file.rsplit_once('.').expect("stage files have an extension");
     match file {
-        "mesh.vert" => nm
-            .iter()
-            .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
-            .collect(),
-        "shade.frag" => nm[..3]
-            .iter()
-            .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
-            .collect(),
+        "mesh.vert" => {
+            let mut v: Vec<_> = nm
+                .iter()
+                .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
+                .collect();
+            v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
+            v.push((
+                format!("{stem}.nm1pd.{ext}"),
+                vec![("NM", "1"), ("PARALLAX", "1"), ("PARALLAX_DEPTH", "1")],
+            ));
+            v
+        }
+        "shade.frag" => {
+            let mut v: Vec<_> = nm[..3]
+                .iter()
+                .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
+                .collect();
+            v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
+            v.push((
+                format!("{stem}.nm1pd.{ext}"),
+                vec![("NM", "1"), ("PARALLAX", "1"), ("PARALLAX_DEPTH", "1")],
+            ));
+            v
+        }
         "patch.vert" => tangent
             .iter()
             .map(|(t, v)| (format!("{stem}.{t}.{ext}"), vec![("TANGENT", *v)]))

@@ -14,6 +14,14 @@
 #ifndef NM
 #define NM NM_NONE
 #endif
+// Parallax mapping (static meshes with a tangent-space map only): the geometry stage also hands on
+// the world position and object index; PARALLAX_DEPTH writes gl_FragDepth.
+#ifndef PARALLAX
+#define PARALLAX 0
+#endif
+#ifndef PARALLAX_DEPTH
+#define PARALLAX_DEPTH 0
+#endif
 // Whether the patch stages carry tangents: only the tangent-space variant reads them.
 #ifndef TANGENT
 #if NM == NM_TANGENT
@@ -42,7 +50,7 @@ struct ObjectData {
     vec4 outer;            // fixed outer levels, after the CPU's validation
     vec4 inner;            // xy: fixed inner levels; z: adaptive target edge length (px); w: adaptive max level
     vec4 displacement;     // x: scale, y: midlevel, z: max |displacement| for culling bounds, w: adaptive min level
-    vec4 misc;             // x: handedness sign of model (det < 0 mirrors); y: cull back-facing patches; z: frustum-cull patches
+    vec4 misc;             // x: handedness sign of model (det < 0 mirrors); y: cull back-facing patches; z: frustum-cull patches; w: UV units per metre
 };
 
 layout(set = 0, binding = 1, std430) readonly buffer ObjectBlock {
@@ -55,6 +63,8 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
     vec4 ambient;          // rgb: m_a (times the albedo texture)
     vec4 emissive;         // rgb: m_e
     vec4 params;           // x: glTF normal scale; y: +1 green up (OpenGL/glTF), -1 green down (DirectX)
+    vec4 parallax;         // x: height scale (m); y: midlevel; z: min layers; w: max layers
+    vec4 parallax_options; // x: relief refinement steps; y: 1 = discard UVs outside [0, 1]
 } material;
 
 layout(set = 1, binding = 1) uniform sampler2D albedo_tex;

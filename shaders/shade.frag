@@ -11,6 +11,10 @@ layout(constant_id = 1) const bool SPECULAR = true;
 
 layout(location = 0) out vec4 out_color;
 
+#if PARALLAX
+#include "parallax.glsl"
+#endif
+
 vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss) {
     float ndl = dot(n, l);
     vec3 c = max(ndl, 0.0) * sd * md;
@@ -23,7 +27,26 @@ vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss)
 }
 
 void main() {
-    vec3 albedo = HAS_ALBEDO_TEX ? texture(albedo_tex, v_uv).rgb : vec3(1.0);
+#if PARALLAX
+    ParallaxHit hit = parallax_march();
+#if PARALLAX_DEPTH
+    parallax_write_depth(hit);
+#endif
+    if (DEBUG_UV) {
+        out_color = vec4(hit.uv, 0.0, 1.0);
+        return;
+    }
+    vec2 uv = hit.uv;
+    // The march moves the UV non-uniformly: sample with the surface's own UV gradients so that
+    // mip selection does not jump at layer boundaries.
+    vec2 gx = dFdx(v_uv);
+    vec2 gy = dFdy(v_uv);
+#define SAMPLE(tex) textureGrad(tex, uv, gx, gy)
+#else
+    vec2 uv = v_uv;
+#define SAMPLE(tex) texture(tex, uv)
+#endif
+    vec3 albedo = HAS_ALBEDO_TEX ? SAMPLE(albedo_tex).rgb : vec3(1.0);
     vec3 md = material.diffuse.rgb * albedo;
     vec3 ma = material.ambient.rgb * albedo;
     vec3 ms = material.specular.rgb;
@@ -32,7 +55,7 @@ void main() {
 #if NM == NM_TANGENT
     // (n + 1) / 2 decoded; params.y flips green for DirectX-style maps; the glTF normal scale
     // tilts x and y only.
-    vec3 n = texture(normal_tex, v_uv).xyz * 2.0 - 1.0;
+    vec3 n = SAMPLE(normal_tex).xyz * 2.0 - 1.0;
     n.y *= material.params.y;
     n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
     vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
@@ -53,7 +76,13 @@ void main() {
 #else
         vec3 l = safe_normalize(frame.light_position[i].xyz - v_world_pos, vec3(0.0));
 #endif
-        color += phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
+        float lit = 1.0;
+#if PARALLAX
+        if (PARALLAX_SHADOWS) {
+            lit = parallax_light(hit, l);
+        }
+#endif
+        color += lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
     }
     out_color = vec4(color, 1.0);
 }

@@ -23,6 +23,14 @@ layout(location = 1) VARY vec3 v_world_pos;
 #if NM == NM_NONE
 layout(location = 2) VARY vec3 v_world_normal;
 #endif
+#if PARALLAX
+// After the lights (locations 2 .. 2 + MAX_LIGHTS - 1). The world position only where the hit's
+// depth is written.
+layout(location = 6) flat VARY uint v_object;
+#if PARALLAX_DEPTH
+layout(location = 7) VARY vec3 v_world_pos;
+#endif
+#endif
 #if NM == NM_OBJECT
 layout(location = 2) flat VARY uint v_object;
 #endif
@@ -50,6 +58,12 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
 #endif
 #if NM == NM_OBJECT
     v_object = object_index;
+#endif
+#if PARALLAX
+    v_object = object_index;
+#if PARALLAX_DEPTH
+    v_world_pos = p;
+#endif
 #endif
 }
 #endif

@@ -59,6 +59,7 @@ pub struct MatDesc {
     pub address: AddressMode,
     pub double_sided: bool,
     pub normal_green_up: bool,
+    pub parallax: Option<crate::scene::ParallaxSpec>,
 }
 
 impl MatDesc {
@@ -90,6 +91,7 @@ impl MatDesc {
             address: m.address,
             double_sided: m.double_sided,
             normal_green_up: m.normal_green_up,
+            parallax: m.parallax,
         }
     }
 
@@ -139,6 +141,7 @@ impl MatDesc {
             double_sided: m.double_sided,
             // glTF normal maps follow the OpenGL convention.
             normal_green_up: true,
+            parallax: None,
         }
     }
 }
@@ -151,6 +154,19 @@ pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
         ambient: m.ambient.extend(1.0).to_array(),
         emissive: m.emissive.extend(1.0).to_array(),
         params: [m.normal_scale, if m.normal_green_up { 1.0 } else { -1.0 }, 0.0, 0.0],
+        parallax: match m.parallax {
+            Some(p) => [m.height_scale, m.midlevel, p.min_layers as f32, p.max_layers as f32],
+            None => [0.0; 4],
+        },
+        parallax_options: match m.parallax {
+            Some(p) => [
+                p.relief_steps as f32,
+                (m.address == AddressMode::Clamp) as u32 as f32,
+                0.0,
+                0.0,
+            ],
+            None => [0.0; 4],
+        },
     }
 }
 

@@ -216,7 +216,7 @@ impl GpuScene {
             let e = &part.effects;
             need_albedo[part.material] |= e.albedo_texture;
             need_normal[part.material] |= e.normal_map != NormalMap::None;
-            need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace);
+            need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
             if texel_world[part.material].is_none() {
                 texel_world[part.material] = part.world_per_uv;
             }

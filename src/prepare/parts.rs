@@ -10,7 +10,7 @@ use tessera_mesh::{tangents, Mesh};
 use tessera_normalmap::HeightMap;
 use tessera_pipelines::draw::PatchDraw;
 use tessera_pipelines::gpu::ObjectData;
-use tessera_pipelines::{EffectSet, NormalMap, Tessellation, Wireframe};
+use tessera_pipelines::{EffectSet, NormalMap, Parallax, Tessellation, Wireframe};
 
 use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::meshes::{build_mesh, tessellation_data, world_bounds};
@@ -156,8 +156,27 @@ pub(crate) fn build(
                 wireframe: obj.wireframe,
                 specular: !wire_only && m.specular.max_element() > 0.0,
                 double_sided: m.double_sided,
+                parallax: m.parallax.filter(|_| has_normal && tess.is_none()).map(|p| Parallax {
+                    method: p.method,
+                    shadows: p.shadows,
+                    depth: p.depth,
+                    debug_uv: p.debug_uv,
+                }),
             };
             let mut od = ObjectData::from_model(obj.transform);
+            if effects.parallax.is_some() {
+                // Parallax converts marched metres to UV with the surface's own scale.
+                od.misc[3] = match world_per_uv {
+                    Some(w) if w > 0.0 => 1.0 / w,
+                    _ => {
+                        warnings.push(format!(
+                            "objects[{}]: parallax needs UV area to scale its march; using 1 UV unit per metre",
+                            obj.index
+                        ));
+                        1.0
+                    }
+                };
+            }
             let (patch, expected) = match (&obj.tessellation, tess) {
                 (Some(t), Some(te)) => tessellation_data(t, te, m, max_level, &mut od, count, warnings)?,
                 _ => (None, None),

@@ -146,6 +146,12 @@ pub(crate) struct FileMaterial {
     pub(crate) normal_convention: Option<String>,
     #[serde(default)]
     pub(crate) double_sided: bool,
+    pub(crate) parallax: Option<String>,
+    pub(crate) parallax_layers: Option<[u32; 2]>,
+    pub(crate) parallax_relief_steps: Option<u32>,
+    pub(crate) parallax_shadows: Option<bool>,
+    pub(crate) parallax_depth: Option<bool>,
+    pub(crate) debug: Option<String>,
 }
 
 pub(crate) fn default_specular() -> [f32; 3] {

@@ -10,6 +10,7 @@ use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 
 mod error;
 mod file;
+mod parallax;
 mod validate;
 
 use error::line_col;
@@ -103,6 +104,23 @@ pub struct Material {
     pub double_sided: bool,
     /// `false` for DirectX-style maps whose green channel points down the image.
     pub normal_green_up: bool,
+    /// Per-pixel ray marching in the height map instead of (never with) displacement.
+    pub parallax: Option<ParallaxSpec>,
+}
+
+/// A material's parallax mapping (`parallax = …` and the `parallax_*` keys).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallaxSpec {
+    pub method: tessera_pipelines::ParallaxMethod,
+    /// Ray-march layers: `min` looking straight on, up to `max` at grazing angles.
+    pub min_layers: u32,
+    pub max_layers: u32,
+    /// Binary-search steps after the march (relief only).
+    pub relief_steps: u32,
+    pub shadows: bool,
+    pub depth: bool,
+    /// `debug = "parallax_uv"`: write the marched UV as the colour.
+    pub debug_uv: bool,
 }
 
 /// Procedural and imported meshes.

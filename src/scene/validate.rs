@@ -18,7 +18,7 @@ pub(super) struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+    pub(super) fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
         let key = key.into();
         let (line, column) = match locate(self.src, &key) {
             Some(r) => {
@@ -67,7 +67,7 @@ impl Ctx<'_> {
         Ok(Vec3::from(c))
     }
 
-    fn choice<T: Copy>(&self, key: &str, value: &str, options: &[(&str, T)]) -> Result<T, SceneError> {
+    pub(super) fn choice<T: Copy>(&self, key: &str, value: &str, options: &[(&str, T)]) -> Result<T, SceneError> {
         options
             .iter()
             .find(|(n, _)| *n == value)
@@ -252,8 +252,10 @@ impl Ctx<'_> {
             None => true,
             Some(c) => self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?,
         };
+        let parallax = self.parallax(name, m, height.is_some(), &normal, normal_space)?;
         Ok(Material {
             normal_green_up,
+            parallax,
             name: name.to_string(),
             albedo,
             diffuse: self.color(&k("diffuse"), m.diffuse)?,
@@ -446,6 +448,12 @@ impl Ctx<'_> {
             }
             None => None,
         };
+        if tessellation.is_some() && mat.is_some_and(|m| m.parallax.is_some()) {
+            return Err(self.err(
+                k("tessellation"),
+                "the material uses parallax, which is per-pixel on a static mesh; drop the tessellation table (or use displace = true instead of parallax)",
+            ));
+        }
         if tessellation.is_some() && matches!(mesh, MeshSpec::Heightfield { .. }) {
             return Err(self.err(
                 k("tessellation"),

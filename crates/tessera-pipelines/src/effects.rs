@@ -32,6 +32,54 @@ impl NormalMap {
     }
 }
 
+/// Per-pixel ray marching in the height map (parallax mapping), the competitor to tessellated
+/// displacement. Only static meshes with a tangent-space normal map use it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ParallaxMethod {
+    /// One offset along the view vector, limited (no division by the view's z) and biased so
+    /// the polygon sits at the top of the relief.
+    Basic,
+    /// March layers of depth until below the height field; take that layer.
+    Steep,
+    /// Steep, then interpolate linearly between the last two layers (parallax occlusion mapping).
+    Occlusion,
+    /// Steep, then a binary search between the last two layers.
+    Relief,
+}
+
+impl ParallaxMethod {
+    /// The specialization constant value (`PARALLAX_METHOD` in `shade.frag`).
+    pub fn index(self) -> u32 {
+        match self {
+            ParallaxMethod::Basic => 1,
+            ParallaxMethod::Steep => 2,
+            ParallaxMethod::Occlusion => 3,
+            ParallaxMethod::Relief => 4,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ParallaxMethod::Basic => "basic",
+            ParallaxMethod::Steep => "steep",
+            ParallaxMethod::Occlusion => "occlusion",
+            ParallaxMethod::Relief => "relief",
+        }
+    }
+}
+
+/// Parallax mapping of one material.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Parallax {
+    pub method: ParallaxMethod,
+    /// Soft self-shadowing, marched towards each light.
+    pub shadows: bool,
+    /// Write the depth of the hit point (`gl_FragDepth`), so other geometry meets the bumps.
+    pub depth: bool,
+    /// Write the UV the march arrived at as the colour (for tests).
+    pub debug_uv: bool,
+}
+
 /// How the hull stage picks levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum LevelMode {
@@ -71,6 +119,8 @@ pub struct EffectSet {
     pub wireframe: Wireframe,
     pub specular: bool,
     pub double_sided: bool,
+    /// Only with `normal_map = Tangent` and no tessellation.
+    pub parallax: Option<Parallax>,
 }
 
 impl EffectSet {
@@ -89,6 +139,15 @@ impl EffectSet {
             }
             if self.specular {
                 v.push("specular".into());
+            }
+            if let Some(p) = self.parallax {
+                v.push(format!("parallax_{}", p.method.name()));
+                if p.shadows {
+                    v.push("parallax_shadows".into());
+                }
+                if p.depth {
+                    v.push("parallax_depth".into());
+                }
             }
         }
         if let Some(t) = self.tessellation {
@@ -128,6 +187,7 @@ impl EffectSet {
             specular: self.specular,
             tessellation: tess,
             double_sided: self.double_sided,
+            parallax: self.parallax,
             target: *target,
         };
         let wire = |pass| PipelineKey {
@@ -135,6 +195,7 @@ impl EffectSet {
             normal_map: NormalMap::None,
             albedo_texture: false,
             specular: false,
+            parallax: None,
             ..shaded
         };
         match self.wireframe {
@@ -173,6 +234,7 @@ pub struct PipelineKey {
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     pub double_sided: bool,
+    pub parallax: Option<Parallax>,
     pub target: TargetDesc,
 }
 
@@ -236,6 +298,18 @@ impl PipelineKey {
             if self.specular {
                 s += "/specular";
             }
+            if let Some(p) = self.parallax {
+                s += &format!("/parallax_{}", p.method.name());
+                if p.shadows {
+                    s += "_shadows";
+                }
+                if p.depth {
+                    s += "_depth";
+                }
+                if p.debug_uv {
+                    s += "_debug_uv";
+                }
+            }
         }
         match self.tessellation {
             None => s += "/static_mesh",
@@ -295,6 +369,7 @@ mod tests {
             wireframe: Wireframe::Overlay,
             specular: true,
             double_sided: false,
+            parallax: None,
         };
         let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);

@@ -15,6 +15,9 @@ pub enum Error {
 
     #[error("the device's maxTessellationPatchSize is {max}, but {needed} control points are needed")]
     PatchTooLarge { needed: u32, max: u32 },
+
+    #[error("unsupported effect combination: {0}")]
+    Unsupported(String),
 }
 
 /// The crate's result type.

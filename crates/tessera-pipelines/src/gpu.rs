@@ -163,7 +163,8 @@ pub struct ObjectData {
     pub inner: [f32; 4],
     /// Scale, midlevel, max |displacement|, adaptive min level.
     pub displacement: [f32; 4],
-    /// Handedness sign of `model`, cull back-facing patches (0/1), frustum-cull patches (0/1).
+    /// Handedness sign of `model`, cull back-facing patches (0/1), frustum-cull patches (0/1),
+    /// UV units per metre on the surface (parallax converts marched distances with it).
     pub misc: [f32; 4],
 }
 
@@ -199,6 +200,10 @@ pub struct MaterialUniforms {
     pub emissive: [f32; 4],
     /// x: glTF normal scale, y: +1 green up (OpenGL/glTF) or -1 (DirectX).
     pub params: [f32; 4],
+    /// Parallax: height scale (m), midlevel, min layers, max layers.
+    pub parallax: [f32; 4],
+    /// Parallax: relief refinement steps, discard UVs outside [0, 1] (1 with `address = "clamp"`).
+    pub parallax_options: [f32; 4],
 }
 
 #[cfg(test)]
@@ -221,7 +226,8 @@ mod tests {
         assert_eq!(size_of::<ObjectData>(), 192);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);
-        assert_eq!(size_of::<MaterialUniforms>(), 80);
+        assert_eq!(size_of::<MaterialUniforms>(), 112);
+        assert_eq!(offset_of!(MaterialUniforms, parallax), 80);
     }
 
     #[test]

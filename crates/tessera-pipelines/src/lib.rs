@@ -32,7 +32,10 @@ pub mod levels;
 mod pipeline;
 pub mod vertex;
 
-pub use effects::{EffectSet, LevelMode, NormalMap, Pass, PipelineKey, TargetDesc, TessKey, Tessellation, Wireframe};
+pub use effects::{
+    EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PipelineKey, TargetDesc, TessKey, Tessellation,
+    Wireframe,
+};
 pub use error::{Error, Result};
 pub use layouts::Layouts;
 pub use levels::{Domain, Spacing};

@@ -52,6 +52,15 @@ pub mod shader_names {
     pub fn mesh_vert(nm: Option<NormalMap>) -> String {
         format!("mesh.{}.vert", variant(nm))
     }
+    /// The static-mesh vertex stage that also hands on what parallax needs (and, for depth
+    /// writing, the world position).
+    pub fn mesh_parallax_vert(depth: bool) -> String {
+        format!("mesh.nm1p{}.vert", if depth { "d" } else { "" })
+    }
+    /// The parallax fragment stage, with or without depth writing.
+    pub fn shade_parallax_frag(depth: bool) -> String {
+        format!("shade.nm1p{}.frag", if depth { "d" } else { "" })
+    }
     pub fn patch_vert(nm: Option<NormalMap>) -> String {
         format!("patch.{}.vert", tan(nm))
     }
@@ -116,6 +125,9 @@ struct SpecData {
     specular: vk::Bool32,
     adaptive: vk::Bool32,
     displace: vk::Bool32,
+    parallax_method: u32,
+    parallax_shadows: vk::Bool32,
+    debug_uv: vk::Bool32,
 }
 
 /// Builds and owns pipelines; each key is built once.
@@ -254,12 +266,25 @@ impl Pipelines {
                 vk::ShaderStageFlags::TESSELLATION_EVALUATION,
                 self.module(&n::patch_tese(t.domain, t.spacing, nm))?,
             ));
+        } else if key.parallax.is_some() && !wire {
+            let depth = key.parallax.is_some_and(|p| p.depth);
+            stages.push((
+                vk::ShaderStageFlags::VERTEX,
+                self.module(&n::mesh_parallax_vert(depth))?,
+            ));
         } else {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::mesh_vert(nm))?));
         }
-        let frag = match nm {
-            Some(nm) => n::shade_frag(nm),
-            None => n::WIRE_FRAG.to_string(),
+        let parallax = key.parallax.filter(|_| !wire);
+        if parallax.is_some() && (key.tessellation.is_some() || key.normal_map != crate::NormalMap::Tangent) {
+            return Err(Error::Unsupported(
+                "parallax needs a static mesh with a tangent-space normal map".into(),
+            ));
+        }
+        let frag = match (nm, parallax) {
+            (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
+            (Some(nm), None) => n::shade_frag(nm),
+            (None, _) => n::WIRE_FRAG.to_string(),
         };
         stages.push((vk::ShaderStageFlags::FRAGMENT, self.module(&frag)?));
 
@@ -268,6 +293,9 @@ impl Pipelines {
             specular: (key.specular && !wire) as u32,
             adaptive: key.tessellation.is_some_and(|t| t.adaptive) as u32,
             displace: key.tessellation.is_some_and(|t| t.displace) as u32,
+            parallax_method: parallax.map(|p| p.method.index()).unwrap_or(0),
+            parallax_shadows: parallax.is_some_and(|p| p.shadows) as u32,
+            debug_uv: parallax.is_some_and(|p| p.debug_uv) as u32,
         };
         let entries = [
             vk::SpecializationMapEntry {
@@ -290,12 +318,35 @@ impl Pipelines {
                 offset: 12,
                 size: 4,
             },
+            vk::SpecializationMapEntry {
+                constant_id: 5,
+                offset: 16,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 6,
+                offset: 20,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 7,
+                offset: 24,
+                size: 4,
+            },
         ];
-        let spec_bytes: [u8; 16] = {
-            let mut b = [0u8; 16];
-            for (i, v) in [spec.albedo, spec.specular, spec.adaptive, spec.displace]
-                .iter()
-                .enumerate()
+        let spec_bytes: [u8; 28] = {
+            let mut b = [0u8; 28];
+            for (i, v) in [
+                spec.albedo,
+                spec.specular,
+                spec.adaptive,
+                spec.displace,
+                spec.parallax_method,
+                spec.parallax_shadows,
+                spec.debug_uv,
+            ]
+            .iter()
+            .enumerate()
             {
                 b[i * 4..i * 4 + 4].copy_from_slice(&v.to_ne_bytes());
             }
@@ -318,6 +369,7 @@ impl Pipelines {
         // Exactly the attributes the vertex stage reads.
         let vert_name = match key.tessellation {
             Some(_) => n::patch_vert(nm),
+            None if parallax.is_some() => n::mesh_parallax_vert(parallax.is_some_and(|p| p.depth)),
             None => n::mesh_vert(nm),
         };
         let read = spirv_input_locations(&self.words(&vert_name)?);

@@ -1,0 +1,125 @@
+//! Validation of a material's parallax keys: `parallax`, `parallax_layers`,
+//! `parallax_relief_steps`, `parallax_shadows`, `parallax_depth` and `debug = "parallax_uv"`.
+
+use tessera_pipelines::{NormalMap, ParallaxMethod};
+
+use super::file::FileMaterial;
+use super::validate::Ctx;
+use super::{NormalSource, ParallaxSpec, SceneError};
+
+/// The most ray-march layers a material may ask for (the shader's loop bound).
+pub const MAX_PARALLAX_LAYERS: u32 = 256;
+/// The most relief refinement steps (the shader's loop bound).
+pub const MAX_RELIEF_STEPS: u32 = 16;
+
+impl Ctx<'_> {
+    pub(super) fn parallax(
+        &self,
+        name: &str,
+        m: &FileMaterial,
+        has_height: bool,
+        normal: &NormalSource,
+        normal_space: NormalMap,
+    ) -> Result<Option<ParallaxSpec>, SceneError> {
+        let k = |field: &str| format!("materials.{name}.{field}");
+        let method = match m.parallax.as_deref() {
+            None | Some("none") => None,
+            Some(s) => Some(self.choice(
+                &k("parallax"),
+                s,
+                &[
+                    ("basic", ParallaxMethod::Basic),
+                    ("steep", ParallaxMethod::Steep),
+                    ("occlusion", ParallaxMethod::Occlusion),
+                    ("relief", ParallaxMethod::Relief),
+                ],
+            )?),
+        };
+        let Some(method) = method else {
+            for (key, set) in [
+                ("parallax_layers", m.parallax_layers.is_some()),
+                ("parallax_relief_steps", m.parallax_relief_steps.is_some()),
+                ("parallax_shadows", m.parallax_shadows.is_some()),
+                ("parallax_depth", m.parallax_depth.is_some()),
+                ("debug", m.debug.is_some()),
+            ] {
+                if set {
+                    return Err(self.err(
+                        k(key),
+                        "has no effect without parallax; add parallax = \"occlusion\" (or basic, steep, relief)",
+                    ));
+                }
+            }
+            return Ok(None);
+        };
+        if !has_height {
+            return Err(self.err(
+                k("parallax"),
+                "parallax marches in the height map; add `height = \"…png\"`",
+            ));
+        }
+        if m.displace {
+            return Err(self.err(
+                k("parallax"),
+                format!(
+                    "parallax and {} = true both build the relief from the height map; use one of them",
+                    k("displace")
+                ),
+            ));
+        }
+        if matches!(normal, NormalSource::None) || normal_space != NormalMap::Tangent {
+            return Err(self.err(
+                k("parallax"),
+                "parallax marches in tangent space and shades with a tangent-space normal map; set normal_map = \"derive\" (or a PNG) and normal_space = \"tangent\"",
+            ));
+        }
+        if m.height_scale < 0.0 {
+            return Err(self.err(
+                k("height_scale"),
+                format!(
+                    "{} is negative; parallax needs a depth of 0 or more metres",
+                    m.height_scale
+                ),
+            ));
+        }
+        let [min_layers, max_layers] = m.parallax_layers.unwrap_or([8, 32]);
+        if !(1..=MAX_PARALLAX_LAYERS).contains(&min_layers) || !(min_layers..=MAX_PARALLAX_LAYERS).contains(&max_layers)
+        {
+            return Err(self.err(
+                k("parallax_layers"),
+                format!(
+                    "[{min_layers}, {max_layers}] must be [min, max] with 1 <= min <= max <= {MAX_PARALLAX_LAYERS}"
+                ),
+            ));
+        }
+        let relief_steps = match m.parallax_relief_steps {
+            Some(_) if method != ParallaxMethod::Relief => {
+                return Err(self.err(
+                    k("parallax_relief_steps"),
+                    "only relief refines; set parallax = \"relief\" or drop the key",
+                ))
+            }
+            Some(s) if s > MAX_RELIEF_STEPS => {
+                return Err(self.err(
+                    k("parallax_relief_steps"),
+                    format!("{s} is outside 0..={MAX_RELIEF_STEPS}"),
+                ))
+            }
+            Some(s) => s,
+            None => 5,
+        };
+        let debug_uv = match m.debug.as_deref() {
+            None => false,
+            Some(s) => self.choice(&k("debug"), s, &[("parallax_uv", true)])?,
+        };
+        Ok(Some(ParallaxSpec {
+            method,
+            min_layers,
+            max_layers,
+            relief_steps,
+            shadows: m.parallax_shadows.unwrap_or(false),
+            depth: m.parallax_depth.unwrap_or(false),
+            debug_uv,
+        }))
+    }
+}
