@@ -13,6 +13,12 @@
 layout(constant_id = 5) const int PARALLAX_METHOD = 3;  // 1 basic, 2 steep, 3 occlusion, 4 relief
 layout(constant_id = 6) const bool PARALLAX_SHADOWS = false;
 layout(constant_id = 7) const bool DEBUG_UV = false;
+// true: sample the height map at the LOD of the pixel's footprint, computed once before the march
+// (PlayCanvas's fix for parallax aliasing); false: always mip 0 (bevy's choice).
+layout(constant_id = 8) const bool PARALLAX_LOD = true;
+
+// The LOD every height sample of this pixel's march uses.
+float parallax_lod = 0.0;
 
 // The loops are bounded by this, whatever the uniforms say (the CPU allows at most 256).
 const int MAX_LAYERS = 256;
@@ -28,7 +34,7 @@ struct ParallaxHit {
 };
 
 float parallax_depth_at(vec2 uv) {
-    return material.parallax.x * (1.0 - textureLod(height_tex, uv, 0.0).r);
+    return material.parallax.x * (1.0 - textureLod(height_tex, uv, parallax_lod).r);
 }
 
 // Tangent space has B = -dP/dv (towards the top of the image), so a tangent-space step (x, y)
@@ -40,6 +46,7 @@ vec2 ts_to_uv(vec2 d) {
 ParallaxHit parallax_march() {
     float scale = material.parallax.x;
     vec3 V = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
+    parallax_lod = PARALLAX_LOD ? textureQueryLod(height_tex, v_uv).x : 0.0;
     ParallaxHit hit;
     hit.uv = v_uv;
     hit.depth = scale * (1.0 - material.parallax.y);

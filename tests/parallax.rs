@@ -371,3 +371,26 @@ fn parallax_goldens() {
     let _ = parse;
     gpu.finish();
 }
+
+#[test]
+fn clamped_rays_that_leave_the_surface_are_discarded() {
+    let mut gpu = Gpu::new();
+    let text = std::fs::read_to_string(common::repo().join("assets/scenes/quad_bricks_parallax_clamp.toml")).unwrap();
+    let file = common::repo().join("assets/scenes/quad_bricks_parallax_clamp.toml");
+    let mut background = |t: &str| {
+        let f = gpu.render(
+            &tessera::scene::Scene::parse(&file, t).unwrap(),
+            &RenderOptions::default(),
+        );
+        let bg = common::srgb(&f).get_pixel(0, 0).0;
+        common::srgb(&f).pixels().filter(|p| p.0 == bg).count()
+    };
+    let clamp = background(&text);
+    let repeat = background(&text.replace("address = \"clamp\"", "address = \"repeat\""));
+    println!("background pixels: clamp {clamp}, repeat {repeat}");
+    assert!(
+        clamp > repeat + 100,
+        "the border's carved steps are cut out of the silhouette"
+    );
+    gpu.finish();
+}

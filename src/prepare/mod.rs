@@ -23,7 +23,7 @@ use materials::{material_uniforms, NormalDesc};
 use meshes::world_bounds;
 use parts::Part;
 use textures::{
-    bake_object_space, cached_height, height_texture_bytes, normal_vectors, upload_albedo, upload_normal_map,
+    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_normal_map,
 };
 
 /// How a [`GpuScene`] is prepared.
@@ -211,12 +211,15 @@ impl GpuScene {
         // ---- what each material must provide, given the effects that use it -------------------
         let n = p.materials.len();
         let (mut need_albedo, mut need_normal, mut need_height) = (vec![false; n], vec![false; n], vec![false; n]);
+        // Height mips only where a parallax march samples at the pixel's LOD.
+        let mut need_height_mips = vec![false; n];
         let mut texel_world: Vec<Option<f32>> = vec![None; n];
         for part in &p.parts {
             let e = &part.effects;
             need_albedo[part.material] |= e.albedo_texture;
             need_normal[part.material] |= e.normal_map != NormalMap::None;
             need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
+            need_height_mips[part.material] |= e.parallax.is_some_and(|p| p.precomputed_lod);
             if texel_world[part.material].is_none() {
                 texel_world[part.material] = part.world_per_uv;
             }
@@ -274,9 +277,10 @@ impl GpuScene {
                     &mut p.heights,
                     m.height.as_ref().expect("displacement implies a height map"),
                 )?;
-                let (fmt, bytes) = height_texture_bytes(&hm);
-                texture_bytes += bytes.len() as u64;
-                images.push(up.texture(&format!("{}.height", m.key), fmt, hm.width(), hm.height(), &[&bytes])?);
+                let (fmt, levels) = height_texture_levels(&hm, need_height_mips[mi]);
+                texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
+                let level_refs: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
+                images.push(up.texture(&format!("{}.height", m.key), fmt, hm.width(), hm.height(), &level_refs)?);
                 phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
                 slot[2] = (images.last().expect("pushed").view(), height_sampler);
             }

@@ -161,6 +161,7 @@ pub(crate) fn build(
                     shadows: p.shadows,
                     depth: p.depth,
                     debug_uv: p.debug_uv,
+                    precomputed_lod: p.precomputed_lod,
                 }),
             };
             let mut od = ObjectData::from_model(obj.transform);

@@ -65,10 +65,40 @@ pub(crate) fn resample(h: &HeightMap, size: u32) -> HeightMap {
     })
 }
 
-pub(crate) fn height_texture_bytes(h: &HeightMap) -> (TextureFormat, Vec<u8>) {
+/// The height texture's levels: level 0 as stored and, with `mips`, a 2×2 box-filtered chain
+/// down to 1×1 (odd sizes take the last row or column once more).
+pub(crate) fn height_texture_levels(h: &HeightMap, mips: bool) -> (TextureFormat, Vec<Vec<u8>>) {
+    fn chain<T: Copy + Into<u32>>(w: u32, hh: u32, base: &[T], from: impl Fn(u32) -> T) -> Vec<Vec<T>> {
+        let mut levels = vec![base.to_vec()];
+        let (mut lw, mut lh) = (w, hh);
+        while lw > 1 || lh > 1 {
+            let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
+            let prev = levels.last().expect("level 0");
+            let at = |x: u32, y: u32| prev[(y.min(lh - 1) * lw + x.min(lw - 1)) as usize].into();
+            let next: Vec<T> = (0..nh)
+                .flat_map(|y| (0..nw).map(move |x| (x, y)))
+                .map(|(x, y)| {
+                    let s = at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1);
+                    from((s + 2) / 4)
+                })
+                .collect();
+            levels.push(next);
+            (lw, lh) = (nw, nh);
+        }
+        levels
+    }
+    let (w, hh) = (h.width(), h.height());
     match h.samples() {
-        HeightSamples::U8(v) => (TextureFormat::R8Unorm, v.clone()),
-        HeightSamples::U16(v) => (TextureFormat::R16Unorm, bytemuck::cast_slice(v).to_vec()),
+        HeightSamples::U8(v) if mips => (TextureFormat::R8Unorm, chain(w, hh, v, |s| s as u8)),
+        HeightSamples::U16(v) if mips => (
+            TextureFormat::R16Unorm,
+            chain(w, hh, v, |s| s as u16)
+                .into_iter()
+                .map(|l| bytemuck::cast_slice(&l).to_vec())
+                .collect(),
+        ),
+        HeightSamples::U8(v) => (TextureFormat::R8Unorm, vec![v.clone()]),
+        HeightSamples::U16(v) => (TextureFormat::R16Unorm, vec![bytemuck::cast_slice(v).to_vec()]),
     }
 }
 
@@ -223,4 +253,26 @@ pub(crate) fn cached_height(cache: &mut HashMap<TexSrc, Arc<HeightMap>>, src: &T
     let h = Arc::new(load_height(src)?);
     cache.insert(src.clone(), h.clone());
     Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn height_mips_box_filter_down_to_one_texel() {
+        let h = HeightMap::from_u8(4, 2, vec![0, 4, 8, 12, 4, 8, 12, 16]).unwrap();
+        let (fmt, levels) = height_texture_levels(&h, true);
+        assert_eq!(fmt, TextureFormat::R8Unorm);
+        assert_eq!(levels.len(), 3, "4×2, 2×1, 1×1");
+        assert_eq!(levels[1], vec![4, 12]);
+        assert_eq!(levels[2], vec![8]);
+        let (_, one) = height_texture_levels(&h, false);
+        assert_eq!(one.len(), 1);
+        // 16-bit stays 16-bit, two bytes a texel at every level.
+        let h16 = HeightMap::from_u16(3, 3, vec![0, 100, 200, 300, 400, 500, 600, 700, 65535]).unwrap();
+        let (fmt, levels) = height_texture_levels(&h16, true);
+        assert_eq!(fmt, TextureFormat::R16Unorm);
+        assert_eq!(levels.iter().map(|l| l.len()).collect::<Vec<_>>(), vec![18, 2]);
+    }
 }

@@ -151,6 +151,7 @@ pub(crate) struct FileMaterial {
     pub(crate) parallax_relief_steps: Option<u32>,
     pub(crate) parallax_shadows: Option<bool>,
     pub(crate) parallax_depth: Option<bool>,
+    pub(crate) parallax_lod: Option<String>,
     pub(crate) debug: Option<String>,
 }
 

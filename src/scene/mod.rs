@@ -121,6 +121,9 @@ pub struct ParallaxSpec {
     pub depth: bool,
     /// `debug = "parallax_uv"`: write the marched UV as the colour.
     pub debug_uv: bool,
+    /// `parallax_lod = "precomputed"`: height samples at the pixel's LOD, from a mip chain;
+    /// `"mip0"` (the default): always the full-resolution map.
+    pub precomputed_lod: bool,
 }
 
 /// Procedural and imported meshes.

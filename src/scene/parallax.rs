@@ -41,6 +41,7 @@ impl Ctx<'_> {
                 ("parallax_relief_steps", m.parallax_relief_steps.is_some()),
                 ("parallax_shadows", m.parallax_shadows.is_some()),
                 ("parallax_depth", m.parallax_depth.is_some()),
+                ("parallax_lod", m.parallax_lod.is_some()),
                 ("debug", m.debug.is_some()),
             ] {
                 if set {
@@ -112,7 +113,14 @@ impl Ctx<'_> {
             None => false,
             Some(s) => self.choice(&k("debug"), s, &[("parallax_uv", true)])?,
         };
+        let precomputed_lod = match m.parallax_lod.as_deref() {
+            // mip 0 by default: measured on lavapipe (README, "Tessellation or parallax?"), the
+            // pre-computed LOD costs 18–49% more GPU time for a FLIP difference under 0.0005.
+            None => false,
+            Some(s) => self.choice(&k("parallax_lod"), s, &[("precomputed", true), ("mip0", false)])?,
+        };
         Ok(Some(ParallaxSpec {
+            precomputed_lod,
             method,
             min_layers,
             max_layers,

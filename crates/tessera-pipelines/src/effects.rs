@@ -78,6 +78,9 @@ pub struct Parallax {
     pub depth: bool,
     /// Write the UV the march arrived at as the colour (for tests).
     pub debug_uv: bool,
+    /// Sample the height map at the LOD of the pixel's own footprint, computed once before the
+    /// march (the map then has mips); `false`: always mip 0.
+    pub precomputed_lod: bool,
 }
 
 /// How the hull stage picks levels.
@@ -308,6 +311,9 @@ impl PipelineKey {
                 }
                 if p.debug_uv {
                     s += "_debug_uv";
+                }
+                if p.precomputed_lod {
+                    s += "_lod";
                 }
             }
         }

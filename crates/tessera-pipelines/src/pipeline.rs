@@ -128,6 +128,7 @@ struct SpecData {
     parallax_method: u32,
     parallax_shadows: vk::Bool32,
     debug_uv: vk::Bool32,
+    parallax_lod: vk::Bool32,
 }
 
 /// Builds and owns pipelines; each key is built once.
@@ -296,6 +297,7 @@ impl Pipelines {
             parallax_method: parallax.map(|p| p.method.index()).unwrap_or(0),
             parallax_shadows: parallax.is_some_and(|p| p.shadows) as u32,
             debug_uv: parallax.is_some_and(|p| p.debug_uv) as u32,
+            parallax_lod: parallax.is_some_and(|p| p.precomputed_lod) as u32,
         };
         let entries = [
             vk::SpecializationMapEntry {
@@ -333,9 +335,14 @@ impl Pipelines {
                 offset: 24,
                 size: 4,
             },
+            vk::SpecializationMapEntry {
+                constant_id: 8,
+                offset: 28,
+                size: 4,
+            },
         ];
-        let spec_bytes: [u8; 28] = {
-            let mut b = [0u8; 28];
+        let spec_bytes: [u8; 32] = {
+            let mut b = [0u8; 32];
             for (i, v) in [
                 spec.albedo,
                 spec.specular,
@@ -344,6 +351,7 @@ impl Pipelines {
                 spec.parallax_method,
                 spec.parallax_shadows,
                 spec.debug_uv,
+                spec.parallax_lod,
             ]
             .iter()
             .enumerate()
