@@ -120,8 +120,8 @@ fn downsample2(img: &image::RgbaImage) -> image::RgbaImage {
         let mut s = [0.0f32; 3];
         for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
             let p = img.get_pixel(2 * x + dx, 2 * y + dy);
-            for c in 0..3 {
-                s[c] += lin(p.0[c]) * 0.25;
+            for (acc, &c) in s.iter_mut().zip(&p.0[..3]) {
+                *acc += lin(c) * 0.25;
             }
         }
         image::Rgba([enc(s[0]), enc(s[1]), enc(s[2]), 255])

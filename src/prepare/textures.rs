@@ -14,7 +14,8 @@ use super::materials::{MatDesc, NormalDesc, TexSrc};
 use crate::scene::Strength;
 use crate::{Error, Result};
 
-pub(crate) fn decode_image(src: &TexSrc) -> Result<image::DynamicImage> {
+/// Decodes a texture's file or embedded bytes (one clear error naming it when that fails).
+pub fn decode_image(src: &TexSrc) -> Result<image::DynamicImage> {
     match src {
         TexSrc::File(p) => tessera_normalmap::LoadedImage::open(p, Limits::default())
             .map(|l| l.image)
@@ -25,7 +26,8 @@ pub(crate) fn decode_image(src: &TexSrc) -> Result<image::DynamicImage> {
     }
 }
 
-pub(crate) fn load_height(src: &TexSrc) -> Result<HeightMap> {
+/// Loads a height map (luma of the linearised image; 16-bit stays 16-bit).
+pub fn load_height(src: &TexSrc) -> Result<HeightMap> {
     match src {
         TexSrc::File(p) => {
             HeightMap::load(p, tessera_normalmap::Channel::Luma, false, Limits::default()).map_err(Error::from)
@@ -39,7 +41,7 @@ pub(crate) fn load_height(src: &TexSrc) -> Result<HeightMap> {
 }
 
 /// Box-resamples a height map to `size × size` (for the normal-map resolution knob).
-pub(crate) fn resample(h: &HeightMap, size: u32) -> HeightMap {
+pub fn resample(h: &HeightMap, size: u32) -> HeightMap {
     if h.width() == size && h.height() == size {
         return h.clone();
     }
@@ -67,7 +69,7 @@ pub(crate) fn resample(h: &HeightMap, size: u32) -> HeightMap {
 
 /// The height texture's levels: level 0 as stored and, with `mips`, a 2×2 box-filtered chain
 /// down to 1×1 (odd sizes take the last row or column once more).
-pub(crate) fn height_texture_levels(h: &HeightMap, mips: bool) -> (TextureFormat, Vec<Vec<u8>>) {
+pub fn height_texture_levels(h: &HeightMap, mips: bool) -> (TextureFormat, Vec<Vec<u8>>) {
     fn chain<T: Copy + Into<u32>>(w: u32, hh: u32, base: &[T], from: impl Fn(u32) -> T) -> Vec<Vec<T>> {
         let mut levels = vec![base.to_vec()];
         let (mut lw, mut lh) = (w, hh);
@@ -104,7 +106,7 @@ pub(crate) fn height_texture_levels(h: &HeightMap, mips: bool) -> (TextureFormat
 
 /// Converts a tangent-space normal map to object space for `mesh` by rasterising its triangles
 /// in UV space; texels no triangle covers get the mesh's first normal.
-pub(crate) fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> Vec<[f32; 3]> {
+pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let uncovered = mesh.normals.first().copied().unwrap_or(Vec3::Y).to_array();
     let mut out = vec![[f32::NAN; 3]; (w * h) as usize];
     let tan4 = |i: u32| {
@@ -153,7 +155,7 @@ pub(crate) fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]
 }
 
 /// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
-pub(crate) fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
+pub fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let img = decode_image(src)?.to_rgba8();
     let (w, h) = img.dimensions();
     let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
@@ -164,7 +166,7 @@ pub(crate) fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result
 }
 
 /// A material's tangent-space normals: derived from its height map, or decoded from its file.
-pub(crate) fn normal_vectors(
+pub fn normal_vectors(
     m: &MatDesc,
     world_per_uv: Option<f32>,
     heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
@@ -224,7 +226,7 @@ pub(crate) fn normal_vectors(
 }
 
 /// Builds the renormalised mip chain of `normals` and uploads it as 8- or 16-bit UNORM.
-pub(crate) fn upload_normal_map(
+pub fn upload_normal_map(
     up: &mut Uploads,
     m: &MatDesc,
     w: u32,
@@ -246,7 +248,8 @@ pub(crate) fn upload_normal_map(
     }
 }
 
-pub(crate) fn cached_height(cache: &mut HashMap<TexSrc, Arc<HeightMap>>, src: &TexSrc) -> Result<Arc<HeightMap>> {
+/// A height map loaded once per source for the whole preparation.
+pub fn cached_height(cache: &mut HashMap<TexSrc, Arc<HeightMap>>, src: &TexSrc) -> Result<Arc<HeightMap>> {
     if let Some(h) = cache.get(src) {
         return Ok(h.clone());
     }
