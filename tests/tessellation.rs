@@ -388,10 +388,14 @@ fn extreme_and_invalid_levels_are_clamped_with_warnings() {
         },
     );
     let w = f.stats.warnings.join("\n");
-    assert!(w.contains("outer[0] = 0 is below 1"), "{w}");
-    assert!(w.contains("outer[1] = -7 is below 1"), "{w}");
-    assert!(w.contains("outer[2] = 1000 exceeds"), "{w}");
-    assert!(w.contains("inner[1] = 65 exceeds"), "{w}");
+    // One line per object and kind, naming every clamped level.
+    assert_eq!(f.stats.warnings.len(), 2, "{w}");
+    assert!(
+        w.contains("outer[0] = 0, outer[1] = -7, inner[0] = 0.25 are below 1 and raised to 1"),
+        "{w}"
+    );
+    assert!(w.contains("outer[2] = 1000, inner[1] = 65 are above"), "{w}");
+    assert!(w.starts_with("objects[0].tessellation: "), "{w}");
     // After the CPU's clamping: outer (1, 1, 64, 2.5) and inner (1, 64), fractional odd.
     let expected =
         tessera_pipelines::levels::quad_triangles([1.0, 1.0, 64.0, 2.5], [1.0, 64.0], Spacing::FractionalOdd, 64);

@@ -87,12 +87,19 @@ pub(crate) fn tessellation_data(
     index_count: u32,
     warnings: &mut Vec<String>,
 ) -> Result<(Option<PatchDraw>, Option<u64>)> {
+    // Clamped levels are reported once per object and kind, not once per level.
+    let (mut raised, mut lowered) = (Vec::new(), Vec::new());
     let mut check = |key: String, v: f64| -> Result<f32> {
-        let (v, w) = levels::sanitize_level(&key, v, max_level)?;
-        if let Some(w) = w {
-            warnings.push(w);
+        let (clamped, w) = levels::sanitize_level(&key, v, max_level)?;
+        if w.is_some() {
+            let field = key.rsplit_once('.').map(|(_, f)| f.to_string()).unwrap_or(key);
+            if v < 1.0 {
+                raised.push(format!("{field} = {v}"));
+            } else {
+                lowered.push(format!("{field} = {v}"));
+            }
         }
-        Ok(v)
+        Ok(clamped)
     };
     let cps = te.domain.control_points();
     let patches = (index_count / cps) as u64;
@@ -141,6 +148,21 @@ pub(crate) fn tessellation_data(
             (levels::max_rounded_level(hi, te.spacing, max_level), None)
         }
     };
+    let list = |v: &[String]| (v.join(", "), if v.len() == 1 { "is" } else { "are" });
+    if !raised.is_empty() {
+        let (l, verb) = list(&raised);
+        warnings.push(format!(
+            "{}: {l} {verb} below 1 and raised to 1 (a level of 0 would discard every patch)",
+            t.key
+        ));
+    }
+    if !lowered.is_empty() {
+        let (l, verb) = list(&lowered);
+        warnings.push(format!(
+            "{}: {l} {verb} above this device's maxTessellationGenerationLevel and lowered to {max_level}",
+            t.key
+        ));
+    }
     if te.displace {
         let s = m.height_scale;
         od.displacement[0] = s;

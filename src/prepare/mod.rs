@@ -207,6 +207,12 @@ impl GpuScene {
         let mut phases = PhaseTimes::default();
         let max_level = ctx.caps().max_tessellation_generation_level;
         let mut p = parts::build(scene, max_level, &mut warnings, &mut phases)?;
+        if scene.lights.is_empty() && p.parts.iter().any(|q| q.effects.wireframe != Wireframe::Only) {
+            warnings.push(format!(
+                "{}: the scene has no [[lights]], so it is lit by the ambient term alone; add a [[lights]] table",
+                scene.file.display()
+            ));
+        }
 
         // ---- what each material must provide, given the effects that use it -------------------
         let n = p.materials.len();
@@ -388,6 +394,14 @@ impl GpuScene {
             } else {
                 q.effects.pipeline_keys(target)
             };
+            if let (Some(vp), false) = (opts.static_view_proj, never_seen) {
+                if faces_away(&p.meshes[q.mesh_index], q, vp) {
+                    warnings.push(format!(
+                        "objects[{}] drew nothing: it faces away from the camera; set double_sided = true on its material, or rotate it",
+                        q.object
+                    ));
+                }
+            }
             for key in keys {
                 let pipeline = pipelines.get(&key)?;
                 labels.push(key.label());
@@ -529,6 +543,32 @@ impl GpuScene {
         }
         (static_triangles, expected)
     }
+}
+
+/// The eye of a perspective view-projection: where clip x, y and w are all 0.
+fn eye_of(view_proj: Mat4) -> Option<Vec3> {
+    let (r0, r1, r3) = (view_proj.row(0), view_proj.row(1), view_proj.row(3));
+    let m = glam::Mat3::from_cols(r0.truncate(), r1.truncate(), r3.truncate()).transpose();
+    (m.determinant().abs() > 1e-12).then(|| m.inverse() * -Vec3::new(r0.w, r1.w, r3.w))
+}
+
+/// Whether a static, single-sided, shaded part shows the camera only its back faces, so that
+/// back-face culling leaves nothing of it.
+fn faces_away(mesh: &tessera_mesh::Mesh, q: &Part, view_proj: Mat4) -> bool {
+    let e = &q.effects;
+    if e.tessellation.is_some() || e.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
+        return false;
+    }
+    let Some(eye) = eye_of(view_proj) else { return false };
+    let model = Mat4::from_cols_array_2d(&q.object_data.model);
+    let first = q.first_index as usize;
+    let idx = &mesh.indices[first..first + q.index_count as usize];
+    !idx.chunks_exact(3).any(|t| {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| model.transform_point3(mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a);
+        // A mirroring transform flips the winding, and so the front face.
+        n.dot(eye - a) * q.object_data.misc[0] > 0.0
+    })
 }
 
 fn gpu_buffer(name: &str, usage: vk::BufferUsageFlags) -> BufferDesc<'_> {

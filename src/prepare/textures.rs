@@ -219,6 +219,15 @@ pub fn normal_vectors(
         NormalDesc::Map(src) => {
             let img = decode_image(src)?.to_rgb32f();
             let (w, h) = img.dimensions();
+            // A grey image (R = G = B everywhere) is no normal map: its "normals" all lie along
+            // (1, 1, 1) or point away from the surface. It is almost surely a height map.
+            if img.pixels().all(|p| p.0[0] == p.0[1] && p.0[1] == p.0[2]) {
+                return Err(Error::Input(format!(
+                    "{}.normal_map: {} is grey (R = G = B in every texel), so it looks like a height map; use `height = \"…\"` with normal_map = \"derive\"",
+                    m.key,
+                    src.name()
+                )));
+            }
             Ok((w, h, img.pixels().map(|p| p.0.map(|c| c * 2.0 - 1.0)).collect()))
         }
         NormalDesc::None => unreachable!("only materials with a normal map get here"),

@@ -11,6 +11,7 @@ use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 mod error;
 mod file;
 mod parallax;
+mod unused;
 mod validate;
 
 use error::line_col;

@@ -252,6 +252,7 @@ impl Ctx<'_> {
             None => true,
             Some(c) => self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?,
         };
+        self.unused_material_keys(name, m, matches!(normal, NormalSource::File(_)))?;
         let parallax = self.parallax(name, m, height.is_some(), &normal, normal_space)?;
         Ok(Material {
             normal_green_up,
@@ -310,6 +311,7 @@ impl Ctx<'_> {
             }
             Ok(v)
         };
+        self.unused_object_keys(i, o)?;
         let (size, uv_repeat) = (Vec2::from(size), Vec2::from(uv_repeat));
         let mesh = match o.mesh.as_str() {
             "grid" => MeshSpec::Grid { size, cells, uv_repeat },
@@ -526,7 +528,9 @@ impl Ctx<'_> {
             } else {
                 Err(self.err(
                     k(field),
-                    format!("{v} is not a number; use a level between 1 and the device's maximum (64 on lavapipe)"),
+                    format!(
+                        "{v} is not a finite level; use a number between 1 and the device's maximum (64 on lavapipe)"
+                    ),
                 ))
             }
         };

@@ -222,7 +222,7 @@ pub fn sanitize_level(key: &str, value: f64, max: u32) -> Result<(f32, Option<St
     if !value.is_finite() {
         return Err(crate::Error::InvalidLevel {
             key: key.into(),
-            why: format!("{value} is not a number; use a level between 1 and {max}"),
+            why: format!("{value} is not a finite level; use a number between 1 and {max}"),
         });
     }
     if value < 1.0 {
