@@ -34,10 +34,6 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
                 .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
                 .collect();
             v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
-            v.push((
-                format!("{stem}.nm1pd.{ext}"),
-                vec![("NM", "1"), ("PARALLAX", "1"), ("PARALLAX_DEPTH", "1")],
-            ));
             v
         }
         "shade.frag" => {

@@ -3,7 +3,7 @@
 #ifndef TESSERA_COMMON_GLSL
 #define TESSERA_COMMON_GLSL
 
-#define MAX_LIGHTS 4
+#define MAX_LIGHTS 8
 
 // Shading variants (macro NM): vertex normal, tangent-space map, object-space map, or wireframe
 // (position only: no shading inputs are computed or passed on).
@@ -37,9 +37,10 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock {
     vec4 viewport;         // width px, height px, pixels per unit at distance 1, near plane
     vec4 ambient_light;    // rgb: s_a
     vec4 frustum[6];       // world-space planes; inside where dot(xyz, p) + w >= 0
-    vec4 light_position[MAX_LIGHTS];
-    vec4 light_diffuse[MAX_LIGHTS];   // rgb: s_d
-    vec4 light_specular[MAX_LIGHTS];  // rgb: s_s
+    vec4 light_position[MAX_LIGHTS];  // xyz: position; w: 0 point, 1 directional, 2 spot
+    vec4 light_diffuse[MAX_LIGHTS];   // rgb: s_d × intensity; w: range (0: unlimited)
+    vec4 light_specular[MAX_LIGHTS];  // rgb: s_s × intensity; w: cos of the spot's outer cone
+    vec4 light_direction[MAX_LIGHTS]; // xyz: unit direction the light points in; w: cos of the inner cone
     uvec4 counts;          // x: lights in use
     vec4 wire_color;       // rgb
 } frame;
@@ -86,6 +87,40 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
 vec3 any_perpendicular(vec3 n) {
     vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
     return safe_normalize(a - n * dot(n, a), vec3(0.0, 0.0, 1.0));
+}
+
+// The vector from a surface point p towards light i (the reverse of a directional light's
+// direction).
+vec3 to_light(uint i, vec3 p) {
+    vec4 lp = frame.light_position[i];
+    return lp.w > 0.5 && lp.w < 1.5 ? -frame.light_direction[i].xyz : lp.xyz - p;
+}
+
+// glTF KHR_lights_punctual's falloff for light i, seen from a point `d` away (d = to_light):
+// inverse square (bounded at 0.1 mm so that a light on the surface stays finite), the smooth
+// range window, and the spot's cone. Directional lights do not fall off.
+float light_falloff(uint i, vec3 d) {
+    vec4 lp = frame.light_position[i];
+    if (lp.w > 0.5 && lp.w < 1.5) {
+        return 1.0;
+    }
+    float d2 = max(dot(d, d), 1e-8);
+    float a = 1.0 / d2;
+    float range = frame.light_diffuse[i].w;
+    if (range > 0.0) {
+        float q = d2 / (range * range);
+        float w = clamp(1.0 - q * q, 0.0, 1.0);
+        a *= w * w;
+    }
+    if (lp.w > 1.5) {
+        float cos_outer = frame.light_specular[i].w;
+        float cos_inner = frame.light_direction[i].w;
+        float scale = 1.0 / max(0.001, cos_inner - cos_outer);
+        float cd = dot(safe_normalize(-d, vec3(0.0)), frame.light_direction[i].xyz);
+        float ang = clamp((cd - cos_outer) * scale, 0.0, 1.0);
+        a *= ang * ang;
+    }
+    return a;
 }
 
 #endif

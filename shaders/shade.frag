@@ -71,10 +71,11 @@ void main() {
     vec3 color = frame.ambient_light.rgb * ma + material.emissive.rgb;
     uint count = min(frame.counts.x, uint(MAX_LIGHTS));
     for (uint i = 0u; i < count; ++i) {
+        float falloff = light_falloff(i, to_light(i, v_world_pos));
 #if NM == NM_TANGENT
         vec3 l = safe_normalize(v_light_ts[i], vec3(0.0));
 #else
-        vec3 l = safe_normalize(frame.light_position[i].xyz - v_world_pos, vec3(0.0));
+        vec3 l = safe_normalize(to_light(i, v_world_pos), vec3(0.0));
 #endif
         float lit = 1.0;
 #if PARALLAX
@@ -82,7 +83,7 @@ void main() {
             lit = parallax_light(hit, l);
         }
 #endif
-        color += lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
+        color += falloff * lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
     }
     out_color = vec4(color, 1.0);
 }

@@ -14,9 +14,11 @@ layout(location = 0) VARY vec2 v_uv;
 #endif
 #if NM == NM_TANGENT
 // The lecture's choice: light and view vectors rotated into the per-vertex tangent space
-// (unnormalised, so they interpolate linearly).
+// (unnormalised, so they interpolate linearly). The world position only feeds the lights'
+// falloff and cones (and parallax's depth).
 layout(location = 1) VARY vec3 v_view_ts;
 layout(location = 2) VARY vec3 v_light_ts[MAX_LIGHTS];
+layout(location = 2 + MAX_LIGHTS) VARY vec3 v_world_pos;
 #elif NM != NM_WIRE
 layout(location = 1) VARY vec3 v_world_pos;
 #endif
@@ -24,12 +26,8 @@ layout(location = 1) VARY vec3 v_world_pos;
 layout(location = 2) VARY vec3 v_world_normal;
 #endif
 #if PARALLAX
-// After the lights (locations 2 .. 2 + MAX_LIGHTS - 1). The world position only where the hit's
-// depth is written.
-layout(location = 6) flat VARY uint v_object;
-#if PARALLAX_DEPTH
-layout(location = 7) VARY vec3 v_world_pos;
-#endif
+// After the lights and the world position.
+layout(location = 3 + MAX_LIGHTS) flat VARY uint v_object;
 #endif
 #if NM == NM_OBJECT
 layout(location = 2) flat VARY uint v_object;
@@ -47,9 +45,12 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
     vec3 b = (t.w < 0.0 ? -1.0 : 1.0) * cross(n, tt);
     mat3 to_tangent = transpose(mat3(tt, b, n));
     v_view_ts = to_tangent * (frame.camera_pos.xyz - p);
-    for (int i = 0; i < MAX_LIGHTS; ++i) {
-        v_light_ts[i] = to_tangent * (frame.light_position[i].xyz - p);
+    uint count = min(frame.counts.x, uint(MAX_LIGHTS));
+    for (uint i = 0u; i < uint(MAX_LIGHTS); ++i) {
+        // Only the lights in use are rotated; the rest are written, never read.
+        v_light_ts[i] = i < count ? to_tangent * to_light(i, p) : vec3(0.0);
     }
+    v_world_pos = p;
 #elif NM != NM_WIRE
     v_world_pos = p;
 #endif
@@ -61,9 +62,6 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
 #endif
 #if PARALLAX
     v_object = object_index;
-#if PARALLAX_DEPTH
-    v_world_pos = p;
-#endif
 #endif
 }
 #endif

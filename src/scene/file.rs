@@ -88,11 +88,18 @@ pub(crate) fn default_far() -> f32 {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileLight {
-    pub(crate) position: [f32; 3],
+    #[serde(rename = "type")]
+    pub(crate) kind: Option<String>,
+    pub(crate) position: Option<[f32; 3]>,
+    pub(crate) direction: Option<[f32; 3]>,
     #[serde(default = "ones")]
     pub(crate) color: [f32; 3],
     /// Defaults to `color`.
     pub(crate) specular: Option<[f32; 3]>,
+    pub(crate) intensity: Option<f32>,
+    pub(crate) range: Option<f32>,
+    pub(crate) inner_cone_deg: Option<f32>,
+    pub(crate) outer_cone_deg: Option<f32>,
 }
 
 pub(crate) fn ones() -> [f32; 3] {

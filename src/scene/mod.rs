@@ -10,6 +10,7 @@ use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 
 mod error;
 mod file;
+mod lights;
 mod parallax;
 mod unused;
 mod validate;

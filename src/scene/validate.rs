@@ -50,7 +50,7 @@ impl Ctx<'_> {
         Ok(p)
     }
 
-    fn color(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
+    pub(super) fn color(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
         if c.iter().any(|v| !v.is_finite() || *v < 0.0) {
             return Err(self.err(
                 key,
@@ -60,7 +60,7 @@ impl Ctx<'_> {
         Ok(Vec3::from(c))
     }
 
-    fn finite3(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
+    pub(super) fn finite3(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
         if c.iter().any(|v| !v.is_finite()) {
             return Err(self.err(key, format!("{c:?} has a non-finite value")));
         }
@@ -116,28 +116,7 @@ impl Ctx<'_> {
                 "equals camera.position; the camera must look somewhere",
             ));
         }
-        if f.lights.len() > tessera_pipelines::gpu::MAX_LIGHTS {
-            return Err(self.err(
-                "lights",
-                format!(
-                    "{} lights given; at most {} are supported",
-                    f.lights.len(),
-                    tessera_pipelines::gpu::MAX_LIGHTS
-                ),
-            ));
-        }
-        let mut lights = Vec::new();
-        for (i, l) in f.lights.iter().enumerate() {
-            let color = self.color(&format!("lights[{i}].color"), l.color)?;
-            lights.push(tessera_pipelines::gpu::Light {
-                position: self.finite3(&format!("lights[{i}].position"), l.position)?,
-                diffuse: color,
-                specular: match l.specular {
-                    Some(s) => self.color(&format!("lights[{i}].specular"), s)?,
-                    None => color,
-                },
-            });
-        }
+        let lights = self.lights(&f.lights)?;
         let mut materials = BTreeMap::new();
         for (name, m) in &f.materials {
             materials.insert(name.clone(), self.material(name, m)?);

@@ -5,8 +5,9 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
-/// Lights a frame can hold (`MAX_LIGHTS` in GLSL).
-pub const MAX_LIGHTS: usize = 4;
+/// Lights a frame can hold (`MAX_LIGHTS` in GLSL). The shading loop runs over the lights in
+/// use only, so a scene with one light does not pay for eight (README: "Lights").
+pub const MAX_LIGHTS: usize = 8;
 
 /// `FrameBlock`: set 0, binding 0.
 #[repr(C)]
@@ -18,19 +19,59 @@ pub struct FrameUniforms {
     pub viewport: [f32; 4],
     pub ambient_light: [f32; 4],
     pub frustum: [[f32; 4]; 6],
+    /// xyz: position; w: kind (0 point, 1 directional, 2 spot).
     pub light_position: [[f32; 4]; MAX_LIGHTS],
+    /// rgb: s_d × intensity; w: range in metres (0: unlimited).
     pub light_diffuse: [[f32; 4]; MAX_LIGHTS],
+    /// rgb: s_s × intensity; w: cosine of the spot's outer cone.
     pub light_specular: [[f32; 4]; MAX_LIGHTS],
+    /// xyz: the unit direction the light points in; w: cosine of the spot's inner cone.
+    pub light_direction: [[f32; 4]; MAX_LIGHTS],
     pub counts: [u32; 4],
     pub wire_color: [f32; 4],
 }
 
-/// One point light: position, and the lecture's `s_d` and `s_s`.
+/// What kind of light, as glTF's `KHR_lights_punctual` has them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightKind {
+    /// From `position` in every direction.
+    Point,
+    /// Along `direction` everywhere; no position, no falloff.
+    Directional,
+    /// From `position` along `direction`, within cones given as half-angles in radians: full
+    /// inside `inner`, fading to nothing at `outer`.
+    Spot { inner: f32, outer: f32 },
+}
+
+/// One light: the lecture's `s_d` and `s_s`, scaled by `intensity`, with glTF's falloff: point
+/// and spot lights fall off with the inverse square of the distance (intensity in candela, so
+/// intensity 1 at 1 m gives the colours as they are), smoothly cut off at `range` if given;
+/// directional lights do not fall off (intensity in lux).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Light {
+    pub kind: LightKind,
     pub position: Vec3,
+    /// The unit direction the light points in (directional and spot lights).
+    pub direction: Vec3,
     pub diffuse: Vec3,
     pub specular: Vec3,
+    pub intensity: f32,
+    pub range: Option<f32>,
+}
+
+impl Light {
+    /// A point light of intensity 1 and no range.
+    pub fn point(position: Vec3, diffuse: Vec3, specular: Vec3) -> Self {
+        Light {
+            kind: LightKind::Point,
+            position,
+            direction: Vec3::NEG_Y,
+            diffuse,
+            specular,
+            intensity: 1.0,
+            range: None,
+        }
+    }
 }
 
 /// Tessera's projection: right-handed, y-up, depth 0..1 (the D3D convention). The viewport's
@@ -126,9 +167,15 @@ impl FrameUniforms {
         f.ambient_light = ambient.extend(1.0).to_array();
         f.frustum = frustum_planes(view_proj).map(|p| p.to_array());
         for (i, l) in lights.iter().take(MAX_LIGHTS).enumerate() {
-            f.light_position[i] = l.position.extend(1.0).to_array();
-            f.light_diffuse[i] = l.diffuse.extend(1.0).to_array();
-            f.light_specular[i] = l.specular.extend(1.0).to_array();
+            let (kind, cos_inner, cos_outer) = match l.kind {
+                LightKind::Point => (0.0, 1.0, -1.0),
+                LightKind::Directional => (1.0, 1.0, -1.0),
+                LightKind::Spot { inner, outer } => (2.0, inner.cos(), outer.cos()),
+            };
+            f.light_position[i] = l.position.extend(kind).to_array();
+            f.light_diffuse[i] = (l.diffuse * l.intensity).extend(l.range.unwrap_or(0.0)).to_array();
+            f.light_specular[i] = (l.specular * l.intensity).extend(cos_outer).to_array();
+            f.light_direction[i] = l.direction.normalize_or(Vec3::NEG_Y).extend(cos_inner).to_array();
         }
         f.counts[0] = lights.len().min(MAX_LIGHTS) as u32;
         f.wire_color = wire_color.extend(1.0).to_array();
@@ -218,11 +265,12 @@ mod tests {
         assert_eq!(offset_of!(FrameUniforms, ambient_light), 96);
         assert_eq!(offset_of!(FrameUniforms, frustum), 112);
         assert_eq!(offset_of!(FrameUniforms, light_position), 208);
-        assert_eq!(offset_of!(FrameUniforms, light_diffuse), 272);
-        assert_eq!(offset_of!(FrameUniforms, light_specular), 336);
-        assert_eq!(offset_of!(FrameUniforms, counts), 400);
-        assert_eq!(offset_of!(FrameUniforms, wire_color), 416);
-        assert_eq!(size_of::<FrameUniforms>(), 432);
+        assert_eq!(offset_of!(FrameUniforms, light_diffuse), 208 + 128);
+        assert_eq!(offset_of!(FrameUniforms, light_specular), 208 + 256);
+        assert_eq!(offset_of!(FrameUniforms, light_direction), 208 + 384);
+        assert_eq!(offset_of!(FrameUniforms, counts), 208 + 512);
+        assert_eq!(offset_of!(FrameUniforms, wire_color), 208 + 528);
+        assert_eq!(size_of::<FrameUniforms>(), 208 + 544);
         assert_eq!(size_of::<ObjectData>(), 192);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);

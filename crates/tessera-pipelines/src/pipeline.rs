@@ -52,10 +52,10 @@ pub mod shader_names {
     pub fn mesh_vert(nm: Option<NormalMap>) -> String {
         format!("mesh.{}.vert", variant(nm))
     }
-    /// The static-mesh vertex stage that also hands on what parallax needs (and, for depth
-    /// writing, the world position).
-    pub fn mesh_parallax_vert(depth: bool) -> String {
-        format!("mesh.nm1p{}.vert", if depth { "d" } else { "" })
+    /// The static-mesh vertex stage that also hands on what parallax needs (the object index;
+    /// the world position is there in every tangent-space variant).
+    pub fn mesh_parallax_vert(_depth: bool) -> String {
+        "mesh.nm1p.vert".to_string()
     }
     /// The parallax fragment stage, with or without depth writing.
     pub fn shade_parallax_frag(depth: bool) -> String {

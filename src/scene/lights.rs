@@ -1,0 +1,101 @@
+//! Validation of `[[lights]]`: point, directional and spot lights with glTF's intensity, range
+//! and cones (`KHR_lights_punctual`).
+
+use glam::Vec3;
+use tessera_pipelines::gpu::{Light, LightKind, MAX_LIGHTS};
+
+use super::file::FileLight;
+use super::validate::Ctx;
+use super::SceneError;
+
+impl Ctx<'_> {
+    pub(super) fn lights(&self, given: &[FileLight]) -> Result<Vec<Light>, SceneError> {
+        if given.len() > MAX_LIGHTS {
+            return Err(self.err(
+                "lights",
+                format!("{} lights given; at most {MAX_LIGHTS} are supported", given.len()),
+            ));
+        }
+        given.iter().enumerate().map(|(i, l)| self.light(i, l)).collect()
+    }
+
+    fn light(&self, i: usize, l: &FileLight) -> Result<Light, SceneError> {
+        let k = |f: &str| format!("lights[{i}].{f}");
+        let kind = l.kind.as_deref().unwrap_or("point");
+        let kind = self.choice(&k("type"), kind, &[("point", 0u8), ("directional", 1), ("spot", 2)])?;
+        let needs = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
+            let v = v.ok_or_else(|| self.err(k(key), format!("this light needs `{key} = [x, y, z]`")))?;
+            self.finite3(&k(key), v)
+        };
+        let unused = |key: &str, set: bool, what: &str| -> Result<(), SceneError> {
+            if set {
+                return Err(self.err(k(key), format!("has no effect on a {what} light; remove it")));
+            }
+            Ok(())
+        };
+        let direction = |v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
+            let d = needs("direction", v)?;
+            if d.length_squared() < 1e-12 {
+                return Err(self.err(k("direction"), "must not be zero; give the direction the light points in"));
+            }
+            Ok(d.normalize())
+        };
+        let color = self.color(&k("color"), l.color)?;
+        let intensity = l.intensity.unwrap_or(1.0);
+        if !(intensity.is_finite() && intensity >= 0.0) {
+            return Err(self.err(k("intensity"), format!("{intensity} must be a finite intensity ≥ 0")));
+        }
+        let range = match l.range {
+            Some(r) if !(r.is_finite() && r > 0.0) => {
+                return Err(self.err(k("range"), format!("{r} must be a positive distance in metres")))
+            }
+            r => r,
+        };
+        let mut light = Light {
+            kind: LightKind::Point,
+            position: Vec3::ZERO,
+            direction: Vec3::NEG_Y,
+            diffuse: color,
+            specular: match l.specular {
+                Some(s) => self.color(&k("specular"), s)?,
+                None => color,
+            },
+            intensity,
+            range,
+        };
+        match kind {
+            0 => {
+                light.position = needs("position", l.position)?;
+                unused("direction", l.direction.is_some(), "point")?;
+                unused("inner_cone_deg", l.inner_cone_deg.is_some(), "point")?;
+                unused("outer_cone_deg", l.outer_cone_deg.is_some(), "point")?;
+            }
+            1 => {
+                light.kind = LightKind::Directional;
+                light.direction = direction(l.direction)?;
+                unused("position", l.position.is_some(), "directional")?;
+                unused("range", l.range.is_some(), "directional")?;
+                unused("inner_cone_deg", l.inner_cone_deg.is_some(), "directional")?;
+                unused("outer_cone_deg", l.outer_cone_deg.is_some(), "directional")?;
+            }
+            _ => {
+                light.position = needs("position", l.position)?;
+                light.direction = direction(l.direction)?;
+                // glTF's defaults: inner 0, outer π/4.
+                let inner = l.inner_cone_deg.unwrap_or(0.0);
+                let outer = l.outer_cone_deg.unwrap_or(45.0);
+                if !(inner.is_finite() && outer.is_finite() && inner >= 0.0 && inner < outer && outer <= 90.0) {
+                    return Err(self.err(
+                        k(if l.outer_cone_deg.is_some() { "outer_cone_deg" } else { "inner_cone_deg" }),
+                        format!("cones {inner}° and {outer}° must satisfy 0 <= inner < outer <= 90"),
+                    ));
+                }
+                light.kind = LightKind::Spot {
+                    inner: inner.to_radians(),
+                    outer: outer.to_radians(),
+                };
+            }
+        }
+        Ok(light)
+    }
+}
