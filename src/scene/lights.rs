@@ -36,7 +36,10 @@ impl Ctx<'_> {
         let direction = |v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
             let d = needs("direction", v)?;
             if d.length_squared() < 1e-12 {
-                return Err(self.err(k("direction"), "must not be zero; give the direction the light points in"));
+                return Err(self.err(
+                    k("direction"),
+                    "must not be zero; give the direction the light points in",
+                ));
             }
             Ok(d.normalize())
         };
@@ -86,7 +89,11 @@ impl Ctx<'_> {
                 let outer = l.outer_cone_deg.unwrap_or(45.0);
                 if !(inner.is_finite() && outer.is_finite() && inner >= 0.0 && inner < outer && outer <= 90.0) {
                     return Err(self.err(
-                        k(if l.outer_cone_deg.is_some() { "outer_cone_deg" } else { "inner_cone_deg" }),
+                        k(if l.outer_cone_deg.is_some() {
+                            "outer_cone_deg"
+                        } else {
+                            "inner_cone_deg"
+                        }),
                         format!("cones {inner}° and {outer}° must satisfy 0 <= inner < outer <= 90"),
                     ));
                 }
