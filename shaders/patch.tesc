@@ -44,7 +44,8 @@ layout(location = 3) out vec4 tc_tangent[];
 // patches sharing an edge always agree on its level and no crack opens between them.
 float edge_level(vec3 a, vec3 b, ObjectData o) {
     vec3 mid = 0.5 * (a + b);
-    float d = max(distance(frame.camera_pos.xyz, mid), frame.viewport.w);
+    // An orthographic camera (viewport.w < 0) keeps screen size independent of distance.
+    float d = frame.viewport.w < 0.0 ? 1.0 : max(distance(frame.camera_pos.xyz, mid), frame.viewport.w);
     float pixels = distance(a, b) * frame.viewport.z / d;
     float level = pixels / o.inner.z;
     return clamp(level, o.displacement.w, o.inner.w);

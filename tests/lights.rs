@@ -148,3 +148,33 @@ fn lights_golden() {
     common::golden("lights_spot_directional", common::srgb(&f), common::GOLDEN);
     gpu.finish();
 }
+
+#[test]
+fn gltf_files_bring_their_punctual_lights() {
+    use base64::Engine as _;
+    let dir = tempfile::tempdir().unwrap();
+    // One triangle and a point light 2 m above it, on a node at x = 1.
+    let verts: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let b64 = base64::engine::general_purpose::STANDARD.encode(bytemuck::cast_slice(&verts));
+    let gltf = format!(
+        r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["KHR_lights_punctual"],
+        "extensions":{{"KHR_lights_punctual":{{"lights":[{{"type":"point","color":[1,0.5,0.5],"intensity":4}}]}}}},
+        "buffers":[{{"byteLength":36,"uri":"data:application/octet-stream;base64,{b64}"}}],
+        "bufferViews":[{{"buffer":0,"byteLength":36}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,0,1]}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+        "nodes":[{{"mesh":0}},{{"translation":[1,2,0],"extensions":{{"KHR_lights_punctual":{{"light":0}}}}}}],
+        "scenes":[{{"nodes":[0,1]}}],"scene":0}}"#
+    );
+    std::fs::write(dir.path().join("lit.gltf"), gltf).unwrap();
+    let text = "[camera]\nposition = [0, 3, 3]\ntarget = [0, 0, 0]\n[[objects]]\nmesh = \"gltf\"\npath = \"lit.gltf\"\ntranslation = [0, 0, -1]\n";
+    let scene = tessera::scene::Scene::parse(&dir.path().join("s.toml"), text).unwrap();
+    assert_eq!(scene.lights.len(), 1, "the file's light joins the scene's");
+    let l = scene.lights[0];
+    assert_eq!(
+        l.position,
+        glam::Vec3::new(1.0, 2.0, -1.0),
+        "moved by the object's transform"
+    );
+    assert_eq!((l.intensity, l.diffuse), (4.0, glam::Vec3::new(1.0, 0.5, 0.5)));
+}

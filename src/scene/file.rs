@@ -74,6 +74,12 @@ pub(crate) struct FileCamera {
     pub(crate) near: f32,
     #[serde(default = "default_far")]
     pub(crate) far: f32,
+    pub(crate) up: Option<[f32; 3]>,
+    pub(crate) projection: Option<String>,
+    /// Orthographic: the view's height in metres.
+    pub(crate) height: Option<f32>,
+    /// `"all"`: aim at and fit every object.
+    pub(crate) frame: Option<String>,
 }
 pub(crate) fn default_fov() -> f32 {
     45.0

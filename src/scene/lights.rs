@@ -2,6 +2,7 @@
 //! and cones (`KHR_lights_punctual`).
 
 use glam::Vec3;
+use tessera_mesh::gltf_lights::PunctualKind;
 use tessera_pipelines::gpu::{Light, LightKind, MAX_LIGHTS};
 
 use super::file::FileLight;
@@ -9,6 +10,32 @@ use super::validate::Ctx;
 use super::SceneError;
 
 impl Ctx<'_> {
+    /// The `KHR_lights_punctual` lights of a glTF object, moved by the object's transform.
+    pub(super) fn gltf_lights(&self, i: usize, o: &super::Object) -> Result<Vec<Light>, SceneError> {
+        let super::MeshSpec::Gltf { path } = &o.mesh else {
+            return Ok(Vec::new());
+        };
+        let found = tessera_mesh::gltf_lights::lights(path, tessera_mesh::gltf::Limits::default().max_file_bytes)
+            .map_err(|e| self.err(format!("objects[{i}].path"), e.to_string()))?;
+        let m = o.transform;
+        Ok(found
+            .into_iter()
+            .map(|l| Light {
+                kind: match l.kind {
+                    PunctualKind::Point => LightKind::Point,
+                    PunctualKind::Directional => LightKind::Directional,
+                    PunctualKind::Spot { inner, outer } => LightKind::Spot { inner, outer },
+                },
+                position: m.transform_point3(l.position),
+                direction: m.transform_vector3(l.direction).normalize_or(Vec3::NEG_Y),
+                diffuse: Vec3::from(l.color),
+                specular: Vec3::from(l.color),
+                intensity: l.intensity,
+                range: l.range,
+            })
+            .collect())
+    }
+
     pub(super) fn lights(&self, given: &[FileLight]) -> Result<Vec<Light>, SceneError> {
         if given.len() > MAX_LIGHTS {
             return Err(self.err(

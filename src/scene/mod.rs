@@ -8,6 +8,7 @@ use glam::{Mat4, Vec2, Vec3};
 use tessera_normalmap::Kernel;
 use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 
+mod camera;
 mod error;
 mod file;
 mod lights;
@@ -45,21 +46,28 @@ pub struct Camera {
     pub fov_y_deg: f32,
     pub near: f32,
     pub far: f32,
+    /// The world direction that is up on screen (`None`: +Y, or −Z looking straight down).
+    pub up: Option<Vec3>,
+    /// `Some(h)`: an orthographic camera whose view is `h` metres high.
+    pub ortho_height: Option<f32>,
 }
 
 impl Camera {
     /// The view matrix (right-handed, looking at `target`).
     pub fn view(&self) -> Mat4 {
-        let up = if (self.target - self.position).normalize().cross(Vec3::Y).length() < 1e-4 {
-            Vec3::NEG_Z
-        } else {
-            Vec3::Y
+        let up = match self.up {
+            Some(u) => u,
+            None if (self.target - self.position).normalize().cross(Vec3::Y).length() < 1e-4 => Vec3::NEG_Z,
+            None => Vec3::Y,
         };
         glam::camera::rh::view::look_at_mat4(self.position, self.target, up)
     }
     /// Tessera's projection for a target of `aspect` = width / height.
     pub fn projection(&self, aspect: f32) -> Mat4 {
-        tessera_pipelines::gpu::projection(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
+        match self.ortho_height {
+            Some(h) => tessera_pipelines::gpu::projection_orthographic(h, aspect, self.near, self.far),
+            None => tessera_pipelines::gpu::projection(self.fov_y_deg.to_radians(), aspect, self.near, self.far),
+        }
     }
 }
 

@@ -87,46 +87,34 @@ impl Ctx<'_> {
                 return Err(self.err(k, format!("{v} is outside 1..=8192 pixels")));
             }
         }
-        let c = &f.camera;
-        let camera = Camera {
-            position: self.finite3("camera.position", c.position)?,
-            target: self.finite3("camera.target", c.target)?,
-            fov_y_deg: c.fov_y_deg,
-            near: c.near,
-            far: c.far,
-        };
-        if !(c.fov_y_deg > 0.5 && c.fov_y_deg < 179.0) {
-            return Err(self.err(
-                "camera.fov_y_deg",
-                format!("{} is outside 0.5..179 degrees", c.fov_y_deg),
-            ));
-        }
-        if !(c.near > 0.0 && c.near.is_finite()) {
-            return Err(self.err("camera.near", format!("{} must be a positive distance", c.near)));
-        }
-        if !(c.far > c.near && c.far.is_finite()) {
-            return Err(self.err(
-                "camera.far",
-                format!("{} must be finite and beyond near ({})", c.far, c.near),
-            ));
-        }
-        if (camera.target - camera.position).length() < 1e-6 {
-            return Err(self.err(
-                "camera.target",
-                "equals camera.position; the camera must look somewhere",
-            ));
-        }
+        let mut camera = self.camera(&f.camera)?;
         let lights = self.lights(&f.lights)?;
         let mut materials = BTreeMap::new();
         for (name, m) in &f.materials {
             materials.insert(name.clone(), self.material(name, m)?);
         }
         let mut objects = Vec::new();
+        let mut lights = lights;
         for (i, o) in f.objects.iter().enumerate() {
-            objects.push(self.object(i, o, &materials)?);
+            let object = self.object(i, o, &materials)?;
+            lights.extend(self.gltf_lights(i, &object)?);
+            objects.push(object);
+        }
+        if lights.len() > tessera_pipelines::gpu::MAX_LIGHTS {
+            return Err(self.err(
+                "lights",
+                format!(
+                    "{} lights with those the glTF files bring; at most {} are supported",
+                    lights.len(),
+                    tessera_pipelines::gpu::MAX_LIGHTS
+                ),
+            ));
         }
         if objects.is_empty() {
             return Err(self.err("objects", "the scene has no [[objects]]; add at least one"));
+        }
+        if f.camera.frame.is_some() {
+            self.frame_all(&mut camera, &objects, &materials)?;
         }
         Ok(Scene {
             file: self.file.to_path_buf(),

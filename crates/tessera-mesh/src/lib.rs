@@ -24,6 +24,7 @@
 mod error;
 pub mod generate;
 pub mod gltf;
+pub mod gltf_lights;
 pub mod tangents;
 
 use glam::{Vec2, Vec3, Vec4};

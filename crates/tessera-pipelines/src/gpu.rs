@@ -80,6 +80,17 @@ pub fn projection(fov_y_rad: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
     glam::camera::rh::proj::directx::perspective(fov_y_rad, aspect, near, far)
 }
 
+/// Tessera's orthographic projection: a view `height` metres high, right-handed, y-up, depth 0..1.
+pub fn projection_orthographic(height: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
+    let (hw, hh) = (0.5 * height * aspect, 0.5 * height);
+    glam::camera::rh::proj::directx::orthographic(-hw, hw, -hh, hh, near, far)
+}
+
+/// Whether `proj` is orthographic (no perspective divide).
+pub fn is_orthographic(proj: Mat4) -> bool {
+    proj.x_axis.w == 0.0 && proj.y_axis.w == 0.0 && proj.z_axis.w == 0.0 && proj.w_axis.w == 1.0
+}
+
 /// Tessera's projection for reversed-Z targets (depth compare `GREATER`, cleared to 0): near
 /// maps to depth 1, an infinite far plane to 0.
 pub fn projection_reversed_z(fov_y_rad: f32, aspect: f32, near: f32) -> Mat4 {
@@ -131,6 +142,24 @@ impl FrameUniforms {
         wire_color: Vec3,
     ) -> Self {
         let camera = view.inverse().w_axis.truncate();
+        if is_orthographic(proj) {
+            // Screen size does not shrink with distance: pixels per metre are fixed, and a
+            // negative "near" tells the hull stage not to divide by the distance.
+            let mut f = Self::new(
+                proj * view,
+                camera,
+                width,
+                height,
+                1.0,
+                1.0,
+                ambient,
+                lights,
+                wire_color,
+            );
+            f.viewport[2] = height as f32 * proj.y_axis.y.abs() * 0.5;
+            f.viewport[3] = -1.0;
+            return f;
+        }
         // proj[1][1] = 1 / tan(fov_y / 2).
         let fov_y = 2.0 * (1.0 / proj.y_axis.y).atan();
         Self::new(
