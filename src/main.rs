@@ -5,7 +5,6 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::Context as _;
 use clap::{Parser, Subcommand, ValueEnum};
 use tessera::offscreen::{Pixels, RenderOptions, Renderer};
 use tessera::scene::Scene;
@@ -33,8 +32,10 @@ enum Command {
         scene: PathBuf,
         #[arg(short, long)]
         output: PathBuf,
+        /// Image width, 1..=8192 (alone, the height follows the scene's aspect ratio).
         #[arg(long)]
         width: Option<u32>,
+        /// Image height, 1..=8192 (alone, the width follows the scene's aspect ratio).
         #[arg(long)]
         height: Option<u32>,
         /// Write GPU time, pipeline statistics and effects as JSON.
@@ -60,7 +61,11 @@ enum Command {
     },
     /// Print the Vulkan device, driver and tessellation limits.
     Info,
-    /// Turn an image into a grey-scale height map.
+    /// Turn an image into a grey-scale height map (white is up).
+    ///
+    /// The luma of an albedo photo makes bright things high: mortar, grout and grooves are often
+    /// lighter than bricks and stones, so they come out raised and the bricks sunk. Pass --invert
+    /// for those.
     Height {
         image: PathBuf,
         #[arg(short, long)]
@@ -69,7 +74,7 @@ enum Command {
         channel: String,
         #[arg(long)]
         invert: bool,
-        /// Output bit depth (default: the source's).
+        /// Output bit depth: 8 or 16 (default: the source's, so an 8-bit PNG or JPEG gives 8 bits).
         #[arg(long)]
         bits: Option<u8>,
         /// Largest accepted width/height.
@@ -83,8 +88,17 @@ enum Command {
         output: PathBuf,
         #[arg(long, default_value = "sobel")]
         kernel: String,
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        strength: f32,
+        /// A number (typical: 1 to 30 for 8-bit maps of bricks or paving), or "auto" with
+        /// --texel-size: height_scale / texel size, exactly as scenes' normal_strength = "auto".
+        #[arg(long, default_value = "1", allow_negative_numbers = true)]
+        strength: String,
+        /// With --strength auto: the surface size of one height texel, in metres (e.g. a 512²
+        /// map on 2 m: 0.0039).
+        #[arg(long)]
+        texel_size: Option<f32>,
+        /// With --strength auto: the metres that heights 0..1 span (the scenes' height_scale).
+        #[arg(long, default_value_t = 1.0)]
+        height_scale: f32,
         /// Tile across the edges (default).
         #[arg(long, conflicts_with = "clamp")]
         wrap: bool,
@@ -156,7 +170,9 @@ fn main() -> ExitCode {
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("error: {:#}", f.err);
+            // Every error's own message already includes its cause; printing anyhow's chain
+            // (`{:#}`) would repeat it.
+            eprintln!("error: {}", f.err);
             ExitCode::from(if f.user { 2 } else { 1 })
         }
     }
@@ -184,6 +200,25 @@ fn run(cmd: Command) -> Result<(), Failure> {
             let parse = Instant::now();
             let s = Scene::load(&scene).map_err(tessera::Error::from)?;
             let parse_ms = parse.elapsed().as_secs_f64() * 1e3;
+            // Flags obey the scene format's limit; one of them alone keeps the scene's aspect.
+            for (flag, v) in [("--width", width), ("--height", height)] {
+                if let Some(v) = v {
+                    if v == 0 || v > tessera::scene::MAX_IMAGE_SIZE {
+                        return Err(user(format!(
+                            "{flag} {v}: must be 1..={} pixels, as in the scene format",
+                            tessera::scene::MAX_IMAGE_SIZE
+                        )));
+                    }
+                }
+            }
+            let aspect = |a: u32, from: u32, to: u32| {
+                ((a as f64 * to as f64 / from as f64).round() as u32).clamp(1, tessera::scene::MAX_IMAGE_SIZE)
+            };
+            let (width, height) = match (width, height) {
+                (Some(w), None) => (Some(w), Some(aspect(w, s.width, s.height))),
+                (None, Some(h)) => (Some(aspect(h, s.height, s.width)), Some(h)),
+                wh => wh,
+            };
             let ctx = context()?;
             let cache = tessera::pipeline_cache::PipelineCacheFile::for_context(&ctx);
             let mut r = match cache.as_ref().and_then(|c| c.load()) {
@@ -224,7 +259,13 @@ fn run(cmd: Command) -> Result<(), Failure> {
             let gpu = frame
                 .stats
                 .median_gpu_ms()
-                .map(|m| format!(", GPU {m:.2} ms median of {frames}"))
+                .map(|m| match frames {
+                    // Drivers that compile shaders at first use (lavapipe) spend that in frame 1.
+                    1 => format!(
+                        ", GPU {m:.2} ms for 1 frame, first-use shader compilation included; use --frames 10 to time"
+                    ),
+                    _ => format!(", GPU {m:.2} ms median of {frames}"),
+                })
                 .unwrap_or_default();
             println!(
                 "wrote {} ({}x{}{gpu})",
@@ -249,11 +290,13 @@ fn run(cmd: Command) -> Result<(), Failure> {
             let (ia, ib) = (open(&a)?, open(&b)?);
             if ia.dimensions() != ib.dimensions() {
                 return Err(user(format!(
-                    "{} is {:?} but {} is {:?}: compare images of the same size",
+                    "{} is {}×{} but {} is {}×{}: compare images of the same size",
                     a.display(),
-                    ia.dimensions(),
+                    ia.width(),
+                    ia.height(),
                     b.display(),
-                    ib.dimensions()
+                    ib.width(),
+                    ib.height()
                 )));
             }
             let tol = tessera::testing::Tolerance {
@@ -342,7 +385,23 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 },
             )
             .map_err(tessera::Error::from)?;
-            let h = h.to_bits(bits.unwrap_or(h.bits()));
+            // The default is the source's depth (luma of an 8-bit colour image is computed in
+            // more precision, but stays 8-bit unless --bits 16 asks).
+            let source_bits = tessera_normalmap::LoadedImage::open(
+                &image,
+                Limits {
+                    max_dimension: max_size,
+                },
+            )
+            .map(|l| {
+                if l.image.color().bytes_per_pixel() / l.image.color().channel_count() >= 2 {
+                    16
+                } else {
+                    8
+                }
+            })
+            .unwrap_or(h.bits());
+            let h = h.to_bits(bits.unwrap_or(source_bits));
             tessera::output::write_png(&output, &h.to_image())?;
             println!(
                 "wrote {} ({}x{}, {}-bit)",
@@ -358,6 +417,8 @@ fn run(cmd: Command) -> Result<(), Failure> {
             output,
             kernel,
             strength,
+            texel_size,
+            height_scale,
             wrap: _,
             clamp,
             y_down,
@@ -365,6 +426,27 @@ fn run(cmd: Command) -> Result<(), Failure> {
             max_size,
         } => {
             let kernel: Kernel = kernel.parse().map_err(tessera::Error::from)?;
+            let strength = match (strength.as_str(), texel_size) {
+                ("auto", Some(t)) if t.is_finite() && t > 0.0 && height_scale.is_finite() => height_scale / t,
+                ("auto", Some(t)) => {
+                    return Err(user(format!("--texel-size {t}: use a positive size in metres")));
+                }
+                ("auto", None) => {
+                    return Err(user(
+                        "--strength auto needs --texel-size METRES (the surface size of one height texel)",
+                    ))
+                }
+                (s, t) => {
+                    if t.is_some() {
+                        return Err(user("--texel-size has no effect without --strength auto; drop it"));
+                    }
+                    s.parse::<f32>().map_err(|_| {
+                        user(format!(
+                            "--strength {s:?}: use a number (e.g. 4) or \"auto\" with --texel-size"
+                        ))
+                    })?
+                }
+            };
             if bits != 8 && bits != 16 {
                 return Err(user(format!("--bits {bits}: use 8 or 16")));
             }
@@ -481,9 +563,10 @@ fn tangents(model: &Path, method: MethodArg, compare: bool, json: bool) -> Resul
         }
         println!(
             "{}",
-            serde_json::to_string_pretty(&v)
-                .context("json")
-                .map_err(|e| Failure { user: false, err: e })?
+            serde_json::to_string_pretty(&v).map_err(|e| Failure {
+                user: false,
+                err: anyhow::anyhow!("cannot write the tangent report as JSON: {e}"),
+            })?
         );
     } else {
         println!("model:                {}", model.display());

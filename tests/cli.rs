@@ -36,6 +36,39 @@ fn assert_user_error(o: &Output, needles: &[&str]) {
     for n in needles {
         assert!(lines[0].contains(n), "{:?} lacks {n:?}", lines[0]);
     }
+    assert_clean_message(lines[0]);
+}
+
+/// A user-facing message has no Rust type names, no `Debug` renderings of vectors and no
+/// clause said twice.
+fn assert_clean_message(line: &str) {
+    for bad in [
+        "struct ",
+        "enum ",
+        "Vec2(",
+        "Vec3(",
+        "Vec4(",
+        "Some(",
+        "None",
+        "Error {",
+        "os error 2): No such",
+    ] {
+        assert!(!line.contains(bad), "internal wording {bad:?} in {line:?}");
+    }
+    assert!(
+        !line
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .any(|w| w.len() > 4 && w.starts_with("File") && w[4..].starts_with(|c: char| c.is_ascii_uppercase())),
+        "an internal type name in {line:?}"
+    );
+    let clauses: Vec<&str> = line
+        .split([':', ';'])
+        .map(str::trim)
+        .filter(|c| c.len() >= 12)
+        .collect();
+    for (i, c) in clauses.iter().enumerate() {
+        assert!(!clauses[i + 1..].contains(c), "{c:?} is said twice in {line:?}");
+    }
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
@@ -202,6 +235,29 @@ fn bad_scenes_are_one_line_errors_and_never_clobber_output() {
         &format!("{}/", common::repo().join("assets/textures").display()),
     );
 
+    // Type errors in the file speak the scene format, not serde's struct names.
+    let f = write(
+        d.path(),
+        "type.toml",
+        &good.replace("[camera]", "[camera]\nfov_y_deg = \"wide\""),
+    );
+    assert_user_error(&tessera(&["render", &f, "-o", o]), &["type.toml:"]);
+    let f = write(
+        d.path(),
+        "table.toml",
+        &format!("{good}\n[[objects]]\nmesh = \"grid\"\nmaterial = \"paving\"\ntessellation = 3\n"),
+    );
+    assert_user_error(&tessera(&["render", &f, "-o", o]), &["tessellation", "a table"]);
+    let f = write(
+        d.path(),
+        "strength.toml",
+        &good.replace("shininess = 24", "shininess = 24\nnormal_strength = [1, 2]"),
+    );
+    assert_user_error(&tessera(&["render", &f, "-o", o]), &["normal_strength"]);
+    assert_user_error(
+        &tessera(&["render", &f, "-o", "/no/such/dir/x.png"]),
+        &["normal_strength"],
+    );
     let r = tessera(&["render", "no/such/scene.toml", "-o", o]);
     assert_user_error(&r, &["no/such/scene.toml", "cannot read"]);
 
@@ -408,4 +464,125 @@ fn tangents_command_reports_and_compares() {
     );
     assert_user_error(&tessera(&["tangents", &bad]), &["bad.gltf"]);
     assert_user_error(&tessera(&["tangents", "no_such.glb"]), &["no_such.glb"]);
+}
+
+#[test]
+fn size_flags_keep_the_aspect_and_obey_the_scene_limit() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w.png");
+    // The paved ground is 960×540: --width 320 alone gives 320×180.
+    let o = tessera(&[
+        "render",
+        "assets/scenes/paved_ground.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "320",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (320, 180));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("first-use shader compilation included"),
+        "a one-frame time says what it includes"
+    );
+    let o = tessera(&[
+        "render",
+        "assets/scenes/paved_ground.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--height",
+        "90",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(image::open(&out).unwrap().width(), 160);
+    let big = d.path().join("big.png");
+    assert_user_error(
+        &tessera(&[
+            "render",
+            "assets/scenes/paved_ground.toml",
+            "-o",
+            big.to_str().unwrap(),
+            "--width",
+            "10000",
+        ]),
+        &["--width 10000", "1..=8192"],
+    );
+    assert!(!big.exists());
+}
+
+#[test]
+fn normalmap_auto_strength_and_height_bit_depths() {
+    let d = tempfile::tempdir().unwrap();
+    let h = common::repo().join("assets/textures/paving_height.png");
+    let auto = d.path().join("auto.png");
+    let fixed = d.path().join("fixed.png");
+    // A 512² map on 2 m with 0.1 m of relief: s = 0.1 / (2 / 512) = 25.6, as a scene would use.
+    let a = tessera(&[
+        "normalmap",
+        h.to_str().unwrap(),
+        "-o",
+        auto.to_str().unwrap(),
+        "--strength",
+        "auto",
+        "--texel-size",
+        "0.00390625",
+        "--height-scale",
+        "0.1",
+    ]);
+    assert!(a.status.success(), "{}", stderr(&a));
+    let f = tessera(&[
+        "normalmap",
+        h.to_str().unwrap(),
+        "-o",
+        fixed.to_str().unwrap(),
+        "--strength",
+        "25.6",
+    ]);
+    assert!(f.status.success(), "{}", stderr(&f));
+    assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&fixed).unwrap());
+    assert_user_error(
+        &tessera(&[
+            "normalmap",
+            h.to_str().unwrap(),
+            "-o",
+            auto.to_str().unwrap(),
+            "--strength",
+            "auto",
+        ]),
+        &["--texel-size"],
+    );
+    assert_user_error(
+        &tessera(&[
+            "normalmap",
+            h.to_str().unwrap(),
+            "-o",
+            auto.to_str().unwrap(),
+            "--texel-size",
+            "0.1",
+        ]),
+        &["--texel-size", "--strength auto"],
+    );
+    // An 8-bit colour image gives an 8-bit height map unless --bits 16 asks.
+    let albedo = common::repo().join("assets/textures/paving_albedo.png");
+    let out = d.path().join("h.png");
+    let o = tessera(&["height", albedo.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(matches!(image::open(&out).unwrap(), image::DynamicImage::ImageLuma8(_)));
+    let o = tessera(&[
+        "height",
+        albedo.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--bits",
+        "16",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(matches!(
+        image::open(&out).unwrap(),
+        image::DynamicImage::ImageLuma16(_)
+    ));
+    // --help says how to get bricks the right way up.
+    let help = tessera(&["height", "--help"]);
+    assert!(String::from_utf8_lossy(&help.stdout).contains("--invert"));
 }

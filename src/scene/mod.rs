@@ -8,6 +8,33 @@ use glam::{Mat4, Vec2, Vec3};
 use tessera_normalmap::Kernel;
 use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 
+/// A serde message in the scene format's words: no internal type names (`struct FileCamera`,
+/// `untagged enum FileStrength`), one line.
+pub fn map_serde_message(msg: &str) -> String {
+    let mut out = msg.replace('\n', " ");
+    for (pattern, words) in [
+        (
+            "data did not match any variant of untagged enum File",
+            "the value has none of the accepted forms",
+        ),
+        ("untagged enum File", "one of the accepted forms"),
+        ("struct File", "a table"),
+        ("enum File", "one of the accepted values"),
+    ] {
+        while let Some(i) = out.find(pattern) {
+            let end = out[i + pattern.len()..]
+                .find(|c: char| !c.is_ascii_alphanumeric())
+                .map(|e| i + pattern.len() + e)
+                .unwrap_or(out.len());
+            out.replace_range(i..end, words);
+        }
+    }
+    out
+}
+
+/// The largest image width or height, in scenes and on the command line.
+pub const MAX_IMAGE_SIZE: u32 = 8192;
+
 mod camera;
 mod error;
 mod file;
@@ -232,7 +259,7 @@ impl Scene {
                     (Some(l), Some(c))
                 })
                 .unwrap_or((None, None));
-            let msg = e.message().trim().replace('\n', " ");
+            let msg = map_serde_message(e.message().trim());
             SceneError {
                 file: path.to_path_buf(),
                 line,
@@ -265,6 +292,18 @@ mod tests {
     }
 
     const MIN: &str = "[camera]\nposition = [0, 1, 3]\ntarget = [0, 0, 0]\n[materials.m]\n[[objects]]\nmesh = \"grid\"\nmaterial = \"m\"\n";
+
+    #[test]
+    fn serde_messages_lose_internal_type_names() {
+        assert_eq!(
+            map_serde_message("invalid type: integer `3`, expected struct FileTessellation"),
+            "invalid type: integer `3`, expected a table"
+        );
+        assert_eq!(
+            map_serde_message("data did not match any variant of untagged enum FileStrength"),
+            "the value has none of the accepted forms"
+        );
+    }
 
     #[test]
     fn minimal_scene_parses() {

@@ -83,8 +83,8 @@ impl Ctx<'_> {
     pub(super) fn validate(&self, f: FileScene) -> Result<Scene, SceneError> {
         let r = &f.render;
         for (k, v) in [("render.width", r.width), ("render.height", r.height)] {
-            if v == 0 || v > 8192 {
-                return Err(self.err(k, format!("{v} is outside 1..=8192 pixels")));
+            if v == 0 || v > super::MAX_IMAGE_SIZE {
+                return Err(self.err(k, format!("{v} is outside 1..={} pixels", super::MAX_IMAGE_SIZE)));
             }
         }
         let mut camera = self.camera(&f.camera)?;
@@ -361,7 +361,10 @@ impl Ctx<'_> {
             Some(FileScale::Axes(a)) => Vec3::from(a),
         };
         if scale.to_array().iter().any(|s| !s.is_finite() || *s == 0.0) {
-            return Err(self.err(k("scale"), format!("{scale:?} must be finite and non-zero")));
+            return Err(self.err(
+                k("scale"),
+                format!("{:?} must be finite and non-zero", scale.to_array()),
+            ));
         }
         let rot = self.finite3(&k("rotation_deg"), o.rotation_deg)?;
         let rotation = Quat::from_euler(
@@ -515,9 +518,9 @@ impl Ctx<'_> {
             return Err(self.err(
                 k("outer"),
                 format!(
-                    "{} levels given; {:?} patches have {no} outer levels",
+                    "{} levels given; {} patches have {no} outer levels",
                     outer.len(),
-                    domain
+                    domain.name()
                 ),
             ));
         }
@@ -525,9 +528,9 @@ impl Ctx<'_> {
             return Err(self.err(
                 k("inner"),
                 format!(
-                    "{} levels given; {:?} patches have {ni} inner levels",
+                    "{} levels given; {} patches have {ni} inner levels",
                     inner.len(),
-                    domain
+                    domain.name()
                 ),
             ));
         }

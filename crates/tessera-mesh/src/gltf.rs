@@ -462,7 +462,10 @@ fn read_primitive(
         .map(Vec3::from)
         .collect();
     if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
-        return Err(ctx.prim_err(where_, format!("POSITION {i} is {:?}, not finite", positions[i])));
+        return Err(ctx.prim_err(
+            where_,
+            format!("POSITION {i} is {:?}, not finite", positions[i].to_array()),
+        ));
     }
     let n = positions.len();
     let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| it.map(Vec3::from).collect());
