@@ -756,7 +756,7 @@ fn the_domain_stage_computes_what_the_cpu_computes() {
     );
     let (mean, p99) = common::flip_stats(common::srgb(&cpu_frame), common::srgb(&gpu_frame), 0.99);
     println!("GPU-tessellated vs CPU-displaced: FLIP mean {mean:.4}, p99 {p99:.4}");
-    // Measured on lavapipe: mean 0.0136, p99 0.155 (the tessellator and the grid split
+    // Measured on lavapipe: mean 0.0148, p99 0.1725 (with light falloff) (the tessellator and the grid split
     // quads along different diagonals, so silhouettes and mortar edges move by a pixel here and
     // there).
     assert!(mean < 0.02, "mean {mean}");
