@@ -98,6 +98,16 @@ fn scene_text(row: &Row, camera: &str) -> String {
     text.replace("position = [0.0, 6.2, 8.6]\ntarget = [0.0, -0.2, 0.6]", camera)
 }
 
+/// Linear light to an sRGB byte.
+fn encode_srgb(l: f32) -> u8 {
+    let c = if l <= 0.0031308 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    };
+    (c * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
 fn downsample2(img: &image::RgbaImage) -> image::RgbaImage {
     // Average in linear light, as the eye and FLIP would see the supersampled image.
     let lin = |c: u8| {
@@ -108,14 +118,6 @@ fn downsample2(img: &image::RgbaImage) -> image::RgbaImage {
             ((c + 0.055) / 1.055).powf(2.4)
         }
     };
-    let enc = |l: f32| {
-        let c = if l <= 0.0031308 {
-            l * 12.92
-        } else {
-            1.055 * l.powf(1.0 / 2.4) - 0.055
-        };
-        (c * 255.0).round().clamp(0.0, 255.0) as u8
-    };
     image::RgbaImage::from_fn(img.width() / 2, img.height() / 2, |x, y| {
         let mut s = [0.0f32; 3];
         for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
@@ -124,7 +126,7 @@ fn downsample2(img: &image::RgbaImage) -> image::RgbaImage {
                 *acc += lin(c) * 0.25;
             }
         }
-        image::Rgba([enc(s[0]), enc(s[1]), enc(s[2]), 255])
+        image::Rgba([encode_srgb(s[0]), encode_srgb(s[1]), encode_srgb(s[2]), 255])
     })
 }
 
@@ -158,15 +160,11 @@ fn main() {
     ];
     let bg = {
         let s = Scene::parse(&repo().join(BASE), &std::fs::read_to_string(repo().join(BASE)).unwrap()).unwrap();
-        let enc = |l: f32| {
-            let c = if l <= 0.0031308 {
-                l * 12.92
-            } else {
-                1.055 * l.powf(1.0 / 2.4) - 0.055
-            };
-            (c * 255.0).round() as u8
-        };
-        [enc(s.background.x), enc(s.background.y), enc(s.background.z)]
+        [
+            encode_srgb(s.background.x),
+            encode_srgb(s.background.y),
+            encode_srgb(s.background.z),
+        ]
     };
     for (view, camera) in cameras {
         let render = |r: &mut Renderer, text: &str, w: u32, h: u32, frames: u32| {

@@ -57,32 +57,24 @@ impl Renderer {
     fn with_pipelines(ctx: &Arc<Context>, pipelines: Pipelines) -> Result<Self> {
         let white = [255u8; 4];
         let dummy = Image::texture(ctx, "tessera.dummy_texture", TextureFormat::Rgba8Unorm, 1, 1, &[&white])?;
-        let mut samplers = HashMap::new();
-        for (mode, name) in [
-            (AddressMode::Repeat, "tessera.sampler.repeat"),
-            (AddressMode::Clamp, "tessera.sampler.clamp"),
-        ] {
-            let desc = SamplerDesc {
-                name,
-                address: mode,
-                anisotropy: true,
-            };
-            samplers.insert((mode, true), Sampler::new(ctx, &desc)?);
-        }
         // Height maps are read by the domain stage, which has no derivatives: an anisotropic
         // sampler there filters with whatever neighbouring invocations share its SIMD group, so
         // the two patches on a shared edge displace it differently and cracks open. Plain
-        // bilinear at level 0 is exact and identical for every invocation.
-        for (mode, name) in [
-            (AddressMode::Repeat, "tessera.sampler.height.repeat"),
-            (AddressMode::Clamp, "tessera.sampler.height.clamp"),
+        // bilinear at level 0 is exact and identical for every invocation, so height maps get
+        // the non-anisotropic pair.
+        let mut samplers = HashMap::new();
+        for (mode, anisotropy, name) in [
+            (AddressMode::Repeat, true, "tessera.sampler.repeat"),
+            (AddressMode::Clamp, true, "tessera.sampler.clamp"),
+            (AddressMode::Repeat, false, "tessera.sampler.height.repeat"),
+            (AddressMode::Clamp, false, "tessera.sampler.height.clamp"),
         ] {
             let desc = SamplerDesc {
                 name,
                 address: mode,
-                anisotropy: false,
+                anisotropy,
             };
-            samplers.insert((mode, false), Sampler::new(ctx, &desc)?);
+            samplers.insert((mode, anisotropy), Sampler::new(ctx, &desc)?);
         }
         Ok(Renderer {
             shared: Arc::new(Shared {

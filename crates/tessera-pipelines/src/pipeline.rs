@@ -54,9 +54,7 @@ pub mod shader_names {
     }
     /// The static-mesh vertex stage that also hands on what parallax needs (the object index;
     /// the world position is there in every tangent-space variant).
-    pub fn mesh_parallax_vert(_depth: bool) -> String {
-        "mesh.nm1p.vert".to_string()
-    }
+    pub const MESH_PARALLAX_VERT: &str = "mesh.nm1p.vert";
     /// The parallax fragment stage, with or without depth writing.
     pub fn shade_parallax_frag(depth: bool) -> String {
         format!("shade.nm1p{}.frag", if depth { "d" } else { "" })
@@ -268,11 +266,7 @@ impl Pipelines {
                 self.module(&n::patch_tese(t.domain, t.spacing, nm))?,
             ));
         } else if key.parallax.is_some() && !wire {
-            let depth = key.parallax.is_some_and(|p| p.depth);
-            stages.push((
-                vk::ShaderStageFlags::VERTEX,
-                self.module(&n::mesh_parallax_vert(depth))?,
-            ));
+            stages.push((vk::ShaderStageFlags::VERTEX, self.module(n::MESH_PARALLAX_VERT)?));
         } else {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::mesh_vert(nm))?));
         }
@@ -377,7 +371,7 @@ impl Pipelines {
         // Exactly the attributes the vertex stage reads.
         let vert_name = match key.tessellation {
             Some(_) => n::patch_vert(nm),
-            None if parallax.is_some() => n::mesh_parallax_vert(parallax.is_some_and(|p| p.depth)),
+            None if parallax.is_some() => n::MESH_PARALLAX_VERT.to_string(),
             None => n::mesh_vert(nm),
         };
         let read = spirv_input_locations(&self.words(&vert_name)?);
