@@ -1,0 +1,151 @@
+//! Rasterises a mesh's UV layout: which triangle, at which barycentric point, covers each texel.
+
+use glam::{Vec2, Vec3};
+use tessera_mesh::Mesh;
+
+/// One covered texel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Texel {
+    pub triangle: u32,
+    /// Weights of the triangle's corners at the texel centre.
+    pub bary: Vec3,
+}
+
+/// The UV layout at `size × size`, row 0 at the top (v = 0), as glTF samples it.
+#[derive(Debug, Clone)]
+pub struct Coverage {
+    pub size: u32,
+    pub texels: Vec<Option<Texel>>,
+    /// Texels that more than one triangle covers (mirrored or overlapping UVs).
+    pub overlapping: usize,
+    /// Triangles with a part outside the 0..1 UV square (that part is not baked).
+    pub outside: usize,
+    /// Triangles with no UV area.
+    pub degenerate: usize,
+}
+
+impl Coverage {
+    pub fn covered(&self) -> usize {
+        self.texels.iter().filter(|t| t.is_some()).count()
+    }
+}
+
+/// The edge function, computed from a canonical endpoint order so that the two triangles
+/// sharing an edge get exactly opposite values (no texel on it is lost to rounding).
+fn edge(a: Vec2, b: Vec2, p: Vec2) -> f32 {
+    if (a.x, a.y) <= (b.x, b.y) {
+        (b - a).perp_dot(p - a)
+    } else {
+        -(a - b).perp_dot(p - b)
+    }
+}
+
+/// Whether an edge a→b of a counter-clockwise (in this orientation) triangle owns the pixels
+/// exactly on it: the top-left rule, so texels on a shared edge belong to one triangle only.
+fn top_left(a: Vec2, b: Vec2) -> bool {
+    let d = b - a;
+    (d.y == 0.0 && d.x < 0.0) || d.y > 0.0
+}
+
+/// The texels of `mesh.triangles()` in UV space. The first triangle (in index order) to cover a
+/// texel keeps it; later ones are counted as overlapping.
+pub fn rasterize(mesh: &Mesh, size: u32) -> Coverage {
+    let n = size as usize;
+    let mut cov = Coverage {
+        size,
+        texels: vec![None; n * n],
+        overlapping: 0,
+        outside: 0,
+        degenerate: 0,
+    };
+    let s = size as f32;
+    for (ti, t) in mesh.triangles().iter().enumerate() {
+        let mut uv = t.map(|i| mesh.uvs[i as usize] * s);
+        let mut order = [0usize, 1, 2];
+        let area = edge(uv[0], uv[1], uv[2]);
+        if !area.is_finite() || area.abs() < 1e-12 {
+            cov.degenerate += 1;
+            continue;
+        }
+        if area < 0.0 {
+            uv.swap(1, 2);
+            order.swap(1, 2);
+        }
+        let area = area.abs();
+        let lo = uv[0].min(uv[1]).min(uv[2]);
+        let hi = uv[0].max(uv[1]).max(uv[2]);
+        if lo.x < 0.0 || lo.y < 0.0 || hi.x > s || hi.y > s {
+            cov.outside += 1;
+        }
+        let x0 = (lo.x - 0.5).ceil().max(0.0) as usize;
+        let y0 = (lo.y - 0.5).ceil().max(0.0) as usize;
+        let x1 = ((hi.x - 0.5).floor().min(s - 1.0)).max(-1.0);
+        let y1 = ((hi.y - 0.5).floor().min(s - 1.0)).max(-1.0);
+        if x1 < 0.0 || y1 < 0.0 {
+            continue;
+        }
+        let owns = [top_left(uv[1], uv[2]), top_left(uv[2], uv[0]), top_left(uv[0], uv[1])];
+        for y in y0..=y1 as usize {
+            for x in x0..=x1 as usize {
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let w = [edge(uv[1], uv[2], p), edge(uv[2], uv[0], p), edge(uv[0], uv[1], p)];
+                if !(0..3).all(|k| w[k] > 0.0 || (w[k] == 0.0 && owns[k])) {
+                    continue;
+                }
+                let mut b = [0.0f32; 3];
+                for k in 0..3 {
+                    b[order[k]] = w[k] / area;
+                }
+                let slot = &mut cov.texels[y * n + x];
+                if slot.is_some() {
+                    cov.overlapping += 1;
+                } else {
+                    *slot = Some(Texel {
+                        triangle: ti as u32,
+                        bary: Vec3::from_array(b),
+                    });
+                }
+            }
+        }
+    }
+    cov
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tessera_mesh::generate;
+
+    #[test]
+    fn a_unit_quad_covers_every_texel_once() {
+        let m = generate::grid(Vec2::ONE, [3, 5], Vec2::ONE);
+        let c = rasterize(&m, 64);
+        assert_eq!(c.covered(), 64 * 64);
+        assert_eq!(c.overlapping, 0, "shared edges belong to one triangle");
+        assert_eq!(c.outside, 0);
+        // Barycentrics reproduce the texel's UV.
+        let tris = m.triangles();
+        for (i, t) in c.texels.iter().enumerate() {
+            let t = t.unwrap();
+            let uv: Vec2 = (0..3)
+                .map(|k| m.uvs[tris[t.triangle as usize][k] as usize] * t.bary[k])
+                .sum();
+            let want = Vec2::new((i % 64) as f32 + 0.5, (i / 64) as f32 + 0.5) / 64.0;
+            assert!((uv - want).length() < 1e-5, "{uv} vs {want}");
+        }
+    }
+
+    #[test]
+    fn mirrored_halves_overlap_and_degenerate_triangles_are_counted() {
+        let mut m = generate::grid(Vec2::new(2.0, 1.0), [2, 1], Vec2::ONE);
+        for (p, uv) in m.positions.iter().zip(&mut m.uvs) {
+            uv.x = p.x.abs(); // mirrored about x = 0
+        }
+        let c = rasterize(&m, 16);
+        assert_eq!(c.covered(), 16 * 16);
+        assert_eq!(c.overlapping, 16 * 16);
+        let mut d = m.clone();
+        d.uvs.iter_mut().for_each(|u| *u = Vec2::splat(0.5));
+        assert_eq!(rasterize(&d, 16).degenerate, d.triangles().len());
+    }
+}
