@@ -192,6 +192,31 @@ pub fn bricks(size: u32) -> Generated {
     Generated { height, albedo }
 }
 
+/// Triangles of [`bumpy_torus`], as close as a torus grid gets to the lecture's 6,895.
+pub const BUMPY_TORUS_TRIANGLES: usize = 2 * 64 * 54;
+
+/// The lecture's high-resolution mesh for the bake figure: a torus (major radius 1 m, tube
+/// 0.42 m, 64 × 54 cells, 6,912 triangles) displaced 6 cm outward by the paving height map
+/// (repeated 4 × 2 times), with smooth normals across the seams. UVs cover 0..1 once, so the
+/// simplified mesh can be baked into them.
+pub fn bumpy_torus() -> tessera_mesh::Mesh {
+    let g = paving(512);
+    let (w, h) = g.height.dimensions();
+    let at = |x: i64, y: i64| g.height.get_pixel(x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32).0[0] as f32 / 65535.0;
+    let sample = |uv: glam::Vec2| {
+        // Bilinear with wrap, in the map's texel centres.
+        let p = uv * glam::Vec2::new(4.0, 2.0) * glam::Vec2::new(w as f32, h as f32) - 0.5;
+        let (i, j) = (p.x.floor() as i64, p.y.floor() as i64);
+        let (fx, fy) = (p.x - p.x.floor(), p.y - p.y.floor());
+        let top = at(i, j) * (1.0 - fx) + at(i + 1, j) * fx;
+        let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    };
+    let mut m = tessera_mesh::generate::torus(1.0, 0.42, 64, 54);
+    tessera_mesh::generate::displace_along_normals(&mut m, sample, 0.06, 0.0);
+    m
+}
+
 /// Every generated asset: `(file stem, generator)` at the committed size.
 pub fn all() -> Vec<(&'static str, Generated)> {
     vec![("paving", paving(512)), ("bricks", bricks(512))]

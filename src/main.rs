@@ -5,6 +5,8 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
+mod cli_bake;
+
 use clap::{Parser, Subcommand, ValueEnum};
 use tessera::offscreen::{Pixels, RenderOptions, Renderer};
 use tessera::scene::Scene;
@@ -124,10 +126,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Simplify a glTF model with meshoptimizer; prints the error and the Hausdorff distance.
+    Simplify(cli_bake::SimplifyArgs),
+    /// Bake a high model's normals into a low model's UV layout (tangent-space normal map).
+    Bake(cli_bake::BakeArgs),
     /// Regenerate Tessera's procedural textures (paving, bricks).
     GenerateAssets {
         #[arg(long, default_value = "assets/textures")]
         out: PathBuf,
+        /// Where the procedural models go (the bake figure's high mesh).
+        #[arg(long, default_value = "assets/models")]
+        models: PathBuf,
     },
 }
 
@@ -488,10 +497,17 @@ fn run(cmd: Command) -> Result<(), Failure> {
             compare_supplied,
             json,
         } => tangents(&model, method, compare_supplied, json),
-        Command::GenerateAssets { out } => {
-            if !out.is_dir() {
-                return Err(user(format!("--out {}: folder does not exist", out.display())));
+        Command::Simplify(a) => cli_bake::simplify(a),
+        Command::Bake(a) => cli_bake::bake(a),
+        Command::GenerateAssets { out, models } => {
+            for (flag, dir) in [("--out", &out), ("--models", &models)] {
+                if !dir.is_dir() {
+                    return Err(user(format!("{flag} {}: folder does not exist", dir.display())));
+                }
             }
+            let torus = models.join("bumpy_torus.glb");
+            tessera::output::write_atomic(&torus, &cli_bake::bumpy_torus_glb()?)?;
+            println!("wrote {}", torus.display());
             for (name, g) in tessera::assets::all() {
                 let hp = out.join(format!("{name}_height.png"));
                 let ap = out.join(format!("{name}_albedo.png"));

@@ -32,7 +32,10 @@ pub mod raster;
 mod simplify;
 mod topology;
 
-pub use bake::{bake, encode_normals, encode_occlusion, BakeDesc, BakeReport, Baked, HighMesh, NormalTexture, Rays};
+pub use bake::{
+    bake, encode_normals, encode_occlusion, BakeDesc, BakeReport, Baked, HighMesh, NormalTexture, Rays,
+    DEFAULT_RELATIVE_DISTANCE, MAX_SIZE,
+};
 pub use error::{Error, Result};
 pub use hausdorff::{hausdorff, Directed, Hausdorff};
 pub use simplify::{simplify, SimplifyDesc, Simplified, Target};

@@ -118,6 +118,47 @@ pub fn recompute_normals(m: &mut Mesh) {
     }
 }
 
+/// Moves every vertex along its normal by `scale · (height(uv) − midlevel)` and recomputes
+/// smooth normals, accumulated over coincident vertices (within 1e-6 of the extent) so that UV
+/// seams and poles do not crease, and snapped to one position. Tangents are dropped (regenerate them for the new surface).
+/// `height` must agree on both sides of each seam (a tiling map with whole repeats does).
+pub fn displace_along_normals(m: &mut Mesh, height: impl Fn(Vec2) -> f32, scale: f32, midlevel: f32) {
+    for i in 0..m.positions.len() {
+        m.positions[i] += m.normals[i].normalize_or_zero() * (scale * (height(m.uvs[i]) - midlevel));
+    }
+    let Some((lo, hi)) = m.bounds() else { return };
+    let cell = ((hi - lo).max_element() * 1e-6).max(f32::MIN_POSITIVE);
+    let mut ids: std::collections::HashMap<[i64; 3], usize> = std::collections::HashMap::new();
+    let weld: Vec<usize> = m
+        .positions
+        .iter()
+        .map(|p| {
+            let n = ids.len();
+            *ids.entry(((*p - lo) / cell).round().as_i64vec3().to_array()).or_insert(n)
+        })
+        .collect();
+    // Coincident vertices get exactly one position, so a simplifier sees seams, not borders.
+    let mut first = vec![usize::MAX; ids.len()];
+    for (i, &w) in weld.iter().enumerate() {
+        if first[w] == usize::MAX {
+            first[w] = i;
+        }
+        m.positions[i] = m.positions[first[w]];
+    }
+    let mut acc = vec![Vec3::ZERO; ids.len()];
+    for t in m.triangles() {
+        let [a, b, c] = t.map(|i| m.positions[i as usize]);
+        let n = (b - a).cross(c - a);
+        for i in t {
+            acc[weld[i as usize]] += n;
+        }
+    }
+    for (i, n) in m.normals.iter_mut().enumerate() {
+        *n = acc[weld[i]].try_normalize().or_else(|| n.try_normalize()).unwrap_or(Vec3::Y);
+    }
+    m.tangents.clear();
+}
+
 /// An axis-aligned cube of edge `size` centred at the origin, 24 vertices, each face mapped to
 /// the whole texture.
 pub fn cube(size: f32) -> Mesh {
@@ -217,6 +258,23 @@ pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn displacement_keeps_seams_smooth() {
+        let mut m = torus(1.0, 0.4, 32, 16);
+        // A height that tiles across both seams.
+        let h = |uv: Vec2| (uv.x * std::f32::consts::TAU * 3.0).sin() * (uv.y * std::f32::consts::TAU).cos();
+        displace_along_normals(&mut m, h, 0.05, 0.0);
+        assert!(m.tangents.is_empty());
+        // Seam duplicates (u = 0 and u = 1) share position and normal.
+        let (a, b) = (0usize, 32usize);
+        assert_eq!(m.positions[a], m.positions[b]);
+        assert!(m.normals[a].angle_between(m.normals[b]) < 1e-4);
+        // The surface really moved: a crest vertex is 0.05 out.
+        let r = |p: Vec3| (Vec2::new(p.x, p.z).length() - 1.0).hypot(p.y);
+        let max = m.positions.iter().map(|&p| r(p)).fold(0.0, f32::max);
+        assert!((max - 0.45).abs() < 0.002, "{max}");
+    }
 
     /// Every triangle's geometric normal agrees with its vertex normals (front faces CCW), and
     /// every analytic frame satisfies B = w·cross(N, T) with B toward the image top.

@@ -1,0 +1,369 @@
+//! `tessera simplify` and `tessera bake`: the lecture's pre-computed normals as commands.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use tessera_bake::{BakeDesc, HighMesh, NormalTexture, Rays, SimplifyDesc, Target};
+use tessera_mesh::gltf::{ImageSource, Scene as GltfScene};
+
+use super::{user, Failure};
+
+#[derive(Args)]
+pub struct SimplifyArgs {
+    /// The high-resolution model (.gltf or .glb).
+    pub high: PathBuf,
+    /// The simplified model (.glb, self-contained, same materials).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Keep this fraction of the triangles (e.g. 0.1).
+    #[arg(long, conflicts_with = "triangles", required_unless_present = "triangles")]
+    pub ratio: Option<f32>,
+    /// Keep about this many triangles.
+    #[arg(long)]
+    pub triangles: Option<usize>,
+    /// Stop early once the error would exceed this, relative to the model's extent (0.01 = 1%).
+    #[arg(long, default_value_t = 1.0)]
+    pub target_error: f32,
+    /// Keep open borders exactly where they are.
+    #[arg(long)]
+    pub lock_border: bool,
+    /// Surface samples per direction for the Hausdorff distance (on top of the vertices).
+    #[arg(long, default_value_t = 200_000)]
+    pub samples: usize,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum TangentsArg {
+    Mikktspace,
+    Lecture,
+}
+
+#[derive(Args)]
+pub struct BakeArgs {
+    /// The high-resolution model whose normals are baked (.gltf or .glb).
+    pub high: PathBuf,
+    /// The low model whose UV layout receives them.
+    pub low: PathBuf,
+    /// The tangent-space normal map (.png).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Texels per side (typical: 512 to 2048).
+    #[arg(long, default_value_t = 1024)]
+    pub size: u32,
+    /// How far above the low surface rays start, as a fraction of the low model's
+    /// bounding-box diagonal (as Substance Painter's "max frontal distance").
+    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE)]
+    pub max_front: f32,
+    /// How far below the low surface rays reach, as a fraction of the diagonal.
+    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE)]
+    pub max_back: f32,
+    /// A cage (the low model pushed outward, same triangles): rays start on it.
+    #[arg(long)]
+    pub cage: Option<PathBuf>,
+    /// Edge padding in texels.
+    #[arg(long, default_value_t = 16)]
+    pub padding: u32,
+    /// The tangent frame; must match the renderer's (scene objects' `tangents`, MikkTSpace by
+    /// default), or seams appear.
+    #[arg(long, value_enum, default_value_t = TangentsArg::Mikktspace)]
+    pub tangents: TangentsArg,
+    /// Bits per channel: 8 or 16.
+    #[arg(long, default_value_t = 8)]
+    pub bits: u8,
+    /// Also write ambient occlusion from the same BVH (.png).
+    #[arg(long)]
+    pub ao: Option<PathBuf>,
+    /// Occlusion rays per texel.
+    #[arg(long, default_value_t = 64)]
+    pub ao_rays: u32,
+    /// Bake a low model with non-manifold edges anyway (its normals there are ambiguous).
+    #[arg(long)]
+    pub allow_non_manifold: bool,
+}
+
+fn bake_err(e: tessera_bake::Error) -> Failure {
+    user(e.to_string())
+}
+
+fn mesh_err(e: tessera_mesh::Error) -> Failure {
+    Failure::from(tessera::Error::from(e))
+}
+
+fn check_ext(flag: &str, p: &Path, ext: &str) -> Result<(), Failure> {
+    if p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() != Some(ext) {
+        return Err(user(format!("{flag} {}: the output must be a .{ext} file", p.display())));
+    }
+    Ok(())
+}
+
+pub fn simplify(a: SimplifyArgs) -> Result<(), Failure> {
+    check_ext("-o", &a.output, "glb")?;
+    let start = Instant::now();
+    let high = tessera_mesh::gltf::load(&a.high, Default::default()).map_err(mesh_err)?;
+    let target = match (a.ratio, a.triangles) {
+        (Some(r), _) => Target::Ratio(r),
+        (None, Some(n)) => Target::Triangles(n),
+        (None, None) => return Err(user("give --ratio (e.g. 0.1) or --triangles N")),
+    };
+    let desc = SimplifyDesc {
+        target,
+        target_error: a.target_error,
+        lock_border: a.lock_border,
+        ..Default::default()
+    };
+    let s = tessera_bake::simplify(&high.mesh, &desc).map_err(bake_err)?;
+    let json = tessera_bake::glb::source_json(&a.high).map_err(bake_err)?;
+    let bytes = tessera_bake::glb::write_glb(&s.mesh, &json, &high.images, "tessera simplify").map_err(bake_err)?;
+    let h = tessera_bake::hausdorff(&high.mesh, &s.mesh, a.samples).map_err(bake_err)?;
+    tessera::output::write_atomic(&a.output, &bytes)?;
+    let (lo, hi) = high.mesh.bounds().unwrap_or_default();
+    let diag = (hi - lo).length().max(f32::MIN_POSITIVE);
+    println!("wrote {}", a.output.display());
+    println!(
+        "triangles:        {} → {} ({:.1}%)",
+        s.triangles_before,
+        s.triangles_after,
+        100.0 * s.triangles_after as f64 / s.triangles_before as f64
+    );
+    println!(
+        "simplifier error: {:.5} of the extent, {:.6} in world units",
+        s.error_relative, s.error_world
+    );
+    println!(
+        "hausdorff:        mean {:.6}, max {:.6} (world units; {:.4}% and {:.4}% of the diagonal {:.4})",
+        h.mean(),
+        h.max(),
+        100.0 * h.mean() / diag,
+        100.0 * h.max() / diag,
+        diag
+    );
+    println!(
+        "  high → low:     mean {:.6}, rms {:.6}, max {:.6} over {} samples",
+        h.a_to_b.mean, h.a_to_b.rms, h.a_to_b.max, h.a_to_b.samples
+    );
+    println!(
+        "  low → high:     mean {:.6}, rms {:.6}, max {:.6} over {} samples",
+        h.b_to_a.mean, h.b_to_a.rms, h.b_to_a.max, h.b_to_a.samples
+    );
+    println!("elapsed:          {:.0} ms", start.elapsed().as_secs_f64() * 1e3);
+    Ok(())
+}
+
+/// Each submesh's normal map, decoded once per image.
+fn normal_maps(path: &Path, g: &GltfScene) -> Result<Vec<Option<Arc<NormalTexture>>>, Failure> {
+    let mut cache: std::collections::HashMap<usize, Arc<NormalTexture>> = Default::default();
+    let mut out = Vec::new();
+    for s in &g.mesh.submeshes {
+        let m = s.material.and_then(|i| g.materials.get(i));
+        let Some((t, scale, mat)) = m.and_then(|m| m.normal_texture.map(|t| (t, m.normal_scale, m))) else {
+            out.push(None);
+            continue;
+        };
+        if let Some(tex) = cache.get(&t.image) {
+            out.push(Some(tex.clone()));
+            continue;
+        }
+        let name = mat.name.clone().unwrap_or_else(|| format!("#{}", s.material.unwrap_or(0)));
+        let tex = match g.images.get(t.image) {
+            Some(ImageSource::File(p)) => NormalTexture::open(p, scale).map_err(|e| {
+                user(format!(
+                    "{}: material {name:?}: normal texture {}: {e}",
+                    path.display(),
+                    p.display()
+                ))
+            })?,
+            Some(ImageSource::Bytes { data, .. }) => {
+                let img = image::load_from_memory(data).map_err(|e| {
+                    user(format!(
+                        "{}: material {name:?}: embedded normal texture (image {}): {e}",
+                        path.display(),
+                        t.image
+                    ))
+                })?;
+                NormalTexture::from_image(&img, scale)
+            }
+            None => {
+                return Err(user(format!(
+                    "{}: material {name:?}: normal texture image {} does not exist",
+                    path.display(),
+                    t.image
+                )))
+            }
+        };
+        let tex = Arc::new(tex);
+        cache.insert(t.image, tex.clone());
+        out.push(Some(tex));
+    }
+    Ok(out)
+}
+
+pub fn bake(a: BakeArgs) -> Result<(), Failure> {
+    check_ext("-o", &a.output, "png")?;
+    if let Some(p) = &a.ao {
+        check_ext("--ao", p, "png")?;
+    }
+    if a.bits != 8 && a.bits != 16 {
+        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
+    }
+    if a.size == 0 || a.size > tessera_bake::MAX_SIZE {
+        return Err(user(format!(
+            "--size {}: use 1..={} texels per side (e.g. 1024)",
+            a.size,
+            tessera_bake::MAX_SIZE
+        )));
+    }
+    for (flag, v) in [("--max-front", a.max_front), ("--max-back", a.max_back)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(user(format!(
+                "{flag} {v}: use a fraction of the bounding-box diagonal ≥ 0 (e.g. 0.02)"
+            )));
+        }
+    }
+    let start = Instant::now();
+    let low = tessera_mesh::gltf::load(&a.low, Default::default()).map_err(mesh_err)?;
+    let (nm, example) = tessera_bake::non_manifold_edges(&low.mesh);
+    if nm > 0 && !a.allow_non_manifold {
+        let (p, q) = example.unwrap_or_default();
+        return Err(user(format!(
+            "{}: the low mesh has {nm} non-manifold edges (shared by more than two triangles, e.g. {:?}–{:?}), where the ray direction is ambiguous: split or remove the extra faces, or pass --allow-non-manifold",
+            a.low.display(),
+            p.to_array(),
+            q.to_array()
+        )));
+    }
+    let high_scene = tessera_mesh::gltf::load(&a.high, Default::default()).map_err(mesh_err)?;
+    let maps = normal_maps(&a.high, &high_scene)?;
+    let high_has_maps = maps.iter().any(Option::is_some);
+    let high = HighMesh::new(high_scene.mesh, maps).map_err(bake_err)?;
+    let (lo, hi) = low.mesh.bounds().unwrap_or_default();
+    let diag = (hi - lo).length();
+    let rays = match &a.cage {
+        Some(c) => Rays::Cage {
+            cage: tessera_mesh::gltf::load(c, Default::default()).map_err(mesh_err)?.mesh,
+            back: a.max_back * diag,
+        },
+        None => Rays::Distances {
+            front: a.max_front * diag,
+            back: a.max_back * diag,
+        },
+    };
+    let method = match a.tangents {
+        TangentsArg::Mikktspace => tessera_mesh::tangents::Method::Mikktspace,
+        TangentsArg::Lecture => tessera_mesh::tangents::Method::Lecture,
+    };
+    if low.tangents_supplied && matches!(a.tangents, TangentsArg::Lecture) {
+        log::warn!(
+            "{}: the file supplies TANGENT, which the renderer uses as well; --tangents lecture is ignored",
+            a.low.display()
+        );
+    }
+    let desc = BakeDesc {
+        size: a.size,
+        rays: Some(rays),
+        padding: a.padding,
+        tangents: method,
+        ao_rays: if a.ao.is_some() { a.ao_rays } else { 0 },
+        ao_distance: None,
+    };
+    let bar = indicatif::ProgressBar::new(a.size as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} rows {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let baked = tessera_bake::bake(&high, &low.mesh, &desc, &|rows| bar.set_position(rows as u64)).map_err(bake_err)?;
+    bar.finish_and_clear();
+    let r = &baked.report;
+    if r.covered == 0 {
+        return Err(user(format!(
+            "{}: no texel lies inside the low mesh's UV triangles (all UVs outside 0..1 or degenerate): unwrap it into the 0..1 square",
+            a.low.display()
+        )));
+    }
+    let ratio = r.miss_ratio();
+    let hint = format!(
+        "{:.1}% of the covered texels ({} of {}) found no high surface within {:.4} in front and {:.4} behind; the meshes may be apart: align them, or raise --max-front/--max-back (now {} and {} of the diagonal {:.4})",
+        100.0 * ratio,
+        r.missed,
+        r.covered,
+        r.front,
+        r.back,
+        a.max_front,
+        a.max_back,
+        r.diagonal
+    );
+    if ratio > 0.5 {
+        return Err(user(hint));
+    } else if ratio > 0.05 {
+        log::warn!("{hint}");
+        eprintln!("warning: {hint}");
+    }
+    if r.overlapping > 0 {
+        eprintln!(
+            "warning: {} texels are covered by more than one low triangle (overlapping or mirrored UVs); the first triangle in index order wins there",
+            r.overlapping
+        );
+    }
+    if r.outside_triangles > 0 {
+        eprintln!(
+            "warning: {} low triangles reach outside the 0..1 UV square; those parts are not baked",
+            r.outside_triangles
+        );
+    }
+    let normal_png = tessera::output::encode_png(&tessera_bake::encode_normals(&baked, a.bits))?;
+    let ao_png = match (&a.ao, tessera_bake::encode_occlusion(&baked)) {
+        (Some(_), Some(img)) => Some(tessera::output::encode_png(&img)?),
+        _ => None,
+    };
+    tessera::output::write_atomic(&a.output, &normal_png)?;
+    if let (Some(p), Some(bytes)) = (&a.ao, ao_png) {
+        tessera::output::write_atomic(p, &bytes)?;
+    }
+    let mtex = (a.size as f64).powi(2) / 1e6;
+    let secs = r.elapsed.as_secs_f64();
+    println!("wrote {} ({1}x{1}, {2}-bit)", a.output.display(), a.size, a.bits);
+    println!(
+        "texels:    {} covered, {} missed ({:.2}%), {} overlapping",
+        r.covered,
+        r.missed,
+        100.0 * ratio,
+        r.overlapping
+    );
+    println!(
+        "rays:      front {:.5}, back {:.5} (world units){}",
+        r.front,
+        r.back,
+        if high_has_maps { "; the high mesh's normal maps are applied" } else { "" }
+    );
+    println!(
+        "tangents:  {}",
+        if r.tangents_supplied {
+            "the low file's own (TANGENT or generated on load), as the renderer uses them".to_string()
+        } else {
+            format!("{} (generated)", match a.tangents {
+                TangentsArg::Mikktspace => "MikkTSpace",
+                TangentsArg::Lecture => "lecture",
+            })
+        }
+    );
+    println!(
+        "bake:      {:.0} ms on {} threads ({:.2} s per megatexel); total {:.0} ms",
+        secs * 1e3,
+        r.threads,
+        secs / mtex,
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    Ok(())
+}
+
+/// The bake figure's high mesh as a `.glb` (one plain material).
+pub fn bumpy_torus_glb() -> Result<Vec<u8>, Failure> {
+    let mut m = tessera::assets::bumpy_torus();
+    m.submeshes.iter_mut().for_each(|s| s.material = Some(0));
+    let material = serde_json::json!({"materials": [{
+        "name": "stone",
+        "pbrMetallicRoughness": {"baseColorFactor": [0.78, 0.74, 0.68, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.6}
+    }]});
+    tessera_bake::glb::write_glb(&m, &material, &[], "tessera generate-assets").map_err(bake_err)
+}
