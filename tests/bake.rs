@@ -177,3 +177,67 @@ fn baking_displaced_geometry_agrees_with_deriving_from_the_height_map() {
     // triangles around a texel (area-weighted) against the kernel's two neighbours per axis.
     assert!(mean < 1.0 && p99 < 5.0, "mean {mean:.3}°, p99 {p99:.3}°");
 }
+
+#[test]
+fn a_baked_uv_seam_does_not_show_in_the_render() {
+    // A bumpy sphere (high) and a 24 × 12 sphere with its baked map (low), seen head-on at the
+    // u = 0 ≡ 1 seam (+X), which runs down the middle of the image.
+    let dir = tempfile::tempdir().unwrap();
+    let mut high = generate::uv_sphere(1.0, 192, 96);
+    let tau = std::f32::consts::TAU;
+    let h = |uv: Vec2| 0.5 + 0.5 * (6.0 * tau * uv.x).sin() * (3.0 * std::f32::consts::PI * uv.y).sin();
+    generate::displace_along_normals(&mut high, h, 0.05, 0.5);
+    let low = generate::uv_sphere(1.0, 24, 12);
+    let hp = write_glb(dir.path(), "high.glb", &high);
+    let lp = write_glb(dir.path(), "low.glb", &low);
+    let map = dir.path().join("low_normal.png");
+    ok(&tessera(&["bake", s(&hp), s(&lp), "-o", s(&map), "--size", "512", "--max-front", "0.05", "--max-back", "0.05"]));
+    let scene = |mesh: &Path, normal: Option<&Path>| {
+        let nm = normal.map(|p| format!("normal_map = {:?}", s(p))).unwrap_or_default();
+        let text = format!(
+            "[render]\nwidth = 256\nheight = 256\n[camera]\nposition = [3.2, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y_deg = 40\n\
+             [[lights]]\nposition = [2.0, 2.5, 2.0]\nintensity = 5.0\n[materials.m]\ndiffuse = [0.8, 0.8, 0.8]\n{nm}\n\
+             [[objects]]\nmesh = \"gltf\"\npath = {:?}\nmaterial = \"m\"\n",
+            s(mesh)
+        );
+        tessera::Scene::parse(&dir.path().join("s.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
+    };
+    // Positive control: the same map with a 4-texel band each side of the seam flattened to
+    // (0, 0, 1), a seam a broken bake would leave. The metric must see it.
+    let broken = dir.path().join("broken.png");
+    let mut img = image::open(&map).unwrap().to_rgb8();
+    for y in 0..512 {
+        for x in (0..4).chain(508..512) {
+            img.put_pixel(x, y, image::Rgb([128, 128, 255]));
+        }
+    }
+    img.save(&broken).unwrap();
+    let mut gpu = Gpu::new();
+    let a = gpu.render(&scene(&hp, None), &RenderOptions::default());
+    let a = srgb(&a).clone();
+    let mut seam_vs_rest = |normal: &Path| {
+        let b = gpu.render(&scene(&lp, Some(normal)), &RenderOptions::default());
+        let err = tessera::testing::flip_map(&a, srgb(&b)).to_vec();
+        // The seam's columns (the image centre ± 3 px) against the rest of the sphere's disc.
+        let (mut seam, mut ns, mut rest, mut nr) = (0.0f32, 0, 0.0f32, 0);
+        for y in 40..216u32 {
+            for x in 40..216u32 {
+                let e = err[(y * 256 + x) as usize];
+                if (x as i32 - 128).abs() <= 3 {
+                    seam += e;
+                    ns += 1;
+                } else {
+                    rest += e;
+                    nr += 1;
+                }
+            }
+        }
+        (seam / ns as f32, rest / nr as f32)
+    };
+    let (seam, rest) = seam_vs_rest(&map);
+    let (bad_seam, bad_rest) = seam_vs_rest(&broken);
+    println!("FLIP at the seam {seam:.4}, elsewhere {rest:.4}; with a broken seam {bad_seam:.4} and {bad_rest:.4}");
+    assert!(seam < 1.5 * rest + 0.01, "the seam shows: FLIP {seam:.4} there vs {rest:.4} elsewhere");
+    assert!(bad_seam > 1.5 * bad_rest + 0.01, "the check is blind: {bad_seam:.4} vs {bad_rest:.4}");
+    gpu.finish();
+}
