@@ -54,10 +54,10 @@ pub struct BakeArgs {
     pub size: u32,
     /// How far above the low surface rays start, as a fraction of the low model's
     /// bounding-box diagonal (as Substance Painter's "max frontal distance").
-    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE)]
+    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE, allow_negative_numbers = true)]
     pub max_front: f32,
     /// How far below the low surface rays reach, as a fraction of the diagonal.
-    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE)]
+    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE, allow_negative_numbers = true)]
     pub max_back: f32,
     /// A cage (the low model pushed outward, same triangles): rays start on it.
     #[arg(long)]

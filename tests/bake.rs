@@ -241,3 +241,117 @@ fn a_baked_uv_seam_does_not_show_in_the_render() {
     assert!(bad_seam > 1.5 * bad_rest + 0.01, "the check is blind: {bad_seam:.4} vs {bad_rest:.4}");
     gpu.finish();
 }
+
+/// Exit 2, one `error:` line containing every needle, no panic, and `keep` untouched.
+fn assert_refused(o: &Output, needles: &[&str], keep: &Path) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    let lines: Vec<&str> = e.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(lines.len(), 1, "one error line expected: {e}");
+    for n in needles {
+        assert!(lines[0].contains(n), "{:?} lacks {n:?}", lines[0]);
+    }
+    assert_eq!(std::fs::read(keep).unwrap(), b"keep", "{} was touched", keep.display());
+    let dir = keep.parent().unwrap();
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+/// A `.gltf` with one triangle and no TEXCOORD_0 (positions in a data URI).
+fn gltf_without_uvs(dir: &Path) -> PathBuf {
+    use base64::Engine as _;
+    let pos: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&pos)
+    );
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "buffers": [{"byteLength": 36, "uri": uri}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+            "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}]
+    });
+    let p = dir.join("no_uvs.gltf");
+    std::fs::write(&p, serde_json::to_vec(&json).unwrap()).unwrap();
+    p
+}
+
+#[test]
+fn bad_bake_and_simplify_input_is_one_line_and_leaves_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let keep_png = d.join("out.png");
+    let keep_glb = d.join("out.glb");
+    std::fs::write(&keep_png, b"keep").unwrap();
+    std::fs::write(&keep_glb, b"keep").unwrap();
+    let (kp, kg) = (s(&keep_png), s(&keep_glb));
+    let sphere = write_glb(d, "sphere.glb", &generate::uv_sphere(1.0, 32, 16));
+    let sp = s(&sphere);
+
+    // A low mesh without UVs.
+    let no_uvs = gltf_without_uvs(d);
+    assert_refused(&tessera(&["bake", sp, s(&no_uvs), "-o", kp]), &["no UV layout", "unwrap"], &keep_png);
+    // Empty meshes, either side.
+    let empty = d.join("empty.gltf");
+    std::fs::write(&empty, br#"{"asset": {"version": "2.0"}}"#).unwrap();
+    assert_refused(&tessera(&["bake", sp, s(&empty), "-o", kp]), &["empty.gltf", "no triangle primitives"], &keep_png);
+    assert_refused(&tessera(&["bake", s(&empty), sp, "-o", kp]), &["empty.gltf", "no triangle primitives"], &keep_png);
+    assert_refused(&tessera(&["simplify", s(&empty), "-o", kg, "--ratio", "0.5"]), &["no triangle primitives"], &keep_glb);
+    // A non-manifold low mesh: a fin on a quad's diagonal.
+    let mut fin = generate::grid(Vec2::ONE, [1, 1], Vec2::ONE);
+    let (a, c, n) = (fin.indices[0], fin.indices[2], fin.positions.len() as u32);
+    fin.positions.push(Vec3::new(0.0, 0.5, 0.0));
+    fin.normals.push(Vec3::Z);
+    fin.uvs.push(Vec2::new(0.9, 0.1));
+    fin.indices.extend([a, c, n]);
+    let fin = write_glb(d, "fin.glb", &fin);
+    assert_refused(&tessera(&["bake", sp, s(&fin), "-o", kp]), &["1 non-manifold edges", "--allow-non-manifold"], &keep_png);
+    // Sizes.
+    for size in ["0", "9000"] {
+        assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--size", size]), &["--size", "1..=8192"], &keep_png);
+    }
+    assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--bits", "12"]), &["--bits 12", "8 or 16"], &keep_png);
+    assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--max-front", "-1"]), &["--max-front", "≥ 0"], &keep_png);
+    assert_refused(&tessera(&["bake", sp, sp, "-o", kg]), &["must be a .png"], &keep_glb);
+    // Meshes too far apart: a hint with the miss ratio.
+    let mut far = generate::uv_sphere(1.0, 16, 8);
+    far.transform(glam::Mat4::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    let far = write_glb(d, "far.glb", &far);
+    assert_refused(
+        &tessera(&["bake", sp, s(&far), "-o", kp, "--size", "64"]),
+        &["100.0% of the covered texels", "--max-front/--max-back"],
+        &keep_png,
+    );
+    // Missing files, and simplify's own flags.
+    assert_refused(&tessera(&["bake", "nope.glb", sp, "-o", kp]), &["nope.glb"], &keep_png);
+    assert_refused(&tessera(&["simplify", sp, "-o", kg, "--ratio", "0"]), &["--ratio 0", "(0, 1]"], &keep_glb);
+    assert_refused(&tessera(&["simplify", sp, "-o", kg, "--triangles", "0"]), &["--triangles 0"], &keep_glb);
+    assert_refused(&tessera(&["simplify", sp, "-o", kp, "--ratio", "0.5"]), &["must be a .glb"], &keep_png);
+}
+
+#[test]
+fn overlapping_uvs_are_a_warning_with_a_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Two quads stacked in UV space: every texel is covered twice.
+    let mut m = generate::grid(Vec2::new(2.0, 1.0), [2, 1], Vec2::ONE);
+    for (p, uv) in m.positions.iter().zip(&mut m.uvs) {
+        uv.x = p.x.abs();
+    }
+    let low = write_glb(d, "mirrored.glb", &m);
+    let out = d.join("n.png");
+    let o = tessera(&["bake", s(&low), s(&low), "-o", s(&out), "--size", "32"]);
+    let text = ok(&o);
+    assert!(text.contains("warning: 1024 texels are covered by more than one low triangle"), "{text}");
+    assert!(out.exists());
+}
