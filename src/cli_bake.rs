@@ -29,6 +29,10 @@ pub struct SimplifyArgs {
     /// Keep open borders exactly where they are.
     #[arg(long)]
     pub lock_border: bool,
+    /// Also collapse across UV seams (weighed by the UV error). Models cut into many UV islands
+    /// stop well above the target without it; the output says when that happened.
+    #[arg(long)]
+    pub permissive: bool,
     /// Surface samples per direction for the Hausdorff distance (on top of the vertices).
     #[arg(long, default_value_t = 200_000)]
     pub samples: usize,
@@ -78,7 +82,7 @@ pub struct BakeArgs {
     /// Occlusion rays per texel.
     #[arg(long, default_value_t = 64)]
     pub ao_rays: u32,
-    /// Bake a low model with non-manifold edges anyway (its normals there are ambiguous).
+    /// Bake a low model even when more than 1% of its edges are non-manifold (fewer only warn).
     #[arg(long)]
     pub allow_non_manifold: bool,
 }
@@ -111,6 +115,7 @@ pub fn simplify(a: SimplifyArgs) -> Result<(), Failure> {
         target,
         target_error: a.target_error,
         lock_border: a.lock_border,
+        permissive: a.permissive,
         ..Default::default()
     };
     let s = tessera_bake::simplify(&high.mesh, &desc).map_err(bake_err)?;
@@ -147,6 +152,16 @@ pub fn simplify(a: SimplifyArgs) -> Result<(), Failure> {
         "  low → high:     mean {:.6}, rms {:.6}, max {:.6} over {} samples",
         h.b_to_a.mean, h.b_to_a.rms, h.b_to_a.max, h.b_to_a.samples
     );
+    let wanted = match target {
+        Target::Ratio(r) => (s.triangles_before as f64 * r as f64).round() as usize,
+        Target::Triangles(n) => n,
+    };
+    if !a.permissive && s.triangles_after as f64 > 1.5 * wanted as f64 {
+        println!(
+            "note:             stopped at {} triangles for a target of {wanted}: UV seams limit the collapses; --permissive lets them cross seams",
+            s.triangles_after
+        );
+    }
     println!("elapsed:          {:.0} ms", start.elapsed().as_secs_f64() * 1e3);
     Ok(())
 }
@@ -223,15 +238,25 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     }
     let start = Instant::now();
     let low = tessera_mesh::gltf::load(&a.low, Default::default()).map_err(mesh_err)?;
-    let (nm, example) = tessera_bake::non_manifold_edges(&low.mesh);
-    if nm > 0 && !a.allow_non_manifold {
-        let (p, q) = example.unwrap_or_default();
-        return Err(user(format!(
-            "{}: the low mesh has {nm} non-manifold edges (shared by more than two triangles, e.g. {:?}–{:?}), where the ray direction is ambiguous: split or remove the extra faces, or pass --allow-non-manifold",
+    // A few non-manifold edges are common in real assets (DamagedHelmet has 7) and only make
+    // the texels along them ambiguous; a mesh made of them is refused.
+    let nm = tessera_bake::non_manifold_edges(&low.mesh);
+    if nm.count > 0 {
+        let (p, q) = nm.example.unwrap_or_default();
+        let what = format!(
+            "{}: the low mesh has {} non-manifold edges of {} (shared by more than two triangles, e.g. {:?}–{:?})",
             a.low.display(),
+            nm.count,
+            nm.edges,
             p.to_array(),
             q.to_array()
-        )));
+        );
+        if nm.count * 100 > nm.edges && !a.allow_non_manifold {
+            return Err(user(format!(
+                "{what}: more than 1%, so ray directions are ambiguous across much of it; split or remove the extra faces, or pass --allow-non-manifold"
+            )));
+        }
+        eprintln!("warning: {what}; texels along them may be ambiguous");
     }
     let high_scene = tessera_mesh::gltf::load(&a.high, Default::default()).map_err(mesh_err)?;
     let maps = normal_maps(&a.high, &high_scene)?;
@@ -277,7 +302,7 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     let r = &baked.report;
     if r.covered == 0 {
         return Err(user(format!(
-            "{}: no texel lies inside the low mesh's UV triangles (all UVs outside 0..1 or degenerate): unwrap it into the 0..1 square",
+            "{}: no texel lies inside the low mesh's UV triangles (every UV triangle is degenerate): unwrap the mesh first",
             a.low.display()
         )));
     }
@@ -296,7 +321,6 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     if ratio > 0.5 {
         return Err(user(hint));
     } else if ratio > 0.05 {
-        log::warn!("{hint}");
         eprintln!("warning: {hint}");
     }
     if r.overlapping > 0 {
@@ -307,7 +331,7 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     }
     if r.outside_triangles > 0 {
         eprintln!(
-            "warning: {} low triangles reach outside the 0..1 UV square; those parts are not baked",
+            "warning: {} low triangles straddle a UV tile edge (0..1, 1..2, …); their parts outside their tile are not baked",
             r.outside_triangles
         );
     }

@@ -315,7 +315,7 @@ fn bad_bake_and_simplify_input_is_one_line_and_leaves_no_output() {
     fin.uvs.push(Vec2::new(0.9, 0.1));
     fin.indices.extend([a, c, n]);
     let fin = write_glb(d, "fin.glb", &fin);
-    assert_refused(&tessera(&["bake", sp, s(&fin), "-o", kp]), &["1 non-manifold edges", "--allow-non-manifold"], &keep_png);
+    assert_refused(&tessera(&["bake", sp, s(&fin), "-o", kp]), &["1 non-manifold edges of 7", "--allow-non-manifold"], &keep_png);
     // Sizes.
     for size in ["0", "9000"] {
         assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--size", size]), &["--size", "1..=8192"], &keep_png);
@@ -354,4 +354,50 @@ fn overlapping_uvs_are_a_warning_with_a_count() {
     let text = ok(&o);
     assert!(text.contains("warning: 1024 texels are covered by more than one low triangle"), "{text}");
     assert!(out.exists());
+}
+
+/// A helmet scene: albedo from the model, and `normal` (or none) as the normal map.
+fn helmet_scene(dir: &Path, folder: &Path, model: &Path, normal: Option<&Path>) -> tessera::Scene {
+    let nm = normal.map(|p| format!("normal_map = {:?}", s(p))).unwrap_or_default();
+    let text = format!(
+        "[render]\nwidth = 384\nheight = 384\n[camera]\nposition = [2.2, 0.4, 2.2]\ntarget = [0.0, 0.0, 0.0]\nfov_y_deg = 40\n\
+         [[lights]]\nposition = [-2.0, 2.0, 3.0]\nintensity = 17.0\n[materials.helmet]\nalbedo = {:?}\n\
+         specular = [0.3, 0.3, 0.3]\nshininess = 32\n{nm}\n[[objects]]\nmesh = \"gltf\"\npath = {:?}\nmaterial = \"helmet\"\n",
+        s(&folder.join("Default_albedo.jpg")),
+        s(model)
+    );
+    tessera::Scene::parse(&dir.join("helmet.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn damaged_helmet_simplifies_and_rebakes_into_its_own_uv_layout() {
+    let Some(high) = common::shared_asset("gltf/DamagedHelmet/glTF/DamagedHelmet.gltf") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let low = d.join("low.glb");
+    let out = ok(&tessera(&["simplify", s(&high), "-o", s(&low), "--ratio", "0.1"]));
+    println!("{out}");
+    // UV seams stop meshoptimizer at 21.6% on this model (see the README).
+    assert!(out.contains("15452 → 3337"), "{out}");
+    let map = d.join("baked.png");
+    let out = ok(&tessera(&[
+        "bake", s(&high), s(&low), "-o", s(&map), "--size", "1024", "--max-front", "0.1", "--max-back", "0.1",
+    ]));
+    println!("{out}");
+    // The helmet's left and right halves share (mirror) one UV layout.
+    assert!(out.contains("overlapping"), "{out}");
+    let folder = high.parent().unwrap();
+    let original = folder.join("Default_normal.jpg");
+    let mut gpu = Gpu::new();
+    let r_high = gpu.render(&helmet_scene(d, folder, &high, Some(&original)), &RenderOptions::default());
+    let r_low = gpu.render(&helmet_scene(d, folder, &low, None), &RenderOptions::default());
+    let r_baked = gpu.render(&helmet_scene(d, folder, &low, Some(&map)), &RenderOptions::default());
+    golden("bake_helmet_high", srgb(&r_high), GOLDEN);
+    golden("bake_helmet_low_baked", srgb(&r_baked), GOLDEN);
+    let (e_low, e_baked) = (flip_mean(srgb(&r_high), srgb(&r_low)), flip_mean(srgb(&r_high), srgb(&r_baked)));
+    println!("DamagedHelmet, FLIP mean against the original: low {e_low:.4}, low + rebaked map {e_baked:.4}");
+    assert!(e_baked < e_low, "the rebaked map made it worse: {e_baked:.4} vs {e_low:.4}");
+    gpu.finish();
 }

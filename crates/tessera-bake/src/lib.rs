@@ -39,4 +39,4 @@ pub use bake::{
 pub use error::{Error, Result};
 pub use hausdorff::{hausdorff, Directed, Hausdorff};
 pub use simplify::{simplify, SimplifyDesc, Simplified, Target};
-pub use topology::{non_manifold_edges, to_parry};
+pub use topology::{non_manifold_edges, to_parry, NonManifold};

@@ -18,7 +18,7 @@ pub struct Coverage {
     pub texels: Vec<Option<Texel>>,
     /// Texels that more than one triangle covers (mirrored or overlapping UVs).
     pub overlapping: usize,
-    /// Triangles with a part outside the 0..1 UV square (that part is not baked).
+    /// Triangles that straddle a UV tile edge (the part outside their tile is not baked).
     pub outside: usize,
     /// Triangles with no UV area.
     pub degenerate: usize,
@@ -47,7 +47,8 @@ fn top_left(a: Vec2, b: Vec2) -> bool {
     (d.y == 0.0 && d.x < 0.0) || d.y > 0.0
 }
 
-/// The texels of `mesh.triangles()` in UV space. The first triangle (in index order) to cover a
+/// The texels of `mesh.triangles()` in UV space, each triangle taken into the 0..1 tile its
+/// centroid lies in (textures repeat). The first triangle (in index order) to cover a
 /// texel keeps it; later ones are counted as overlapping.
 pub fn rasterize(mesh: &Mesh, size: u32) -> Coverage {
     let n = size as usize;
@@ -60,7 +61,11 @@ pub fn rasterize(mesh: &Mesh, size: u32) -> Coverage {
     };
     let s = size as f32;
     for (ti, t) in mesh.triangles().iter().enumerate() {
-        let mut uv = t.map(|i| mesh.uvs[i as usize] * s);
+        // With repeating textures a triangle in another whole tile (DamagedHelmet's v is
+        // 1..2) samples the same texels: move it into 0..1 by its centroid's tile.
+        let tile = (t.iter().map(|&i| mesh.uvs[i as usize]).sum::<Vec2>() / 3.0).floor();
+        let tile = if tile.is_finite() { tile } else { Vec2::ZERO };
+        let mut uv = t.map(|i| (mesh.uvs[i as usize] - tile) * s);
         let mut order = [0usize, 1, 2];
         let area = edge(uv[0], uv[1], uv[2]);
         if !area.is_finite() || area.abs() < 1e-12 {
@@ -133,6 +138,14 @@ mod tests {
             let want = Vec2::new((i % 64) as f32 + 0.5, (i / 64) as f32 + 0.5) / 64.0;
             assert!((uv - want).length() < 1e-5, "{uv} vs {want}");
         }
+    }
+
+    #[test]
+    fn triangles_in_another_tile_wrap_into_the_square() {
+        let mut m = generate::grid(Vec2::ONE, [2, 2], Vec2::ONE);
+        m.uvs.iter_mut().for_each(|uv| uv.y += 1.0);
+        let c = rasterize(&m, 32);
+        assert_eq!((c.covered(), c.outside), (32 * 32, 0));
     }
 
     #[test]

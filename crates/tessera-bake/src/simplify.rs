@@ -24,6 +24,9 @@ pub struct SimplifyDesc {
     pub target_error: f32,
     /// Keep open borders (and the borders between submeshes) exactly where they are.
     pub lock_border: bool,
+    /// Let collapses cross attribute seams (UV islands, hard normals), weighed by the attribute
+    /// error. Models cut into many UV islands (scans, game assets) reach low ratios only so.
+    pub permissive: bool,
     /// Weight of a UV difference in the error metric; UV seams and islands keep their shape.
     pub uv_weight: f32,
     /// Weight of a (unit) normal difference; creases survive.
@@ -36,6 +39,7 @@ impl Default for SimplifyDesc {
             target: Target::Ratio(0.1),
             target_error: 1.0,
             lock_border: false,
+            permissive: false,
             uv_weight: 1.0,
             normal_weight: 0.5,
         }
@@ -107,6 +111,9 @@ pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
     let mut options = SimplifyOptions::None;
     if desc.lock_border {
         options |= SimplifyOptions::LockBorder;
+    }
+    if desc.permissive {
+        options |= SimplifyOptions::Permissive;
     }
     let submeshes = if mesh.submeshes.is_empty() {
         vec![Submesh {

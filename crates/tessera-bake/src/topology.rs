@@ -8,9 +8,18 @@ use tessera_mesh::Mesh;
 
 use crate::{Error, Result};
 
-/// Edges (by welded position) that more than two triangles share, and one of them as an
-/// example `(a, b)`.
-pub fn non_manifold_edges(mesh: &Mesh) -> (usize, Option<(glam::Vec3, glam::Vec3)>) {
+/// Edges (by welded position) that more than two triangles share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonManifold {
+    pub count: usize,
+    /// All distinct edges.
+    pub edges: usize,
+    /// One of them, `(a, b)`.
+    pub example: Option<(glam::Vec3, glam::Vec3)>,
+}
+
+/// Counts the non-manifold edges of `mesh`.
+pub fn non_manifold_edges(mesh: &Mesh) -> NonManifold {
     // Weld positions within 1e-6 of the extent so that UV seams and poles (split vertices) are
     // not counted; triangles that collapse when welded are skipped.
     let (lo, hi) = mesh.bounds().unwrap_or_default();
@@ -47,7 +56,11 @@ pub fn non_manifold_edges(mesh: &Mesh) -> (usize, Option<(glam::Vec3, glam::Vec3
             }
         }
     }
-    (count, first)
+    NonManifold {
+        count,
+        edges: edges.len(),
+        example: first,
+    }
 }
 
 /// A parry3d triangle mesh (BVH inside) with the same triangle order as `mesh.triangles()`.
@@ -70,8 +83,8 @@ mod tests {
 
     #[test]
     fn closed_meshes_are_manifold_and_a_fin_is_not() {
-        assert_eq!(non_manifold_edges(&generate::uv_sphere(1.0, 16, 8)).0, 0);
-        assert_eq!(non_manifold_edges(&generate::cube(1.0)).0, 0);
+        assert_eq!(non_manifold_edges(&generate::uv_sphere(1.0, 16, 8)).count, 0);
+        assert_eq!(non_manifold_edges(&generate::cube(1.0)).count, 0);
         let mut m = generate::grid(glam::Vec2::ONE, [1, 1], glam::Vec2::ONE);
         // A third triangle on the grid's diagonal.
         let n = m.positions.len() as u32;
@@ -80,8 +93,8 @@ mod tests {
         m.normals.push(glam::Vec3::Z);
         m.uvs.push(glam::Vec2::ZERO);
         m.indices.extend([a, c, n]);
-        let (count, example) = non_manifold_edges(&m);
-        assert_eq!(count, 1);
-        assert!(example.is_some());
+        let r = non_manifold_edges(&m);
+        assert_eq!((r.count, r.edges), (1, 7));
+        assert!(r.example.is_some());
     }
 }
