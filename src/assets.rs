@@ -200,9 +200,19 @@ pub const BUMPY_TORUS_TRIANGLES: usize = 2 * 64 * 54;
 /// (repeated 4 × 2 times), with smooth normals across the seams. UVs cover 0..1 once, so the
 /// simplified mesh can be baked into them.
 pub fn bumpy_torus() -> tessera_mesh::Mesh {
+    bumpy_torus_cells(64, 54)
+}
+
+/// [`bumpy_torus`] with `segments × sides` cells (2 triangles each).
+pub fn bumpy_torus_cells(segments: u32, sides: u32) -> tessera_mesh::Mesh {
     let g = paving(512);
     let (w, h) = g.height.dimensions();
-    let at = |x: i64, y: i64| g.height.get_pixel(x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32).0[0] as f32 / 65535.0;
+    let at = |x: i64, y: i64| {
+        g.height
+            .get_pixel(x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32)
+            .0[0] as f32
+            / 65535.0
+    };
     let sample = |uv: glam::Vec2| {
         // Bilinear with wrap, in the map's texel centres.
         let p = uv * glam::Vec2::new(4.0, 2.0) * glam::Vec2::new(w as f32, h as f32) - 0.5;
@@ -212,7 +222,7 @@ pub fn bumpy_torus() -> tessera_mesh::Mesh {
         let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
         top * (1.0 - fy) + bottom * fy
     };
-    let mut m = tessera_mesh::generate::torus(1.0, 0.42, 64, 54);
+    let mut m = tessera_mesh::generate::torus(1.0, 0.42, segments, sides);
     tessera_mesh::generate::displace_along_normals(&mut m, sample, 0.06, 0.0);
     m
 }

@@ -96,8 +96,15 @@ fn mesh_err(e: tessera_mesh::Error) -> Failure {
 }
 
 fn check_ext(flag: &str, p: &Path, ext: &str) -> Result<(), Failure> {
-    if p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() != Some(ext) {
-        return Err(user(format!("{flag} {}: the output must be a .{ext} file", p.display())));
+    if p.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .as_deref()
+        != Some(ext)
+    {
+        return Err(user(format!(
+            "{flag} {}: the output must be a .{ext} file",
+            p.display()
+        )));
     }
     Ok(())
 }
@@ -180,7 +187,10 @@ fn normal_maps(path: &Path, g: &GltfScene) -> Result<Vec<Option<Arc<NormalTextur
             out.push(Some(tex.clone()));
             continue;
         }
-        let name = mat.name.clone().unwrap_or_else(|| format!("#{}", s.material.unwrap_or(0)));
+        let name = mat
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("#{}", s.material.unwrap_or(0)));
         let tex = match g.images.get(t.image) {
             Some(ImageSource::File(p)) => NormalTexture::open(p, scale).map_err(|e| {
                 user(format!(
@@ -358,17 +368,24 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
         "rays:      front {:.5}, back {:.5} (world units){}",
         r.front,
         r.back,
-        if high_has_maps { "; the high mesh's normal maps are applied" } else { "" }
+        if high_has_maps {
+            "; the high mesh's normal maps are applied"
+        } else {
+            ""
+        }
     );
     println!(
         "tangents:  {}",
         if r.tangents_supplied {
             "the low file's own (TANGENT or generated on load), as the renderer uses them".to_string()
         } else {
-            format!("{} (generated)", match a.tangents {
-                TangentsArg::Mikktspace => "MikkTSpace",
-                TangentsArg::Lecture => "lecture",
-            })
+            format!(
+                "{} (generated)",
+                match a.tangents {
+                    TangentsArg::Mikktspace => "MikkTSpace",
+                    TangentsArg::Lecture => "lecture",
+                }
+            )
         }
     );
     println!(

@@ -77,11 +77,22 @@ fn the_commands_regenerate_the_committed_figure_assets() {
     println!("{out}");
     assert!(out.contains("0 missed"), "{out}");
     let a = image::open(&map).unwrap().to_rgb8();
-    let b = image::open(repo.join("assets/textures/bumpy_torus_normal.png")).unwrap().to_rgb8();
+    let b = image::open(repo.join("assets/textures/bumpy_torus_normal.png"))
+        .unwrap()
+        .to_rgb8();
     assert_eq!(a.dimensions(), b.dimensions());
     // Bit-exact on this machine; one code value of slack for another CPU's float rounding.
-    let worst = a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
-    assert!(worst <= 1, "the committed normal map differs by {worst} from a fresh bake");
+    let worst = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap();
+    assert!(
+        worst <= 1,
+        "the committed normal map differs by {worst} from a fresh bake"
+    );
 }
 
 fn flip_mean(a: &image::RgbaImage, b: &image::RgbaImage) -> f32 {
@@ -93,7 +104,13 @@ fn flip_mean(a: &image::RgbaImage, b: &image::RgbaImage) -> f32 {
 fn the_bake_figure_and_what_the_map_buys() {
     let mut gpu = Gpu::new();
     let mut shots = Vec::new();
-    for name in ["bake_high", "bake_high_wire", "bake_low", "bake_low_wire", "bake_low_baked"] {
+    for name in [
+        "bake_high",
+        "bake_high_wire",
+        "bake_low",
+        "bake_low_wire",
+        "bake_low_baked",
+    ] {
         let f = gpu.render_file(&format!("assets/scenes/{name}.toml"));
         golden(name, srgb(&f), GOLDEN);
         shots.push(srgb(&f).clone());
@@ -133,7 +150,8 @@ fn baking_displaced_geometry_agrees_with_deriving_from_the_height_map() {
     for y in 0..n {
         for x in 0..n {
             let uv = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) / n as f32;
-            high.positions.push(Vec3::new((uv.x - 0.5) * size, scale * h(x, y), (uv.y - 0.5) * size));
+            high.positions
+                .push(Vec3::new((uv.x - 0.5) * size, scale * h(x, y), (uv.y - 0.5) * size));
             high.normals.push(Vec3::Y);
             high.uvs.push(uv);
         }
@@ -172,7 +190,10 @@ fn baking_displaced_geometry_agrees_with_deriving_from_the_height_map() {
         }
     }
     let (mean, p99, max) = angle_stats(&a, &b);
-    println!("bake vs normalmap (central, strength {:.2}): mean {mean:.3}°, p99 {p99:.3}°, max {max:.3}°", opts.strength[0]);
+    println!(
+        "bake vs normalmap (central, strength {:.2}): mean {mean:.3}°, p99 {p99:.3}°, max {max:.3}°",
+        opts.strength[0]
+    );
     // The README's stated bound. The two differ only in how the vertex normal weights the six
     // triangles around a texel (area-weighted) against the kernel's two neighbours per axis.
     assert!(mean < 1.0 && p99 < 5.0, "mean {mean:.3}°, p99 {p99:.3}°");
@@ -191,7 +212,19 @@ fn a_baked_uv_seam_does_not_show_in_the_render() {
     let hp = write_glb(dir.path(), "high.glb", &high);
     let lp = write_glb(dir.path(), "low.glb", &low);
     let map = dir.path().join("low_normal.png");
-    ok(&tessera(&["bake", s(&hp), s(&lp), "-o", s(&map), "--size", "512", "--max-front", "0.05", "--max-back", "0.05"]));
+    ok(&tessera(&[
+        "bake",
+        s(&hp),
+        s(&lp),
+        "-o",
+        s(&map),
+        "--size",
+        "512",
+        "--max-front",
+        "0.05",
+        "--max-back",
+        "0.05",
+    ]));
     let scene = |mesh: &Path, normal: Option<&Path>| {
         let nm = normal.map(|p| format!("normal_map = {:?}", s(p))).unwrap_or_default();
         let text = format!(
@@ -237,8 +270,14 @@ fn a_baked_uv_seam_does_not_show_in_the_render() {
     let (seam, rest) = seam_vs_rest(&map);
     let (bad_seam, bad_rest) = seam_vs_rest(&broken);
     println!("FLIP at the seam {seam:.4}, elsewhere {rest:.4}; with a broken seam {bad_seam:.4} and {bad_rest:.4}");
-    assert!(seam < 1.5 * rest + 0.01, "the seam shows: FLIP {seam:.4} there vs {rest:.4} elsewhere");
-    assert!(bad_seam > 1.5 * bad_rest + 0.01, "the check is blind: {bad_seam:.4} vs {bad_rest:.4}");
+    assert!(
+        seam < 1.5 * rest + 0.01,
+        "the seam shows: FLIP {seam:.4} there vs {rest:.4} elsewhere"
+    );
+    assert!(
+        bad_seam > 1.5 * bad_rest + 0.01,
+        "the check is blind: {bad_seam:.4} vs {bad_rest:.4}"
+    );
     gpu.finish();
 }
 
@@ -300,13 +339,29 @@ fn bad_bake_and_simplify_input_is_one_line_and_leaves_no_output() {
 
     // A low mesh without UVs.
     let no_uvs = gltf_without_uvs(d);
-    assert_refused(&tessera(&["bake", sp, s(&no_uvs), "-o", kp]), &["no UV layout", "unwrap"], &keep_png);
+    assert_refused(
+        &tessera(&["bake", sp, s(&no_uvs), "-o", kp]),
+        &["no UV layout", "unwrap"],
+        &keep_png,
+    );
     // Empty meshes, either side.
     let empty = d.join("empty.gltf");
     std::fs::write(&empty, br#"{"asset": {"version": "2.0"}}"#).unwrap();
-    assert_refused(&tessera(&["bake", sp, s(&empty), "-o", kp]), &["empty.gltf", "no triangle primitives"], &keep_png);
-    assert_refused(&tessera(&["bake", s(&empty), sp, "-o", kp]), &["empty.gltf", "no triangle primitives"], &keep_png);
-    assert_refused(&tessera(&["simplify", s(&empty), "-o", kg, "--ratio", "0.5"]), &["no triangle primitives"], &keep_glb);
+    assert_refused(
+        &tessera(&["bake", sp, s(&empty), "-o", kp]),
+        &["empty.gltf", "no triangle primitives"],
+        &keep_png,
+    );
+    assert_refused(
+        &tessera(&["bake", s(&empty), sp, "-o", kp]),
+        &["empty.gltf", "no triangle primitives"],
+        &keep_png,
+    );
+    assert_refused(
+        &tessera(&["simplify", s(&empty), "-o", kg, "--ratio", "0.5"]),
+        &["no triangle primitives"],
+        &keep_glb,
+    );
     // A non-manifold low mesh: a fin on a quad's diagonal.
     let mut fin = generate::grid(Vec2::ONE, [1, 1], Vec2::ONE);
     let (a, c, n) = (fin.indices[0], fin.indices[2], fin.positions.len() as u32);
@@ -315,13 +370,29 @@ fn bad_bake_and_simplify_input_is_one_line_and_leaves_no_output() {
     fin.uvs.push(Vec2::new(0.9, 0.1));
     fin.indices.extend([a, c, n]);
     let fin = write_glb(d, "fin.glb", &fin);
-    assert_refused(&tessera(&["bake", sp, s(&fin), "-o", kp]), &["1 non-manifold edges of 7", "--allow-non-manifold"], &keep_png);
+    assert_refused(
+        &tessera(&["bake", sp, s(&fin), "-o", kp]),
+        &["1 non-manifold edges of 7", "--allow-non-manifold"],
+        &keep_png,
+    );
     // Sizes.
     for size in ["0", "9000"] {
-        assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--size", size]), &["--size", "1..=8192"], &keep_png);
+        assert_refused(
+            &tessera(&["bake", sp, sp, "-o", kp, "--size", size]),
+            &["--size", "1..=8192"],
+            &keep_png,
+        );
     }
-    assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--bits", "12"]), &["--bits 12", "8 or 16"], &keep_png);
-    assert_refused(&tessera(&["bake", sp, sp, "-o", kp, "--max-front", "-1"]), &["--max-front", "≥ 0"], &keep_png);
+    assert_refused(
+        &tessera(&["bake", sp, sp, "-o", kp, "--bits", "12"]),
+        &["--bits 12", "8 or 16"],
+        &keep_png,
+    );
+    assert_refused(
+        &tessera(&["bake", sp, sp, "-o", kp, "--max-front", "-1"]),
+        &["--max-front", "≥ 0"],
+        &keep_png,
+    );
     assert_refused(&tessera(&["bake", sp, sp, "-o", kg]), &["must be a .png"], &keep_glb);
     // Meshes too far apart: a hint with the miss ratio.
     let mut far = generate::uv_sphere(1.0, 16, 8);
@@ -334,9 +405,21 @@ fn bad_bake_and_simplify_input_is_one_line_and_leaves_no_output() {
     );
     // Missing files, and simplify's own flags.
     assert_refused(&tessera(&["bake", "nope.glb", sp, "-o", kp]), &["nope.glb"], &keep_png);
-    assert_refused(&tessera(&["simplify", sp, "-o", kg, "--ratio", "0"]), &["--ratio 0", "(0, 1]"], &keep_glb);
-    assert_refused(&tessera(&["simplify", sp, "-o", kg, "--triangles", "0"]), &["--triangles 0"], &keep_glb);
-    assert_refused(&tessera(&["simplify", sp, "-o", kp, "--ratio", "0.5"]), &["must be a .glb"], &keep_png);
+    assert_refused(
+        &tessera(&["simplify", sp, "-o", kg, "--ratio", "0"]),
+        &["--ratio 0", "(0, 1]"],
+        &keep_glb,
+    );
+    assert_refused(
+        &tessera(&["simplify", sp, "-o", kg, "--triangles", "0"]),
+        &["--triangles 0"],
+        &keep_glb,
+    );
+    assert_refused(
+        &tessera(&["simplify", sp, "-o", kp, "--ratio", "0.5"]),
+        &["must be a .glb"],
+        &keep_png,
+    );
 }
 
 #[test]
@@ -352,7 +435,10 @@ fn overlapping_uvs_are_a_warning_with_a_count() {
     let out = d.join("n.png");
     let o = tessera(&["bake", s(&low), s(&low), "-o", s(&out), "--size", "32"]);
     let text = ok(&o);
-    assert!(text.contains("warning: 1024 texels are covered by more than one low triangle"), "{text}");
+    assert!(
+        text.contains("warning: 1024 texels are covered by more than one low triangle"),
+        "{text}"
+    );
     assert!(out.exists());
 }
 
@@ -383,7 +469,17 @@ fn damaged_helmet_simplifies_and_rebakes_into_its_own_uv_layout() {
     assert!(out.contains("15452 → 3337"), "{out}");
     let map = d.join("baked.png");
     let out = ok(&tessera(&[
-        "bake", s(&high), s(&low), "-o", s(&map), "--size", "1024", "--max-front", "0.1", "--max-back", "0.1",
+        "bake",
+        s(&high),
+        s(&low),
+        "-o",
+        s(&map),
+        "--size",
+        "1024",
+        "--max-front",
+        "0.1",
+        "--max-back",
+        "0.1",
     ]));
     println!("{out}");
     // The helmet's left and right halves share (mirror) one UV layout.
@@ -391,13 +487,22 @@ fn damaged_helmet_simplifies_and_rebakes_into_its_own_uv_layout() {
     let folder = high.parent().unwrap();
     let original = folder.join("Default_normal.jpg");
     let mut gpu = Gpu::new();
-    let r_high = gpu.render(&helmet_scene(d, folder, &high, Some(&original)), &RenderOptions::default());
+    let r_high = gpu.render(
+        &helmet_scene(d, folder, &high, Some(&original)),
+        &RenderOptions::default(),
+    );
     let r_low = gpu.render(&helmet_scene(d, folder, &low, None), &RenderOptions::default());
     let r_baked = gpu.render(&helmet_scene(d, folder, &low, Some(&map)), &RenderOptions::default());
     golden("bake_helmet_high", srgb(&r_high), GOLDEN);
     golden("bake_helmet_low_baked", srgb(&r_baked), GOLDEN);
-    let (e_low, e_baked) = (flip_mean(srgb(&r_high), srgb(&r_low)), flip_mean(srgb(&r_high), srgb(&r_baked)));
+    let (e_low, e_baked) = (
+        flip_mean(srgb(&r_high), srgb(&r_low)),
+        flip_mean(srgb(&r_high), srgb(&r_baked)),
+    );
     println!("DamagedHelmet, FLIP mean against the original: low {e_low:.4}, low + rebaked map {e_baked:.4}");
-    assert!(e_baked < e_low, "the rebaked map made it worse: {e_baked:.4} vs {e_low:.4}");
+    assert!(
+        e_baked < e_low,
+        "the rebaked map made it worse: {e_baked:.4} vs {e_low:.4}"
+    );
     gpu.finish();
 }

@@ -124,11 +124,20 @@ impl HighMesh {
     /// The shading normal at barycentric `b` of triangle `t`, perturbed by its normal map.
     fn normal(&self, t: usize, b: Vec3) -> Vec3 {
         let tri = self.tris[t];
-        let lerp3 = |a: &[Vec3]| tri.iter().zip(b.to_array()).map(|(&i, w)| a[i as usize] * w).sum::<Vec3>();
+        let lerp3 = |a: &[Vec3]| {
+            tri.iter()
+                .zip(b.to_array())
+                .map(|(&i, w)| a[i as usize] * w)
+                .sum::<Vec3>()
+        };
         let n = lerp3(&self.mesh.normals).normalize_or(Vec3::Z);
         let Some(mi) = self.tri_map[t] else { return n };
         let map = &self.maps[mi as usize];
-        let uv: Vec2 = tri.iter().zip(b.to_array()).map(|(&i, w)| self.mesh.uvs[i as usize] * w).sum();
+        let uv: Vec2 = tri
+            .iter()
+            .zip(b.to_array())
+            .map(|(&i, w)| self.mesh.uvs[i as usize] * w)
+            .sum();
         let t4: Vec4 = tri
             .iter()
             .zip(b.to_array())
@@ -269,7 +278,11 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
     let (lo, hi) = low.bounds().expect("validated non-empty");
     let diagonal = (hi - lo).length();
     let (front, back, cage) = match &desc.rays {
-        None => (diagonal * DEFAULT_RELATIVE_DISTANCE, diagonal * DEFAULT_RELATIVE_DISTANCE, None),
+        None => (
+            diagonal * DEFAULT_RELATIVE_DISTANCE,
+            diagonal * DEFAULT_RELATIVE_DISTANCE,
+            None,
+        ),
         Some(Rays::Distances { front, back }) => (*front, *back, None),
         Some(Rays::Cage { cage, back }) => (0.0, *back, Some(cage)),
     };
@@ -312,7 +325,10 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
                     let tri = low_tris[triangle as usize];
                     let w = bary.to_array();
                     let p: Vec3 = tri.iter().zip(w).map(|(&i, w)| low.positions[i as usize] * w).sum();
-                    let frame = tri.iter().zip(w).fold(Mat3::ZERO, |m, (&i, w)| m + frames[i as usize] * w);
+                    let frame = tri
+                        .iter()
+                        .zip(w)
+                        .fold(Mat3::ZERO, |m, (&i, w)| m + frames[i as usize] * w);
                     let n = frame.z_axis.normalize_or(Vec3::Z);
                     let (origin, dir, t_max) = match &cage_positions {
                         None => (p + n * front, -n, front + back),
@@ -331,7 +347,10 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
                     // two triangles (the test is not watertight); retry nudged by 1e-5 of the
                     // diagonal across the surface before calling it a miss.
                     let nudge = diagonal * 1e-5;
-                    let cast = |o: Vec3| high.bvh.cast_local_ray_and_get_normal(&Ray::new(v(o), v(dir)), t_max, false);
+                    let cast = |o: Vec3| {
+                        high.bvh
+                            .cast_local_ray_and_get_normal(&Ray::new(v(o), v(dir)), t_max, false)
+                    };
                     let hit = cast(origin)
                         .map(|h| (origin, h))
                         .or_else(|| {
@@ -447,10 +466,18 @@ pub fn encode_normals(b: &Baked, bits: u8) -> image::DynamicImage {
     let s = b.size;
     let enc = |c: f32, max: f32| (((c.clamp(-1.0, 1.0) + 1.0) * 0.5) * max).round();
     if bits == 16 {
-        let data: Vec<u16> = b.normals.iter().flat_map(|n| n.to_array().map(|c| enc(c, 65535.0) as u16)).collect();
+        let data: Vec<u16> = b
+            .normals
+            .iter()
+            .flat_map(|n| n.to_array().map(|c| enc(c, 65535.0) as u16))
+            .collect();
         image::DynamicImage::ImageRgb16(image::ImageBuffer::from_raw(s, s, data).expect("sized"))
     } else {
-        let data: Vec<u8> = b.normals.iter().flat_map(|n| n.to_array().map(|c| enc(c, 255.0) as u8)).collect();
+        let data: Vec<u8> = b
+            .normals
+            .iter()
+            .flat_map(|n| n.to_array().map(|c| enc(c, 255.0) as u8))
+            .collect();
         image::DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(s, s, data).expect("sized"))
     }
 }

@@ -43,7 +43,11 @@ fn pad(buf: &mut Vec<u8>, byte: u8) {
 }
 
 fn mime_of(path: &Path) -> &'static str {
-    match path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() {
+    match path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .as_deref()
+    {
         Some("jpg") | Some("jpeg") => "image/jpeg",
         Some("webp") => "image/webp",
         _ => "image/png",
@@ -71,12 +75,26 @@ pub fn write_glb(mesh: &Mesh, source: &Value, images: &[ImageSource], generator:
     let floats = |v: &mut dyn Iterator<Item = f32>| -> Vec<u8> { v.flat_map(f32::to_le_bytes).collect() };
     let n = mesh.vertex_count();
     let (lo, hi) = mesh.bounds().unwrap_or_default();
-    let pos = view(&mut bin, &floats(&mut mesh.positions.iter().flat_map(|p| p.to_array())), Some(34962));
-    accessors.push(json!({"bufferView": pos, "componentType": 5126, "count": n, "type": "VEC3",
-        "min": lo.to_array(), "max": hi.to_array()}));
-    let nrm = view(&mut bin, &floats(&mut mesh.normals.iter().flat_map(|p| p.to_array())), Some(34962));
+    let pos = view(
+        &mut bin,
+        &floats(&mut mesh.positions.iter().flat_map(|p| p.to_array())),
+        Some(34962),
+    );
+    accessors.push(
+        json!({"bufferView": pos, "componentType": 5126, "count": n, "type": "VEC3",
+        "min": lo.to_array(), "max": hi.to_array()}),
+    );
+    let nrm = view(
+        &mut bin,
+        &floats(&mut mesh.normals.iter().flat_map(|p| p.to_array())),
+        Some(34962),
+    );
     accessors.push(json!({"bufferView": nrm, "componentType": 5126, "count": n, "type": "VEC3"}));
-    let uv = view(&mut bin, &floats(&mut mesh.uvs.iter().flat_map(|p| p.to_array())), Some(34962));
+    let uv = view(
+        &mut bin,
+        &floats(&mut mesh.uvs.iter().flat_map(|p| p.to_array())),
+        Some(34962),
+    );
     accessors.push(json!({"bufferView": uv, "componentType": 5126, "count": n, "type": "VEC2"}));
     let mut primitives = Vec::new();
     let whole = [tessera_mesh::Submesh {
@@ -89,7 +107,11 @@ pub fn write_glb(mesh: &Mesh, source: &Value, images: &[ImageSource], generator:
     } else {
         &mesh.submeshes[..]
     };
-    let materials = source.get("materials").and_then(Value::as_array).map(Vec::len).unwrap_or(0);
+    let materials = source
+        .get("materials")
+        .and_then(Value::as_array)
+        .map(Vec::len)
+        .unwrap_or(0);
     for s in subs {
         let idx = &mesh.indices[s.first_index as usize..(s.first_index + s.index_count) as usize];
         if idx.is_empty() {
@@ -98,7 +120,8 @@ pub fn write_glb(mesh: &Mesh, source: &Value, images: &[ImageSource], generator:
         let data: Vec<u8> = idx.iter().flat_map(|i| i.to_le_bytes()).collect();
         let iv = view(&mut bin, &data, Some(34963));
         accessors.push(json!({"bufferView": iv, "componentType": 5125, "count": idx.len(), "type": "SCALAR"}));
-        let mut p = json!({"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": accessors.len() - 1});
+        let mut p =
+            json!({"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": accessors.len() - 1});
         if let Some(m) = s.material.filter(|&m| m < materials) {
             p["material"] = json!(m);
         }
@@ -159,7 +182,8 @@ pub fn write_glb(mesh: &Mesh, source: &Value, images: &[ImageSource], generator:
             }
         }
     }
-    let mut json_bytes = serde_json::to_vec(&doc).map_err(|e| Error::Invalid(format!("cannot encode glTF JSON: {e}")))?;
+    let mut json_bytes =
+        serde_json::to_vec(&doc).map_err(|e| Error::Invalid(format!("cannot encode glTF JSON: {e}")))?;
     pad(&mut json_bytes, b' ');
     let total = 12 + 8 + json_bytes.len() + 8 + bin.len();
     let mut out = Vec::with_capacity(total);

@@ -64,7 +64,10 @@ pub fn samples(mesh: &Mesh, face_samples: usize) -> Vec<Vec3> {
         let [p0, p1, p2] = t.map(|i| mesh.positions[i as usize]);
         while k < end.min(face_samples) {
             let (g1, g2) = (0.754_877_7_f64, 0.569_840_3_f64);
-            let (mut r1, mut r2) = ((0.5 + g1 * k as f64).fract() as f32, (0.5 + g2 * k as f64).fract() as f32);
+            let (mut r1, mut r2) = (
+                (0.5 + g1 * k as f64).fract() as f32,
+                (0.5 + g2 * k as f64).fract() as f32,
+            );
             if r1 + r2 > 1.0 {
                 (r1, r2) = (1.0 - r1, 1.0 - r2);
             }

@@ -38,5 +38,5 @@ pub use bake::{
 };
 pub use error::{Error, Result};
 pub use hausdorff::{hausdorff, Directed, Hausdorff};
-pub use simplify::{simplify, SimplifyDesc, Simplified, Target};
+pub use simplify::{simplify, Simplified, SimplifyDesc, Target};
 pub use topology::{non_manifold_edges, to_parry, NonManifold};

@@ -78,7 +78,9 @@ pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
     let ratio = match desc.target {
         Target::Ratio(r) if r.is_finite() && r > 0.0 && r <= 1.0 => r as f64,
         Target::Ratio(r) => {
-            return Err(Error::Invalid(format!("--ratio {r}: use a fraction in (0, 1], e.g. 0.1")));
+            return Err(Error::Invalid(format!(
+                "--ratio {r}: use a fraction in (0, 1], e.g. 0.1"
+            )));
         }
         Target::Triangles(0) => return Err(Error::Invalid("--triangles 0: keep at least one triangle".into())),
         Target::Triangles(n) => (n as f64 / before as f64).min(1.0),
@@ -209,9 +211,17 @@ mod tests {
     #[test]
     fn rejects_empty_and_bad_targets() {
         let empty = Mesh::default();
-        assert!(simplify(&empty, &SimplifyDesc::default()).unwrap_err().to_string().contains("no triangles"));
+        assert!(simplify(&empty, &SimplifyDesc::default())
+            .unwrap_err()
+            .to_string()
+            .contains("no triangles"));
         let m = generate::cube(1.0);
-        for t in [Target::Ratio(0.0), Target::Ratio(f32::NAN), Target::Ratio(2.0), Target::Triangles(0)] {
+        for t in [
+            Target::Ratio(0.0),
+            Target::Ratio(f32::NAN),
+            Target::Ratio(2.0),
+            Target::Triangles(0),
+        ] {
             let d = SimplifyDesc {
                 target: t,
                 ..Default::default()

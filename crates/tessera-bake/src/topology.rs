@@ -30,7 +30,8 @@ pub fn non_manifold_edges(mesh: &Mesh) -> NonManifold {
         .iter()
         .map(|p| {
             let n = id.len() as u32;
-            *id.entry(((*p - lo) / cell).round().as_i64vec3().to_array()).or_insert(n)
+            *id.entry(((*p - lo) / cell).round().as_i64vec3().to_array())
+                .or_insert(n)
         })
         .collect();
     let mut edges: HashMap<(u32, u32), u32> = HashMap::new();

@@ -1,7 +1,7 @@
 //! UV seams and mirrored UVs bake without a seam: across the seam, the decoded world normals
 //! are as close as neighbours anywhere else.
 
-use glam::{Mat3, Vec2, Vec3};
+use glam::{Mat3, Vec2};
 use tessera_bake::{bake, raster, BakeDesc, HighMesh, Rays};
 use tessera_mesh::{generate, tangents, Mesh};
 
@@ -10,8 +10,8 @@ fn frame_at(low: &Mesh, cov: &raster::Coverage, i: usize) -> Option<Mat3> {
     let t = cov.texels[i]?;
     let tri = low.triangles()[t.triangle as usize];
     let mut m = Mat3::ZERO;
-    for k in 0..3 {
-        let v = tri[k] as usize;
+    for (k, &v) in tri.iter().enumerate() {
+        let v = v as usize;
         let n = low.normals[v].normalize();
         let t4 = low.tangents[v];
         let tt = (t4.truncate() - n * n.dot(t4.truncate())).normalize();
@@ -36,7 +36,10 @@ fn the_u_seam_of_a_sphere_does_not_show() {
     let size = 256usize;
     let desc = BakeDesc {
         size: size as u32,
-        rays: Some(Rays::Distances { front: 0.15, back: 0.15 }),
+        rays: Some(Rays::Distances {
+            front: 0.15,
+            back: 0.15,
+        }),
         ..Default::default()
     };
     let baked = bake(&high, &low, &desc, &|_| {}).unwrap();
@@ -57,7 +60,10 @@ fn the_u_seam_of_a_sphere_does_not_show() {
     let n = rows.len() as f32;
     let (across, inside) = (across / n, inside / n);
     println!("sphere seam: across {across:.3}°, between inner neighbours {inside:.3}°");
-    assert!(across < 1.5 * inside + 0.2, "across the seam {across:.3}° vs inside {inside:.3}°");
+    assert!(
+        across < 1.5 * inside + 0.2,
+        "across the seam {across:.3}° vs inside {inside:.3}°"
+    );
 }
 
 #[test]

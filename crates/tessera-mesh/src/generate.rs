@@ -134,7 +134,8 @@ pub fn displace_along_normals(m: &mut Mesh, height: impl Fn(Vec2) -> f32, scale:
         .iter()
         .map(|p| {
             let n = ids.len();
-            *ids.entry(((*p - lo) / cell).round().as_i64vec3().to_array()).or_insert(n)
+            *ids.entry(((*p - lo) / cell).round().as_i64vec3().to_array())
+                .or_insert(n)
         })
         .collect();
     // Coincident vertices get exactly one position, so a simplifier sees seams, not borders.
@@ -154,7 +155,10 @@ pub fn displace_along_normals(m: &mut Mesh, height: impl Fn(Vec2) -> f32, scale:
         }
     }
     for (i, n) in m.normals.iter_mut().enumerate() {
-        *n = acc[weld[i]].try_normalize().or_else(|| n.try_normalize()).unwrap_or(Vec3::Y);
+        *n = acc[weld[i]]
+            .try_normalize()
+            .or_else(|| n.try_normalize())
+            .unwrap_or(Vec3::Y);
     }
     m.tangents.clear();
 }
