@@ -48,6 +48,8 @@
 //! `examples/embed.rs` is a whole engine doing this; the README's "Embedding" section has the
 //! lifetime rules.
 
+#[cfg(feature = "testing")]
+pub mod accuracy;
 pub mod assets;
 pub mod offscreen;
 pub mod output;

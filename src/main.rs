@@ -5,7 +5,12 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
+mod cli_accuracy;
+mod cli_accuracy_out;
+mod cli_accuracy_run;
+mod cli_accuracy_scenes;
 mod cli_bake;
+mod cli_plot;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use tessera::offscreen::{Pixels, RenderOptions, Renderer};
@@ -130,6 +135,11 @@ enum Command {
     Simplify(cli_bake::SimplifyArgs),
     /// Bake a high model's normals into a low model's UV layout (tangent-space normal map).
     Bake(cli_bake::BakeArgs),
+    /// Benchmarks: `tessera bench accuracy` measures every accuracy knob against GPU time.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
     /// Regenerate Tessera's procedural textures (paving, bricks).
     GenerateAssets {
         #[arg(long, default_value = "assets/textures")]
@@ -138,6 +148,12 @@ enum Command {
         #[arg(long, default_value = "assets/models")]
         models: PathBuf,
     },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Every accuracy knob against GPU time: results.csv, report.md and a plot per sweep.
+    Accuracy(cli_accuracy::AccuracyArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -498,6 +514,9 @@ fn run(cmd: Command) -> Result<(), Failure> {
             json,
         } => tangents(&model, method, compare_supplied, json),
         Command::Simplify(a) => cli_bake::simplify(a),
+        Command::Bench {
+            what: BenchCommand::Accuracy(a),
+        } => cli_accuracy_run::bench_accuracy(a, context()?),
         Command::Bake(a) => cli_bake::bake(a),
         Command::GenerateAssets { out, models } => {
             for (flag, dir) in [("--out", &out), ("--models", &models)] {

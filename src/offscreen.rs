@@ -28,6 +28,8 @@ pub struct RenderOptions {
     pub max_evaluations_per_draw: u64,
     /// See [`PrepareOptions::anisotropic_height_sampler`]: for positive-control tests only.
     pub anisotropic_height_sampler: bool,
+    /// Overrides the scene's `[render] samples` (MSAA).
+    pub samples: Option<u32>,
 }
 
 impl Default for RenderOptions {
@@ -39,6 +41,7 @@ impl Default for RenderOptions {
             frames: 1,
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             anisotropic_height_sampler: false,
+            samples: None,
         }
     }
 }
@@ -141,8 +144,12 @@ pub struct Frame {
 /// [`FrameParams`] and reads the image back. [`Renderer::render`] uses one; tests and tools that
 /// move the camera or objects between frames use it directly.
 pub struct OffscreenTarget {
+    /// Single-sampled: what is read back (the resolve target under MSAA).
     color: Image,
+    /// The multisampled colour attachment, resolved into `color` (MSAA only).
+    msaa: Option<Image>,
     depth: Image,
+    samples: vk::SampleCountFlags,
     format: ColorFormat,
     queries: Option<PipelineStatisticsQuery>,
     timestamps: Option<TimestampQueries>,
@@ -166,9 +173,40 @@ impl OffscreenTarget {
         height: u32,
         format: ColorFormat,
     ) -> Result<Self> {
+        Self::with_samples(ctx, width, height, format, 1)
+    }
+
+    /// Targets with `samples` per pixel (MSAA, resolved by averaging at the end of each pass);
+    /// an error names the counts the device supports when it lacks this one.
+    pub fn with_samples(
+        ctx: &std::sync::Arc<tessera_vk::Context>,
+        width: u32,
+        height: u32,
+        format: ColorFormat,
+        samples: u32,
+    ) -> Result<Self> {
+        let supported = ctx.caps().framebuffer_sample_counts;
+        let flag = tessera_vk::conv::map_sample_count(samples)
+            .filter(|f| supported.contains(*f))
+            .ok_or_else(|| {
+                Error::Input(format!(
+                    "render.samples = {samples}: {} supports {} sample(s) per pixel; use one of those",
+                    ctx.caps().device_name,
+                    tessera_vk::conv::map_sample_counts_list(supported)
+                        .iter()
+                        .map(u32::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?;
+        let msaa = (samples > 1)
+            .then(|| Image::color_target_msaa(ctx, "frame.color.msaa", width, height, format, flag))
+            .transpose()?;
         Ok(OffscreenTarget {
             color: Image::color_target(ctx, "frame.color", width, height, format)?,
-            depth: Image::depth_target(ctx, "frame.depth", width, height)?,
+            msaa,
+            depth: Image::depth_target_msaa(ctx, "frame.depth", width, height, flag)?,
+            samples: flag,
             format,
             queries: PipelineStatisticsQuery::new(ctx, "frame.pipeline_statistics", 1)?,
             timestamps: TimestampQueries::new(ctx, "frame.timestamps", 2)?,
@@ -177,7 +215,10 @@ impl OffscreenTarget {
 
     /// The [`TargetDesc`] a scene drawn here must be prepared for.
     pub fn desc(&self) -> TargetDesc {
-        TargetDesc::new(tessera_vk::conv::map_color_format(self.format), vk::Format::D32_SFLOAT)
+        TargetDesc {
+            samples: self.samples,
+            ..TargetDesc::new(tessera_vk::conv::map_color_format(self.format), vk::Format::D32_SFLOAT)
+        }
     }
 
     /// Clears to `background`, records `scene` with `params`, submits and waits.
@@ -218,6 +259,11 @@ impl OffscreenTarget {
 
     /// Reads the last drawn depth back (`D32_SFLOAT`, rows from the top of the image).
     pub fn read_depth(&self) -> Result<Vec<f32>> {
+        if self.msaa.is_some() {
+            return Err(Error::Input(
+                "depth readback needs a single-sampled target: render with samples = 1".into(),
+            ));
+        }
         let stage = vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
         Ok(self
             .depth
@@ -259,7 +305,7 @@ impl Renderer {
             static_view_proj: Some(params.proj * params.view),
             anisotropic_height_sampler: opts.anisotropic_height_sampler,
         };
-        let t = OffscreenTarget::new(&ctx, width, height, opts.format)?;
+        let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;
         let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;
         let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
         let frames = opts.frames.max(1);
@@ -344,21 +390,25 @@ fn record_frame(
     let depth_access =
         vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ;
     let fragment_tests = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
+    let color_barrier = |image: vk::Image| ImageBarrier {
+        image,
+        aspect: vk::ImageAspectFlags::COLOR,
+        old_layout: vk::ImageLayout::UNDEFINED,
+        new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        mip_levels: 1,
+    };
+    if let Some(m) = &t.msaa {
+        tessera_vk::image_barrier(&ctx, cmd, &[color_barrier(m.raw())]);
+    }
     tessera_vk::image_barrier(
         &ctx,
         cmd,
         &[
-            ImageBarrier {
-                image: t.color.raw(),
-                aspect: vk::ImageAspectFlags::COLOR,
-                old_layout: vk::ImageLayout::UNDEFINED,
-                new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                src_access: vk::AccessFlags2::NONE,
-                dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                mip_levels: 1,
-            },
+            color_barrier(t.color.raw()),
             ImageBarrier {
                 image: t.depth.raw(),
                 aspect: vk::ImageAspectFlags::DEPTH,
@@ -378,22 +428,39 @@ fn record_frame(
     if let Some(q) = &t.queries {
         q.begin(cmd, 0);
     }
-    let color_att = [vk::RenderingAttachmentInfo::default()
-        .image_view(t.color.view())
-        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .clear_value(vk::ClearValue {
-            color: vk::ClearColorValue {
-                float32: [clear.x, clear.y, clear.z, 1.0],
-            },
-        })];
+    let clear_color = vk::ClearValue {
+        color: vk::ClearColorValue {
+            float32: [clear.x, clear.y, clear.z, 1.0],
+        },
+    };
+    let color_att = [match &t.msaa {
+        None => vk::RenderingAttachmentInfo::default()
+            .image_view(t.color.view())
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(clear_color),
+        // MSAA: draw into the multisampled image, average it into `color` at the pass's end.
+        Some(m) => vk::RenderingAttachmentInfo::default()
+            .image_view(m.view())
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(clear_color)
+            .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+            .resolve_image_view(t.color.view())
+            .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+    }];
     let depth_att = vk::RenderingAttachmentInfo::default()
         .image_view(t.depth.view())
         .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
         .load_op(vk::AttachmentLoadOp::CLEAR)
-        // Stored so that it can be read back (OffscreenTarget::read_depth).
-        .store_op(vk::AttachmentStoreOp::STORE)
+        // Stored so that it can be read back (OffscreenTarget::read_depth; single-sampled only).
+        .store_op(if t.msaa.is_some() {
+            vk::AttachmentStoreOp::DONT_CARE
+        } else {
+            vk::AttachmentStoreOp::STORE
+        })
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: scene.target().far_depth(),

@@ -5,17 +5,27 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use tessera_pipelines::Pipelines;
+use tessera_vk::conv::Filter;
 use tessera_vk::{vk, AddressMode, Context, Image, Sampler, SamplerDesc, TextureFormat};
 
 use crate::Result;
+
+/// The filters the renderer keeps a sampler for.
+pub(crate) const FILTERS: [Filter; 5] = [
+    Filter::Nearest,
+    Filter::Bilinear,
+    Filter::Trilinear,
+    Filter::Anisotropic(4),
+    Filter::Anisotropic(16),
+];
 
 /// State shared by a renderer and every scene prepared with it.
 pub(crate) struct Shared {
     // Field order is drop order: pipelines, textures and samplers go before the context Arc.
     pipelines: Mutex<Pipelines>,
     pub dummy: Image,
-    /// Keyed by address mode and whether the sampler is anisotropic.
-    samplers: HashMap<(AddressMode, bool), Sampler>,
+    /// Keyed by address mode and filter.
+    samplers: HashMap<(AddressMode, Filter), Sampler>,
     pub ctx: Arc<Context>,
 }
 
@@ -24,13 +34,13 @@ impl Shared {
         self.pipelines.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    pub fn sampler(&self, mode: AddressMode, anisotropic: bool) -> vk::Sampler {
-        self.samplers[&(mode, anisotropic)].raw()
+    pub fn sampler(&self, mode: AddressMode, filter: Filter) -> vk::Sampler {
+        self.samplers[&(mode, filter)].raw()
     }
 }
 
 /// Long-lived GPU state shared by every scene it prepares: pipelines (each built once per key),
-/// the four samplers (including the non-anisotropic one height maps need, see below) and a 1×1
+/// a sampler per filter and address mode (height maps get the non-anisotropic one they need, see below) and a 1×1
 /// dummy texture for unused material slots.
 ///
 /// It is cheap to keep for the whole program. [`GpuScene`](crate::GpuScene)s hold a reference to
@@ -62,19 +72,26 @@ impl Renderer {
         // the two patches on a shared edge displace it differently and cracks open. Plain
         // bilinear at level 0 is exact and identical for every invocation, so height maps get
         // the non-anisotropic pair.
+        // Every filter of the normal-map knob exists for both address modes (10 samplers); the
+        // default for colour and normal maps is anisotropic ×16, for height maps trilinear.
         let mut samplers = HashMap::new();
-        for (mode, anisotropy, name) in [
-            (AddressMode::Repeat, true, "tessera.sampler.repeat"),
-            (AddressMode::Clamp, true, "tessera.sampler.clamp"),
-            (AddressMode::Repeat, false, "tessera.sampler.height.repeat"),
-            (AddressMode::Clamp, false, "tessera.sampler.height.clamp"),
-        ] {
-            let desc = SamplerDesc {
-                name,
-                address: mode,
-                anisotropy,
-            };
-            samplers.insert((mode, anisotropy), Sampler::new(ctx, &desc)?);
+        for mode in [AddressMode::Repeat, AddressMode::Clamp] {
+            for filter in FILTERS {
+                let name = format!(
+                    "tessera.sampler.{}.{}",
+                    crate::scene::filter_name(filter),
+                    match mode {
+                        AddressMode::Repeat => "repeat",
+                        AddressMode::Clamp => "clamp",
+                    }
+                );
+                let desc = SamplerDesc {
+                    name: &name,
+                    address: mode,
+                    filter,
+                };
+                samplers.insert((mode, filter), Sampler::new(ctx, &desc)?);
+            }
         }
         Ok(Renderer {
             shared: Arc::new(Shared {

@@ -57,6 +57,8 @@ pub struct MatDesc {
     pub normal_map_size: Option<u32>,
     pub normal_bits: u8,
     pub address: AddressMode,
+    /// How the normal map is filtered (`normal_filter`).
+    pub normal_filter: tessera_vk::conv::Filter,
     pub double_sided: bool,
     pub normal_green_up: bool,
     pub parallax: Option<crate::scene::ParallaxSpec>,
@@ -89,6 +91,7 @@ impl MatDesc {
             normal_map_size: m.normal_map_size,
             normal_bits: m.normal_bits,
             address: m.address,
+            normal_filter: m.normal_filter,
             double_sided: m.double_sided,
             normal_green_up: m.normal_green_up,
             parallax: m.parallax,
@@ -138,6 +141,7 @@ impl MatDesc {
             normal_map_size: None,
             normal_bits: 8,
             address: AddressMode::Repeat,
+            normal_filter: tessera_vk::conv::Filter::Anisotropic(16),
             double_sided: m.double_sided,
             // glTF normal maps follow the OpenGL convention.
             normal_green_up: true,

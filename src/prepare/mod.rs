@@ -14,6 +14,7 @@ use glam::{Mat4, Vec3};
 use tessera_pipelines::draw::Draw;
 use tessera_pipelines::gpu::ObjectData;
 use tessera_pipelines::{levels, NormalMap, Pass, TargetDesc, Wireframe};
+use tessera_vk::conv::Filter;
 use tessera_vk::{vk, Buffer, BufferDesc, Context, DescriptorPool, EnabledFeatures, Image, MemoryLocation, Uploads};
 
 use crate::renderer::{Renderer, Shared};
@@ -238,12 +239,20 @@ impl GpuScene {
         let mut views: Vec<[(vk::ImageView, vk::Sampler); 3]> = Vec::new();
         let dummy = (
             shared.dummy.view(),
-            shared.sampler(tessera_vk::AddressMode::Repeat, false),
+            shared.sampler(tessera_vk::AddressMode::Repeat, Filter::Trilinear),
         );
         let mut albedo_cache = std::collections::HashMap::new();
         for (mi, m) in p.materials.iter().enumerate() {
-            let sampler = shared.sampler(m.address, true);
-            let height_sampler = shared.sampler(m.address, opts.anisotropic_height_sampler);
+            let sampler = shared.sampler(m.address, Filter::Anisotropic(16));
+            let normal_sampler = shared.sampler(m.address, m.normal_filter);
+            let height_sampler = shared.sampler(
+                m.address,
+                if opts.anisotropic_height_sampler {
+                    Filter::Anisotropic(16)
+                } else {
+                    Filter::Trilinear
+                },
+            );
             let mut slot = [dummy; 3];
             if need_albedo[mi] {
                 let src = m.albedo.as_ref().expect("albedo effect implies a texture");
@@ -275,7 +284,7 @@ impl GpuScene {
                 phases.derive_ms += t.elapsed().as_secs_f64() * 1e3;
                 texture_bytes += bytes;
                 images.push(img);
-                slot[1] = (images.last().expect("pushed").view(), sampler);
+                slot[1] = (images.last().expect("pushed").view(), normal_sampler);
             }
             if need_height[mi] {
                 let t = Instant::now();

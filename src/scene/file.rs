@@ -33,6 +33,9 @@ pub(crate) struct FileRender {
     pub(crate) ambient: [f32; 3],
     #[serde(default = "default_wire_color")]
     pub(crate) wire_color: [f32; 3],
+    /// MSAA samples per pixel: 1, 2, 4 or 8.
+    #[serde(default = "default_samples")]
+    pub(crate) samples: u32,
 }
 
 impl Default for FileRender {
@@ -43,6 +46,7 @@ impl Default for FileRender {
             background: default_background(),
             ambient: default_ambient(),
             wire_color: default_wire_color(),
+            samples: default_samples(),
         }
     }
 }
@@ -59,6 +63,10 @@ pub(crate) fn default_background() -> [f32; 3] {
 pub(crate) fn default_ambient() -> [f32; 3] {
     [0.12, 0.12, 0.12]
 }
+pub(crate) fn default_samples() -> u32 {
+    1
+}
+
 pub(crate) fn default_wire_color() -> [f32; 3] {
     [0.95, 0.95, 0.95]
 }
@@ -156,6 +164,7 @@ pub(crate) struct FileMaterial {
     #[serde(default = "default_normal_bits")]
     pub(crate) normal_bits: u8,
     pub(crate) address: Option<String>,
+    pub(crate) normal_filter: Option<String>,
     pub(crate) normal_convention: Option<String>,
     #[serde(default)]
     pub(crate) double_sided: bool,

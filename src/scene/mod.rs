@@ -48,12 +48,26 @@ pub use error::SceneError;
 use file::FileScene;
 use validate::Ctx;
 
+/// The scene-file name of a normal-map filter (`normal_filter = "…"`).
+pub fn filter_name(f: tessera_vk::conv::Filter) -> &'static str {
+    use tessera_vk::conv::Filter;
+    match f {
+        Filter::Nearest => "nearest",
+        Filter::Bilinear => "bilinear",
+        Filter::Trilinear => "trilinear",
+        Filter::Anisotropic(4) => "anisotropic4",
+        Filter::Anisotropic(_) => "anisotropic16",
+    }
+}
+
 /// A validated scene. Paths are resolved against the scene file's folder.
 #[derive(Debug, Clone)]
 pub struct Scene {
     pub file: PathBuf,
     pub width: u32,
     pub height: u32,
+    /// MSAA samples per pixel (`[render] samples`): 1, 2, 4 or 8; the device must support it.
+    pub samples: u32,
     /// Linear RGB.
     pub background: Vec3,
     /// `s_a`.
@@ -138,6 +152,8 @@ pub struct Material {
     pub normal_map_size: Option<u32>,
     pub normal_bits: u8,
     pub address: tessera_vk::AddressMode,
+    /// `normal_filter`: how the normal map is sampled (default anisotropic ×16).
+    pub normal_filter: tessera_vk::conv::Filter,
     pub double_sided: bool,
     /// `false` for DirectX-style maps whose green channel points down the image.
     pub normal_green_up: bool,

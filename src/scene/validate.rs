@@ -87,6 +87,12 @@ impl Ctx<'_> {
                 return Err(self.err(k, format!("{v} is outside 1..={} pixels", super::MAX_IMAGE_SIZE)));
             }
         }
+        if ![1, 2, 4, 8].contains(&r.samples) {
+            return Err(self.err(
+                "render.samples",
+                format!("{} is not an MSAA sample count; use 1 (off), 2, 4 or 8", r.samples),
+            ));
+        }
         let mut camera = self.camera(&f.camera)?;
         let lights = self.lights(&f.lights)?;
         let mut materials = BTreeMap::new();
@@ -120,6 +126,7 @@ impl Ctx<'_> {
             file: self.file.to_path_buf(),
             width: r.width,
             height: r.height,
+            samples: r.samples,
             background: self.color("render.background", r.background)?,
             ambient: self.color("render.ambient", r.ambient)?,
             wire_color: self.color("render.wire_color", r.wire_color)?,
@@ -215,6 +222,29 @@ impl Ctx<'_> {
                 ],
             )?,
         };
+        let normal_filter = match m.normal_filter.as_deref() {
+            None => tessera_vk::conv::Filter::Anisotropic(16),
+            Some(f) => {
+                use tessera_vk::conv::Filter;
+                self.choice(
+                    &k("normal_filter"),
+                    f,
+                    &[
+                        ("nearest", Filter::Nearest),
+                        ("bilinear", Filter::Bilinear),
+                        ("trilinear", Filter::Trilinear),
+                        ("anisotropic4", Filter::Anisotropic(4)),
+                        ("anisotropic16", Filter::Anisotropic(16)),
+                    ],
+                )?
+            }
+        };
+        if m.normal_filter.is_some() && matches!(normal, NormalSource::None) {
+            return Err(self.err(
+                k("normal_filter"),
+                "has no effect without a normal map: add normal_map = \"derive\" (or a file), or drop it",
+            ));
+        }
         let normal_green_up = match m.normal_convention.as_deref() {
             None => true,
             Some(c) => self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?,
@@ -243,6 +273,7 @@ impl Ctx<'_> {
             normal_map_size: m.normal_map_size,
             normal_bits: m.normal_bits,
             address,
+            normal_filter,
             double_sided: m.double_sided,
         })
     }

@@ -66,6 +66,8 @@ pub struct DeviceCaps {
     pub max_sampler_anisotropy: f32,
     pub max_push_constants_size: u32,
     pub max_image_dimension_2d: u32,
+    /// Sample counts both colour and depth attachments support (MSAA).
+    pub framebuffer_sample_counts: vk::SampleCountFlags,
     pub timestamp_period_ns: f32,
     /// 0 when the graphics queue cannot write timestamps.
     pub timestamp_valid_bits: u32,
@@ -515,6 +517,8 @@ impl Context {
             max_sampler_anisotropy: props.limits.max_sampler_anisotropy,
             max_push_constants_size: props.limits.max_push_constants_size,
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            framebuffer_sample_counts: props.limits.framebuffer_color_sample_counts
+                & props.limits.framebuffer_depth_sample_counts,
             timestamp_period_ns: props.limits.timestamp_period,
             timestamp_valid_bits,
         };

@@ -33,6 +33,70 @@ pub fn map_color_format(f: ColorFormat) -> vk::Format {
     }
 }
 
+/// How a sampler filters: the normal-map filtering knob.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Filter {
+    /// One texel, one mip level (blocky up close, aliased far away).
+    Nearest,
+    /// Four texels of the nearest mip level.
+    Bilinear,
+    /// Bilinear in the two nearest mip levels, blended.
+    Trilinear,
+    /// Trilinear plus up to `n` samples along the pixel's footprint (clamped to the device's
+    /// `maxSamplerAnisotropy`; trilinear where `samplerAnisotropy` is off).
+    Anisotropic(u8),
+}
+
+/// The Vulkan sampler state for a [`Filter`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterState {
+    pub mag: vk::Filter,
+    pub min: vk::Filter,
+    pub mipmap: vk::SamplerMipmapMode,
+    /// 1 when anisotropic filtering is off.
+    pub max_anisotropy: f32,
+}
+
+pub fn map_filter(f: Filter, anisotropy_enabled: bool, device_max: f32) -> FilterState {
+    let (l, n) = (vk::Filter::LINEAR, vk::Filter::NEAREST);
+    let (ml, mn) = (vk::SamplerMipmapMode::LINEAR, vk::SamplerMipmapMode::NEAREST);
+    let (mag, min, mipmap, aniso) = match f {
+        Filter::Nearest => (n, n, mn, 1.0),
+        Filter::Bilinear => (l, l, mn, 1.0),
+        Filter::Trilinear => (l, l, ml, 1.0),
+        Filter::Anisotropic(k) if anisotropy_enabled => (l, l, ml, (k as f32).clamp(1.0, device_max.max(1.0))),
+        Filter::Anisotropic(_) => (l, l, ml, 1.0),
+    };
+    FilterState {
+        mag,
+        min,
+        mipmap,
+        max_anisotropy: aniso,
+    }
+}
+
+/// MSAA samples per pixel as Vulkan's flag; `None` for a count Vulkan has no flag for.
+pub fn map_sample_count(n: u32) -> Option<vk::SampleCountFlags> {
+    Some(match n {
+        1 => vk::SampleCountFlags::TYPE_1,
+        2 => vk::SampleCountFlags::TYPE_2,
+        4 => vk::SampleCountFlags::TYPE_4,
+        8 => vk::SampleCountFlags::TYPE_8,
+        16 => vk::SampleCountFlags::TYPE_16,
+        32 => vk::SampleCountFlags::TYPE_32,
+        64 => vk::SampleCountFlags::TYPE_64,
+        _ => return None,
+    })
+}
+
+/// The sample counts in `flags`, ascending (for messages: "1, 4").
+pub fn map_sample_counts_list(flags: vk::SampleCountFlags) -> Vec<u32> {
+    [1, 2, 4, 8, 16, 32, 64]
+        .into_iter()
+        .filter(|&n| map_sample_count(n).is_some_and(|f| flags.contains(f)))
+        .collect()
+}
+
 pub fn map_texture_format(f: TextureFormat) -> vk::Format {
     match f {
         TextureFormat::R8Unorm => vk::Format::R8_UNORM,
@@ -240,6 +304,34 @@ pub fn mip_level_count(width: u32, height: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn filters_map_to_sampler_state() {
+        let n = map_filter(Filter::Nearest, true, 16.0);
+        assert_eq!(
+            (n.mag, n.mipmap, n.max_anisotropy),
+            (vk::Filter::NEAREST, vk::SamplerMipmapMode::NEAREST, 1.0)
+        );
+        let b = map_filter(Filter::Bilinear, true, 16.0);
+        assert_eq!((b.min, b.mipmap), (vk::Filter::LINEAR, vk::SamplerMipmapMode::NEAREST));
+        assert_eq!(
+            map_filter(Filter::Trilinear, true, 16.0).mipmap,
+            vk::SamplerMipmapMode::LINEAR
+        );
+        assert_eq!(map_filter(Filter::Anisotropic(16), true, 8.0).max_anisotropy, 8.0);
+        assert_eq!(map_filter(Filter::Anisotropic(4), true, 16.0).max_anisotropy, 4.0);
+        assert_eq!(map_filter(Filter::Anisotropic(16), false, 16.0).max_anisotropy, 1.0);
+    }
+
+    #[test]
+    fn sample_counts_map_both_ways() {
+        assert_eq!(map_sample_count(4), Some(vk::SampleCountFlags::TYPE_4));
+        assert_eq!(map_sample_count(3), None);
+        assert_eq!(map_sample_count(0), None);
+        let lavapipe = vk::SampleCountFlags::TYPE_1 | vk::SampleCountFlags::TYPE_4;
+        assert_eq!(map_sample_counts_list(lavapipe), vec![1, 4]);
+        assert!(map_sample_counts_list(vk::SampleCountFlags::empty()).is_empty());
+    }
 
     #[test]
     fn statistics_follow_bit_order_and_skip_unrequested() {

@@ -157,6 +157,8 @@ pub struct ImageDesc<'a> {
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
     pub mip_levels: u32,
+    /// Samples per pixel (MSAA); `TYPE_1` for textures and resolved targets.
+    pub samples: vk::SampleCountFlags,
 }
 
 /// A 2D image, its memory and a view of all its levels. Freed on drop.
@@ -196,7 +198,11 @@ impl Image {
             })
             .mip_levels(mip_levels)
             .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(if desc.samples.is_empty() {
+                vk::SampleCountFlags::TYPE_1
+            } else {
+                desc.samples
+            })
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
@@ -284,12 +290,50 @@ impl Image {
                 format: conv::map_color_format(format),
                 usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 mip_levels: 1,
+                samples: vk::SampleCountFlags::TYPE_1,
+            },
+        )
+    }
+
+    /// A multisampled colour target, resolved into a [`Image::color_target`] at the end of each
+    /// rendering pass; it is never read back itself.
+    pub fn color_target_msaa(
+        ctx: &Arc<Context>,
+        name: &str,
+        width: u32,
+        height: u32,
+        format: conv::ColorFormat,
+        samples: vk::SampleCountFlags,
+    ) -> Result<Self> {
+        Image::new(
+            ctx,
+            &ImageDesc {
+                name,
+                width,
+                height,
+                format: conv::map_color_format(format),
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                mip_levels: 1,
+                samples,
             },
         )
     }
 
     /// A 32-bit float depth target that can be read back ([`Image::read_depth`]).
     pub fn depth_target(ctx: &Arc<Context>, name: &str, width: u32, height: u32) -> Result<Self> {
+        Self::depth_target_msaa(ctx, name, width, height, vk::SampleCountFlags::TYPE_1)
+    }
+
+    /// A 32-bit float depth target with `samples` per pixel; only a single-sampled one can be
+    /// read back.
+    pub fn depth_target_msaa(
+        ctx: &Arc<Context>,
+        name: &str,
+        width: u32,
+        height: u32,
+        samples: vk::SampleCountFlags,
+    ) -> Result<Self> {
+        let single = samples == vk::SampleCountFlags::TYPE_1;
         Image::new(
             ctx,
             &ImageDesc {
@@ -297,8 +341,14 @@ impl Image {
                 width,
                 height,
                 format: vk::Format::D32_SFLOAT,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | if single {
+                        vk::ImageUsageFlags::TRANSFER_SRC
+                    } else {
+                        vk::ImageUsageFlags::empty()
+                    },
                 mip_levels: 1,
+                samples,
             },
         )
     }
@@ -491,12 +541,12 @@ pub enum AddressMode {
     Clamp,
 }
 
-/// A sampler to create: always linear and trilinear; anisotropic when asked and available.
+/// A sampler to create: its address mode and [`conv::Filter`].
 #[derive(Debug, Clone, Copy)]
 pub struct SamplerDesc<'a> {
     pub name: &'a str,
     pub address: AddressMode,
-    pub anisotropy: bool,
+    pub filter: conv::Filter,
 }
 
 /// A sampler. Freed on drop.
@@ -511,20 +561,20 @@ impl Sampler {
             AddressMode::Repeat => vk::SamplerAddressMode::REPEAT,
             AddressMode::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
         };
-        let aniso = desc.anisotropy && ctx.caps().enabled.sampler_anisotropy;
+        let f = conv::map_filter(
+            desc.filter,
+            ctx.caps().enabled.sampler_anisotropy,
+            ctx.caps().max_sampler_anisotropy,
+        );
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+            .mag_filter(f.mag)
+            .min_filter(f.min)
+            .mipmap_mode(f.mipmap)
             .address_mode_u(mode)
             .address_mode_v(mode)
             .address_mode_w(mode)
-            .anisotropy_enable(aniso)
-            .max_anisotropy(if aniso {
-                ctx.caps().max_sampler_anisotropy.min(16.0)
-            } else {
-                1.0
-            })
+            .anisotropy_enable(f.max_anisotropy > 1.0)
+            .max_anisotropy(f.max_anisotropy)
             .min_lod(0.0)
             .max_lod(vk::LOD_CLAMP_NONE);
         // SAFETY: valid create info on a live device.

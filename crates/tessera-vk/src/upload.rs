@@ -146,6 +146,7 @@ impl Uploads {
                 format: vk_format,
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                 mip_levels: levels.len() as u32,
+                samples: vk::SampleCountFlags::TYPE_1,
             },
         )?;
         let regions = offsets

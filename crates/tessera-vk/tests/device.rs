@@ -31,6 +31,7 @@ fn clear_and_read(ctx: &Arc<Context>, format: ColorFormat, value: [f32; 4]) -> I
             format: tessera_vk::conv::map_color_format(format),
             usage: vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
             mip_levels: 1,
+            samples: vk::SampleCountFlags::TYPE_1,
         },
     )
     .unwrap();
@@ -155,7 +156,7 @@ fn textures_buffers_samplers_queries_upload_and_free() {
         &SamplerDesc {
             name: "test.sampler",
             address: AddressMode::Repeat,
-            anisotropy: true,
+            filter: tessera_vk::conv::Filter::Anisotropic(16),
         },
     )
     .unwrap();
