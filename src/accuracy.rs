@@ -1,6 +1,6 @@
 //! Measuring what accuracy costs: frame-time statistics, honest references (supersampled and
 //! downsampled), image error, the geometric error of displaced surfaces from the depth buffer
-//! against a CPU ray cast of the exact height field, and Pareto fronts with their knees. Used by
+//! against the exact height field (a CPU ray cast decides coverage), and Pareto fronts with their knees. Used by
 //! `tessera bench accuracy`; every function is tested without a GPU.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -207,13 +207,17 @@ impl HeightField<'_> {
     }
 }
 
-/// Distances along each pixel's ray between the rendered surface (from the depth buffer) and the
-/// exact one, in world units.
+/// How far the rendered surface lies from the exact one, per pixel, in world units: the
+/// rendered point (unprojected from the depth buffer) measured along the displacement direction
+/// (the grid's normal) to the exact surface at the same place. The CPU ray cast decides
+/// coverage: pixels where only one of the two has a surface are counted, not measured. (The
+/// distance along the ray would blow up at grazing angles, where a millimetre of height moves the
+/// hit by metres.)
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct GeometricError {
     /// Pixels where both the render and the exact surface have a hit.
     pub pixels: usize,
-    /// Pixels where only one of them does (silhouette differences).
+    /// Pixels where only one of them does (silhouette and coverage differences).
     pub mismatched: usize,
     pub rms: f64,
     pub p99: f64,
@@ -236,6 +240,9 @@ pub fn geometric_error(
         let p = inv * Vec4::new(x, y, z, 1.0);
         p.truncate() / p.w
     };
+    let to_object = field.model.inverse();
+    let up_scale = field.model.transform_vector3(Vec3::Y).length();
+    let half = field.size * 0.5;
     let mut errs = Vec::new();
     let mut mismatched = 0;
     for py in 0..height {
@@ -243,13 +250,14 @@ pub fn geometric_error(
             let nx = (px as f32 + 0.5) / width as f32 * 2.0 - 1.0;
             let ny = 1.0 - (py as f32 + 0.5) / height as f32 * 2.0;
             let near = unproject(nx, ny, 0.0);
-            let far = unproject(nx, ny, 1.0);
-            let dir = (far - near).normalize();
+            let dir = (unproject(nx, ny, 1.0) - near).normalize();
             let d = depth[(py * width + px) as usize];
-            let gpu = (d != far_depth).then(|| (unproject(nx, ny, d) - near).length());
+            let gpu = (d != far_depth).then(|| to_object.transform_point3(unproject(nx, ny, d)));
             let cpu = field.raycast(near, dir);
             match (gpu, cpu) {
-                (Some(g), Some(c)) => errs.push((g - c).abs() as f64),
+                (Some(q), Some(_)) if q.x.abs() <= half.x && q.z.abs() <= half.y => {
+                    errs.push(((q.y - field.height_at(q.x, q.z)).abs() * up_scale) as f64);
+                }
                 (None, None) => {}
                 _ => mismatched += 1,
             }

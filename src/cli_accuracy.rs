@@ -337,8 +337,11 @@ pub fn sweeps(
     }
     if user_scene.is_none() && want("terrain") {
         let t = load("assets/scenes/terrain.toml")?;
-        let uniform: &[f64] = if quick { &[8.0, 16.0] } else { &[8.0, 16.0, 32.0, 64.0] };
-        let targets: &[f32] = if quick { &[8.0, 4.0] } else { &[16.0, 8.0, 4.0, 2.0] };
+        // On lavapipe a uniform level costs about 9 µs per triangle here (level 16: 4.3 s a
+        // frame), so the uniform rows stop at 16; the reference is the finest setting that
+        // exists, adaptive at 1 px (every patch as fine as its edges' pixels, capped at 64).
+        let uniform: &[f64] = if quick { &[4.0, 8.0] } else { &[4.0, 8.0, 16.0] };
+        let targets: &[f32] = if quick { &[16.0, 4.0] } else { &[16.0, 8.0, 4.0, 2.0] };
         let mut configs: Vec<(String, Scene)> = uniform
             .iter()
             .map(|&l| {
@@ -356,7 +359,7 @@ pub fn sweeps(
         out.push(Sweep {
             name: "terrain",
             scene_name: "terrain".into(),
-            reference: fixed(t, if quick { 16.0 } else { 64.0 }, Spacing::FractionalOdd),
+            reference: adaptive(t, 1.0),
             configs,
         });
     }
