@@ -14,9 +14,15 @@ use super::materials::{MatDesc, NormalDesc, TexSrc};
 use crate::scene::Strength;
 use crate::{Error, Result};
 
-/// Decodes a texture's file or embedded bytes (one clear error naming it when that fails).
-pub fn decode_image(src: &TexSrc) -> Result<image::DynamicImage> {
+/// Decodes a texture's file or embedded bytes (one clear error naming it, and `owner`, the
+/// material that uses it, when that fails).
+pub fn decode_image(owner: &str, src: &TexSrc) -> Result<image::DynamicImage> {
     match src {
+        // Scene paths are checked when the scene is read; a glTF file's image URIs only here.
+        TexSrc::File(p) if !p.is_file() => Err(Error::Input(format!(
+            "{owner}: image {} does not exist; keep the images beside the file that names them",
+            p.display()
+        ))),
         TexSrc::File(p) => tessera_normalmap::LoadedImage::open(p, Limits::default())
             .map(|l| l.image)
             .map_err(Error::from),
@@ -33,7 +39,7 @@ pub fn load_height(src: &TexSrc) -> Result<HeightMap> {
             HeightMap::load(p, tessera_normalmap::Channel::Luma, false, Limits::default()).map_err(Error::from)
         }
         TexSrc::Bytes(..) => {
-            let img = decode_image(src)?;
+            let img = decode_image(&src.name(), src)?;
             HeightMap::from_image(&img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name()))
                 .map_err(Error::from)
         }
@@ -156,7 +162,7 @@ pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> V
 
 /// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
 pub fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
-    let img = decode_image(src)?.to_rgba8();
+    let img = decode_image(key, src)?.to_rgba8();
     let (w, h) = img.dimensions();
     let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
@@ -217,7 +223,7 @@ pub fn normal_vectors(
             Ok((hm.width(), hm.height(), n))
         }
         NormalDesc::Map(src) => {
-            let img = decode_image(src)?.to_rgb32f();
+            let img = decode_image(&m.key, src)?.to_rgb32f();
             let (w, h) = img.dimensions();
             // A grey image (R = G = B everywhere) is no normal map: its "normals" all lie along
             // (1, 1, 1) or point away from the surface. It is almost surely a height map.

@@ -20,6 +20,14 @@ pub fn map_serde_message(msg: &str) -> String {
         ("untagged enum File", "one of the accepted forms"),
         ("struct File", "a table"),
         ("enum File", "one of the accepted values"),
+        ("expected u8", "expected a whole number 0..=255"),
+        ("expected u16", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected i32", "expected a whole number"),
+        ("expected i64", "expected a whole number"),
+        ("expected f32", "expected a number"),
+        ("expected f64", "expected a number"),
     ] {
         while let Some(i) = out.find(pattern) {
             let end = out[i + pattern.len()..]
@@ -31,6 +39,10 @@ pub fn map_serde_message(msg: &str) -> String {
     }
     out
 }
+
+/// The largest coordinate a scene may give (metres): beyond it, f32 positions lose all
+/// precision and matrices overflow.
+pub const MAX_COORDINATE: f32 = 1e12;
 
 /// The largest image width or height, in scenes and on the command line.
 pub const MAX_IMAGE_SIZE: u32 = 8192;

@@ -38,6 +38,9 @@ impl Ctx<'_> {
 
     fn path(&self, key: &str, rel: &str) -> Result<PathBuf, SceneError> {
         let p = self.dir.join(rel);
+        if p.is_dir() {
+            return Err(self.err(key, format!("{} is a folder; name a file in it", p.display())));
+        }
         if !p.is_file() {
             return Err(self.err(
                 key,
@@ -63,6 +66,15 @@ impl Ctx<'_> {
     pub(super) fn finite3(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
         if c.iter().any(|v| !v.is_finite()) {
             return Err(self.err(key, format!("{c:?} has a non-finite value")));
+        }
+        if c.iter().any(|v| v.abs() > super::MAX_COORDINATE) {
+            return Err(self.err(
+                key,
+                format!(
+                    "{c:?} lies beyond ±{:e} m, where 32-bit floats cannot place anything; move the scene nearer the origin",
+                    super::MAX_COORDINATE
+                ),
+            ));
         }
         Ok(Vec3::from(c))
     }
@@ -371,8 +383,13 @@ impl Ctx<'_> {
         let material = match &o.material {
             Some(name) => {
                 if !materials.contains_key(name) {
-                    let known: Vec<&String> = materials.keys().collect();
-                    return Err(self.err(k("material"), format!("no material named {name:?}; defined: {known:?}")));
+                    let known: Vec<&str> = materials.keys().map(String::as_str).collect();
+                    let hint = if known.is_empty() {
+                        format!("the scene defines no materials; add [materials.{name}]")
+                    } else {
+                        format!("defined: {}", known.join(", "))
+                    };
+                    return Err(self.err(k("material"), format!("no material named {name:?}; {hint}")));
                 }
                 Some(name.clone())
             }

@@ -21,7 +21,10 @@ pub enum Error {
         msg: String,
     },
 
-    #[error("{}: requires extension {ext}, which Tessera does not support; re-export without it", path.display())]
+    #[error("{}: {what} refers to {}, which does not exist; keep it beside the glTF file", path.display(), file.display())]
+    MissingFile { path: PathBuf, what: String, file: PathBuf },
+
+    #[error("{}: requires extension {ext}, which Tessera does not support; {}", path.display(), extension_hint(ext))]
     UnsupportedExtension { path: PathBuf, ext: String },
 
     #[error("{}: {what} is {got}, over the limit of {limit}", path.display())]
@@ -38,3 +41,16 @@ pub enum Error {
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// How to get rid of a required extension Tessera cannot read.
+fn extension_hint(ext: &str) -> &'static str {
+    match ext {
+        "KHR_draco_mesh_compression" | "EXT_meshopt_compression" | "KHR_meshopt_compression" => {
+            "decompress it first: npx @gltf-transform/cli copy IN.glb OUT.glb"
+        }
+        "KHR_texture_basisu" | "EXT_texture_webp" | "EXT_texture_avif" => {
+            "re-encode its textures as PNG or JPEG (gltf-transform png IN.glb OUT.glb)"
+        }
+        _ => "re-export the model without it",
+    }
+}

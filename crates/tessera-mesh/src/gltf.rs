@@ -100,6 +100,9 @@ pub struct Scene {
     pub generated: Vec<tangents::Report>,
 }
 
+/// The largest position coordinate accepted (metres); beyond it transforms overflow f32.
+pub const MAX_COORDINATE: f32 = 1e12;
+
 /// Extensions whose absence cannot change geometry, normals or base colour.
 const SUPPORTED_REQUIRED: &[&str] = &[];
 
@@ -232,16 +235,34 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         path: path.to_path_buf(),
         msg: e.to_string(),
     };
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(&bytes).map_err(gltf_err)?;
-    for ext in document.extensions_required() {
-        if !SUPPORTED_REQUIRED.contains(&ext) {
-            return Err(Error::UnsupportedExtension {
-                path: path.to_path_buf(),
-                ext: ext.to_string(),
-            });
+    // Required extensions first, before validation reports them as "invalid glTF".
+    if let Ok(raw) = gltf::Gltf::from_slice_without_validation(&bytes) {
+        for ext in raw.document.extensions_required() {
+            if !SUPPORTED_REQUIRED.contains(&ext) {
+                return Err(Error::UnsupportedExtension {
+                    path: path.to_path_buf(),
+                    ext: ext.to_string(),
+                });
+            }
         }
     }
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(&bytes).map_err(gltf_err)?;
     let base = path.parent().unwrap_or(Path::new("."));
+    // External buffers are named when missing (the importer would say only "No such file").
+    for b in document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = b.source() {
+            if !uri.starts_with("data:") {
+                let file = base.join(percent_decode(uri));
+                if !file.is_file() {
+                    return Err(Error::MissingFile {
+                        path: path.to_path_buf(),
+                        what: format!("buffer {}", b.index()),
+                        file,
+                    });
+                }
+            }
+        }
+    }
     let buffers = gltf::import_buffers(&document, Some(base), blob).map_err(gltf_err)?;
     let ctx = Ctx {
         path,
@@ -302,7 +323,6 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             }
         });
     }
-
     // World transforms of every mesh instance in the default scene.
     let mut instances: Vec<(usize, Mat4)> = Vec::new();
     fn walk(node: gltf::Node<'_>, parent: Mat4, out: &mut Vec<(usize, Mat4)>) {
@@ -465,6 +485,15 @@ fn read_primitive(
         return Err(ctx.prim_err(
             where_,
             format!("POSITION {i} is {:?}, not finite", positions[i].to_array()),
+        ));
+    }
+    if let Some(i) = positions.iter().position(|p| p.abs().max_element() > MAX_COORDINATE) {
+        return Err(ctx.prim_err(
+            where_,
+            format!(
+                "POSITION {i} is {:?}, beyond ±{MAX_COORDINATE:e} m: not a model in metres; rescale it",
+                positions[i].to_array()
+            ),
         ));
     }
     let n = positions.len();
