@@ -128,6 +128,15 @@ pub struct Counters {
     pub submits: u64,
 }
 
+/// Live GPU memory, from [`Context::memory_report`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MemoryReport {
+    pub allocations: usize,
+    pub allocated_bytes: u64,
+    pub blocks: usize,
+    pub capacity_bytes: u64,
+}
+
 #[derive(Default)]
 struct AtomicCounters {
     allocations: AtomicU64,
@@ -595,6 +604,18 @@ impl Context {
     /// The shared log of validation warnings and errors.
     pub fn message_log(&self) -> Arc<MessageLog> {
         self.log.clone()
+    }
+
+    /// What gpu-allocator holds right now: live allocations and their bytes, and the memory
+    /// blocks under them (gpu-allocator's `generate_report`, summed). For soak tests and tools.
+    pub fn memory_report(&self) -> MemoryReport {
+        let r = self.allocator().generate_report();
+        MemoryReport {
+            allocations: r.allocations.len(),
+            allocated_bytes: r.total_allocated_bytes,
+            blocks: r.blocks.len(),
+            capacity_bytes: r.total_capacity_bytes,
+        }
     }
 
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {

@@ -54,7 +54,7 @@ mod resources;
 mod upload;
 
 pub use commands::{image_barrier, ImageBarrier};
-pub use context::{Context, ContextDesc, Counters, DeviceCaps, ExternalContext, Validation};
+pub use context::{Context, ContextDesc, Counters, DeviceCaps, ExternalContext, MemoryReport, Validation};
 pub use conv::{ColorFormat, PipelineStatistics, TextureFormat};
 pub use error::{Error, Result};
 pub use features::EnabledFeatures;

@@ -1,0 +1,183 @@
+//! Soak: the displaced default scene drawn 1,000 times through one prepared scene, and scenes
+//! prepared and dropped every 10 frames. gpu-allocator's live memory and Tessera's object and
+//! allocation counters stay flat after warm-up, host memory (RSS) too, and the validation layer
+//! reports nothing, leaks included. Requests beyond the device's limits are clear errors, not
+//! device loss.
+//!
+//! Two growths are not Tessera's and are kept out of the RSS bound: the validation layer's own
+//! bookkeeping (about 38 KiB a frame on a static scene, none with the layer off), so RSS is
+//! measured on a context without it; and lavapipe's (Mesa 22.3), which grows while it rasterises
+//! *shaded tessellated* triangles (about 0.5 MiB a frame for the default scene; flat for static
+//! meshes of as many triangles and for the same displaced patches drawn as wireframe), so on
+//! lavapipe the tessellated scene's RSS is printed, not asserted.
+
+mod common;
+
+use common::{load, Gpu};
+use tessera::offscreen::{OffscreenTarget, RenderOptions};
+use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
+
+/// Resident set size in KiB (Linux `/proc/self/statm`, pages of 4 KiB).
+fn rss_kib() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
+    s.split_whitespace()
+        .nth(1)
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(0)
+        * 4
+}
+
+struct Soak {
+    rss_growth_kib: i64,
+    gpu: (tessera_vk::MemoryReport, tessera_vk::MemoryReport),
+    counters: (tessera_vk::Counters, tessera_vk::Counters),
+}
+
+/// Draws `scene` `frames` times through one prepared scene; measures from frame 100 on.
+fn soak(renderer: &tessera::Renderer, scene: &Scene, frames: u32, rebuild_every: Option<u32>) -> Soak {
+    let ctx = renderer.context().clone();
+    let (w, h) = (192, 108);
+    let target = OffscreenTarget::new(&ctx, w, h, tessera_vk::ColorFormat::Rgba8Srgb).unwrap();
+    let opts = PrepareOptions {
+        frames_in_flight: 2,
+        ..Default::default()
+    };
+    let mut prepared = Some(GpuScene::prepare(renderer, scene, &target.desc(), &opts).unwrap());
+    let mut warm = None;
+    for f in 0..frames {
+        if let Some(n) = rebuild_every {
+            if f % n == 0 && f > 0 {
+                drop(prepared.take());
+                prepared = Some(GpuScene::prepare(renderer, scene, &target.desc(), &opts).unwrap());
+            }
+        }
+        let mut p = FrameParams::from_scene(scene, w, h);
+        p.slot = f % 2;
+        target.draw(prepared.as_mut().unwrap(), &p, scene.background).unwrap();
+        if f == 99 {
+            warm = Some((rss_kib(), ctx.memory_report(), ctx.counters()));
+        }
+    }
+    let (rss0, gpu0, c0) = warm.expect("at least 100 frames");
+    let counters_end = ctx.counters();
+    let gpu_end = ctx.memory_report();
+    drop(prepared);
+    drop(target);
+    Soak {
+        rss_growth_kib: rss_kib() as i64 - rss0 as i64,
+        gpu: (gpu0, gpu_end),
+        counters: (c0, counters_end),
+    }
+}
+
+#[test]
+fn a_thousand_displaced_frames_under_validation_allocate_nothing() {
+    let gpu = Gpu::new();
+    let displaced = load("assets/scenes/paved_ground.toml");
+    let s = soak(&gpu.renderer, &displaced, 1000, None);
+    println!(
+        "displaced default scene, 1,000 frames: GPU {:?} → {:?}; RSS +{} KiB (layer and driver included)",
+        s.gpu.0, s.gpu.1, s.rss_growth_kib
+    );
+    assert_eq!(s.gpu.0, s.gpu.1, "gpu-allocator's live memory changed over 900 frames");
+    let (a, b) = s.counters;
+    assert_eq!(
+        (a.allocations, a.objects, a.upload_bytes),
+        (b.allocations, b.objects, b.upload_bytes),
+        "drawing a prepared scene allocated, created or uploaded something"
+    );
+    // Scenes prepared and dropped every 10 frames leave no GPU memory behind.
+    let s = soak(&gpu.renderer, &displaced, 300, Some(10));
+    assert_eq!(
+        s.gpu.0.allocations, s.gpu.1.allocations,
+        "prepared scenes leak GPU allocations"
+    );
+    assert_eq!(
+        s.gpu.0.allocated_bytes, s.gpu.1.allocated_bytes,
+        "prepared scenes leak GPU memory"
+    );
+    // finish(): no validation message, and the leak report at device destruction is empty.
+    gpu.finish();
+}
+
+#[test]
+fn host_memory_stays_flat_over_a_thousand_frames_and_a_hundred_scenes() {
+    let ctx = std::sync::Arc::new(
+        tessera_vk::Context::new(&tessera_vk::ContextDesc {
+            validation: tessera_vk::Validation::Off,
+            ..tessera_vk::ContextDesc::from_env()
+        })
+        .unwrap(),
+    );
+    let renderer = tessera::Renderer::new(&ctx).unwrap();
+    let lavapipe = ctx.caps().driver_name.contains("llvmpipe");
+    let fixed = load("assets/scenes/compare_highres.toml");
+    let displaced = load("assets/scenes/paved_ground.toml");
+    let mut runs = vec![(&fixed, None), (&fixed, Some(10))];
+    if lavapipe {
+        println!("lavapipe: the displaced scene's host memory is the driver's (module docs); measured on GPUs only");
+    } else {
+        runs.extend([(&displaced, None), (&displaced, Some(10))]);
+    }
+    for (scene, rebuild) in runs {
+        let s = soak(&renderer, scene, 1000, rebuild);
+        println!(
+            "{} ({}): RSS +{} KiB after frame 100; GPU {:?} → {:?}",
+            scene.file.file_name().unwrap().to_string_lossy(),
+            if rebuild.is_some() {
+                "a new scene every 10 frames"
+            } else {
+                "one prepared scene"
+            },
+            s.rss_growth_kib,
+            s.gpu.0,
+            s.gpu.1
+        );
+        assert_eq!(s.gpu.0.allocations, s.gpu.1.allocations);
+        assert!(
+            s.rss_growth_kib < 4096,
+            "RSS grew {} KiB over 900 frames",
+            s.rss_growth_kib
+        );
+    }
+    drop(renderer);
+    assert_eq!(std::sync::Arc::strong_count(&ctx), 1);
+}
+
+#[test]
+fn requests_beyond_the_device_are_clear_errors() {
+    let mut gpu = Gpu::new();
+    let scene = load("assets/scenes/quad_bricks_texture.toml");
+    let max = gpu.renderer.context().caps().max_image_dimension_2d;
+    // An output larger than the device's images (16384² is lavapipe's limit itself).
+    let e = gpu
+        .renderer
+        .render(
+            &scene,
+            &RenderOptions {
+                width: Some(max * 2),
+                height: Some(16),
+                ..Default::default()
+            },
+        )
+        .err()
+        .expect("refused");
+    assert!(
+        e.is_user_error() && e.to_string().contains(&format!("must be 1..={max} on this device")),
+        "{e}"
+    );
+    // A texture wider than the device's images (32768 wide on lavapipe).
+    let img = tessera_vk::Image::texture(
+        gpu.renderer.context(),
+        "test.too_large",
+        tessera_vk::TextureFormat::Rgba8Unorm,
+        max * 2,
+        1,
+        &[&vec![0u8; (max * 2 * 4) as usize]],
+    );
+    let e = img.err().expect("refused").to_string();
+    assert!(e.contains("maxImageDimension2D"), "{e}");
+    // Still healthy afterwards: no device loss.
+    gpu.render(&scene, &RenderOptions::default());
+    gpu.finish();
+}
