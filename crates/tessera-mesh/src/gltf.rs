@@ -237,6 +237,43 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     };
     // Required extensions first, before validation reports them as "invalid glTF".
     if let Ok(raw) = gltf::Gltf::from_slice_without_validation(&bytes) {
+        // gltf-json's validation indexes the accessor of a primitive's POSITION without a
+        // bounds check (a panic, found by the fuzz target `gltf_import`): check them first.
+        let root = raw.document.as_json();
+        for (mi, mesh) in root.meshes.iter().enumerate() {
+            for (pi, prim) in mesh.primitives.iter().enumerate() {
+                let refs = prim
+                    .attributes
+                    .values()
+                    .map(|a| a.value())
+                    .chain(prim.indices.iter().map(|a| a.value()));
+                for a in refs {
+                    if a >= root.accessors.len() {
+                        return Err(Error::Gltf {
+                            path: path.to_path_buf(),
+                            msg: format!(
+                                "mesh {mi} primitive {pi} refers to accessor {a}, but the file has {}",
+                                root.accessors.len()
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+        // Likewise `Image::source` unwraps a missing URI, or a missing mimeType beside a bufferView.
+        for (ii, img) in root.images.iter().enumerate() {
+            let ok = match (&img.uri, &img.buffer_view) {
+                (Some(_), None) => true,
+                (None, Some(v)) => img.mime_type.is_some() && v.value() < root.buffer_views.len(),
+                _ => false,
+            };
+            if !ok {
+                return Err(Error::Gltf {
+                    path: path.to_path_buf(),
+                    msg: format!("image {ii} needs either a uri or a bufferView (of this file) with a mimeType"),
+                });
+            }
+        }
         for ext in raw.document.extensions_required() {
             if !SUPPORTED_REQUIRED.contains(&ext) {
                 return Err(Error::UnsupportedExtension {
@@ -503,6 +540,23 @@ fn read_primitive(
         .map(|t| t.into_f32().map(Vec2::from).collect())
         .unwrap_or_else(|| vec![Vec2::ZERO; n]);
     let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|it| it.map(Vec4::from).collect());
+    // The gltf crate reaches `unreachable!()` for indices of another component type.
+    if let Some(a) = prim.indices() {
+        use gltf::accessor::{DataType, Dimensions};
+        if !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+            || a.dimensions() != Dimensions::Scalar
+        {
+            return Err(ctx.prim_err(
+                where_,
+                format!(
+                    "indices accessor {} is {:?} {:?}; glTF indices are scalar unsigned bytes, shorts or ints",
+                    a.index(),
+                    a.dimensions(),
+                    a.data_type()
+                ),
+            ));
+        }
+    }
     let raw: Vec<u32> = match reader.read_indices() {
         Some(i) => i.into_u32().collect(),
         None => (0..n as u32).collect(),

@@ -112,6 +112,16 @@ impl Mesh {
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
             return Err(Error::Invalid(format!("position {i} is not finite")));
         }
+        if let Some(i) = self
+            .positions
+            .iter()
+            .position(|p| p.abs().max_element() > gltf::MAX_COORDINATE)
+        {
+            return Err(Error::Invalid(format!(
+                "position {i} lies beyond ±{:e} m; rescale the mesh",
+                gltf::MAX_COORDINATE
+            )));
+        }
         Ok(())
     }
 

@@ -310,11 +310,17 @@ fn mikktspace(m: &mut Mesh) -> Report {
     // The mikktspace crate (a C translation) underflows an index when every triangle it sees is
     // degenerate, so it only gets triangles with three distinct finite positions and finite UVs;
     // the rest keep NaN corners and receive fallback frames below.
+    // It also overflows to NaN and indexes out of bounds when squared coordinates pass f32's
+    // range (positions near 1e38 in a fuzzed mesh did): every value must stay below 1e15.
+    let small = |v: f32| v.is_finite() && v.abs() <= 1e15;
     let usable: Vec<usize> = (0..tris.len())
         .filter(|&i| {
             let [a, b, c] = tris[i].map(|v| m.positions[v as usize]);
-            let uv_ok = tris[i].iter().all(|&v| m.uvs[v as usize].is_finite());
-            a != b && b != c && a != c && uv_ok
+            let uv_ok = tris[i]
+                .iter()
+                .all(|&v| m.uvs[v as usize].to_array().into_iter().all(small));
+            let p_ok = [a, b, c].iter().all(|p| p.to_array().into_iter().all(small));
+            a != b && b != c && a != c && uv_ok && p_ok
         })
         .collect();
     let mut corners = vec![[f32::NAN; 4]; tris.len() * 3];

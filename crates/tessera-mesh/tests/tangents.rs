@@ -299,3 +299,34 @@ fn mikktspace_reproduces_the_supplied_tangents_of_normal_tangent_mirror_test() {
         }
     }
 }
+
+/// Found by the fuzz target `tangents`: coordinates near 1e38 made the mikktspace crate overflow
+/// to NaN and index out of bounds (a panic). Such triangles now get fallback frames.
+#[test]
+fn huge_coordinates_do_not_crash_mikktspace() {
+    let mut m = Mesh {
+        positions: vec![
+            Vec3::new(-1.78125, 1.7e-32, 1.87e38),
+            Vec3::new(3.65625, -6.75e-12, -480.0),
+            Vec3::new(-3.46875, -3.1875, -2.04e38),
+        ],
+        normals: vec![
+            Vec3::new(5.36e17, 0.3125, -1.28),
+            Vec3::new(-1.8e-19, -3.78, 2.56),
+            Vec3::new(2.34, 0.22, 1.94),
+        ],
+        uvs: vec![
+            Vec2::new(-0.84, 1.19),
+            Vec2::new(-3.34, -168.6),
+            Vec2::new(-6.9e-12, 1.03),
+        ],
+        tangents: vec![],
+        indices: vec![0, 1, 2],
+        topology: Topology::Triangles,
+        submeshes: vec![],
+    };
+    assert!(m.validate().is_err(), "validate refuses coordinates beyond ±1e12");
+    let r = tangents::generate(&mut m, Method::Mikktspace);
+    assert_eq!(r.fallback_frames, 3);
+    assert!(m.tangents.iter().all(|t| t.is_finite()));
+}

@@ -1,0 +1,11 @@
+//! cargo fuzz target: `gltf_import` (see ../targets.rs).
+#![no_main]
+
+#[path = "../targets.rs"]
+mod targets;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let dir = std::env::temp_dir().join(format!("tessera-fuzz-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    targets::gltf_import(data, &dir);
+});
