@@ -17,6 +17,16 @@ fn cases(default: u32) -> u32 {
         .unwrap_or(default)
 }
 
+/// A fixed seed, so `make test` is the same run everywhere; `TESSERA_FUZZ_SEED` explores others.
+fn seed() -> proptest::test_runner::RngSeed {
+    proptest::test_runner::RngSeed::Fixed(
+        std::env::var("TESSERA_FUZZ_SEED")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0x7e55_e7a),
+    )
+}
+
 fn repo() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -112,7 +122,7 @@ fn edits() -> impl Strategy<Value = Vec<(f64, u8, u32)>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(1000), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(1000), rng_seed: seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn scene_toml(seed in 0usize..64, e in edits(), random in prop::collection::vec(any::<u8>(), 0..512), raw in any::<bool>()) {
@@ -144,7 +154,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(1000) / 4, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(1000) / 4, rng_seed: seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn simplify_and_bake(data in prop::collection::vec(any::<u8>(), 0..4096)) {

@@ -235,6 +235,23 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         path: path.to_path_buf(),
         msg: e.to_string(),
     };
+    // The gltf crate subtracts 12 from a GLB header's length unchecked (an overflow panic in
+    // debug builds, found by the fuzz target `gltf_import` on a fresh machine).
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes
+            .get(8..12)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+            .unwrap_or(0);
+        if declared < 12 || declared > bytes.len() {
+            return Err(Error::Gltf {
+                path: path.to_path_buf(),
+                msg: format!(
+                    "the GLB header gives a length of {declared} bytes but the file has {}; the file is truncated or corrupt",
+                    bytes.len()
+                ),
+            });
+        }
+    }
     // Required extensions first, before validation reports them as "invalid glTF".
     if let Ok(raw) = gltf::Gltf::from_slice_without_validation(&bytes) {
         // gltf-json's validation indexes the accessor of a primitive's POSITION without a
