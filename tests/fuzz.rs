@@ -23,7 +23,7 @@ fn seed() -> proptest::test_runner::RngSeed {
         std::env::var("TESSERA_FUZZ_SEED")
             .ok()
             .and_then(|v| v.parse().ok())
-            .unwrap_or(0x7e55_e7a),
+            .unwrap_or(0x07e5_5e7a),
     )
 }
 
