@@ -1,15 +1,11 @@
 //! Soak: the displaced default scene drawn 1,000 times through one prepared scene, and scenes
 //! prepared and dropped every 10 frames. gpu-allocator's live memory and Tessera's object and
-//! allocation counters stay flat after warm-up, host memory (RSS) too, and the validation layer
+//! allocation counters stay flat after warm-up, and the validation layer
 //! reports nothing, leaks included. Requests beyond the device's limits are clear errors, not
 //! device loss.
 //!
-//! Two growths are not Tessera's and are kept out of the RSS bound: the validation layer's own
-//! bookkeeping (about 38 KiB a frame on a static scene, none with the layer off), so RSS is
-//! measured on a context without it; and lavapipe's (Mesa 22.3), which grows while it rasterises
-//! *shaded tessellated* triangles (about 0.5 MiB a frame for the default scene; flat for static
-//! meshes of as many triangles and for the same displaced patches drawn as wireframe), so on
-//! lavapipe the tessellated scene's RSS is printed, not asserted.
+//! Host memory is measured in `tests/soak_rss.rs`, a process of its own (RSS is per process, and
+//! the tests here run beside each other).
 
 mod common;
 
@@ -98,50 +94,6 @@ fn a_thousand_displaced_frames_under_validation_allocate_nothing() {
     );
     // finish(): no validation message, and the leak report at device destruction is empty.
     gpu.finish();
-}
-
-#[test]
-fn host_memory_stays_flat_over_a_thousand_frames_and_a_hundred_scenes() {
-    let ctx = std::sync::Arc::new(
-        tessera_vk::Context::new(&tessera_vk::ContextDesc {
-            validation: tessera_vk::Validation::Off,
-            ..tessera_vk::ContextDesc::from_env()
-        })
-        .unwrap(),
-    );
-    let renderer = tessera::Renderer::new(&ctx).unwrap();
-    let lavapipe = ctx.caps().driver_name.contains("llvmpipe");
-    let fixed = load("assets/scenes/compare_highres.toml");
-    let displaced = load("assets/scenes/paved_ground.toml");
-    let mut runs = vec![(&fixed, None), (&fixed, Some(10))];
-    if lavapipe {
-        println!("lavapipe: the displaced scene's host memory is the driver's (module docs); measured on GPUs only");
-    } else {
-        runs.extend([(&displaced, None), (&displaced, Some(10))]);
-    }
-    for (scene, rebuild) in runs {
-        let s = soak(&renderer, scene, 1000, rebuild);
-        println!(
-            "{} ({}): RSS +{} KiB after frame 100; GPU {:?} → {:?}",
-            scene.file.file_name().unwrap().to_string_lossy(),
-            if rebuild.is_some() {
-                "a new scene every 10 frames"
-            } else {
-                "one prepared scene"
-            },
-            s.rss_growth_kib,
-            s.gpu.0,
-            s.gpu.1
-        );
-        assert_eq!(s.gpu.0.allocations, s.gpu.1.allocations);
-        assert!(
-            s.rss_growth_kib < 4096,
-            "RSS grew {} KiB over 900 frames",
-            s.rss_growth_kib
-        );
-    }
-    drop(renderer);
-    assert_eq!(std::sync::Arc::strong_count(&ctx), 1);
 }
 
 #[test]
