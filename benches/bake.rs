@@ -49,11 +49,6 @@ fn render(r: &mut Renderer, scene_path: &Path, text: &str, frames: u32) -> Shot 
     }
 }
 
-fn flip_mean(a: &image::RgbaImage, b: &image::RgbaImage) -> f32 {
-    let m = tessera::testing::flip_map(a, b).to_vec();
-    m.iter().sum::<f32>() / m.len() as f32
-}
-
 fn kib(b: u64) -> String {
     format!("{:.0}", b as f64 / 1024.0)
 }
@@ -99,7 +94,7 @@ fn table(
     )
     .unwrap();
     writeln!(md, "|---|---:|---:|---:|---:|---:|---:|").unwrap();
-    let row = |md: &mut String, name: &str, s: &Shot, flip: f32, bake: Option<f64>| {
+    let row = |md: &mut String, name: &str, s: &Shot, flip: f64, bake: Option<f64>| {
         writeln!(
             md,
             "| {name} | {} | {:.2} | {flip:.4} | {} | {} | {} |",
@@ -112,14 +107,20 @@ fn table(
         .unwrap();
     };
     row(md, "high mesh (the reference)", &reference, 0.0, None);
-    row(md, "low mesh, no map", &low, flip_mean(&reference.img, &low.img), None);
+    row(
+        md,
+        "low mesh, no map",
+        &low,
+        tessera::accuracy::flip_mean(&reference.img, &low.img),
+        None,
+    );
     for (size, path, secs) in maps {
         let s = render(r, scene_path, &baked_text(path), frames);
         row(
             md,
             &format!("low mesh + baked {size}²"),
             &s,
-            flip_mean(&reference.img, &s.img),
+            tessera::accuracy::flip_mean(&reference.img, &s.img),
             Some(*secs),
         );
     }

@@ -98,38 +98,6 @@ fn scene_text(row: &Row, camera: &str) -> String {
     text.replace("position = [0.0, 6.2, 8.6]\ntarget = [0.0, -0.2, 0.6]", camera)
 }
 
-/// Linear light to an sRGB byte.
-fn encode_srgb(l: f32) -> u8 {
-    let c = if l <= 0.0031308 {
-        l * 12.92
-    } else {
-        1.055 * l.powf(1.0 / 2.4) - 0.055
-    };
-    (c * 255.0).round().clamp(0.0, 255.0) as u8
-}
-
-fn downsample2(img: &image::RgbaImage) -> image::RgbaImage {
-    // Average in linear light, as the eye and FLIP would see the supersampled image.
-    let lin = |c: u8| {
-        let c = c as f32 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    image::RgbaImage::from_fn(img.width() / 2, img.height() / 2, |x, y| {
-        let mut s = [0.0f32; 3];
-        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-            let p = img.get_pixel(2 * x + dx, 2 * y + dy);
-            for (acc, &c) in s.iter_mut().zip(&p.0[..3]) {
-                *acc += lin(c) * 0.25;
-            }
-        }
-        image::Rgba([encode_srgb(s[0]), encode_srgb(s[1]), encode_srgb(s[2]), 255])
-    })
-}
-
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
@@ -161,9 +129,9 @@ fn main() {
     let bg = {
         let s = Scene::parse(&repo().join(BASE), &std::fs::read_to_string(repo().join(BASE)).unwrap()).unwrap();
         [
-            encode_srgb(s.background.x),
-            encode_srgb(s.background.y),
-            encode_srgb(s.background.z),
+            tessera::accuracy::linear_to_srgb(s.background.x),
+            tessera::accuracy::linear_to_srgb(s.background.y),
+            tessera::accuracy::linear_to_srgb(s.background.z),
         ]
     };
     for (view, camera) in cameras {
@@ -183,7 +151,7 @@ fn main() {
         let all = rows();
         let reference_row = &all[12];
         let big = render(&mut r, &scene_text(reference_row, camera), 2 * w, 2 * h, 1);
-        let reference = downsample2(big.pixels.as_srgb8().unwrap());
+        let reference = tessera::accuracy::downsample(big.pixels.as_srgb8().unwrap(), 2);
         // The silhouette band: within 4 px of a ground/background edge of the reference.
         let ground = |x: i64, y: i64| {
             let p = reference.get_pixel(x.clamp(0, w as i64 - 1) as u32, y.clamp(0, h as i64 - 1) as u32);

@@ -95,11 +95,6 @@ fn the_commands_regenerate_the_committed_figure_assets() {
     );
 }
 
-fn flip_mean(a: &image::RgbaImage, b: &image::RgbaImage) -> f32 {
-    let m = tessera::testing::flip_map(a, b).to_vec();
-    m.iter().sum::<f32>() / m.len() as f32
-}
-
 #[test]
 fn the_bake_figure_and_what_the_map_buys() {
     let mut gpu = Gpu::new();
@@ -116,7 +111,10 @@ fn the_bake_figure_and_what_the_map_buys() {
         shots.push(srgb(&f).clone());
     }
     let (high, low, baked) = (&shots[0], &shots[2], &shots[4]);
-    let (e_low, e_baked) = (flip_mean(high, low), flip_mean(high, baked));
+    let (e_low, e_baked) = (
+        tessera::accuracy::flip_mean(high, low),
+        tessera::accuracy::flip_mean(high, baked),
+    );
     println!("FLIP mean against the high mesh: low {e_low:.4}, low + baked map {e_baked:.4}");
     // Measured on lavapipe (Mesa 22.3.6): 0.0833 and 0.0531. The map must remove at least 30%
     // of the error; what is left is mostly the low mesh's faceted silhouette.
@@ -496,8 +494,8 @@ fn damaged_helmet_simplifies_and_rebakes_into_its_own_uv_layout() {
     golden("bake_helmet_high", srgb(&r_high), GOLDEN);
     golden("bake_helmet_low_baked", srgb(&r_baked), GOLDEN);
     let (e_low, e_baked) = (
-        flip_mean(srgb(&r_high), srgb(&r_low)),
-        flip_mean(srgb(&r_high), srgb(&r_baked)),
+        tessera::accuracy::flip_mean(srgb(&r_high), srgb(&r_low)),
+        tessera::accuracy::flip_mean(srgb(&r_high), srgb(&r_baked)),
     );
     println!("DamagedHelmet, FLIP mean against the original: low {e_low:.4}, low + rebaked map {e_baked:.4}");
     assert!(

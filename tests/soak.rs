@@ -9,19 +9,10 @@
 
 mod common;
 
+use common::soak::{rss_kib, soak_frames};
 use common::{load, Gpu};
-use tessera::offscreen::{OffscreenTarget, RenderOptions};
-use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
-
-/// Resident set size in KiB (Linux `/proc/self/statm`, pages of 4 KiB).
-fn rss_kib() -> u64 {
-    let s = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    s.split_whitespace()
-        .nth(1)
-        .and_then(|v| v.parse::<u64>().ok())
-        .unwrap_or(0)
-        * 4
-}
+use tessera::offscreen::RenderOptions;
+use tessera::Scene;
 
 struct Soak {
     rss_growth_kib: i64,
@@ -29,40 +20,23 @@ struct Soak {
     counters: (tessera_vk::Counters, tessera_vk::Counters),
 }
 
-/// Draws `scene` `frames` times through one prepared scene; measures from frame 100 on.
+/// [`soak_frames`], measured from frame 100 on.
 fn soak(renderer: &tessera::Renderer, scene: &Scene, frames: u32, rebuild_every: Option<u32>) -> Soak {
     let ctx = renderer.context().clone();
-    let (w, h) = (192, 108);
-    let target = OffscreenTarget::new(&ctx, w, h, tessera_vk::ColorFormat::Rgba8Srgb).unwrap();
-    let opts = PrepareOptions {
-        frames_in_flight: 2,
-        ..Default::default()
-    };
-    let mut prepared = Some(GpuScene::prepare(renderer, scene, &target.desc(), &opts).unwrap());
-    let mut warm = None;
-    for f in 0..frames {
-        if let Some(n) = rebuild_every {
-            if f % n == 0 && f > 0 {
-                drop(prepared.take());
-                prepared = Some(GpuScene::prepare(renderer, scene, &target.desc(), &opts).unwrap());
-            }
-        }
-        let mut p = FrameParams::from_scene(scene, w, h);
-        p.slot = f % 2;
-        target.draw(prepared.as_mut().unwrap(), &p, scene.background).unwrap();
+    let (mut warm, mut end) = (None, None);
+    soak_frames(renderer, scene, frames, rebuild_every, |f| {
         if f == 99 {
             warm = Some((rss_kib(), ctx.memory_report(), ctx.counters()));
         }
-    }
-    let (rss0, gpu0, c0) = warm.expect("at least 100 frames");
-    let counters_end = ctx.counters();
-    let gpu_end = ctx.memory_report();
-    drop(prepared);
-    drop(target);
+        if f + 1 == frames {
+            end = Some((ctx.memory_report(), ctx.counters()));
+        }
+    });
+    let ((rss0, gpu0, c0), (gpu1, c1)) = (warm.expect("at least 100 frames"), end.expect("frames > 0"));
     Soak {
         rss_growth_kib: rss_kib() as i64 - rss0 as i64,
-        gpu: (gpu0, gpu_end),
-        counters: (c0, counters_end),
+        gpu: (gpu0, gpu1),
+        counters: (c0, c1),
     }
 }
 

@@ -12,20 +12,11 @@
 mod common;
 
 use common::load;
-use tessera::offscreen::OffscreenTarget;
-use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
+use common::soak::{rss_kib, soak_frames};
+use tessera::Scene;
 
-/// Resident set size in KiB (Linux `/proc/self/statm`, pages of 4 KiB).
-fn rss_kib() -> u64 {
-    let s = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    s.split_whitespace()
-        .nth(1)
-        .and_then(|v| v.parse::<u64>().ok())
-        .unwrap_or(0)
-        * 4
-}
-
-/// RSS growth (KiB) over frames 400–700 and 700–1,000, and the GPU memory at frame 100 and at the end.
+/// RSS growth (KiB) over frames 400–700 and 700–1,000, and the GPU memory at frame 100 and at
+/// the end.
 fn soak(
     renderer: &tessera::Renderer,
     scene: &Scene,
@@ -33,41 +24,23 @@ fn soak(
     rebuild_every: Option<u32>,
 ) -> ([i64; 2], tessera_vk::MemoryReport, tessera_vk::MemoryReport) {
     let ctx = renderer.context().clone();
-    let (w, h) = (192, 108);
-    let target = OffscreenTarget::new(&ctx, w, h, tessera_vk::ColorFormat::Rgba8Srgb).unwrap();
-    let opts = PrepareOptions {
-        frames_in_flight: 2,
-        ..Default::default()
-    };
-    let mut prepared = Some(GpuScene::prepare(renderer, scene, &target.desc(), &opts).unwrap());
-    let mut warm = ctx.memory_report();
+    let (mut warm, mut end) = (ctx.memory_report(), ctx.memory_report());
     let mut rss = [0i64; 3];
-    for f in 0..frames {
-        if let Some(n) = rebuild_every {
-            if f % n == 0 && f > 0 {
-                drop(prepared.take());
-                prepared = Some(GpuScene::prepare(renderer, scene, &target.desc(), &opts).unwrap());
-            }
-        }
-        let mut p = FrameParams::from_scene(scene, w, h);
-        p.slot = f % 2;
-        target.draw(prepared.as_mut().unwrap(), &p, scene.background).unwrap();
+    soak_frames(renderer, scene, frames, rebuild_every, |f| {
         if f == 99 {
             warm = ctx.memory_report();
         }
-        if f + 1 == frames * 2 / 5 || f + 1 == frames * 7 / 10 || f + 1 == frames {
-            rss[if f + 1 == frames {
-                2
-            } else if f + 1 == frames * 7 / 10 {
-                1
-            } else {
-                0
-            }] = rss_kib() as i64;
+        let done = f + 1;
+        let window = [frames * 2 / 5, frames * 7 / 10, frames]
+            .iter()
+            .position(|&w| w == done);
+        if let Some(k) = window {
+            rss[k] = rss_kib() as i64;
         }
-    }
-    let end = ctx.memory_report();
-    drop(prepared);
-    drop(target);
+        if done == frames {
+            end = ctx.memory_report();
+        }
+    });
     ([rss[1] - rss[0], rss[2] - rss[1]], warm, end)
 }
 

@@ -7,6 +7,8 @@
 //! missing reference always fails.
 #![allow(dead_code)]
 
+pub mod soak;
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -25,19 +25,7 @@ pub fn source_json(path: &Path) -> Result<Value> {
         path: path.to_path_buf(),
         source,
     })?;
-    if bytes.starts_with(b"glTF") {
-        let declared = bytes
-            .get(8..12)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
-            .unwrap_or(0);
-        if declared < 12 || declared > bytes.len() {
-            return Err(Error::Invalid(format!(
-                "{}: the GLB header gives a length of {declared} bytes but the file has {}",
-                path.display(),
-                bytes.len()
-            )));
-        }
-    }
+    tessera_mesh::gltf::check_glb_header(&bytes).map_err(|m| Error::Invalid(format!("{}: {m}", path.display())))?;
     let json: &[u8] = if bytes.starts_with(b"glTF") {
         let glb = gltf::Glb::from_slice(&bytes)
             .map_err(|e| Error::Invalid(format!("{}: not a valid GLB: {e}", path.display())))?;

@@ -215,6 +215,25 @@ fn tex_ref(t: gltf::texture::Texture<'_>, texcoord: u32) -> TextureRef {
     }
 }
 
+/// For GLB bytes (`glTF` magic): the header's total length must cover the header itself and
+/// fit in the file. Anything else passes (it is JSON, checked by the parser).
+pub fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let declared = bytes
+        .get(8..12)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+        .unwrap_or(0);
+    if declared < 12 || declared > bytes.len() {
+        return Err(format!(
+            "the GLB header gives a length of {declared} bytes but the file has {}; the file is truncated or corrupt",
+            bytes.len()
+        ));
+    }
+    Ok(())
+}
+
 /// Loads a `.gltf` or `.glb` file.
 pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     let io = |source| Error::Io {
@@ -237,20 +256,11 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     };
     // The gltf crate subtracts 12 from a GLB header's length unchecked (an overflow panic in
     // debug builds, found by the fuzz target `gltf_import` on a fresh machine).
-    if bytes.starts_with(b"glTF") {
-        let declared = bytes
-            .get(8..12)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
-            .unwrap_or(0);
-        if declared < 12 || declared > bytes.len() {
-            return Err(Error::Gltf {
-                path: path.to_path_buf(),
-                msg: format!(
-                    "the GLB header gives a length of {declared} bytes but the file has {}; the file is truncated or corrupt",
-                    bytes.len()
-                ),
-            });
-        }
+    if let Err(msg) = check_glb_header(&bytes) {
+        return Err(Error::Gltf {
+            path: path.to_path_buf(),
+            msg,
+        });
     }
     // Required extensions first, before validation reports them as "invalid glTF".
     if let Ok(raw) = gltf::Gltf::from_slice_without_validation(&bytes) {
