@@ -450,7 +450,10 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
     let mut record_tessera = |cmd: vk::CommandBuffer, slot: u32, camera: &tessera::scene::Camera| {
         let mut params = tessera::FrameParams::from_scene(&scene, o.width, o.height);
         params.slot = slot;
-        params.view = camera.view();
+        // Camera-relative: Tessera renders `world − origin`, so the view is a rotation only. An
+        // engine that keeps a world-space view matrix sets `origin` to zero instead.
+        params.view = camera.view_relative();
+        params.origin = camera.position;
         params.proj = projection(camera);
         gpu_scene.record(cmd, &params).map(|_| ())
     };
@@ -473,8 +476,9 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
         // SAFETY: the fence is signalled and unused.
         unsafe { device.reset_fences(&[fences[slot]]) }?;
         let mut camera = scene.camera;
-        camera.position = camera_for_frame(scene.camera.position, scene.camera.target, f);
-        cameras.push(camera.position);
+        let moved = camera_for_frame(scene.camera.position.as_vec3(), scene.camera.target.as_vec3(), f);
+        camera.position = moved.as_dvec3();
+        cameras.push(moved);
         let (color, depth, resolve) = &targets[slot];
         if f > 0 {
             // SAFETY: the command buffer is not pending (its fence was waited for).

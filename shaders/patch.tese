@@ -1,11 +1,17 @@
 #version 450
-// Domain stage: evaluates the patch at the tessellator's (u, v), displaces along the normal by
+// Domain stage: evaluates the patch at the tessellator's (u, v), displaces by
 // d = scale · (h − midlevel), and writes clip position and shading inputs.
 //
-// Watertightness: a point on a patch edge depends only on that edge's two endpoints, and is
-// interpolated from the endpoint that sorts first, so the two patches sharing the edge compute
-// it with the same operands in the same order (the tessellator places edge points at exactly
-// complementary parameters t and 1 − t).
+// Watertightness, two parts:
+// * A point on a patch edge depends only on that edge's two endpoints, and is interpolated from
+//   the endpoint that sorts first, so the two patches sharing the edge compute it with the same
+//   operands in the same order (the tessellator places edge points at exactly complementary
+//   parameters t and 1 − t).
+// * Those operands are the same in both patches even where the mesh splits there (hard edges,
+//   UV seams): displacement reads the patch's `PatchRecord` (tessera_mesh::watertight), which
+//   gives every edge and corner its owner's UVs and every position one shared direction. The
+//   height map is sampled at those UVs and the point moves along that direction; shading keeps
+//   the patch's own UVs and normals.
 #include "common.glsl"
 #define VARYING_OUT
 #include "varyings.glsl"
@@ -25,7 +31,18 @@ layout(DOMAIN_LAYOUT, SPACING, ccw) in;
 
 layout(constant_id = 4) const bool DISPLACE = false;
 
-layout(push_constant) uniform PushBlock { uint object_index; } push;
+layout(push_constant) uniform PushBlock { uint object_index; uint patch_base; } push;
+
+// Dominant-edge data (tessera_mesh::watertight::PatchRecord, std430, 160 bytes). Edges in the
+// order evaluate() walks them: quads (0,1) (3,2) (0,3) (1,2); triangles (1,2) (0,2) (0,1).
+struct PatchRecord {
+    vec4 direction[4];     // per corner: xyz shared displacement direction (object space), w its scale
+    vec2 corner_uv[4];     // per corner: the corner owner's UV
+    vec4 edge_uv[4];       // per edge: the owner's UV at its first (xy) and second (zw) corner
+};
+layout(set = 0, binding = 2, std430) readonly buffer PatchBlock {
+    PatchRecord patches[];
+};
 
 layout(location = 0) in vec3 tc_position[];
 layout(location = 1) in vec3 tc_normal[];
@@ -42,20 +59,42 @@ struct Surface {
     vec3 n;
     vec2 uv;
     vec4 t;
+    vec2 huv;  // where the height map is sampled
+    vec4 dir;  // displacement direction (object space) and scale
 };
 
+PatchRecord rec;
+
 Surface at(int i) {
-    return Surface(tc_position[i], tc_normal[i], tc_uv[i], TC_TANGENT(i));
+    return Surface(tc_position[i], tc_normal[i], tc_uv[i], TC_TANGENT(i), tc_uv[i], vec4(0.0));
+}
+
+// Corner i exactly: the corner owner's UV and the shared direction.
+Surface corner(int i) {
+    Surface s = at(i);
+    if (DISPLACE) {
+        s.huv = rec.corner_uv[i];
+        s.dir = rec.direction[i];
+    }
+    return s;
 }
 
 bool before(vec3 a, vec3 b) {
     return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
 }
 
-// Point at parameter t from a to b, computed from whichever endpoint sorts first.
-Surface edge(int ia, int ib, float t) {
+// Point at parameter t from a to b on record edge e, computed from whichever endpoint sorts first.
+Surface edge(int ia, int ib, int e, float t) {
+    if (t == 0.0) return corner(ia);
+    if (t == 1.0) return corner(ib);
     Surface a = at(ia);
     Surface b = at(ib);
+    if (DISPLACE) {
+        a.huv = rec.edge_uv[e].xy;
+        b.huv = rec.edge_uv[e].zw;
+        a.dir = rec.direction[ia];
+        b.dir = rec.direction[ib];
+    }
     if (before(b.p, a.p)) {
         Surface s = a;
         a = b;
@@ -69,7 +108,9 @@ Surface edge(int ia, int ib, float t) {
     precise vec3 n = a.n * s + b.n * t;
     precise vec2 uv = a.uv * s + b.uv * t;
     precise vec4 tt = a.t * s + b.t * t;
-    return Surface(p, n, uv, tt);
+    precise vec2 huv = a.huv * s + b.huv * t;
+    precise vec4 dir = a.dir * s + b.dir * t;
+    return Surface(p, n, uv, tt, huv, dir);
 }
 
 Surface evaluate() {
@@ -77,41 +118,51 @@ Surface evaluate() {
     float v = gl_TessCoord.y;
 #if NCP == 4
     // Edges first (u or v exactly 0 or 1), then the bilinear interior.
-    if (v == 0.0) return edge(0, 1, u);
-    if (v == 1.0) return edge(3, 2, u);
-    if (u == 0.0) return edge(0, 3, v);
-    if (u == 1.0) return edge(1, 2, v);
+    if (v == 0.0) return edge(0, 1, 0, u);
+    if (v == 1.0) return edge(3, 2, 1, u);
+    if (u == 0.0) return edge(0, 3, 2, v);
+    if (u == 1.0) return edge(1, 2, 3, v);
     Surface s;
     precise vec3 p = mix(mix(tc_position[0], tc_position[1], u), mix(tc_position[3], tc_position[2], u), v);
     s.p = p;
     s.n = mix(mix(tc_normal[0], tc_normal[1], u), mix(tc_normal[3], tc_normal[2], u), v);
     s.uv = mix(mix(tc_uv[0], tc_uv[1], u), mix(tc_uv[3], tc_uv[2], u), v);
     s.t = mix(mix(TC_TANGENT(0), TC_TANGENT(1), u), mix(TC_TANGENT(3), TC_TANGENT(2), u), v);
+    s.huv = s.uv;
+    s.dir = DISPLACE ? mix(mix(rec.direction[0], rec.direction[1], u), mix(rec.direction[3], rec.direction[2], u), v) : vec4(0.0);
     return s;
 #else
     float w = gl_TessCoord.z;
-    if (u == 0.0) return edge(1, 2, w);
-    if (v == 0.0) return edge(0, 2, w);
-    if (w == 0.0) return edge(0, 1, v);
+    if (u == 0.0) return edge(1, 2, 0, w);
+    if (v == 0.0) return edge(0, 2, 1, w);
+    if (w == 0.0) return edge(0, 1, 2, v);
     Surface s;
     precise vec3 p = u * tc_position[0] + v * tc_position[1] + w * tc_position[2];
     s.p = p;
     s.n = u * tc_normal[0] + v * tc_normal[1] + w * tc_normal[2];
     s.uv = u * tc_uv[0] + v * tc_uv[1] + w * tc_uv[2];
     s.t = u * TC_TANGENT(0) + v * TC_TANGENT(1) + w * TC_TANGENT(2);
+    s.huv = s.uv;
+    s.dir = DISPLACE ? u * rec.direction[0] + v * rec.direction[1] + w * rec.direction[2] : vec4(0.0);
     return s;
 #endif
 }
 
 void main() {
     ObjectData o = objects[push.object_index];
+    if (DISPLACE) {
+        rec = patches[push.patch_base + uint(gl_PrimitiveID)];
+    }
     Surface s = evaluate();
+    // Guard: interpolated normals cancel where a patch's corners face opposite ways (a fold).
     precise vec3 n = safe_normalize(s.n, vec3(0.0, 1.0, 0.0));
     precise vec3 p = s.p;
     if (DISPLACE) {
-        precise float h = textureLod(height_tex, s.uv, 0.0).r;
+        precise float h = textureLod(height_tex, s.huv, 0.0).r;
         precise float d = o.displacement.x * (h - o.displacement.y);
-        p += n * d;
+        // Guard: the shared directions cancel across a two-sided sheet; fall back to the normal.
+        precise vec3 dir = safe_normalize(mat3(o.normal_matrix) * s.dir.xyz, n);
+        p += dir * (s.dir.w * d);
     }
     vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
     write_varyings(p, n, t, s.uv, push.object_index);

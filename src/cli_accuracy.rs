@@ -279,8 +279,8 @@ pub fn sweeps(
         None => {
             let mut s = load("assets/scenes/paved_ground_parallax.toml")?;
             materials_mut(&mut s, |m| m.parallax = None);
-            s.camera.position = glam::Vec3::new(0.0, 1.25, 7.0);
-            s.camera.target = glam::Vec3::ZERO;
+            s.camera.position = glam::DVec3::new(0.0, 1.25, 7.0);
+            s.camera.target = glam::DVec3::ZERO;
             s
         }
     };

@@ -43,12 +43,15 @@ fn depth_of(r: &Renderer, scene: &Scene, w: u32, h: u32) -> tessera::Result<(Vec
     let ctx = r.context().clone();
     let t = OffscreenTarget::with_samples(&ctx, w, h, tessera_vk::ColorFormat::Rgba8Srgb, 1)?;
     let params = FrameParams::from_scene(scene, w, h);
-    let vp = params.proj * params.view;
     let opts = PrepareOptions {
         frames_in_flight: 1,
-        static_view_proj: Some(vp),
+        static_view_proj: Some(params.proj * params.view),
+        static_origin: params.origin,
         ..Default::default()
     };
+    // Depth is unprojected to world positions (the scene sits near the origin, so single
+    // precision serves).
+    let vp = params.proj * scene.camera.view();
     let mut g = GpuScene::prepare(r, scene, &t.desc(), &opts)?;
     t.draw(&mut g, &params, scene.background)?;
     let depth = t.read_depth()?;
@@ -85,7 +88,14 @@ fn displaced_grid(
             Default::default(),
         )
         .ok()?;
-        Some((map, *size, *uv_repeat, m.height_scale, m.midlevel, o.transform))
+        Some((
+            map,
+            *size,
+            *uv_repeat,
+            m.height_scale,
+            m.midlevel,
+            o.transform.as_mat4(),
+        ))
     })
 }
 

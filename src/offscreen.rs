@@ -28,6 +28,8 @@ pub struct RenderOptions {
     pub max_evaluations_per_draw: u64,
     /// See [`PrepareOptions::anisotropic_height_sampler`]: for positive-control tests only.
     pub anisotropic_height_sampler: bool,
+    /// See [`PrepareOptions::own_patch_records`]: for positive-control tests only.
+    pub own_patch_records: bool,
     /// Overrides the scene's `[render] samples` (MSAA).
     pub samples: Option<u32>,
 }
@@ -41,6 +43,7 @@ impl Default for RenderOptions {
             frames: 1,
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             anisotropic_height_sampler: false,
+            own_patch_records: false,
             samples: None,
         }
     }
@@ -303,7 +306,9 @@ impl Renderer {
             frames_in_flight: 1,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             static_view_proj: Some(params.proj * params.view),
+            static_origin: params.origin,
             anisotropic_height_sampler: opts.anisotropic_height_sampler,
+            own_patch_records: opts.own_patch_records,
         };
         let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;
         let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;

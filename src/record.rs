@@ -2,9 +2,9 @@
 //! owns, inside a rendering pass the caller began. It allocates, uploads and creates nothing:
 //! per-frame data goes into the frame slot's host-visible buffers.
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 use tessera_pipelines::draw::{self, DrawCounts};
-use tessera_pipelines::gpu::{box_outside, frustum_planes, FrameUniforms, Light};
+use tessera_pipelines::gpu::{box_outside, frustum_planes, FrameUniforms, Light, MAX_LIGHTS};
 use tessera_pipelines::Pass;
 use tessera_vk::vk;
 
@@ -18,7 +18,13 @@ pub struct FrameParams<'a> {
     /// The frame-in-flight slot, `0..frames_in_flight`. Slot `i` must not be used again until
     /// the frame that last used it has completed on the GPU.
     pub slot: u32,
+    /// World to view space for positions relative to [`FrameParams::origin`]: `view · (p −
+    /// origin)`. With `origin` at the eye, `view` is a rotation and nothing large reaches the
+    /// GPU (camera-relative rendering: a scene 10⁵ m from the world origin keeps its precision).
+    /// An engine with its own world-space view matrix leaves `origin` at zero.
     pub view: Mat4,
+    /// The world point that `view`'s origin stands for (double precision).
+    pub origin: DVec3,
     /// Right-handed, y-up, depth 0..1: [`tessera_pipelines::gpu::projection`], or
     /// [`tessera_pipelines::gpu::projection_reversed_z`] with a `GREATER` target.
     pub proj: Mat4,
@@ -41,7 +47,8 @@ impl<'a> FrameParams<'a> {
         };
         FrameParams {
             slot: 0,
-            view: scene.camera.view(),
+            view: scene.camera.view_relative(),
+            origin: scene.camera.position,
             proj: scene.camera.projection(width as f32 / height as f32),
             viewport: area,
             scissor: area,
@@ -77,15 +84,25 @@ impl GpuScene {
             )));
         }
         let extent = params.viewport.extent;
+        // Lights move with the origin too (on the stack: recording does not allocate).
+        let mut lights = [Light::point(Vec3::ZERO, Vec3::ZERO, Vec3::ZERO); MAX_LIGHTS];
+        let n_lights = params.lights.len().min(MAX_LIGHTS);
+        for (l, given) in lights.iter_mut().zip(params.lights) {
+            *l = *given;
+            l.position = (given.position.as_dvec3() - params.origin).as_vec3();
+        }
         let frame = FrameUniforms::from_matrices(
             params.view,
             params.proj,
             extent.width,
             extent.height,
             params.ambient,
-            params.lights,
+            &lights[..n_lights],
             self.wire_color,
         );
+        for (od, part) in self.objects.iter_mut().zip(&self.parts) {
+            od.model = part.model_relative(params.origin).to_cols_array_2d();
+        }
         let s = &mut self.slots[slot];
         s.frame.write(0, bytemuck::bytes_of(&frame))?;
         if !self.objects.is_empty() {
@@ -95,7 +112,10 @@ impl GpuScene {
         self.scratch.clear();
         self.scratch_overlay.clear();
         for (i, (part, pd)) in self.parts.iter().zip(&self.part_draws).enumerate() {
-            let culled = pd.never_seen || part.bounds.is_some_and(|(lo, hi)| box_outside(&planes, lo, hi));
+            let culled = pd.never_seen
+                || part
+                    .bounds_relative(params.origin)
+                    .is_some_and(|(lo, hi)| box_outside(&planes, lo, hi));
             self.culled[i] = culled;
             if culled {
                 continue;

@@ -27,7 +27,7 @@ fn orthographic_views_are_as_high_as_they_say() {
     // The distance does not matter to an orthographic camera.
     let far = scene(4.0);
     let mut far_text = far.clone();
-    far_text.camera.position = glam::Vec3::new(0.0, 50.0, 0.0001);
+    far_text.camera.position = glam::DVec3::new(0.0, 50.0, 0.0001);
     let far_px = covered(common::srgb(&gpu.render(&far_text, &RenderOptions::default())));
     assert_eq!(far_px, quarter);
     gpu.finish();

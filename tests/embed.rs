@@ -45,7 +45,7 @@ fn offscreen(r: &EngineReport, o: &EngineOptions) -> Vec<image::RgbaImage> {
         .iter()
         .map(|&c| {
             let mut s = base.clone();
-            s.camera.position = c;
+            s.camera.position = c.as_dvec3();
             let f = renderer
                 .render(
                     &s,

@@ -250,7 +250,7 @@ fn a_prepared_scene_follows_moved_objects_and_cameras() {
     );
     // Move the box.
     let moved = at(1.2);
-    prepared.set_transform(1, moved.objects[1].transform).unwrap();
+    prepared.set_transform_f64(1, moved.objects[1].transform).unwrap();
     let b = draw(&mut prepared, &moved, 1);
     assert_ne!(a.as_raw(), b.as_raw(), "the box moved");
     assert_eq!(
@@ -259,7 +259,7 @@ fn a_prepared_scene_follows_moved_objects_and_cameras() {
     );
     // Move the camera.
     let mut orbit = moved.clone();
-    orbit.camera.position = glam::Vec3::new(3.0, 2.0, 3.5);
+    orbit.camera.position = glam::DVec3::new(3.0, 2.0, 3.5);
     let c = draw(&mut prepared, &orbit, 0);
     assert_eq!(
         c.as_raw(),

@@ -276,10 +276,10 @@ tessellation = {{ mode = "fixed", level = 9, frustum_cull = {cull} }}
     let cam = &culled_scene.camera;
     let clip = |p: Vec3| -> glam::Vec4 {
         // View space by hand: right s, up u, forward f (looking down -z).
-        let f = (cam.target - cam.position).normalize();
+        let f = (cam.target - cam.position).normalize().as_vec3();
         let s = f.cross(Vec3::Y).normalize();
         let u = s.cross(f);
-        let d = p - cam.position;
+        let d = p - cam.position.as_vec3();
         let (x, y, z) = (s.dot(d), u.dot(d), -f.dot(d));
         // Right-handed perspective, depth 0..1.
         let ys = 1.0 / (0.5 * cam.fov_y_deg.to_radians()).tan();

@@ -10,7 +10,7 @@ pub mod textures;
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::{Mat4, Vec3};
+use glam::{DMat4, DVec3, Mat4, Vec3};
 use tessera_pipelines::draw::Draw;
 use tessera_pipelines::gpu::ObjectData;
 use tessera_pipelines::{levels, NormalMap, Pass, TargetDesc, Wireframe};
@@ -21,7 +21,6 @@ use crate::renderer::{Renderer, Shared};
 use crate::scene::Scene;
 use crate::{Error, Result};
 use materials::{material_uniforms, NormalDesc};
-use meshes::world_bounds;
 use parts::Part;
 use textures::{
     bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_normal_map,
@@ -40,10 +39,16 @@ pub struct PrepareOptions {
     /// `None` when the camera moves. With it, objects entirely outside that view build no
     /// pipeline and are never drawn.
     pub static_view_proj: Option<Mat4>,
+    /// The world point `static_view_proj` is relative to (its [`crate::FrameParams::origin`]).
+    pub static_origin: DVec3,
     /// Sample height maps with the anisotropic sampler, which cracks shared patch edges on
     /// lavapipe (see the README's driver defects). Only for tests that prove a crack check
     /// sees cracks; never on otherwise.
     pub anisotropic_height_sampler: bool,
+    /// Displace each patch by its own UVs and normals, ignoring the dominant edges and corners
+    /// it shares (`tessera_mesh::watertight::own_records`): hard edges and UV seams crack.
+    /// Only for tests that prove a crack check sees cracks; never on otherwise.
+    pub own_patch_records: bool,
 }
 
 impl Default for PrepareOptions {
@@ -52,7 +57,9 @@ impl Default for PrepareOptions {
             frames_in_flight: 2,
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             static_view_proj: None,
+            static_origin: DVec3::ZERO,
             anisotropic_height_sampler: false,
+            own_patch_records: false,
         }
     }
 }
@@ -207,7 +214,7 @@ impl GpuScene {
         let mut warnings = Vec::new();
         let mut phases = PhaseTimes::default();
         let max_level = ctx.caps().max_tessellation_generation_level;
-        let mut p = parts::build(scene, max_level, &mut warnings, &mut phases)?;
+        let mut p = parts::build(scene, max_level, opts.own_patch_records, &mut warnings, &mut phases)?;
         if scene.lights.is_empty() && p.parts.iter().any(|q| q.effects.wireframe != Wireframe::Only) {
             warnings.push(format!(
                 "{}: the scene has no [[lights]], so it is lit by the ambient term alone; add a [[lights]] table",
@@ -320,6 +327,20 @@ impl GpuScene {
             buffers.push(v);
             buffers.push(x);
         }
+        // Patch records for watertight displacement; one zero record where nothing displaces,
+        // since set 0 must bind a buffer (the evaluation stage reads it only when it displaces).
+        let records = if p.patch_records.is_empty() {
+            vec![Default::default()]
+        } else {
+            std::mem::take(&mut p.patch_records)
+        };
+        let record_bytes = tessera_pipelines::gpu::pack_patch_records(&records);
+        let patch_buf = up.buffer(
+            &gpu_buffer("scene.patch_records", vk::BufferUsageFlags::STORAGE_BUFFER),
+            &record_bytes,
+        )?;
+        let patch_raw = patch_buf.raw();
+        buffers.push(patch_buf);
         let slots_n = opts.frames_in_flight.max(1);
         let mats = p.materials.len() as u32;
         let pool = DescriptorPool::new(
@@ -333,7 +354,7 @@ impl GpuScene {
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: slots_n,
+                    descriptor_count: 2 * slots_n,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -363,7 +384,7 @@ impl GpuScene {
                 obj_buf.write(0, bytemuck::cast_slice(&objects))?;
             }
             let set = pool.allocate(&format!("frame{i}.set"), layouts.frame)?;
-            layouts.write_frame_set(set, frame.raw(), obj_buf.raw());
+            layouts.write_frame_set(set, frame.raw(), obj_buf.raw(), patch_raw);
             slots.push(Slot {
                 frame,
                 objects: obj_buf,
@@ -394,7 +415,7 @@ impl GpuScene {
         for (oi, q) in p.parts.iter().enumerate() {
             let mut labels = Vec::new();
             let mut draws = Vec::new();
-            let never_seen = match (&static_planes, q.bounds) {
+            let never_seen = match (&static_planes, q.bounds_relative(opts.static_origin)) {
                 (Some(planes), Some((lo, hi))) => tessera_pipelines::gpu::box_outside(planes, lo, hi),
                 _ => false,
             };
@@ -404,7 +425,7 @@ impl GpuScene {
                 q.effects.pipeline_keys(target)
             };
             if let (Some(vp), false) = (opts.static_view_proj, never_seen) {
-                if faces_away(&p.meshes[q.mesh_index], q, vp) {
+                if faces_away(&p.meshes[q.mesh_index], q, vp, opts.static_origin) {
                     warnings.push(format!(
                         "objects[{}] drew nothing: it faces away from the camera; set double_sided = true on its material, or rotate it",
                         q.object
@@ -424,6 +445,7 @@ impl GpuScene {
                         first_index: q.first_index,
                         index_count: q.index_count,
                         object_index: oi as u32,
+                        patch_base: q.patch_base,
                         material_set: material_sets[q.material],
                         patch: q.patch,
                     },
@@ -495,18 +517,23 @@ impl GpuScene {
     /// Sets the model matrix of scene object `object` (its index in `[[objects]]`), for every
     /// frame recorded from now on. Its world bounds (for CPU culling) follow.
     pub fn set_transform(&mut self, object: usize, model: Mat4) -> Result<()> {
+        self.set_transform_f64(object, model.as_dmat4())
+    }
+
+    /// [`GpuScene::set_transform`] in double precision, for objects far from the world origin.
+    pub fn set_transform_f64(&mut self, object: usize, model: DMat4) -> Result<()> {
         let mut found = false;
         for (i, part) in self.parts.iter_mut().enumerate() {
             if part.object != object {
                 continue;
             }
             found = true;
-            let t = ObjectData::from_model(model);
+            let t = ObjectData::from_model(model.as_mat4());
             let od = &mut self.objects[i];
             od.model = t.model;
             od.normal_matrix = t.normal_matrix;
             od.misc[0] = t.misc[0];
-            part.bounds = part.local_bounds.map(|(lo, hi)| world_bounds(model, lo, hi, part.pad));
+            part.model = model;
         }
         if !found {
             return Err(Error::Input(format!(
@@ -563,13 +590,13 @@ fn eye_of(view_proj: Mat4) -> Option<Vec3> {
 
 /// Whether a static, single-sided, shaded part shows the camera only its back faces, so that
 /// back-face culling leaves nothing of it.
-fn faces_away(mesh: &tessera_mesh::Mesh, q: &Part, view_proj: Mat4) -> bool {
+fn faces_away(mesh: &tessera_mesh::Mesh, q: &Part, view_proj: Mat4, origin: DVec3) -> bool {
     let e = &q.effects;
     if e.tessellation.is_some() || e.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
         return false;
     }
     let Some(eye) = eye_of(view_proj) else { return false };
-    let model = Mat4::from_cols_array_2d(&q.object_data.model);
+    let model = q.model_relative(origin);
     let first = q.first_index as usize;
     let idx = &mesh.indices[first..first + q.index_count as usize];
     !idx.chunks_exact(3).any(|t| {

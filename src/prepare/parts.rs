@@ -5,7 +5,8 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{DMat4, DVec3, Mat4, Vec3};
+use tessera_mesh::watertight::{self, PatchRecord};
 use tessera_mesh::{tangents, Mesh};
 use tessera_normalmap::HeightMap;
 use tessera_pipelines::draw::PatchDraw;
@@ -30,11 +31,28 @@ pub(crate) struct Part {
     pub object_data: ObjectData,
     pub patch: Option<PatchDraw>,
     pub expected_triangles: Option<u64>,
-    /// Object-space bounds and the displacement padding, for recomputing world bounds.
+    /// Object to world, in double precision; the GPU gets it relative to the frame's origin.
+    pub model: DMat4,
+    /// Object-space bounds and the displacement padding, for culling.
     pub local_bounds: Option<(Vec3, Vec3)>,
     pub pad: f32,
-    pub bounds: Option<(Vec3, Vec3)>,
     pub world_per_uv: Option<f32>,
+    /// Index of the part's first patch in [`Parts::patch_records`] (0 when it displaces nothing).
+    pub patch_base: u32,
+}
+
+impl Part {
+    /// The model matrix of positions relative to `origin` (`world − origin`), computed in double
+    /// precision so that a part 10⁵ m from the world origin, seen from nearby, loses nothing.
+    pub fn model_relative(&self, origin: DVec3) -> Mat4 {
+        (DMat4::from_translation(-origin) * self.model).as_mat4()
+    }
+
+    /// Bounds relative to `origin`, padded for displacement.
+    pub fn bounds_relative(&self, origin: DVec3) -> Option<(Vec3, Vec3)> {
+        let m = self.model_relative(origin);
+        self.local_bounds.map(|(lo, hi)| world_bounds(m, lo, hi, self.pad))
+    }
 }
 
 /// Everything the CPU side of preparation produces.
@@ -43,12 +61,21 @@ pub(crate) struct Parts {
     pub meshes: Vec<Mesh>,
     pub parts: Vec<Part>,
     pub heights: HashMap<TexSrc, Arc<HeightMap>>,
+    /// Dominant-edge records of every displaced patch (`PatchBlock`), built only for meshes
+    /// that displace.
+    pub patch_records: Vec<PatchRecord>,
 }
 
-/// Resolves materials, builds or loads every mesh, and splits objects into parts.
+/// Positions closer than this fraction of a mesh's diagonal are one point for displacement.
+const WELD_TOLERANCE: f32 = 1e-6;
+
+/// Resolves materials, builds or loads every mesh, and splits objects into parts. With
+/// `own_records`, displaced patches ignore what they share (the watertightness tests' positive
+/// control).
 pub(crate) fn build(
     scene: &Scene,
     max_level: u32,
+    own_records: bool,
     warnings: &mut Vec<String>,
     phases: &mut PhaseTimes,
 ) -> Result<Parts> {
@@ -61,6 +88,7 @@ pub(crate) fn build(
     let mut meshes: Vec<Mesh> = Vec::new();
     let mut parts: Vec<Part> = Vec::new();
     let mut heights: HashMap<TexSrc, Arc<HeightMap>> = HashMap::new();
+    let mut patch_records: Vec<PatchRecord> = Vec::new();
     for obj in &scene.objects {
         let wire_only = obj.wireframe == Wireframe::Only;
         let load = Instant::now();
@@ -134,9 +162,39 @@ pub(crate) fn build(
                 r.fallback_frames
             );
         }
+        // Displaced patches get dominant edges and corners (see tessera_mesh::watertight).
+        let displaces = obj.tessellation.is_some()
+            && subparts.iter().any(|&(_, _, mi)| {
+                let m = &materials[mi];
+                m.displace && m.height.is_some() && m.height_scale != 0.0
+            });
+        let (records_base, max_scale) = if displaces {
+            let derive = Instant::now();
+            let welded = watertight::weld_positions(&mut mesh, WELD_TOLERANCE);
+            let records = if own_records {
+                watertight::own_records(&mesh)
+            } else {
+                watertight::patch_records(&mesh)
+            };
+            let max_scale = records
+                .iter()
+                .flat_map(|r| r.direction.iter().map(|d| d.w))
+                .fold(1.0f32, f32::max);
+            log::info!(
+                "objects[{}]: {} patch records for watertight displacement ({welded} positions welded)",
+                obj.index,
+                records.len()
+            );
+            let base = patch_records.len() as u32;
+            patch_records.extend(records);
+            phases.derive_ms += derive.elapsed().as_secs_f64() * 1e3;
+            (base, max_scale)
+        } else {
+            (0, 1.0)
+        };
         let world_per_uv = mesh
             .world_per_uv()
-            .map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element());
+            .map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element() as f32);
         let local_bounds = mesh.bounds();
         let mesh_index = meshes.len();
         for (pi, &(first, count, mi)) in subparts.iter().enumerate() {
@@ -164,7 +222,7 @@ pub(crate) fn build(
                     precomputed_lod: p.precomputed_lod,
                 }),
             };
-            let mut od = ObjectData::from_model(obj.transform);
+            let mut od = ObjectData::from_model(obj.transform.as_mat4());
             if effects.parallax.is_some() {
                 // Parallax converts marched metres to UV with the surface's own scale.
                 od.misc[3] = match world_per_uv {
@@ -193,11 +251,12 @@ pub(crate) fn build(
                 .map(|t| t.cull_backfaces as u32 as f32)
                 .unwrap_or(0.0);
             let pad = if effects.tessellation.is_some_and(|t| t.displace) {
+                // Shared directions at hard edges stretch displacement (a cube's corner by √3).
+                od.displacement[2] *= max_scale;
                 od.displacement[2]
             } else {
                 0.0
             };
-            let bounds = local_bounds.map(|(lo, hi)| world_bounds(obj.transform, lo, hi, pad));
             parts.push(Part {
                 object: obj.index,
                 part: pi,
@@ -209,10 +268,15 @@ pub(crate) fn build(
                 object_data: od,
                 patch,
                 expected_triangles: expected,
+                model: obj.transform,
                 local_bounds,
                 pad,
-                bounds,
                 world_per_uv,
+                patch_base: if displaces {
+                    records_base + first / mesh.topology.vertices_per_primitive() as u32
+                } else {
+                    0
+                },
             });
         }
         meshes.push(mesh);
@@ -222,5 +286,6 @@ pub(crate) fn build(
         meshes,
         parts,
         heights,
+        patch_records,
     })
 }

@@ -12,8 +12,8 @@ use super::{Camera, Material, MeshSpec, Object, SceneError};
 impl Ctx<'_> {
     pub(super) fn camera(&self, c: &FileCamera) -> Result<Camera, SceneError> {
         let mut camera = Camera {
-            position: self.finite3("camera.position", c.position)?,
-            target: self.finite3("camera.target", c.target)?,
+            position: self.finite3_f64("camera.position", c.position)?,
+            target: self.finite3_f64("camera.target", c.target)?,
             fov_y_deg: c.fov_y_deg,
             near: c.near,
             far: c.far,
@@ -43,7 +43,7 @@ impl Ctx<'_> {
         }
         if let Some(u) = c.up {
             let u = self.finite3("camera.up", u)?;
-            let view = (camera.target - camera.position).normalize();
+            let view = (camera.target - camera.position).normalize().as_vec3();
             if u.length() < 1e-6 || u.normalize().cross(view).length() < 1e-4 {
                 return Err(self.err(
                     "camera.up",
@@ -87,7 +87,7 @@ impl Ctx<'_> {
         objects: &[Object],
         materials: &BTreeMap<String, Material>,
     ) -> Result<(), SceneError> {
-        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        let (mut lo, mut hi) = (glam::DVec3::splat(f64::MAX), glam::DVec3::splat(f64::MIN));
         for o in objects {
             let (a, b) = self.object_bounds(o, materials)?;
             for i in 0..8 {
@@ -96,28 +96,31 @@ impl Ctx<'_> {
                     if i & 2 == 0 { a.y } else { b.y },
                     if i & 4 == 0 { a.z } else { b.z },
                 );
-                let w = o.transform.transform_point3(c);
+                let w = o.transform.transform_point3(c.as_dvec3());
                 lo = lo.min(w);
                 hi = hi.max(w);
             }
         }
         let centre = 0.5 * (lo + hi);
         let radius = (0.5 * (hi - lo).length()).max(1e-3);
+        let near = camera.near as f64;
         let dir = (camera.position - camera.target).normalize();
         camera.target = centre;
         // A little margin, so that the silhouette does not touch the border.
         let margin = 1.1;
         match camera.ortho_height {
             Some(_) => {
-                camera.ortho_height = Some(2.0 * radius * margin);
-                camera.position = centre + dir * (radius * 2.0 + camera.near);
+                camera.ortho_height = Some((2.0 * radius * margin) as f32);
+                camera.position = centre + dir * (radius * 2.0 + near);
             }
             None => {
-                let half = 0.5 * camera.fov_y_deg.to_radians();
+                let half = 0.5 * (camera.fov_y_deg as f64).to_radians();
                 camera.position = centre + dir * (radius * margin / half.sin());
             }
         }
-        camera.far = camera.far.max((camera.position - centre).length() + 2.0 * radius);
+        camera.far = camera
+            .far
+            .max(((camera.position - centre).length() + 2.0 * radius) as f32);
         Ok(())
     }
 

@@ -74,8 +74,8 @@ pub(crate) fn default_wire_color() -> [f32; 3] {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileCamera {
-    pub(crate) position: [f32; 3],
-    pub(crate) target: [f32; 3],
+    pub(crate) position: [f64; 3],
+    pub(crate) target: [f64; 3],
     #[serde(default = "default_fov")]
     pub(crate) fov_y_deg: f32,
     #[serde(default = "default_near")]
@@ -208,7 +208,7 @@ pub(crate) struct FileObject {
     pub(crate) segments: Option<u32>,
     pub(crate) rings: Option<u32>,
     #[serde(default)]
-    pub(crate) translation: [f32; 3],
+    pub(crate) translation: [f64; 3],
     #[serde(default)]
     pub(crate) rotation_deg: [f32; 3],
     pub(crate) scale: Option<FileScale>,

@@ -17,7 +17,7 @@ impl Ctx<'_> {
         };
         let found = tessera_mesh::gltf_lights::lights(path, tessera_mesh::gltf::Limits::default().max_file_bytes)
             .map_err(|e| self.err(format!("objects[{i}].path"), e.to_string()))?;
-        let m = o.transform;
+        let m = o.transform.as_mat4();
         Ok(found
             .into_iter()
             .map(|l| Light {

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{DMat4, DVec3, Mat4, Vec2, Vec3};
 use tessera_normalmap::Kernel;
 use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 
@@ -91,11 +91,12 @@ pub struct Scene {
     pub objects: Vec<Object>,
 }
 
-/// The scene's camera (`[camera]`).
+/// The scene's camera (`[camera]`). Positions are kept in double precision: a scene far from
+/// the world origin is rendered relative to the eye ([`Camera::view_relative`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Camera {
-    pub position: Vec3,
-    pub target: Vec3,
+    pub position: DVec3,
+    pub target: DVec3,
     pub fov_y_deg: f32,
     pub near: f32,
     pub far: f32,
@@ -106,14 +107,27 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// The view matrix (right-handed, looking at `target`).
-    pub fn view(&self) -> Mat4 {
-        let up = match self.up {
+    /// The world up direction of the view.
+    fn up(&self) -> Vec3 {
+        match self.up {
             Some(u) => u,
-            None if (self.target - self.position).normalize().cross(Vec3::Y).length() < 1e-4 => Vec3::NEG_Z,
+            None if self.forward().cross(Vec3::Y).length() < 1e-4 => Vec3::NEG_Z,
             None => Vec3::Y,
-        };
-        glam::camera::rh::view::look_at_mat4(self.position, self.target, up)
+        }
+    }
+    /// The unit direction the camera looks in.
+    pub fn forward(&self) -> Vec3 {
+        (self.target - self.position).normalize().as_vec3()
+    }
+    /// The view matrix in world space (right-handed, looking at `target`), in single precision:
+    /// far from the origin it loses what [`Camera::view_relative`] keeps.
+    pub fn view(&self) -> Mat4 {
+        glam::camera::rh::view::look_at_mat4(self.position.as_vec3(), self.target.as_vec3(), self.up())
+    }
+    /// The view matrix of positions relative to the eye (`world − position`): rotation only,
+    /// so that nothing large reaches the GPU however far the scene is from the world origin.
+    pub fn view_relative(&self) -> Mat4 {
+        glam::camera::rh::view::look_at_mat4(Vec3::ZERO, self.forward(), self.up())
     }
     /// Tessera's projection for a target of `aspect` = width / height.
     pub fn projection(&self, aspect: f32) -> Mat4 {
@@ -256,7 +270,8 @@ pub struct Object {
     pub mesh: MeshSpec,
     /// `None` only for glTF objects, which bring their own materials.
     pub material: Option<String>,
-    pub transform: Mat4,
+    /// Object to world, in double precision (see [`Camera`]).
+    pub transform: DMat4,
     pub wireframe: Wireframe,
     pub tessellation: Option<TessellationSpec>,
     pub tangent_method: tessera_mesh::tangents::Method,

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::{EulerRot, Mat4, Quat, Vec2, Vec3};
+use glam::{EulerRot, Vec2, Vec3};
 use tessera_normalmap::Kernel;
 use tessera_pipelines::{Domain, LevelMode, NormalMap, Spacing, Wireframe};
 
@@ -61,6 +61,23 @@ impl Ctx<'_> {
             ));
         }
         Ok(Vec3::from(c))
+    }
+
+    /// A position kept in double precision (camera and object placement: large worlds).
+    pub(super) fn finite3_f64(&self, key: &str, c: [f64; 3]) -> Result<glam::DVec3, SceneError> {
+        if c.iter().any(|v| !v.is_finite()) {
+            return Err(self.err(key, format!("{c:?} has a non-finite value")));
+        }
+        if c.iter().any(|v| v.abs() > super::MAX_COORDINATE as f64) {
+            return Err(self.err(
+                key,
+                format!(
+                    "{c:?} lies beyond ±{:e} m, where 32-bit floats cannot place anything; move the scene nearer the origin",
+                    super::MAX_COORDINATE
+                ),
+            ));
+        }
+        Ok(glam::DVec3::from(c))
     }
 
     pub(super) fn finite3(&self, key: &str, c: [f32; 3]) -> Result<Vec3, SceneError> {
@@ -415,14 +432,17 @@ impl Ctx<'_> {
             ));
         }
         let rot = self.finite3(&k("rotation_deg"), o.rotation_deg)?;
-        let rotation = Quat::from_euler(
+        let rotation = glam::DQuat::from_euler(
             EulerRot::XYZ,
-            rot.x.to_radians(),
-            rot.y.to_radians(),
-            rot.z.to_radians(),
+            (rot.x as f64).to_radians(),
+            (rot.y as f64).to_radians(),
+            (rot.z as f64).to_radians(),
         );
-        let transform =
-            Mat4::from_scale_rotation_translation(scale, rotation, self.finite3(&k("translation"), o.translation)?);
+        let transform = glam::DMat4::from_scale_rotation_translation(
+            scale.as_dvec3(),
+            rotation,
+            self.finite3_f64(&k("translation"), o.translation)?,
+        );
         let wireframe = match o.wireframe.as_deref() {
             None => Wireframe::Off,
             Some(s) => self.choice(

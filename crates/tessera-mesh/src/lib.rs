@@ -7,6 +7,8 @@
 //! * [`tangents`]: the lecture's ΔU/ΔV-inverse method and MikkTSpace, with vertex splitting
 //!   where UVs are mirrored and finite frames for every input.
 //! * [`gltf`](mod@gltf): glTF 2.0 import (`.gltf`, `.glb`; embedded, data-URI and external buffers).
+//! * [`watertight`]: dominant edges and corners, the per-patch data that keeps displacement
+//!   watertight across hard edges and UV seams.
 //!
 //! Conventions (`CONVENTIONS.md`): glTF UVs (v grows downward), `T = ∂P/∂u`, the shading
 //! bitangent points to the top of the image, `B = −∂P/∂v = w · cross(N, T)`.
@@ -26,6 +28,7 @@ pub mod generate;
 pub mod gltf;
 pub mod gltf_lights;
 pub mod tangents;
+pub mod watertight;
 
 use glam::{Vec2, Vec3, Vec4};
 

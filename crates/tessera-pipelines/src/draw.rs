@@ -25,6 +25,8 @@ pub struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub object_index: u32,
+    /// Index in `PatchBlock` of this draw's first patch (0 where the draw reads no records).
+    pub patch_base: u32,
     pub material_set: vk::DescriptorSet,
     pub patch: Option<PatchDraw>,
 }
@@ -81,21 +83,24 @@ pub fn record(
             unsafe { d.cmd_bind_index_buffer(cmd, draw.index_buffer, 0, vk::IndexType::UINT32) };
             bound_ib = draw.index_buffer;
         }
-        let push = draw.object_index.to_ne_bytes();
-        // SAFETY: 4 bytes at offset 0, within the layout's push range for these stages.
-        unsafe {
-            d.cmd_push_constants(
-                cmd,
-                layouts.pipeline,
-                vk::ShaderStageFlags::VERTEX
-                    | vk::ShaderStageFlags::TESSELLATION_CONTROL
-                    | vk::ShaderStageFlags::TESSELLATION_EVALUATION,
-                0,
-                &push,
-            )
+        let push = |patch_base: u32| {
+            let words = [draw.object_index, patch_base];
+            // SAFETY: 8 bytes at offset 0, the layout's push range for these stages.
+            unsafe {
+                d.cmd_push_constants(
+                    cmd,
+                    layouts.pipeline,
+                    vk::ShaderStageFlags::VERTEX
+                        | vk::ShaderStageFlags::TESSELLATION_CONTROL
+                        | vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+                    0,
+                    bytemuck::cast_slice(&words),
+                )
+            };
         };
         match draw.patch {
             None => {
+                push(draw.patch_base);
                 // SAFETY: the index range lies inside the bound index buffer.
                 unsafe { d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0) };
                 counts.draw_calls += 1;
@@ -104,6 +109,8 @@ pub fn record(
                 let patches = draw.index_count / p.control_points;
                 let per = patches_per_draw(p.max_rounded_level, max_evaluations_per_draw);
                 for (first, count) in split_draws(patches, per) {
+                    // gl_PrimitiveID restarts at 0 in every draw; the record index must not.
+                    push(draw.patch_base + first);
                     // SAFETY: the index range lies inside the bound index buffer.
                     unsafe {
                         d.cmd_draw_indexed(

@@ -9,6 +9,19 @@ use glam::{Mat4, Vec3, Vec4};
 /// use only, so a scene with one light does not pay for eight (README: "Lights").
 pub const MAX_LIGHTS: usize = 8;
 
+/// Bytes of one `PatchRecord` in `PatchBlock` (set 0, binding 2): std430, the layout of
+/// [`tessera_mesh::watertight::PatchRecord::to_floats`].
+pub const PATCH_RECORD_BYTES: u64 = 160;
+
+/// Packs patch records into `PatchBlock`'s bytes.
+pub fn pack_patch_records(records: &[tessera_mesh::watertight::PatchRecord]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(records.len() * PATCH_RECORD_BYTES as usize);
+    for r in records {
+        out.extend_from_slice(bytemuck::cast_slice(&r.to_floats()));
+    }
+    out
+}
+
 /// `FrameBlock`: set 0, binding 0.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -301,6 +314,8 @@ mod tests {
         assert_eq!(offset_of!(FrameUniforms, wire_color), 208 + 528);
         assert_eq!(size_of::<FrameUniforms>(), 208 + 544);
         assert_eq!(size_of::<ObjectData>(), 192);
+        let one = pack_patch_records(&[Default::default()]);
+        assert_eq!(one.len() as u64, PATCH_RECORD_BYTES);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);
         assert_eq!(size_of::<MaterialUniforms>(), 112);

@@ -6,11 +6,17 @@ use tessera_vk::{vk, Context};
 
 use crate::error::Result;
 
+/// Bytes of push constants every pipeline takes: `object_index`, `patch_base` (two `u32`).
+pub const PUSH_CONSTANT_BYTES: u32 = 8;
+
 /// Set and pipeline layouts shared by every pipeline.
 ///
-/// * set 0 (per frame): 0 = `FrameBlock` uniform, 1 = `ObjectBlock` storage array.
+/// * set 0 (per frame): 0 = `FrameBlock` uniform, 1 = `ObjectBlock` storage array, 2 =
+///   `PatchBlock` storage array (the dominant-edge records of displaced patches, read by the
+///   evaluation stage only; see `tessera_mesh::watertight`).
 /// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height map.
-/// * push constant: the object's index into `ObjectBlock` (4 bytes).
+/// * push constant (8 bytes): the object's index into `ObjectBlock`, and the index in
+///   `PatchBlock` of the draw's first patch ([`PUSH_CONSTANT_BYTES`]).
 pub struct Layouts {
     ctx: Arc<Context>,
     pub frame: vk::DescriptorSetLayout,
@@ -36,6 +42,11 @@ impl Layouts {
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .descriptor_count(1)
                 .stage_flags(all),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(2)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::TESSELLATION_EVALUATION),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&frame_bindings);
         // SAFETY: valid create info on a live device.
@@ -78,7 +89,10 @@ impl Layouts {
         };
         ctx.set_name(material, "tessera.layout.material");
         let sets = [frame, material];
-        let push = [vk::PushConstantRange::default().stage_flags(geometry).offset(0).size(4)];
+        let push = [vk::PushConstantRange::default()
+            .stage_flags(geometry)
+            .offset(0)
+            .size(PUSH_CONSTANT_BYTES)];
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&sets)
             .push_constant_ranges(&push);
@@ -106,11 +120,15 @@ impl Layouts {
         })
     }
 
-    /// Writes set 0: the frame uniforms and the object array.
-    pub fn write_frame_set(&self, set: vk::DescriptorSet, frame: vk::Buffer, objects: vk::Buffer) {
+    /// Writes set 0: the frame uniforms, the object array and the patch records (a buffer of
+    /// at least one record, [`crate::gpu::PATCH_RECORD_BYTES`], where nothing displaces).
+    pub fn write_frame_set(&self, set: vk::DescriptorSet, frame: vk::Buffer, objects: vk::Buffer, patches: vk::Buffer) {
         let fb = [vk::DescriptorBufferInfo::default().buffer(frame).range(vk::WHOLE_SIZE)];
         let ob = [vk::DescriptorBufferInfo::default()
             .buffer(objects)
+            .range(vk::WHOLE_SIZE)];
+        let pb = [vk::DescriptorBufferInfo::default()
+            .buffer(patches)
             .range(vk::WHOLE_SIZE)];
         let writes = [
             vk::WriteDescriptorSet::default()
@@ -123,6 +141,11 @@ impl Layouts {
                 .dst_binding(1)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&ob),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(2)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&pb),
         ];
         // SAFETY: the set and buffers are live and not in use by pending work.
         unsafe { self.ctx.device().update_descriptor_sets(&writes, &[]) };
