@@ -72,12 +72,12 @@ layout(set = 1, binding = 1) uniform sampler2D albedo_tex;
 layout(set = 1, binding = 2) uniform sampler2D normal_tex;
 layout(set = 1, binding = 3) uniform sampler2D height_tex;
 
-// Normalises v, or returns `fallback` where v has (almost) no length: a light sitting exactly on
-// the surface, an eye on the surface, a degenerate frame. This is what keeps NaN out of pixels.
-// Only an exactly zero (or denormal) vector takes the fallback: the light exactly at a fragment's
-// position, a tangent parallel to its normal. No test scene reaches it (replacing this with a
-// plain normalize keeps every finite-pixel test in tests/tessellation.rs passing); it stays because
-// normalize(0) is NaN and costs one compare here.
+// Normalises v, or returns `fallback` where v has (almost) no length. normalize(0) is NaN (v times
+// inversesqrt(0) = 0 · ∞), and one NaN vertex drops its triangles while one NaN varying reaches a
+// pixel, so every normalize in Tessera's shaders goes through here, each call commented with the
+// case it guards. Only an exactly zero (or denormal) vector takes the fallback: normals that cancel
+// (tests/hard_cases/opposite_normals.toml fails without the domain stage's guard), a light exactly
+// at a fragment, a tangent parallel to its normal. The inversesqrt below is safe: l2 > 1e-24.
 vec3 safe_normalize(vec3 v, vec3 fallback) {
     float l2 = dot(v, v);
     return l2 > 1e-24 ? v * inversesqrt(l2) : fallback;
@@ -86,6 +86,7 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
 // A unit vector perpendicular to n, from the world axis least aligned with it.
 vec3 any_perpendicular(vec3 n) {
     vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+    // Guard: never zero for a unit n (a is the axis least aligned with it), but n may be zero.
     return safe_normalize(a - n * dot(n, a), vec3(0.0, 0.0, 1.0));
 }
 
@@ -116,6 +117,7 @@ float light_falloff(uint i, vec3 d) {
         float cos_outer = frame.light_specular[i].w;
         float cos_inner = frame.light_direction[i].w;
         float scale = 1.0 / max(0.001, cos_inner - cos_outer);
+        // Guard: a spot light exactly at the point (d = 0) is outside its own cone.
         float cd = dot(safe_normalize(-d, vec3(0.0)), frame.light_direction[i].xyz);
         float ang = clamp((cd - cos_outer) * scale, 0.0, 1.0);
         a *= ang * ang;

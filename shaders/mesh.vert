@@ -22,6 +22,7 @@ void main() {
     ObjectData o = objects[push.object_index];
     vec4 p = o.model * vec4(in_position, 1.0);
 #if NM == NM_NONE || NM == NM_TANGENT
+    // Guard: a zero normal in the mesh data (glTF files have them).
     vec3 n = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
 #else
     vec3 n = vec3(0.0, 1.0, 0.0);
@@ -32,6 +33,7 @@ void main() {
     vec2 uv = vec2(0.0);
 #endif
 #if NM == NM_TANGENT
+    // Guard: a zero tangent in the mesh data.
     vec4 t = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(n)), in_tangent.w * o.misc.x);
 #else
     vec4 t = vec4(1.0, 0.0, 0.0, 1.0);

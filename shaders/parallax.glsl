@@ -45,6 +45,7 @@ vec2 ts_to_uv(vec2 d) {
 
 ParallaxHit parallax_march() {
     float scale = material.parallax.x;
+    // Guard: the eye on the surface (no direction to march along: straight down).
     vec3 V = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
     parallax_lod = PARALLAX_LOD ? textureQueryLod(height_tex, v_uv).x : 0.0;
     ParallaxHit hit;
@@ -129,6 +130,7 @@ ParallaxHit parallax_march() {
 #if PARALLAX_DEPTH
 // Writes the depth of the hit point, so other geometry meets the relief where it really is.
 void parallax_write_depth(ParallaxHit hit) {
+    // Guard: the eye exactly at the fragment.
     vec3 ray = safe_normalize(v_world_pos - frame.camera_pos.xyz, vec3(0.0, -1.0, 0.0));
     vec4 clip = frame.view_proj * vec4(v_world_pos + ray * hit.along, 1.0);
     gl_FragDepth = clamp(clip.z / clip.w, 0.0, 1.0);

@@ -77,6 +77,7 @@ bool back_facing(ObjectData o) {
     // Conservative: every control point must face clearly away, since displacement can tilt
     // the surface toward the eye.
     for (int i = 0; i < NCP; ++i) {
+        // Guard: the eye exactly at a control point (tests/hard_cases/eye_grazing.toml comes near).
         vec3 to_eye = safe_normalize(frame.camera_pos.xyz - cp_position[i], cp_normal[i]);
         if (dot(to_eye, cp_normal[i]) > -0.25) {
             return false;

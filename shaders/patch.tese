@@ -154,7 +154,8 @@ void main() {
         rec = patches[push.patch_base + uint(gl_PrimitiveID)];
     }
     Surface s = evaluate();
-    // Guard: interpolated normals cancel where a patch's corners face opposite ways (a fold).
+    // Guard: interpolated normals cancel where a patch's corners face opposite ways; without it
+    // tests/hard_cases/opposite_normals.toml opens notches (NaN vertices drop their triangles).
     precise vec3 n = safe_normalize(s.n, vec3(0.0, 1.0, 0.0));
     precise vec3 p = s.p;
     if (DISPLACE) {
@@ -164,6 +165,7 @@ void main() {
         precise vec3 dir = safe_normalize(mat3(o.normal_matrix) * s.dir.xyz, n);
         p += dir * (s.dir.w * d);
     }
+    // Guard: interpolated tangents cancel where a patch's corners are mirrored.
     vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
     write_varyings(p, n, t, s.uv, push.object_index);
     // `precise`: see mesh.vert.

@@ -22,9 +22,11 @@ layout(location = 3) out vec4 cp_tangent;
 void main() {
     ObjectData o = objects[push.object_index];
     cp_position = (o.model * vec4(in_position, 1.0)).xyz;
+    // Guard: a zero normal in the mesh data (glTF files have them).
     cp_normal = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
     cp_uv = in_uv;
 #if TANGENT
+    // Guard: a zero tangent in the mesh data.
     cp_tangent = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(cp_normal)), in_tangent.w * o.misc.x);
 #endif
 }

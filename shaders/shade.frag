@@ -20,7 +20,8 @@ vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss)
     vec3 c = max(ndl, 0.0) * sd * md;
     if (SPECULAR && ndl > 0.0) {
         vec3 r = reflect(-l, n);
-        // max(..., 0) keeps pow's argument non-negative; s_h >= 1 is enforced on the CPU.
+        // Guard: max(..., 0) keeps pow's base non-negative (pow(x < 0, y) is NaN: without it 27 of
+        // the 31 tests/hard_cases scenes have NaN pixels); s_h >= 1 is enforced on the CPU.
         c += pow(max(dot(r, v), 0.0), sh) * ss * ms;
     }
     return c;
@@ -57,14 +58,21 @@ void main() {
     // tilts x and y only.
     vec3 n = SAMPLE(normal_tex).xyz * 2.0 - 1.0;
     n.y *= material.params.y;
+    // Guard: filtering between opposing texels averages to zero (texels with no length are
+    // read as flat on the CPU: tessera_normalmap::decode_normal_texels).
     n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
+    // Guard: the eye on the surface (tests/hard_cases/eye_grazing.toml).
     vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
 #elif NM == NM_OBJECT
     vec3 n_obj = texture(normal_tex, v_uv).xyz * 2.0 - 1.0;
+    // Guard: filtering between opposing texels averages to zero.
     vec3 n = safe_normalize(mat3(objects[v_object].normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
+    // Guard: the eye on the surface.
     vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
 #else
+    // Guard: vertex normals that face opposite ways cancel between them.
     vec3 n = safe_normalize(v_world_normal, vec3(0.0, 1.0, 0.0));
+    // Guard: the eye on the surface.
     vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
 #endif
 
@@ -73,8 +81,10 @@ void main() {
     for (uint i = 0u; i < count; ++i) {
         float falloff = light_falloff(i, to_light(i, v_world_pos));
 #if NM == NM_TANGENT
+        // Guard: a light exactly at the fragment lights nothing (tests/hard_cases/light_on_surface.toml).
         vec3 l = safe_normalize(v_light_ts[i], vec3(0.0));
 #else
+        // Guard: a light exactly at the fragment lights nothing.
         vec3 l = safe_normalize(to_light(i, v_world_pos), vec3(0.0));
 #endif
         float lit = 1.0;

@@ -41,6 +41,8 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
     v_uv = uv;
 #endif
 #if NM == NM_TANGENT
+    // Guard: a tangent parallel to the normal (a degenerate UV frame) has nothing left after
+    // Gram–Schmidt; any perpendicular direction serves.
     vec3 tt = safe_normalize(t.xyz - n * dot(n, t.xyz), any_perpendicular(n));
     vec3 b = (t.w < 0.0 ? -1.0 : 1.0) * cross(n, tt);
     mat3 to_tangent = transpose(mat3(tt, b, n));

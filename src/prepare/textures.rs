@@ -234,7 +234,16 @@ pub fn normal_vectors(
                     src.name()
                 )));
             }
-            Ok((w, h, img.pixels().map(|p| p.0.map(|c| c * 2.0 - 1.0)).collect()))
+            let (normals, flat) = tessera_normalmap::decode_normal_texels(img.pixels().map(|p| p.0));
+            if flat > 0 {
+                warnings.push(format!(
+                    "{}.normal_map: {flat} of {} texels of {} have (almost) no length (such as RGB 128, 128, 128) and are read as flat (0, 0, 1)",
+                    m.key,
+                    w as u64 * h as u64,
+                    src.name()
+                ));
+            }
+            Ok((w, h, normals))
         }
         NormalDesc::None => unreachable!("only materials with a normal map get here"),
     }

@@ -342,6 +342,34 @@ pub fn decode_rgb16(c: [u16; 3]) -> [f32; 3] {
     c.map(|v| v as f32 / 65535.0 * 2.0 - 1.0)
 }
 
+/// Below this length a decoded texel is no normal: an encoded unit normal decodes to length
+/// 1 ± 0.01 at 8 bits, while RGB (128, 128, 128), the "zero" texel of a map painted grey or
+/// padded with mid-grey, decodes to (0.004, 0.004, 0.004), which renormalising would turn into
+/// (0.58, 0.58, 0.58), a normal tilted 55° off the surface.
+pub const MIN_TEXEL_LENGTH: f32 = 0.5;
+
+/// Decodes `(n + 1) / 2` texels given in `[0, 1]` to unit normals: texels shorter than
+/// [`MIN_TEXEL_LENGTH`] (or not finite) read as flat `(0, 0, 1)`, the rest are renormalised
+/// (a map whose texels are not unit length shades like its normalised version). Returns the
+/// normals and how many texels were read as flat.
+pub fn decode_normal_texels(texels: impl IntoIterator<Item = [f32; 3]>) -> (Vec<[f32; 3]>, usize) {
+    let mut flat = 0;
+    let normals = texels
+        .into_iter()
+        .map(|t| {
+            let v = t.map(|c| c * 2.0 - 1.0);
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if l >= MIN_TEXEL_LENGTH && l.is_finite() {
+                v.map(|c| c / l)
+            } else {
+                flat += 1;
+                [0.0, 0.0, 1.0]
+            }
+        })
+        .collect();
+    (normals, flat)
+}
+
 /// The normal map as interleaved 8-bit RGB.
 pub fn normal_map_rgb8(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<u8>> {
     dispatch(h, opts, 3, |nx, ny, nz, out: &mut [u8]| {
@@ -409,5 +437,30 @@ pub fn roofline(h: &HeightMap) -> RgbBuffer {
     match h.samples() {
         HeightSamples::U8(d) => RgbBuffer::U8(go(d, w, rows_per_task)),
         HeightSamples::U16(d) => RgbBuffer::U16(go(d, w, rows_per_task)),
+    }
+}
+
+#[cfg(test)]
+mod decode_tests {
+    use super::*;
+
+    #[test]
+    fn zero_length_texels_read_as_flat_and_the_rest_renormalise() {
+        let grey = 128.0 / 255.0;
+        let (n, flat) = decode_normal_texels([
+            [grey, grey, grey],
+            [0.5, 0.5, 0.5],
+            [f32::NAN, 0.5, 1.0],
+            [0.5, 0.5, 0.8],
+            [1.0, 0.5, 0.5],
+        ]);
+        assert_eq!(flat, 3);
+        assert_eq!(&n[..3], &[[0.0, 0.0, 1.0]; 3]);
+        // (0, 0, 0.6) is short but a normal: it renormalises to (0, 0, 1).
+        assert!((n[3][2] - 1.0).abs() < 1e-6 && n[3][0].abs() < 1e-6);
+        assert!((n[4][0] - 1.0).abs() < 1e-6);
+        for v in &n {
+            assert!(((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-5);
+        }
     }
 }
