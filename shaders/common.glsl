@@ -91,10 +91,14 @@ vec3 any_perpendicular(vec3 n) {
 }
 
 // The vector from a surface point p towards light i (the reverse of a directional light's
-// direction).
+// direction). Branch-free on purpose: on lavapipe (Mesa 22.3), a vertex or domain stage that
+// selects on a uniform here leaks about 0.26 MiB of host memory per draw (tests/soak_rss.rs).
 vec3 to_light(uint i, vec3 p) {
     vec4 lp = frame.light_position[i];
-    return lp.w > 0.5 && lp.w < 1.5 ? -frame.light_direction[i].xyz : lp.xyz - p;
+    // 1 for a directional light (w = 1), 0 for point (w = 0) and spot (w = 2) lights; mix with
+    // a weight of exactly 0 or 1 returns one operand bit for bit.
+    float directional = lp.w * (2.0 - lp.w);
+    return mix(lp.xyz - p, -frame.light_direction[i].xyz, directional);
 }
 
 // glTF KHR_lights_punctual's falloff for light i, seen from a point `d` away (d = to_light):

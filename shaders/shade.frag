@@ -21,7 +21,7 @@ vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss)
     if (SPECULAR && ndl > 0.0) {
         vec3 r = reflect(-l, n);
         // Guard: max(..., 0) keeps pow's base non-negative (pow(x < 0, y) is NaN: without it 27 of
-        // the 31 tests/hard_cases scenes have NaN pixels); s_h >= 1 is enforced on the CPU.
+        // the 32 tests/hard_cases scenes have NaN pixels); s_h >= 1 is enforced on the CPU.
         c += pow(max(dot(r, v), 0.0), sh) * ss * ms;
     }
     return c;

@@ -47,10 +47,10 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
     vec3 b = (t.w < 0.0 ? -1.0 : 1.0) * cross(n, tt);
     mat3 to_tangent = transpose(mat3(tt, b, n));
     v_view_ts = to_tangent * (frame.camera_pos.xyz - p);
-    uint count = min(frame.counts.x, uint(MAX_LIGHTS));
     for (uint i = 0u; i < uint(MAX_LIGHTS); ++i) {
-        // Only the lights in use are rotated; the rest are written, never read.
-        v_light_ts[i] = i < count ? to_tangent * to_light(i, p) : vec3(0.0);
+        // Every slot is rotated, the unused ones too (they are never read): masking them with a
+        // select on frame.counts leaks host memory on lavapipe, as in to_light.
+        v_light_ts[i] = to_tangent * to_light(i, p);
     }
     v_world_pos = p;
 #elif NM != NM_WIRE

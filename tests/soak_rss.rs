@@ -1,13 +1,12 @@
-//! Soak, host memory: RSS stays flat over 1,000 frames of a static scene and over 100 scenes
-//! prepared and dropped. Its own test binary, so no other test shares the process's RSS; the
-//! validation layer is off (its own bookkeeping grows).
+//! Soak, host memory: RSS stays flat over 1,000 frames (the textured quad, the normal-mapped
+//! quad and the displaced default scene) and over 100 scenes prepared and dropped. Its own test
+//! binary, so no other test shares the process's RSS; the validation layer is off (its own
+//! bookkeeping grows).
 //!
-//! Open (issue "hard cases"): on lavapipe RSS grows by about 0.26 MiB a frame whenever the
-//! tangent-space normal-mapping variant draws (the normal-mapped brick quad; 0.5 MiB for the
-//! displaced, normal-mapped default scene), while the texture-only quad, a 131,072-triangle
-//! vertex-normal mesh and the displaced patches drawn as wireframe stay flat, and Tessera's GPU
-//! allocations, objects and uploads do not change. Until the cause is found those scenes are
-//! measured and printed here, not asserted.
+//! The tangent-space normal-mapping variant used to grow RSS by about 0.26 MiB a frame on
+//! lavapipe (Mesa 22.3): its geometry stages selected on a uniform (`to_light`'s light kind and
+//! the mask of lights in use), which that driver leaks host memory for on every draw. Both are
+//! branch-free now (`shaders/common.glsl`), and the normal-mapped scenes are asserted flat too.
 
 mod common;
 
@@ -55,20 +54,16 @@ fn host_memory_stays_flat_over_a_thousand_frames_and_a_hundred_scenes() {
     );
     let renderer = tessera::Renderer::new(&ctx).unwrap();
     let fixed = load("assets/scenes/quad_bricks_texture.toml");
-    let normal_mapped = [
-        load("assets/scenes/quad_bricks_normalmap.toml"),
-        load("assets/scenes/paved_ground.toml"),
+    let normal_mapped = load("assets/scenes/quad_bricks_normalmap.toml");
+    // The displaced, normal-mapped default scene: the soak the issue names.
+    let default_scene = load("assets/scenes/paved_ground.toml");
+    let runs = [
+        (&fixed, None),
+        (&fixed, Some(10)),
+        (&normal_mapped, None),
+        (&default_scene, None),
+        (&default_scene, Some(10)),
     ];
-    for scene in &normal_mapped {
-        let (growth, ..) = soak(&renderer, scene, 1000, None);
-        println!(
-            "{} (measured, not asserted): RSS {:+} and {:+} KiB over frames 400–700 and 700–1,000",
-            scene.file.file_name().unwrap().to_string_lossy(),
-            growth[0],
-            growth[1]
-        );
-    }
-    let runs = [(&fixed, None), (&fixed, Some(10))];
     for (scene, rebuild) in runs {
         let (growth, gpu0, gpu1) = soak(&renderer, scene, 1000, rebuild);
         let how = if rebuild.is_some() {
@@ -84,7 +79,8 @@ fn host_memory_stays_flat_over_a_thousand_frames_and_a_hundred_scenes() {
         );
         assert_eq!(gpu0.allocations, gpu1.allocations);
         // A leak grows both windows; malloc or the driver growing a pool once (a 32 MiB step was
-        // seen in some runs) grows one. 4 MiB over 300 frames is 14 KiB a frame.
+        // seen in some runs) grows one. 4 MiB over 300 frames is 14 KiB a frame (the leak this
+        // test once recorded was 260 KiB a frame).
         assert!(
             growth[0].min(growth[1]) < 4 << 10,
             "RSS grew {} and {} KiB in two 300-frame windows",
