@@ -71,6 +71,7 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
 layout(set = 1, binding = 1) uniform sampler2D albedo_tex;
 layout(set = 1, binding = 2) uniform sampler2D normal_tex;
 layout(set = 1, binding = 3) uniform sampler2D height_tex;
+layout(set = 1, binding = 4) uniform sampler2D emissive_tex;
 
 // Normalises v, or returns `fallback` where v has (almost) no length. normalize(0) is NaN (v times
 // inversesqrt(0) = 0 · ∞), and one NaN vertex drops its triangles while one NaN varying reaches a

@@ -8,6 +8,10 @@
 
 layout(constant_id = 0) const bool HAS_ALBEDO_TEX = false;
 layout(constant_id = 1) const bool SPECULAR = true;
+layout(constant_id = 9) const bool HAS_EMISSIVE_TEX = false;
+// Double-sided materials: a back face is shaded with the reversed normal (glTF), which for a
+// tangent-space map is the whole frame reversed.
+layout(constant_id = 10) const bool DOUBLE_SIDED = false;
 
 layout(location = 0) out vec4 out_color;
 
@@ -76,7 +80,11 @@ void main() {
     vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
 #endif
 
-    vec3 color = frame.ambient_light.rgb * ma + material.emissive.rgb;
+    if (DOUBLE_SIDED && !gl_FrontFacing) {
+        n = -n;
+    }
+    vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex).rgb : vec3(1.0));
+    vec3 color = frame.ambient_light.rgb * ma + emissive;
     uint count = min(frame.counts.x, uint(MAX_LIGHTS));
     for (uint i = 0u; i < count; ++i) {
         float falloff = light_falloff(i, to_light(i, v_world_pos));

@@ -52,6 +52,28 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         frames: u32,
     },
+    /// Render a glTF model framed, with a default light rig: a first look at your own model.
+    ///
+    /// The camera frames the model's bounds (node transforms included) from --azimuth and
+    /// --elevation, with near and far planes around them; three directional lights turn with it.
+    View {
+        model: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value_t = 960)]
+        width: u32,
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Degrees around the model's up axis; 0 looks at its front (+Z side).
+        #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+        azimuth: f64,
+        /// Degrees above the horizon (−89..=89).
+        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+        elevation: f64,
+        /// Write GPU time, pipeline statistics and effects as JSON.
+        #[arg(long)]
+        stats: Option<PathBuf>,
+    },
     /// Compare two images with NVIDIA FLIP; exit 1 when over a limit.
     Compare {
         a: PathBuf,
@@ -203,6 +225,90 @@ fn main() -> ExitCode {
     }
 }
 
+/// Renders `s` and writes the PNG (and `--stats` JSON) atomically, printing what was written.
+fn render_to_files(
+    s: &Scene,
+    output: &Path,
+    width: Option<u32>,
+    height: Option<u32>,
+    stats: Option<&Path>,
+    frames: u32,
+    parse_ms: f64,
+) -> Result<(), Failure> {
+    // Flags obey the scene format's limit; one of them alone keeps the scene's aspect.
+    for (flag, v) in [("--width", width), ("--height", height)] {
+        if let Some(v) = v {
+            if v == 0 || v > tessera::scene::MAX_IMAGE_SIZE {
+                return Err(user(format!(
+                    "{flag} {v}: must be 1..={} pixels, as in the scene format",
+                    tessera::scene::MAX_IMAGE_SIZE
+                )));
+            }
+        }
+    }
+    let aspect = |a: u32, from: u32, to: u32| {
+        ((a as f64 * to as f64 / from as f64).round() as u32).clamp(1, tessera::scene::MAX_IMAGE_SIZE)
+    };
+    let (width, height) = match (width, height) {
+        (Some(w), None) => (Some(w), Some(aspect(w, s.width, s.height))),
+        (None, Some(h)) => (Some(aspect(h, s.height, s.width)), Some(h)),
+        wh => wh,
+    };
+    let ctx = context()?;
+    let cache = tessera::pipeline_cache::PipelineCacheFile::for_context(&ctx);
+    let mut r = match cache.as_ref().and_then(|c| c.load()) {
+        Some(data) => Renderer::with_pipeline_cache(&ctx, &data)?,
+        None if cache.is_some() => Renderer::with_pipeline_cache(&ctx, &[])?,
+        None => Renderer::new(&ctx)?,
+    };
+    let mut frame = r.render(
+        s,
+        &RenderOptions {
+            width,
+            height,
+            frames,
+            ..RenderOptions::default()
+        },
+    )?;
+    frame.stats.phases_ms.parse = parse_ms;
+    frame.stats.phases_ms.total += parse_ms;
+    if let Some(c) = &cache {
+        if let Ok(Some(data)) = r.pipeline_cache_data() {
+            c.save(&data);
+        }
+    }
+    let Pixels::Srgb8(img) = frame.pixels else {
+        unreachable!("the CLI renders to sRGB")
+    };
+    let rgb = image::DynamicImage::ImageRgba8(img).to_rgb8();
+    tessera::output::write_png(output, &image::DynamicImage::ImageRgb8(rgb))?;
+    if let Some(p) = stats {
+        let json = serde_json::to_vec_pretty(&tessera::stats::to_json(&frame.stats)).map_err(|e| Failure {
+            user: false,
+            err: e.into(),
+        })?;
+        tessera::output::write_atomic(p, &json)?;
+    }
+    drop(r);
+    drop(ctx);
+    let gpu = frame
+        .stats
+        .median_gpu_ms()
+        .map(|m| match frames {
+            // Drivers that compile shaders at first use (lavapipe) spend that in frame 1.
+            1 => format!(", GPU {m:.2} ms for 1 frame, first-use shader compilation included; use --frames 10 to time"),
+            _ => format!(", GPU {m:.2} ms median of {frames}"),
+        })
+        .unwrap_or_default();
+    println!(
+        "wrote {} ({}x{}{gpu})",
+        output.display(),
+        frame.stats.width,
+        frame.stats.height
+    );
+    Ok(())
+}
+
 fn context() -> Result<Arc<Context>, Failure> {
     Ok(Arc::new(
         Context::new(&ContextDesc::from_env()).map_err(tessera::Error::from)?,
@@ -225,80 +331,48 @@ fn run(cmd: Command) -> Result<(), Failure> {
             let parse = Instant::now();
             let s = Scene::load(&scene).map_err(tessera::Error::from)?;
             let parse_ms = parse.elapsed().as_secs_f64() * 1e3;
-            // Flags obey the scene format's limit; one of them alone keeps the scene's aspect.
+            render_to_files(&s, &output, width, height, stats.as_deref(), frames, parse_ms)
+        }
+        Command::View {
+            model,
+            output,
+            width,
+            height,
+            azimuth,
+            elevation,
+            stats,
+        } => {
             for (flag, v) in [("--width", width), ("--height", height)] {
-                if let Some(v) = v {
-                    if v == 0 || v > tessera::scene::MAX_IMAGE_SIZE {
-                        return Err(user(format!(
-                            "{flag} {v}: must be 1..={} pixels, as in the scene format",
-                            tessera::scene::MAX_IMAGE_SIZE
-                        )));
-                    }
+                if v == 0 || v > tessera::scene::MAX_IMAGE_SIZE {
+                    return Err(user(format!(
+                        "{flag} {v}: must be 1..={} pixels",
+                        tessera::scene::MAX_IMAGE_SIZE
+                    )));
                 }
             }
-            let aspect = |a: u32, from: u32, to: u32| {
-                ((a as f64 * to as f64 / from as f64).round() as u32).clamp(1, tessera::scene::MAX_IMAGE_SIZE)
-            };
-            let (width, height) = match (width, height) {
-                (Some(w), None) => (Some(w), Some(aspect(w, s.width, s.height))),
-                (None, Some(h)) => (Some(aspect(h, s.height, s.width)), Some(h)),
-                wh => wh,
-            };
-            let ctx = context()?;
-            let cache = tessera::pipeline_cache::PipelineCacheFile::for_context(&ctx);
-            let mut r = match cache.as_ref().and_then(|c| c.load()) {
-                Some(data) => Renderer::with_pipeline_cache(&ctx, &data)?,
-                None if cache.is_some() => Renderer::with_pipeline_cache(&ctx, &[])?,
-                None => Renderer::new(&ctx)?,
-            };
-            let mut frame = r.render(
-                &s,
-                &RenderOptions {
-                    width,
-                    height,
-                    frames,
-                    ..RenderOptions::default()
-                },
-            )?;
-            frame.stats.phases_ms.parse = parse_ms;
-            frame.stats.phases_ms.total += parse_ms;
-            if let Some(c) = &cache {
-                if let Ok(Some(data)) = r.pipeline_cache_data() {
-                    c.save(&data);
-                }
+            if !azimuth.is_finite() {
+                return Err(user(format!("--azimuth {azimuth}: give degrees, e.g. 30")));
             }
-            let Pixels::Srgb8(img) = frame.pixels else {
-                unreachable!("the CLI renders to sRGB")
-            };
-            let rgb = image::DynamicImage::ImageRgba8(img).to_rgb8();
-            tessera::output::write_png(&output, &image::DynamicImage::ImageRgb8(rgb))?;
-            if let Some(p) = stats {
-                let json = serde_json::to_vec_pretty(&tessera::stats::to_json(&frame.stats)).map_err(|e| Failure {
-                    user: false,
-                    err: e.into(),
-                })?;
-                tessera::output::write_atomic(&p, &json)?;
+            if !(elevation.is_finite() && elevation.abs() <= 89.0) {
+                return Err(user(format!("--elevation {elevation}: must be -89..=89 degrees")));
             }
-            drop(r);
-            drop(ctx);
-            let gpu = frame
-                .stats
-                .median_gpu_ms()
-                .map(|m| match frames {
-                    // Drivers that compile shaders at first use (lavapipe) spend that in frame 1.
-                    1 => format!(
-                        ", GPU {m:.2} ms for 1 frame, first-use shader compilation included; use --frames 10 to time"
-                    ),
-                    _ => format!(", GPU {m:.2} ms median of {frames}"),
-                })
-                .unwrap_or_default();
-            println!(
-                "wrote {} ({}x{}{gpu})",
-                output.display(),
-                frame.stats.width,
-                frame.stats.height
-            );
-            Ok(())
+            let ext = model.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+            if !matches!(ext.as_deref(), Some("gltf" | "glb")) {
+                return Err(user(format!(
+                    "{}: tessera view reads .gltf or .glb files; for a scene use tessera render",
+                    model.display()
+                )));
+            }
+            let parse = Instant::now();
+            let desc = tessera::scene::view::ViewDesc {
+                width,
+                height,
+                azimuth_deg: azimuth,
+                elevation_deg: elevation,
+            };
+            let s = Scene::view(&model, &desc).map_err(tessera::Error::from)?;
+            let parse_ms = parse.elapsed().as_secs_f64() * 1e3;
+            render_to_files(&s, &output, None, None, stats.as_deref(), 1, parse_ms)
         }
         Command::Compare {
             a,

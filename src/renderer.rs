@@ -26,6 +26,8 @@ pub(crate) struct Shared {
     pub dummy: Image,
     /// Keyed by address mode and filter.
     samplers: HashMap<(AddressMode, Filter), Sampler>,
+    /// glTF samplers (per-axis wrap, their own filters), made on first use and kept.
+    gltf_samplers: Mutex<HashMap<([AddressMode; 2], Filter), Sampler>>,
     pub ctx: Arc<Context>,
 }
 
@@ -36,6 +38,31 @@ impl Shared {
 
     pub fn sampler(&self, mode: AddressMode, filter: Filter) -> vk::Sampler {
         self.samplers[&(mode, filter)].raw()
+    }
+
+    /// The sampler for a glTF texture's wrap modes and filter, made on first use.
+    pub fn sampler_for(&self, address: [AddressMode; 2], filter: Filter) -> Result<vk::Sampler> {
+        if address[0] == address[1] {
+            if let Some(s) = self.samplers.get(&(address[0], filter)) {
+                return Ok(s.raw());
+            }
+        }
+        let mut cache = self.gltf_samplers.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(s) = cache.get(&(address, filter)) {
+            return Ok(s.raw());
+        }
+        let name = format!("tessera.sampler.gltf.{address:?}.{filter:?}");
+        let s = Sampler::new(
+            &self.ctx,
+            &SamplerDesc {
+                name: &name,
+                address,
+                filter,
+            },
+        )?;
+        let raw = s.raw();
+        cache.insert((address, filter), s);
+        Ok(raw)
     }
 }
 
@@ -83,11 +110,12 @@ impl Renderer {
                     match mode {
                         AddressMode::Repeat => "repeat",
                         AddressMode::Clamp => "clamp",
+                        AddressMode::MirroredRepeat => "mirrored",
                     }
                 );
                 let desc = SamplerDesc {
                     name: &name,
-                    address: mode,
+                    address: [mode; 2],
                     filter,
                 };
                 samplers.insert((mode, filter), Sampler::new(ctx, &desc)?);
@@ -98,6 +126,7 @@ impl Renderer {
                 pipelines: Mutex::new(pipelines),
                 dummy,
                 samplers,
+                gltf_samplers: Mutex::new(HashMap::new()),
                 ctx: ctx.clone(),
             }),
         })

@@ -45,6 +45,8 @@ pub struct MatDesc {
     pub shininess: f32,
     pub ambient: Vec3,
     pub emissive: Vec3,
+    /// Times `emissive` (glTF `emissiveTexture`).
+    pub emissive_map: Option<TexSrc>,
     pub height: Option<TexSrc>,
     pub height_scale: f32,
     pub midlevel: f32,
@@ -62,6 +64,33 @@ pub struct MatDesc {
     pub double_sided: bool,
     pub normal_green_up: bool,
     pub parallax: Option<crate::scene::ParallaxSpec>,
+    /// A glTF texture's own sampler (wrap along u and v, filter) per slot: albedo, normal,
+    /// emissive; `None` uses `address` and the default filters.
+    pub samplers: [Option<SamplerState>; 3],
+}
+
+/// A texture's wrap modes along u and v and its filter.
+pub type SamplerState = ([AddressMode; 2], tessera_vk::conv::Filter);
+
+/// A glTF texture's sampler as Tessera's. glTF's default (linear, linear mip-mapped) becomes
+/// Tessera's default anisotropic filter.
+pub fn map_sampler(t: &tessera_mesh::gltf::TextureRef) -> SamplerState {
+    use tessera_mesh::gltf::Wrap;
+    let a = |w: Wrap| match w {
+        Wrap::Repeat => AddressMode::Repeat,
+        Wrap::Clamp => AddressMode::Clamp,
+        Wrap::MirroredRepeat => AddressMode::MirroredRepeat,
+    };
+    let f = if t.filter == tessera_mesh::gltf::TexFilter::default() {
+        tessera_vk::conv::Filter::Anisotropic(16)
+    } else {
+        tessera_vk::conv::Filter::Custom {
+            mag_linear: t.filter.mag_linear,
+            min_linear: t.filter.min_linear,
+            mip_linear: t.filter.mip_linear,
+        }
+    };
+    ([a(t.wrap[0]), a(t.wrap[1])], f)
 }
 
 impl MatDesc {
@@ -75,6 +104,7 @@ impl MatDesc {
             shininess: m.shininess,
             ambient: m.ambient,
             emissive: m.emissive,
+            emissive_map: None,
             height: m.height.clone().map(TexSrc::File),
             height_scale: m.height_scale,
             midlevel: m.midlevel,
@@ -95,6 +125,7 @@ impl MatDesc {
             double_sided: m.double_sided,
             normal_green_up: m.normal_green_up,
             parallax: m.parallax,
+            samplers: [None; 3],
         }
     }
 
@@ -128,7 +159,9 @@ impl MatDesc {
             specular: Vec3::splat(0.25),
             shininess: 32.0,
             ambient: Vec3::new(bc[0], bc[1], bc[2]),
-            emissive: Vec3::from(m.emissive_factor),
+            // KHR_materials_emissive_strength scales the factor.
+            emissive: Vec3::from(m.emissive_factor) * m.emissive_strength,
+            emissive_map: tex(m.emissive_texture).filter(|_| Vec3::from(m.emissive_factor) != Vec3::ZERO),
             height: None,
             height_scale: 0.0,
             midlevel: 0.0,
@@ -146,6 +179,7 @@ impl MatDesc {
             // glTF normal maps follow the OpenGL convention.
             normal_green_up: true,
             parallax: None,
+            samplers: [m.base_color_texture, m.normal_texture, m.emissive_texture].map(|t| t.as_ref().map(map_sampler)),
         }
     }
 }

@@ -23,7 +23,8 @@ use crate::{Error, Result};
 use materials::{material_uniforms, NormalDesc};
 use parts::Part;
 use textures::{
-    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_normal_map,
+    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_color,
+    upload_normal_map,
 };
 
 /// How a [`GpuScene`] is prepared.
@@ -225,12 +226,14 @@ impl GpuScene {
         // ---- what each material must provide, given the effects that use it -------------------
         let n = p.materials.len();
         let (mut need_albedo, mut need_normal, mut need_height) = (vec![false; n], vec![false; n], vec![false; n]);
+        let mut need_emissive = vec![false; n];
         // Height mips only where a parallax march samples at the pixel's LOD.
         let mut need_height_mips = vec![false; n];
         let mut texel_world: Vec<Option<f32>> = vec![None; n];
         for part in &p.parts {
             let e = &part.effects;
             need_albedo[part.material] |= e.albedo_texture;
+            need_emissive[part.material] |= e.emissive_texture;
             need_normal[part.material] |= e.normal_map != NormalMap::None;
             need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
             need_height_mips[part.material] |= e.parallax.is_some_and(|p| p.precomputed_lod);
@@ -242,16 +245,23 @@ impl GpuScene {
         let mut images: Vec<Image> = Vec::new();
         let mut buffers: Vec<Buffer> = Vec::new();
         let mut texture_bytes = 0u64;
-        // Views per material slot: albedo, normal, height.
-        let mut views: Vec<[(vk::ImageView, vk::Sampler); 3]> = Vec::new();
+        // Views per material slot: albedo, normal, height, emissive.
+        let mut views: Vec<[(vk::ImageView, vk::Sampler); tessera_pipelines::MATERIAL_TEXTURES]> = Vec::new();
         let dummy = (
             shared.dummy.view(),
             shared.sampler(tessera_vk::AddressMode::Repeat, Filter::Trilinear),
         );
         let mut albedo_cache = std::collections::HashMap::new();
         for (mi, m) in p.materials.iter().enumerate() {
-            let sampler = shared.sampler(m.address, Filter::Anisotropic(16));
-            let normal_sampler = shared.sampler(m.address, m.normal_filter);
+            let own = |i: usize, default: vk::Sampler| -> Result<vk::Sampler> {
+                match m.samplers[i] {
+                    Some((address, filter)) => shared.sampler_for(address, filter),
+                    None => Ok(default),
+                }
+            };
+            let sampler = own(0, shared.sampler(m.address, Filter::Anisotropic(16)))?;
+            let normal_sampler = own(1, shared.sampler(m.address, m.normal_filter))?;
+            let emissive_sampler = own(2, shared.sampler(m.address, Filter::Anisotropic(16)))?;
             let height_sampler = shared.sampler(
                 m.address,
                 if opts.anisotropic_height_sampler {
@@ -260,7 +270,16 @@ impl GpuScene {
                     Filter::Trilinear
                 },
             );
-            let mut slot = [dummy; 3];
+            let mut slot = [dummy; tessera_pipelines::MATERIAL_TEXTURES];
+            if need_emissive[mi] {
+                let src = m.emissive_map.as_ref().expect("emissive effect implies a texture");
+                let t = Instant::now();
+                let (img, bytes) = upload_color(up, &format!("{}.emissive", m.key), src)?;
+                phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
+                texture_bytes += bytes;
+                images.push(img);
+                slot[3] = (images.last().expect("pushed").view(), emissive_sampler);
+            }
             if need_albedo[mi] {
                 let src = m.albedo.as_ref().expect("albedo effect implies a texture");
                 let idx = match albedo_cache.get(src) {

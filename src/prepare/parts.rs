@@ -96,6 +96,9 @@ pub(crate) fn build(
         let (mesh, subparts): (Mesh, Vec<(u32, u32, usize)>) = match &obj.mesh {
             MeshSpec::Gltf { path } => {
                 let g = tessera_mesh::gltf::load(path, Default::default())?;
+                for w in &g.warnings {
+                    warnings.push(format!("objects[{}]: {}: {w}", obj.index, path.display()));
+                }
                 let mut sub = Vec::new();
                 for s in &g.mesh.submeshes {
                     let mi = match &obj.material {
@@ -209,6 +212,7 @@ pub(crate) fn build(
             });
             let effects = EffectSet {
                 albedo_texture: !wire_only && m.albedo.is_some(),
+                emissive_texture: !wire_only && m.emissive_map.is_some(),
                 normal_map: if has_normal { m.normal_space } else { NormalMap::None },
                 tessellation: tess,
                 wireframe: obj.wireframe,

@@ -162,12 +162,18 @@ pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> V
 
 /// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
 pub fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
+    upload_color(up, &format!("{key}.albedo"), src)
+}
+
+/// Uploads a colour texture (sRGB, with its mip chain averaged in linear light) named `name`.
+pub fn upload_color(up: &mut Uploads, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
+    let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
     let img = decode_image(key, src)?.to_rgba8();
     let (w, h) = img.dimensions();
     let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
-    let image = up.texture(&format!("{key}.albedo"), TextureFormat::Rgba8Srgb, w, h, &levels)?;
+    let image = up.texture(name, TextureFormat::Rgba8Srgb, w, h, &levels)?;
     Ok((image, bytes))
 }
 

@@ -80,7 +80,8 @@ impl Ctx<'_> {
     }
 
     /// Aims at the centre of every object's bounds and moves back along the camera's own
-    /// direction until the bounding sphere fits (an orthographic view grows to it instead).
+    /// direction until the bounding sphere fits (an orthographic view grows to it instead); the
+    /// near and far planes are set around that sphere.
     pub(super) fn frame_all(
         &self,
         camera: &mut Camera,
@@ -118,9 +119,11 @@ impl Ctx<'_> {
                 camera.position = centre + dir * (radius * margin / half.sin());
             }
         }
-        camera.far = camera
-            .far
-            .max(((camera.position - centre).length() + 2.0 * radius) as f32);
+        // Near and far follow the bounds, so a 2 cm model is not clipped by the default 5 cm near
+        // plane and a 2 km one not by the 200 m far plane.
+        let dist = (camera.position - centre).length();
+        camera.near = (dist - 1.5 * radius).max(dist * 1e-3) as f32;
+        camera.far = (dist + 2.0 * radius) as f32;
         Ok(())
     }
 

@@ -54,6 +54,7 @@ mod lights;
 mod parallax;
 mod unused;
 mod validate;
+pub mod view;
 
 use error::line_col;
 pub use error::SceneError;
@@ -69,6 +70,7 @@ pub fn filter_name(f: tessera_vk::conv::Filter) -> &'static str {
         Filter::Trilinear => "trilinear",
         Filter::Anisotropic(4) => "anisotropic4",
         Filter::Anisotropic(_) => "anisotropic16",
+        Filter::Custom { .. } => "gltf",
     }
 }
 

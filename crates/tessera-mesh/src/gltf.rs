@@ -18,6 +18,7 @@ use base64::Engine as _;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use crate::error::{Error, Result};
+use crate::gltf_accessor;
 use crate::tangents::{self, Method};
 use crate::{Mesh, Submesh, Topology};
 
@@ -46,47 +47,7 @@ pub enum ImageSource {
     Bytes { data: Vec<u8>, mime: Option<String> },
 }
 
-/// Texture wrap mode of a glTF sampler.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Wrap {
-    Repeat,
-    Clamp,
-    MirroredRepeat,
-}
-
-/// A texture reference from a material.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TextureRef {
-    pub image: usize,
-    pub texcoord: u32,
-    pub wrap: [Wrap; 2],
-}
-
-/// The parts of a glTF material Tessera shades with.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Material {
-    pub name: Option<String>,
-    pub base_color_factor: [f32; 4],
-    pub base_color_texture: Option<TextureRef>,
-    pub normal_texture: Option<TextureRef>,
-    pub normal_scale: f32,
-    pub emissive_factor: [f32; 3],
-    pub double_sided: bool,
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Material {
-            name: None,
-            base_color_factor: [1.0; 4],
-            base_color_texture: None,
-            normal_texture: None,
-            normal_scale: 1.0,
-            emissive_factor: [0.0; 3],
-            double_sided: false,
-        }
-    }
-}
+pub use crate::gltf_material::{AlphaMode, Displacement, Material, TexFilter, TextureRef, UvTransform, Wrap};
 
 /// An imported file.
 #[derive(Debug, Clone)]
@@ -98,13 +59,31 @@ pub struct Scene {
     pub tangents_supplied: bool,
     /// Tangent generation reports for primitives that needed it.
     pub generated: Vec<tangents::Report>,
+    /// What the file asks for that Tessera ignores, one line per feature with its count.
+    pub warnings: Vec<String>,
 }
 
 /// The largest position coordinate accepted (metres); beyond it transforms overflow f32.
 pub const MAX_COORDINATE: f32 = 1e12;
 
-/// Extensions whose absence cannot change geometry, normals or base colour.
-const SUPPORTED_REQUIRED: &[&str] = &[];
+/// Required extensions Tessera honours.
+pub const SUPPORTED_REQUIRED: &[&str] = &[
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "EXT_mesh_gpu_instancing",
+];
+
+/// Extensions Tessera reads when a file uses them (the required ones, lights, and the draft
+/// displacement extension).
+pub const UNDERSTOOD: &[&str] = &[
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "EXT_mesh_gpu_instancing",
+    "KHR_lights_punctual",
+    "KHR_materials_displacement",
+];
 
 struct Ctx<'a> {
     path: &'a Path,
@@ -198,23 +177,6 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
-fn wrap(w: gltf::texture::WrappingMode) -> Wrap {
-    match w {
-        gltf::texture::WrappingMode::ClampToEdge => Wrap::Clamp,
-        gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
-        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
-    }
-}
-
-fn tex_ref(t: gltf::texture::Texture<'_>, texcoord: u32) -> TextureRef {
-    let s = t.sampler();
-    TextureRef {
-        image: t.source().index(),
-        texcoord,
-        wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())],
-    }
-}
-
 /// For GLB bytes (`glTF` magic): the header's total length must cover the header itself and
 /// fit in the file. Anything else passes (it is JSON, checked by the parser).
 pub fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
@@ -234,36 +196,23 @@ pub fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
-/// Loads a `.gltf` or `.glb` file.
-pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > limits.max_file_bytes {
-        return Err(Error::TooLarge {
-            path: path.to_path_buf(),
-            what: "file size in bytes",
-            got: len,
-            limit: limits.max_file_bytes,
-        });
-    }
-    let bytes = std::fs::read(path).map_err(io)?;
+/// Parses and validates a glTF or GLB file's bytes, after the checks that keep the gltf crate
+/// from panicking on hostile files (each found by fuzzing) and the required-extension check.
+pub(crate) fn open_document(path: &Path, bytes: &[u8]) -> Result<(gltf::Document, Option<Vec<u8>>)> {
     let gltf_err = |e: gltf::Error| Error::Gltf {
         path: path.to_path_buf(),
         msg: e.to_string(),
     };
     // The gltf crate subtracts 12 from a GLB header's length unchecked (an overflow panic in
     // debug builds, found by the fuzz target `gltf_import` on a fresh machine).
-    if let Err(msg) = check_glb_header(&bytes) {
+    if let Err(msg) = check_glb_header(bytes) {
         return Err(Error::Gltf {
             path: path.to_path_buf(),
             msg,
         });
     }
     // Required extensions first, before validation reports them as "invalid glTF".
-    if let Ok(raw) = gltf::Gltf::from_slice_without_validation(&bytes) {
+    if let Ok(raw) = gltf::Gltf::from_slice_without_validation(bytes) {
         // gltf-json's validation indexes the accessor of a primitive's POSITION without a
         // bounds check (a panic, found by the fuzz target `gltf_import`): check them first.
         let root = raw.document.as_json();
@@ -310,7 +259,38 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             }
         }
     }
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice(&bytes).map_err(gltf_err)?;
+    // gltf-json's validation refuses required extensions it has no feature for, even those
+    // Tessera reads itself (checked above): take them off the list, then validate.
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes).map_err(gltf_err)?;
+    let mut root = document.into_json();
+    root.extensions_required.retain(|e| {
+        !SUPPORTED_REQUIRED.contains(&e.as_str()) || gltf::json::extensions::ENABLED_EXTENSIONS.contains(&e.as_str())
+    });
+    let document = gltf::Document::from_json(root).map_err(gltf_err)?;
+    Ok((document, blob))
+}
+
+/// Loads a `.gltf` or `.glb` file.
+pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > limits.max_file_bytes {
+        return Err(Error::TooLarge {
+            path: path.to_path_buf(),
+            what: "file size in bytes",
+            got: len,
+            limit: limits.max_file_bytes,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    let (document, blob) = open_document(path, &bytes)?;
+    let gltf_err = |e: gltf::Error| Error::Gltf {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    };
     let base = path.parent().unwrap_or(Path::new("."));
     // External buffers are named when missing (the importer would say only "No such file").
     for b in document.buffers() {
@@ -335,19 +315,23 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
 
     let materials: Vec<Material> = document
         .materials()
-        .map(|m| {
-            let pbr = m.pbr_metallic_roughness();
-            Material {
-                name: m.name().map(str::to_string),
-                base_color_factor: pbr.base_color_factor(),
-                base_color_texture: pbr.base_color_texture().map(|t| tex_ref(t.texture(), t.tex_coord())),
-                normal_texture: m.normal_texture().map(|t| tex_ref(t.texture(), t.tex_coord())),
-                normal_scale: m.normal_texture().map(|t| t.scale()).unwrap_or(1.0),
-                emissive_factor: m.emissive_factor(),
-                double_sided: m.double_sided(),
-            }
-        })
+        .map(|m| crate::gltf_material::read(m, &document))
         .collect();
+    let mut warn = Warnings::default();
+    for ext in document.extensions_used() {
+        if !UNDERSTOOD.contains(&ext) {
+            warn.add(format!("uses extension {ext}, which Tessera ignores"));
+        }
+    }
+    for _ in document.cameras() {
+        warn.add("cameras are ignored (Tessera frames the model itself)".into());
+    }
+    for _ in document.animations() {
+        warn.add("animations are ignored (the first frame's rest pose is drawn)".into());
+    }
+    for _ in document.skins() {
+        warn.add("skins are ignored (the mesh is drawn unskinned)".into());
+    }
 
     let mut images = Vec::new();
     for img in document.images() {
@@ -387,24 +371,20 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             }
         });
     }
-    // World transforms of every mesh instance in the default scene.
+    // World transforms of every mesh instance in the default scene (EXT_mesh_gpu_instancing
+    // instances flattened: node world · instance TRS).
     let mut instances: Vec<(usize, Mat4)> = Vec::new();
-    fn walk(node: gltf::Node<'_>, parent: Mat4, out: &mut Vec<(usize, Mat4)>) {
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if let Some(m) = node.mesh() {
-            out.push((m.index(), world));
-        }
-        for c in node.children() {
-            walk(c, world, out);
-        }
-    }
+    let mut walk_err = None;
     match document.default_scene().or_else(|| document.scenes().next()) {
         Some(scene) => {
             for n in scene.nodes() {
-                walk(n, Mat4::IDENTITY, &mut instances);
+                walk(&ctx, &document, n, Mat4::IDENTITY, &mut instances, &mut walk_err, 0);
             }
         }
         None => instances.extend(document.meshes().map(|m| (m.index(), Mat4::IDENTITY))),
+    }
+    if let Some(e) = walk_err {
+        return Err(e);
     }
 
     let mut out = Mesh::default();
@@ -421,7 +401,7 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
                 mesh.name().unwrap_or(""),
                 prim.index()
             );
-            let Some((mut part, supplied)) = read_primitive(&ctx, &where_, &prim, &materials)? else {
+            let Some((mut part, supplied)) = read_primitive(&ctx, &where_, &prim, &materials, &mut warn)? else {
                 continue;
             };
             if part.positions.len() as u64 > limits.max_vertices {
@@ -457,6 +437,7 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             limit: limits.max_indices,
         });
     }
+    let any_colors = parts.iter().any(|(p, _)| !p.colors.is_empty());
     for (mut part, _) in parts {
         if any_tangents && part.tangents.is_empty() {
             part.tangents = part
@@ -471,6 +452,13 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         out.normals.extend(&part.normals);
         out.uvs.extend(&part.uvs);
         out.tangents.extend(&part.tangents);
+        if any_colors {
+            if part.colors.is_empty() {
+                out.colors.extend(std::iter::repeat_n(Vec4::ONE, part.positions.len()));
+            } else {
+                out.colors.extend(&part.colors);
+            }
+        }
         out.indices.extend(part.indices.iter().map(|i| i + base));
         out.submeshes.push(Submesh {
             first_index: first,
@@ -490,7 +478,143 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         images,
         tangents_supplied: all_supplied && any_tangents,
         generated,
+        warnings: warn.lines(),
     })
+}
+
+/// Ignored features, each counted once per kind.
+#[derive(Default)]
+struct Warnings(Vec<(String, usize)>);
+
+impl Warnings {
+    fn add(&mut self, what: String) {
+        match self.0.iter_mut().find(|(w, _)| *w == what) {
+            Some((_, n)) => *n += 1,
+            None => self.0.push((what, 1)),
+        }
+    }
+    fn lines(&self) -> Vec<String> {
+        self.0
+            .iter()
+            .map(|(w, n)| if *n == 1 { w.clone() } else { format!("{w} ({n}×)") })
+            .collect()
+    }
+}
+
+/// The deepest node hierarchy followed (a cycle would otherwise never end).
+const MAX_DEPTH: usize = 256;
+
+/// Collects `(mesh, world)` for `node` and its children; `EXT_mesh_gpu_instancing` nodes give
+/// one entry per instance.
+fn walk(
+    ctx: &Ctx<'_>,
+    doc: &gltf::Document,
+    node: gltf::Node<'_>,
+    parent: Mat4,
+    out: &mut Vec<(usize, Mat4)>,
+    err: &mut Option<Error>,
+    depth: usize,
+) {
+    if depth > MAX_DEPTH || err.is_some() {
+        return;
+    }
+    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if let Some(m) = node.mesh() {
+        match instance_transforms(ctx, doc, &node) {
+            Ok(None) => out.push((m.index(), world)),
+            Ok(Some(list)) => out.extend(list.into_iter().map(|t| (m.index(), world * t))),
+            Err(e) => *err = Some(e),
+        }
+    }
+    for c in node.children() {
+        walk(ctx, doc, c, world, out, err, depth + 1);
+    }
+}
+
+/// The instance transforms of an `EXT_mesh_gpu_instancing` node (TRANSLATION, ROTATION, SCALE;
+/// any may be missing), or `None` for a plain node.
+fn instance_transforms(ctx: &Ctx<'_>, doc: &gltf::Document, node: &gltf::Node<'_>) -> Result<Option<Vec<Mat4>>> {
+    let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else {
+        return Ok(None);
+    };
+    let where_ = format!("node {} EXT_mesh_gpu_instancing", node.index());
+    let attrs = ext.get("attributes").and_then(|a| a.as_object());
+    let read = |name: &str, n: usize| -> Result<Option<Vec<f32>>> {
+        let Some(i) = attrs.and_then(|a| a.get(name)).and_then(|v| v.as_u64()) else {
+            return Ok(None);
+        };
+        let a = doc
+            .accessors()
+            .nth(i as usize)
+            .ok_or_else(|| ctx.prim_err(&where_, format!("{name} refers to accessor {i}, which does not exist")))?;
+        ctx.check_accessor(&where_, name, &a)?;
+        if gltf_accessor::components(a.dimensions()) != n {
+            return Err(ctx.prim_err(&where_, format!("{name} is {:?}, not {n} components", a.dimensions())));
+        }
+        gltf_accessor::read_f32(&a, ctx.buffers)
+            .map(Some)
+            .ok_or_else(|| ctx.prim_err(&where_, format!("{name} is not readable")))
+    };
+    let (t, r, sc) = (read("TRANSLATION", 3)?, read("ROTATION", 4)?, read("SCALE", 3)?);
+    let count = [
+        t.as_ref().map(|v| v.len() / 3),
+        r.as_ref().map(|v| v.len() / 4),
+        sc.as_ref().map(|v| v.len() / 3),
+    ];
+    let n = count.iter().flatten().copied().max().unwrap_or(0);
+    if count.iter().flatten().any(|&c| c != n) {
+        return Err(ctx.prim_err(&where_, format!("the attributes have different counts {count:?}")));
+    }
+    Ok(Some(
+        (0..n)
+            .map(|i| {
+                let tr = t.as_ref().map(|v| Vec3::from_slice(&v[3 * i..])).unwrap_or(Vec3::ZERO);
+                let ro = r
+                    .as_ref()
+                    .map(|v| glam::Quat::from_slice(&v[4 * i..]).normalize())
+                    .filter(|q| q.is_finite())
+                    .unwrap_or(glam::Quat::IDENTITY);
+                let s = sc.as_ref().map(|v| Vec3::from_slice(&v[3 * i..])).unwrap_or(Vec3::ONE);
+                Mat4::from_scale_rotation_translation(s, ro, tr)
+            })
+            .collect(),
+    ))
+}
+
+/// The one UV set and transform a primitive's material reads: its textures' (the base colour's
+/// where they disagree, with a warning).
+fn uv_choice(m: Option<&Material>, warn: &mut Warnings) -> (u32, Option<UvTransform>) {
+    let Some(m) = m else { return (0, None) };
+    let all: Vec<TextureRef> = m.textures().collect();
+    let Some(first) = m.base_color_texture.or_else(|| all.first().copied()) else {
+        return (0, None);
+    };
+    let name = m.name.clone().unwrap_or_else(|| "(unnamed)".into());
+    if all.iter().any(|t| t.texcoord != first.texcoord) {
+        warn.add(format!(
+            "material {name:?} reads different TEXCOORD sets in different textures; Tessera reads one per material, TEXCOORD_{}",
+            first.texcoord
+        ));
+    }
+    let same = |a: Option<UvTransform>, b: Option<UvTransform>| a.unwrap_or_default() == b.unwrap_or_default();
+    if all.iter().any(|t| !same(t.transform, first.transform)) {
+        warn.add(format!(
+            "material {name:?} gives its textures different KHR_texture_transforms; Tessera applies one per material (the base colour's)"
+        ));
+    }
+    (first.texcoord, first.transform)
+}
+
+/// Reads attribute `name` as `n`-component floats (any component type; see gltf_accessor).
+fn read_attr(ctx: &Ctx<'_>, where_: &str, name: &str, a: &gltf::Accessor<'_>, n: &[usize]) -> Result<Vec<f32>> {
+    let have = gltf_accessor::components(a.dimensions());
+    if !n.contains(&have) || a.dimensions() == gltf::accessor::Dimensions::Mat2 {
+        return Err(ctx.prim_err(
+            where_,
+            format!("{name} is {:?}; glTF wants {n:?} components", a.dimensions()),
+        ));
+    }
+    gltf_accessor::read_f32(a, ctx.buffers).ok_or_else(|| ctx.prim_err(where_, format!("{name} is not readable")))
 }
 
 fn read_primitive(
@@ -498,35 +622,36 @@ fn read_primitive(
     where_: &str,
     prim: &gltf::Primitive<'_>,
     materials: &[Material],
+    warn: &mut Warnings,
 ) -> Result<Option<(Mesh, bool)>> {
     use gltf::mesh::Mode;
     let mode = prim.mode();
     if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
         log::warn!("{}: {where_}: {mode:?} primitives are skipped", ctx.path.display());
+        warn.add(format!("{mode:?} primitives are skipped (Tessera draws triangles)"));
         return Ok(None);
     }
-    let material = prim.material().index();
-    if let Some(m) = material.and_then(|i| materials.get(i)) {
-        for t in [m.base_color_texture, m.normal_texture].into_iter().flatten() {
-            if t.texcoord != 0 {
-                log::warn!(
-                    "{}: {where_}: texture uses TEXCOORD_{}; only TEXCOORD_0 is read",
-                    ctx.path.display(),
-                    t.texcoord
-                );
-            }
-        }
+    if prim.morph_targets().next().is_some() {
+        warn.add("morph targets are ignored (the base mesh is drawn)".into());
     }
+    let material = prim.material().index();
+    let (set, transform) = uv_choice(material.and_then(|i| materials.get(i)), warn);
     let pos_acc = prim
         .get(&gltf::Semantic::Positions)
         .ok_or_else(|| ctx.prim_err(where_, "has no POSITION attribute; every primitive needs one"))?;
     ctx.check_accessor(where_, "POSITION", &pos_acc)?;
-    for (sem, name) in [
-        (gltf::Semantic::Normals, "NORMAL"),
-        (gltf::Semantic::Tangents, "TANGENT"),
-        (gltf::Semantic::TexCoords(0), "TEXCOORD_0"),
-    ] {
-        if let Some(a) = prim.get(&sem) {
+    let uv_name = format!("TEXCOORD_{set}");
+    let mut attrs = vec![
+        (gltf::Semantic::Normals, "NORMAL".to_string()),
+        (gltf::Semantic::Tangents, "TANGENT".to_string()),
+        (gltf::Semantic::TexCoords(set), uv_name.clone()),
+        (gltf::Semantic::Colors(0), "COLOR_0".to_string()),
+    ];
+    if set != 0 {
+        attrs.push((gltf::Semantic::TexCoords(0), "TEXCOORD_0".to_string()));
+    }
+    for (sem, name) in &attrs {
+        if let Some(a) = prim.get(sem) {
             ctx.check_accessor(where_, name, &a)?;
             if a.count() != pos_acc.count() {
                 return Err(ctx.prim_err(
@@ -536,15 +661,17 @@ fn read_primitive(
             }
         }
     }
+    if set != 0 && prim.get(&gltf::Semantic::TexCoords(set)).is_none() {
+        return Err(ctx.prim_err(
+            where_,
+            format!("its material's textures read {uv_name}, which the primitive does not have; give it the attribute or set texCoord to 0"),
+        ));
+    }
     if let Some(a) = prim.indices() {
         ctx.check_accessor(where_, "indices", &a)?;
     }
-    let reader = prim.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
-    let positions: Vec<Vec3> = reader
-        .read_positions()
-        .ok_or_else(|| ctx.prim_err(where_, "POSITION is not readable as float VEC3"))?
-        .map(Vec3::from)
-        .collect();
+    let vec3s = |v: Vec<f32>| -> Vec<Vec3> { v.chunks_exact(3).map(Vec3::from_slice).collect() };
+    let positions = vec3s(read_attr(ctx, where_, "POSITION", &pos_acc, &[3])?);
     if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
         return Err(ctx.prim_err(
             where_,
@@ -561,12 +688,48 @@ fn read_primitive(
         ));
     }
     let n = positions.len();
-    let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| it.map(Vec3::from).collect());
-    let uvs: Vec<Vec2> = reader
-        .read_tex_coords(0)
-        .map(|t| t.into_f32().map(Vec2::from).collect())
+    let get = |sem: gltf::Semantic, name: &str, comps: &[usize]| -> Result<Option<Vec<f32>>> {
+        prim.get(&sem)
+            .map(|a| read_attr(ctx, where_, name, &a, comps))
+            .transpose()
+    };
+    // Quantized normals need renormalising (KHR_mesh_quantization); float ones stay as given.
+    let quantized_normals = prim
+        .get(&gltf::Semantic::Normals)
+        .is_some_and(|a| a.data_type() != gltf::accessor::DataType::F32);
+    let normals: Option<Vec<Vec3>> = get(gltf::Semantic::Normals, "NORMAL", &[3])?.map(|v| {
+        let n = vec3s(v);
+        if quantized_normals {
+            n.into_iter().map(|n| n.normalize_or(n)).collect()
+        } else {
+            n
+        }
+    });
+    let mut uvs: Vec<Vec2> = get(gltf::Semantic::TexCoords(set), &uv_name, &[2])?
+        .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect())
         .unwrap_or_else(|| vec![Vec2::ZERO; n]);
-    let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|it| it.map(Vec4::from).collect());
+    if let Some(t) = transform {
+        // KHR_texture_transform, applied once here rather than per texture read.
+        uvs.iter_mut().for_each(|uv| *uv = t.apply(*uv));
+    }
+    let tangents: Option<Vec<Vec4>> =
+        get(gltf::Semantic::Tangents, "TANGENT", &[4])?.map(|v| v.chunks_exact(4).map(Vec4::from_slice).collect());
+    let colors: Vec<Vec4> = match prim.get(&gltf::Semantic::Colors(0)) {
+        None => Vec::new(),
+        Some(a) => {
+            let c = gltf_accessor::components(a.dimensions());
+            read_attr(ctx, where_, "COLOR_0", &a, &[3, 4])?
+                .chunks_exact(c)
+                .map(|v| {
+                    if c == 3 {
+                        Vec3::from_slice(v).extend(1.0)
+                    } else {
+                        Vec4::from_slice(v)
+                    }
+                })
+                .collect()
+        }
+    };
     // The gltf crate reaches `unreachable!()` for indices of another component type.
     if let Some(a) = prim.indices() {
         use gltf::accessor::{DataType, Dimensions};
@@ -584,6 +747,7 @@ fn read_primitive(
             ));
         }
     }
+    let reader = prim.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
     let raw: Vec<u32> = match reader.read_indices() {
         Some(i) => i.into_u32().collect(),
         None => (0..n as u32).collect(),
@@ -610,6 +774,7 @@ fn read_primitive(
         normals: vec![],
         uvs,
         tangents: vec![],
+        colors,
         indices,
         topology: Topology::Triangles,
         submeshes: vec![],
@@ -644,7 +809,7 @@ fn read_primitive(
 
 /// Gives every triangle its own three vertices carrying the face normal.
 fn flat_shade(m: &mut Mesh) {
-    let (mut p, mut n, mut uv) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut p, mut n, mut uv, mut col) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for t in m.indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.positions[i as usize]);
         let f = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
@@ -652,10 +817,14 @@ fn flat_shade(m: &mut Mesh) {
             p.push(m.positions[i as usize]);
             n.push(f);
             uv.push(m.uvs[i as usize]);
+            if !m.colors.is_empty() {
+                col.push(m.colors[i as usize]);
+            }
         }
     }
     m.indices = (0..p.len() as u32).collect();
     m.positions = p;
     m.normals = n;
     m.uvs = uv;
+    m.colors = col;
 }

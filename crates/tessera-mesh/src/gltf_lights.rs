@@ -44,10 +44,7 @@ pub fn lights(path: &Path, max_file_bytes: u64) -> Result<Vec<PunctualLight>> {
         });
     }
     let bytes = std::fs::read(path).map_err(io)?;
-    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::Gltf {
-        path: path.to_path_buf(),
-        msg: e.to_string(),
-    })?;
+    let (doc, _) = crate::gltf::open_document(path, &bytes)?;
     let mut out = Vec::new();
     // Depth-bounded, so a node graph with a cycle cannot recurse forever.
     fn walk(node: gltf::Node<'_>, parent: Mat4, depth: u32, out: &mut Vec<PunctualLight>) {

@@ -26,7 +26,9 @@
 mod error;
 pub mod generate;
 pub mod gltf;
+mod gltf_accessor;
 pub mod gltf_lights;
+pub mod gltf_material;
 pub mod tangents;
 pub mod watertight;
 
@@ -74,6 +76,8 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// xyz = T, w = ±1 handedness with `B = w · cross(N, T)`.
     pub tangents: Vec<Vec4>,
+    /// Linear RGBA vertex colours (glTF `COLOR_0`), empty when the mesh has none.
+    pub colors: Vec<Vec4>,
     pub indices: Vec<u32>,
     pub topology: Topology,
     pub submeshes: Vec<Submesh>,
@@ -101,6 +105,9 @@ impl Mesh {
         }
         if !self.tangents.is_empty() && self.tangents.len() != n {
             return Err(bad("tangents", self.tangents.len()));
+        }
+        if !self.colors.is_empty() && self.colors.len() != n {
+            return Err(bad("colors", self.colors.len()));
         }
         if self.indices.len() % self.topology.vertices_per_primitive() != 0 {
             return Err(Error::Invalid(format!(

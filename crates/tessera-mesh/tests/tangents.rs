@@ -109,6 +109,7 @@ fn mirrored_pair() -> Mesh {
         positions,
         uvs,
         tangents: vec![],
+        colors: vec![],
         indices: vec![0, 3, 4, 0, 4, 1, 1, 4, 5, 1, 5, 2],
         topology: Topology::Triangles,
         submeshes: vec![Submesh {
@@ -206,6 +207,7 @@ fn degenerate_triangles_give_finite_frames() {
             Vec2::ONE,
         ],
         tangents: vec![],
+        colors: vec![],
         // zero-UV-area, collinear (zero area), and all-same-position triangles
         indices: vec![0, 1, 2, 0, 3, 4, 5, 6, 7],
         topology: Topology::Triangles,
@@ -241,6 +243,7 @@ proptest! {
             normals: verts.iter().map(|v| Vec3::from(v.1)).collect(),
             uvs: verts.iter().map(|v| Vec2::from(v.2)).collect(),
             tangents: vec![],
+            colors: vec![],
             indices: tris.iter().flat_map(|t| t.map(|i| (i % n) as u32)).collect(),
             topology: Topology::Triangles,
             submeshes: vec![],
@@ -321,6 +324,7 @@ fn huge_coordinates_do_not_crash_mikktspace() {
             Vec2::new(-6.9e-12, 1.03),
         ],
         tangents: vec![],
+        colors: vec![],
         indices: vec![0, 1, 2],
         topology: Topology::Triangles,
         submeshes: vec![],

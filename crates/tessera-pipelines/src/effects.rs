@@ -117,6 +117,8 @@ pub struct Tessellation {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct EffectSet {
     pub albedo_texture: bool,
+    /// An emissive texture (glTF `emissiveTexture`) times the emissive factor.
+    pub emissive_texture: bool,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -134,6 +136,9 @@ impl EffectSet {
             v.push("phong".to_string());
             if self.albedo_texture {
                 v.push("albedo_texture".into());
+            }
+            if self.emissive_texture {
+                v.push("emissive_texture".into());
             }
             match self.normal_map {
                 NormalMap::None => {}
@@ -187,6 +192,7 @@ impl EffectSet {
             pass: Pass::Shaded,
             normal_map: self.normal_map,
             albedo_texture: self.albedo_texture,
+            emissive_texture: self.emissive_texture,
             specular: self.specular,
             tessellation: tess,
             double_sided: self.double_sided,
@@ -197,6 +203,7 @@ impl EffectSet {
             pass,
             normal_map: NormalMap::None,
             albedo_texture: false,
+            emissive_texture: false,
             specular: false,
             parallax: None,
             ..shaded
@@ -234,6 +241,7 @@ pub struct PipelineKey {
     pub pass: Pass,
     pub normal_map: NormalMap,
     pub albedo_texture: bool,
+    pub emissive_texture: bool,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     pub double_sided: bool,
@@ -297,6 +305,9 @@ impl PipelineKey {
             };
             if self.albedo_texture {
                 s += "/albedo_texture";
+            }
+            if self.emissive_texture {
+                s += "/emissive_texture";
             }
             if self.specular {
                 s += "/specular";
@@ -376,6 +387,7 @@ mod tests {
             specular: true,
             double_sided: false,
             parallax: None,
+            emissive_texture: false,
         };
         let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);

@@ -6,6 +6,9 @@ use tessera_vk::{vk, Context};
 
 use crate::error::Result;
 
+/// Texture slots in set 1: albedo, normal, height, emissive (bindings 1..=4).
+pub const MATERIAL_TEXTURES: usize = 4;
+
 /// Bytes of push constants every pipeline takes: `object_index`, `patch_base` (two `u32`).
 pub const PUSH_CONSTANT_BYTES: u32 = 8;
 
@@ -14,7 +17,8 @@ pub const PUSH_CONSTANT_BYTES: u32 = 8;
 /// * set 0 (per frame): 0 = `FrameBlock` uniform, 1 = `ObjectBlock` storage array, 2 =
 ///   `PatchBlock` storage array (the dominant-edge records of displaced patches, read by the
 ///   evaluation stage only; see `tessera_mesh::watertight`).
-/// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height map.
+/// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height
+///   map, 4 = emissive map.
 /// * push constant (8 bytes): the object's index into `ObjectBlock`, and the index in
 ///   `PatchBlock` of the draw's first patch ([`PUSH_CONSTANT_BYTES`]).
 pub struct Layouts {
@@ -72,6 +76,7 @@ impl Layouts {
             sampled(1),
             sampled(2),
             sampled(3),
+            sampled(4),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&material_bindings);
         // SAFETY: valid create info on a live device.
@@ -157,7 +162,7 @@ impl Layouts {
         &self,
         set: vk::DescriptorSet,
         uniforms: vk::Buffer,
-        textures: [(vk::ImageView, vk::Sampler); 3],
+        textures: [(vk::ImageView, vk::Sampler); MATERIAL_TEXTURES],
     ) {
         let ub = [vk::DescriptorBufferInfo::default()
             .buffer(uniforms)

@@ -37,7 +37,7 @@ pub use effects::{
     Wireframe,
 };
 pub use error::{Error, Result};
-pub use layouts::{Layouts, PUSH_CONSTANT_BYTES};
+pub use layouts::{Layouts, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
 pub use levels::{Domain, Spacing};
 pub use pipeline::{map_or_equal, map_reversed, map_stencil_format, shader_names, viewport, Pipelines};
 pub use vertex::{pack_vertices, VERTEX_STRIDE};

@@ -127,6 +127,8 @@ struct SpecData {
     parallax_shadows: vk::Bool32,
     debug_uv: vk::Bool32,
     parallax_lod: vk::Bool32,
+    emissive: vk::Bool32,
+    double_sided: vk::Bool32,
 }
 
 /// Builds and owns pipelines; each key is built once.
@@ -292,6 +294,8 @@ impl Pipelines {
             parallax_shadows: parallax.is_some_and(|p| p.shadows) as u32,
             debug_uv: parallax.is_some_and(|p| p.debug_uv) as u32,
             parallax_lod: parallax.is_some_and(|p| p.precomputed_lod) as u32,
+            emissive: (key.emissive_texture && !wire) as u32,
+            double_sided: (key.double_sided && !wire) as u32,
         };
         let entries = [
             vk::SpecializationMapEntry {
@@ -334,9 +338,19 @@ impl Pipelines {
                 offset: 28,
                 size: 4,
             },
+            vk::SpecializationMapEntry {
+                constant_id: 9,
+                offset: 32,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 10,
+                offset: 36,
+                size: 4,
+            },
         ];
-        let spec_bytes: [u8; 32] = {
-            let mut b = [0u8; 32];
+        let spec_bytes: [u8; 40] = {
+            let mut b = [0u8; 40];
             for (i, v) in [
                 spec.albedo,
                 spec.specular,
@@ -346,6 +360,8 @@ impl Pipelines {
                 spec.parallax_shadows,
                 spec.debug_uv,
                 spec.parallax_lod,
+                spec.emissive,
+                spec.double_sided,
             ]
             .iter()
             .enumerate()

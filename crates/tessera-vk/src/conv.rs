@@ -45,6 +45,13 @@ pub enum Filter {
     /// Trilinear plus up to `n` samples along the pixel's footprint (clamped to the device's
     /// `maxSamplerAnisotropy`; trilinear where `samplerAnisotropy` is off).
     Anisotropic(u8),
+    /// A glTF sampler's own choice: linear or nearest magnification and minification, and
+    /// linear, nearest or no mip mapping (`None`: level 0 only).
+    Custom {
+        mag_linear: bool,
+        min_linear: bool,
+        mip_linear: Option<bool>,
+    },
 }
 
 /// The Vulkan sampler state for a [`Filter`].
@@ -55,6 +62,8 @@ pub struct FilterState {
     pub mipmap: vk::SamplerMipmapMode,
     /// 1 when anisotropic filtering is off.
     pub max_anisotropy: f32,
+    /// The highest mip level read (`vk::LOD_CLAMP_NONE`: all of them).
+    pub max_lod: f32,
 }
 
 pub fn map_filter(f: Filter, anisotropy_enabled: bool, device_max: f32) -> FilterState {
@@ -66,12 +75,28 @@ pub fn map_filter(f: Filter, anisotropy_enabled: bool, device_max: f32) -> Filte
         Filter::Trilinear => (l, l, ml, 1.0),
         Filter::Anisotropic(k) if anisotropy_enabled => (l, l, ml, (k as f32).clamp(1.0, device_max.max(1.0))),
         Filter::Anisotropic(_) => (l, l, ml, 1.0),
+        Filter::Custom {
+            mag_linear,
+            min_linear,
+            mip_linear,
+        } => {
+            let pick = |lin: bool| if lin { l } else { n };
+            return FilterState {
+                mag: pick(mag_linear),
+                min: pick(min_linear),
+                mipmap: if mip_linear == Some(true) { ml } else { mn },
+                max_anisotropy: 1.0,
+                // No mip mapping is level 0 only (the Vulkan spec's recipe for GL's NEAREST/LINEAR).
+                max_lod: if mip_linear.is_none() { 0.25 } else { vk::LOD_CLAMP_NONE },
+            };
+        }
     };
     FilterState {
         mag,
         min,
         mipmap,
         max_anisotropy: aniso,
+        max_lod: vk::LOD_CLAMP_NONE,
     }
 }
 
@@ -321,6 +346,33 @@ mod tests {
         assert_eq!(map_filter(Filter::Anisotropic(16), true, 8.0).max_anisotropy, 8.0);
         assert_eq!(map_filter(Filter::Anisotropic(4), true, 16.0).max_anisotropy, 4.0);
         assert_eq!(map_filter(Filter::Anisotropic(16), false, 16.0).max_anisotropy, 1.0);
+        // glTF: NEAREST magnification, LINEAR minification without mips reads level 0 only.
+        let g = map_filter(
+            Filter::Custom {
+                mag_linear: false,
+                min_linear: true,
+                mip_linear: None,
+            },
+            true,
+            16.0,
+        );
+        assert_eq!(
+            (g.mag, g.min, g.max_lod),
+            (vk::Filter::NEAREST, vk::Filter::LINEAR, 0.25)
+        );
+        let g = map_filter(
+            Filter::Custom {
+                mag_linear: true,
+                min_linear: false,
+                mip_linear: Some(false),
+            },
+            true,
+            16.0,
+        );
+        assert_eq!(
+            (g.mipmap, g.max_lod),
+            (vk::SamplerMipmapMode::NEAREST, vk::LOD_CLAMP_NONE)
+        );
     }
 
     #[test]

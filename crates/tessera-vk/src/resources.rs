@@ -539,13 +539,14 @@ impl Drop for Image {
 pub enum AddressMode {
     Repeat,
     Clamp,
+    MirroredRepeat,
 }
 
-/// A sampler to create: its address mode and [`conv::Filter`].
+/// A sampler to create: its address modes along u and v, and its [`conv::Filter`].
 #[derive(Debug, Clone, Copy)]
 pub struct SamplerDesc<'a> {
     pub name: &'a str,
-    pub address: AddressMode,
+    pub address: [AddressMode; 2],
     pub filter: conv::Filter,
 }
 
@@ -557,10 +558,12 @@ pub struct Sampler {
 
 impl Sampler {
     pub fn new(ctx: &Arc<Context>, desc: &SamplerDesc<'_>) -> Result<Self> {
-        let mode = match desc.address {
+        let map = |a: AddressMode| match a {
             AddressMode::Repeat => vk::SamplerAddressMode::REPEAT,
             AddressMode::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            AddressMode::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
         };
+        let (mode, mode_v) = (map(desc.address[0]), map(desc.address[1]));
         let f = conv::map_filter(
             desc.filter,
             ctx.caps().enabled.sampler_anisotropy,
@@ -571,12 +574,12 @@ impl Sampler {
             .min_filter(f.min)
             .mipmap_mode(f.mipmap)
             .address_mode_u(mode)
-            .address_mode_v(mode)
+            .address_mode_v(mode_v)
             .address_mode_w(mode)
             .anisotropy_enable(f.max_anisotropy > 1.0)
             .max_anisotropy(f.max_anisotropy)
             .min_lod(0.0)
-            .max_lod(vk::LOD_CLAMP_NONE);
+            .max_lod(f.max_lod);
         // SAFETY: valid create info on a live device.
         let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
         ctx.set_name(raw, desc.name);

@@ -155,7 +155,7 @@ fn textures_buffers_samplers_queries_upload_and_free() {
         &ctx,
         &SamplerDesc {
             name: "test.sampler",
-            address: AddressMode::Repeat,
+            address: [AddressMode::Repeat; 2],
             filter: tessera_vk::conv::Filter::Anisotropic(16),
         },
     )

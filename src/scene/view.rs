@@ -1,0 +1,120 @@
+//! `tessera view`: the scene a user's first look at their own model needs, built from a glTF
+//! path and a few numbers. The camera frames the model's bounds (node transforms included) from
+//! the given azimuth and elevation, with near and far planes around them; a three-light rig of
+//! directional lights (key, fill, rim) turns with the camera, so any model size is lit alike.
+
+use std::path::Path;
+
+use super::{Scene, SceneError};
+
+/// What `tessera view` and `[camera] frame = "all"` scenes start from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewDesc {
+    pub width: u32,
+    pub height: u32,
+    /// Degrees around +Y, 0 looking at the model's front (+Z side), counter-clockwise from above.
+    pub azimuth_deg: f64,
+    /// Degrees above the horizon.
+    pub elevation_deg: f64,
+}
+
+impl Default for ViewDesc {
+    fn default() -> Self {
+        ViewDesc {
+            width: 960,
+            height: 720,
+            azimuth_deg: 30.0,
+            elevation_deg: 20.0,
+        }
+    }
+}
+
+/// The unit direction from the target to a camera at `azimuth`, `elevation` (degrees).
+fn direction(azimuth: f64, elevation: f64) -> [f64; 3] {
+    let (a, e) = (azimuth.to_radians(), elevation.to_radians());
+    [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()]
+}
+
+/// The scene text for viewing `model` (kept as text so it goes through the scene format's own
+/// validation; `Scene::file` names the model).
+pub fn view_scene_text(model: &Path, d: &ViewDesc) -> String {
+    let eye = direction(d.azimuth_deg, d.elevation_deg);
+    // The lights point from their direction towards the model.
+    let toward = |az: f64, el: f64| direction(az, el).map(|c| -c);
+    let key = toward(d.azimuth_deg + 40.0, d.elevation_deg + 35.0);
+    let fill = toward(d.azimuth_deg - 60.0, 10.0);
+    let rim = toward(d.azimuth_deg + 180.0, 30.0);
+    let v = |a: [f64; 3]| format!("[{}, {}, {}]", a[0], a[1], a[2]);
+    let path = serde_json::to_string(&model.display().to_string()).expect("a string serialises");
+    format!(
+        r#"[render]
+width = {w}
+height = {h}
+background = [0.16, 0.17, 0.19]
+ambient = [0.22, 0.22, 0.24]
+
+[camera]
+position = {eye}
+target = [0, 0, 0]
+frame = "all"
+
+[[lights]]
+type = "directional"
+direction = {key}
+intensity = 2.2
+color = [1.0, 0.97, 0.92]
+
+[[lights]]
+type = "directional"
+direction = {fill}
+intensity = 0.7
+color = [0.85, 0.9, 1.0]
+
+[[lights]]
+type = "directional"
+direction = {rim}
+intensity = 0.9
+
+[[objects]]
+mesh = "gltf"
+path = {path}
+"#,
+        w = d.width,
+        h = d.height,
+        eye = v(eye),
+        key = v(key),
+        fill = v(fill),
+        rim = v(rim),
+    )
+}
+
+impl Scene {
+    /// The scene `tessera view MODEL` renders (see the module docs).
+    pub fn view(model: &Path, d: &ViewDesc) -> Result<Scene, SceneError> {
+        let model = std::path::absolute(model).unwrap_or_else(|_| model.to_path_buf());
+        let text = view_scene_text(&model, d);
+        Scene::parse(&model, &text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directions_follow_azimuth_and_elevation() {
+        let f = direction(0.0, 0.0);
+        assert!((f[2] - 1.0).abs() < 1e-12 && f[0].abs() < 1e-12);
+        let up = direction(123.0, 90.0);
+        assert!((up[1] - 1.0).abs() < 1e-12);
+        let side = direction(90.0, 0.0);
+        assert!((side[0] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn odd_paths_survive_the_scene_text() {
+        let t = view_scene_text(Path::new("C:\\models\\a \"b\".glb"), &ViewDesc::default());
+        let v: toml::Value = toml::from_str(&t).unwrap();
+        assert_eq!(v["objects"][0]["path"].as_str(), Some("C:\\models\\a \"b\".glb"));
+    }
+}
