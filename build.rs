@@ -34,6 +34,10 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
                 .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
                 .collect();
             v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
+            // Vertex colours (glTF COLOR_0), static meshes only.
+            for (n, nv) in &nm[..3] {
+                v.push((format!("{stem}.{n}c.{ext}"), vec![("NM", *nv), ("VERTEX_COLOR", "1")]));
+            }
             v
         }
         "shade.frag" => {
@@ -41,6 +45,9 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
                 .iter()
                 .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
                 .collect();
+            for (n, nv) in &nm[..3] {
+                v.push((format!("{stem}.{n}c.{ext}"), vec![("NM", *nv), ("VERTEX_COLOR", "1")]));
+            }
             v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
             v.push((
                 format!("{stem}.nm1pd.{ext}"),

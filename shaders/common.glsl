@@ -22,6 +22,10 @@
 #ifndef PARALLAX_DEPTH
 #define PARALLAX_DEPTH 0
 #endif
+// Vertex colours (glTF COLOR_0, linear RGBA): static meshes only.
+#ifndef VERTEX_COLOR
+#define VERTEX_COLOR 0
+#endif
 // Whether the patch stages carry tangents: only the tangent-space variant reads them.
 #ifndef TANGENT
 #if NM == NM_TANGENT
@@ -43,6 +47,7 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock {
     vec4 light_direction[MAX_LIGHTS]; // xyz: unit direction the light points in; w: cos of the inner cone
     uvec4 counts;          // x: lights in use
     vec4 wire_color;       // rgb
+    vec4 tone;             // x: tone map (0 none, 1 Khronos PBR Neutral, 2 ACES); y: exposure
 } frame;
 
 struct ObjectData {
@@ -59,11 +64,11 @@ layout(set = 0, binding = 1, std430) readonly buffer ObjectBlock {
 };
 
 layout(set = 1, binding = 0, std140) uniform MaterialBlock {
-    vec4 diffuse;          // rgb: m_d (times the albedo texture)
+    vec4 diffuse;          // rgb: m_d (times the albedo texture); w: the glTF base colour factor's alpha
     vec4 specular;         // rgb: m_s; w: shininess s_h
     vec4 ambient;          // rgb: m_a (times the albedo texture)
     vec4 emissive;         // rgb: m_e
-    vec4 params;           // x: glTF normal scale; y: +1 green up (OpenGL/glTF), -1 green down (DirectX)
+    vec4 params;           // x: glTF normal scale; y: +1 green up (OpenGL/glTF), -1 green down (DirectX); z: alpha cutoff (MASK)
     vec4 parallax;         // x: height scale (m); y: midlevel; z: min layers; w: max layers
     vec4 parallax_options; // x: relief refinement steps; y: 1 = discard UVs outside [0, 1]
 } material;

@@ -17,6 +17,10 @@ layout(location = 2) in vec2 in_uv;
 #if NM == NM_TANGENT
 layout(location = 3) in vec4 in_tangent;
 #endif
+#if VERTEX_COLOR
+// Binding 1: a mesh's own colour stream.
+layout(location = 4) in vec4 in_color;
+#endif
 
 void main() {
     ObjectData o = objects[push.object_index];
@@ -39,6 +43,9 @@ void main() {
     vec4 t = vec4(1.0, 0.0, 0.0, 1.0);
 #endif
     write_varyings(p.xyz, n, t, uv, push.object_index);
+#if VERTEX_COLOR
+    v_color = in_color;
+#endif
     // `precise`: the same position gives the same clip coordinates in every variant (displaced
     // or not, any shading), so two pipelines that place a vertex alike rasterise it alike.
     precise vec4 clip = frame.view_proj * p;

@@ -12,12 +12,49 @@ layout(constant_id = 9) const bool HAS_EMISSIVE_TEX = false;
 // Double-sided materials: a back face is shaded with the reversed normal (glTF), which for a
 // tangent-space map is the whole frame reversed.
 layout(constant_id = 10) const bool DOUBLE_SIDED = false;
+// glTF alphaMode: 0 opaque, 1 mask (discard below material.params.z), 2 blend.
+layout(constant_id = 11) const uint ALPHA_MODE = 0u;
 
 layout(location = 0) out vec4 out_color;
 
 #if PARALLAX
 #include "parallax.glsl"
 #endif
+
+// Khronos PBR Neutral (the glTF sample viewer's neutral tone mapper): linear below 0.76 after a
+// toe that takes 0.04 off (less near black), brighter colours compress toward white, hue kept.
+vec3 khronos_neutral(vec3 c) {
+    const float start = 0.8 - 0.04;
+    const float desaturation = 0.15;
+    float x = min(c.r, min(c.g, c.b));
+    float offset = x < 0.08 ? x - 6.25 * x * x : 0.04;
+    c -= offset;
+    float peak = max(c.r, max(c.g, c.b));
+    if (peak < start) {
+        return c;
+    }
+    const float d = 1.0 - start;
+    float new_peak = 1.0 - d * d / (peak + d - start);
+    c *= new_peak / peak;
+    float g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
+    return mix(c, vec3(new_peak), g);
+}
+
+// Narkowicz's fit of the ACES filmic curve.
+vec3 aces(vec3 c) {
+    return clamp((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), 0.0, 1.0);
+}
+
+vec3 tone_map(vec3 c) {
+    c *= frame.tone.y;
+    if (frame.tone.x > 1.5) {
+        return aces(max(c, vec3(0.0)));
+    }
+    if (frame.tone.x > 0.5) {
+        return khronos_neutral(max(c, vec3(0.0)));
+    }
+    return c;
+}
 
 vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss) {
     float ndl = dot(n, l);
@@ -51,7 +88,17 @@ void main() {
     vec2 uv = v_uv;
 #define SAMPLE(tex) texture(tex, uv)
 #endif
-    vec3 albedo = HAS_ALBEDO_TEX ? SAMPLE(albedo_tex).rgb : vec3(1.0);
+    vec4 base = HAS_ALBEDO_TEX ? SAMPLE(albedo_tex) : vec4(1.0);
+#if VERTEX_COLOR
+    // glTF: base colour times COLOR_0.
+    base *= v_color;
+#endif
+    vec3 albedo = base.rgb;
+    // The base colour factor's alpha rides in material.diffuse.w.
+    float alpha = base.a * material.diffuse.w;
+    if (ALPHA_MODE == 1u && alpha < material.params.z) {
+        discard;
+    }
     vec3 md = material.diffuse.rgb * albedo;
     vec3 ma = material.ambient.rgb * albedo;
     vec3 ms = material.specular.rgb;
@@ -103,5 +150,5 @@ void main() {
 #endif
         color += falloff * lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
     }
-    out_color = vec4(color, 1.0);
+    out_color = vec4(tone_map(color), ALPHA_MODE == 2u ? alpha : 1.0);
 }

@@ -32,6 +32,10 @@ layout(location = 3 + MAX_LIGHTS) flat VARY uint v_object;
 #if NM == NM_OBJECT
 layout(location = 2) flat VARY uint v_object;
 #endif
+#if VERTEX_COLOR
+// After every other variant's locations.
+layout(location = 12) VARY vec4 v_color;
+#endif
 
 #ifdef VARYING_OUT
 // Writes the fragment inputs for a surface point with world position p, unit normal n, unit

@@ -91,7 +91,7 @@ impl GpuScene {
             *l = *given;
             l.position = (given.position.as_dvec3() - params.origin).as_vec3();
         }
-        let frame = FrameUniforms::from_matrices(
+        let mut frame = FrameUniforms::from_matrices(
             params.view,
             params.proj,
             extent.width,
@@ -100,6 +100,7 @@ impl GpuScene {
             &lights[..n_lights],
             self.wire_color,
         );
+        frame.tone = self.tone;
         for (od, part) in self.objects.iter_mut().zip(&self.parts) {
             od.model = part.model_relative(params.origin).to_cols_array_2d();
         }
@@ -109,8 +110,11 @@ impl GpuScene {
             s.objects.write(0, bytemuck::cast_slice(&self.objects))?;
         }
         let planes = frustum_planes(params.proj * params.view);
+        // The eye in the origin-relative space the parts are placed in.
+        let eye = params.view.inverse().w_axis.truncate();
         self.scratch.clear();
         self.scratch_overlay.clear();
+        self.scratch_blend.clear();
         for (i, (part, pd)) in self.parts.iter().zip(&self.part_draws).enumerate() {
             let culled = pd.never_seen
                 || part
@@ -120,9 +124,16 @@ impl GpuScene {
             if culled {
                 continue;
             }
+            let blended = part.effects.alpha == tessera_pipelines::Alpha::Blend;
             for (pass, d) in &pd.draws {
                 if *pass == Pass::WireOverlay {
                     self.scratch_overlay.push(*d);
+                } else if blended {
+                    let centre = part
+                        .bounds_relative(params.origin)
+                        .map(|(lo, hi)| 0.5 * (lo + hi))
+                        .unwrap_or(Vec3::ZERO);
+                    self.scratch_blend.push((centre.distance(eye), *d));
                 } else {
                     self.scratch.push(*d);
                 }
@@ -132,6 +143,10 @@ impl GpuScene {
         // (an in-place sort: recording must not allocate); overlays last, over the surfaces.
         self.scratch
             .sort_unstable_by_key(|d| (vk::Handle::as_raw(d.pipeline), d.object_index, d.first_index));
+        // Blended parts after every opaque one, farthest first (glTF BLEND: per primitive).
+        self.scratch_blend
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.object_index.cmp(&b.1.object_index)));
+        self.scratch.extend(self.scratch_blend.iter().map(|(_, d)| *d));
         self.scratch.extend_from_slice(&self.scratch_overlay);
 
         let d = self.ctx.device();

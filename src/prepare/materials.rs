@@ -64,6 +64,10 @@ pub struct MatDesc {
     pub double_sided: bool,
     pub normal_green_up: bool,
     pub parallax: Option<crate::scene::ParallaxSpec>,
+    /// glTF `alphaMode` with the cutoff (scene materials are opaque), and the base colour
+    /// factor's alpha.
+    pub alpha_mode: tessera_mesh::gltf::AlphaMode,
+    pub alpha: f32,
     /// A glTF texture's own sampler (wrap along u and v, filter) per slot: albedo, normal,
     /// emissive; `None` uses `address` and the default filters.
     pub samplers: [Option<SamplerState>; 3],
@@ -125,6 +129,8 @@ impl MatDesc {
             double_sided: m.double_sided,
             normal_green_up: m.normal_green_up,
             parallax: m.parallax,
+            alpha_mode: tessera_mesh::gltf::AlphaMode::Opaque,
+            alpha: 1.0,
             samplers: [None; 3],
         }
     }
@@ -179,6 +185,8 @@ impl MatDesc {
             // glTF normal maps follow the OpenGL convention.
             normal_green_up: true,
             parallax: None,
+            alpha_mode: m.alpha_mode,
+            alpha: bc[3],
             samplers: [m.base_color_texture, m.normal_texture, m.emissive_texture].map(|t| t.as_ref().map(map_sampler)),
         }
     }
@@ -187,11 +195,19 @@ impl MatDesc {
 /// The `MaterialBlock` of `m`, exactly as the shaders read it.
 pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
     MaterialUniforms {
-        diffuse: m.diffuse.extend(1.0).to_array(),
+        diffuse: m.diffuse.extend(m.alpha).to_array(),
         specular: m.specular.extend(m.shininess).to_array(),
         ambient: m.ambient.extend(1.0).to_array(),
         emissive: m.emissive.extend(1.0).to_array(),
-        params: [m.normal_scale, if m.normal_green_up { 1.0 } else { -1.0 }, 0.0, 0.0],
+        params: [
+            m.normal_scale,
+            if m.normal_green_up { 1.0 } else { -1.0 },
+            match m.alpha_mode {
+                tessera_mesh::gltf::AlphaMode::Mask(c) => c,
+                _ => 0.0,
+            },
+            0.0,
+        ],
         parallax: match m.parallax {
             Some(p) => [m.height_scale, m.midlevel, p.min_layers as f32, p.max_layers as f32],
             None => [0.0; 4],

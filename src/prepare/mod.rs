@@ -141,11 +141,14 @@ pub struct GpuScene {
     /// Reused by every `record` (capacity reserved here, so recording does not reallocate).
     pub(crate) scratch: Vec<Draw>,
     pub(crate) scratch_overlay: Vec<Draw>,
+    /// Blended draws with their distance from the eye, sorted back to front every frame.
+    pub(crate) scratch_blend: Vec<(f32, Draw)>,
     pub(crate) objects: Vec<ObjectData>,
     pub(crate) culled: Vec<bool>,
     pub(crate) target: TargetDesc,
     pub(crate) max_evaluations_per_draw: u64,
     pub(crate) wire_color: Vec3,
+    pub(crate) tone: [f32; 4],
     pub(crate) stats: PreparedStats,
     pub(crate) _shared: Arc<Shared>,
     pub(crate) ctx: Arc<Context>,
@@ -342,7 +345,20 @@ impl GpuScene {
             let v = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &vb)?;
             let name = format!("mesh{i}.indices");
             let x = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::INDEX_BUFFER), ib)?;
-            mesh_buffers.push((v.raw(), x.raw()));
+            // The colour stream only where a part of this mesh draws it.
+            let wants_colors = p.parts.iter().any(|q| q.mesh_index == i && q.effects.vertex_color);
+            let c = if wants_colors {
+                let cb = tessera_pipelines::pack_colors(m);
+                vertex_bytes += cb.len() as u64;
+                let name = format!("mesh{i}.colors");
+                let c = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &cb)?;
+                let raw = c.raw();
+                buffers.push(c);
+                raw
+            } else {
+                vk::Buffer::null()
+            };
+            mesh_buffers.push((v.raw(), x.raw(), c));
             buffers.push(v);
             buffers.push(x);
         }
@@ -454,12 +470,13 @@ impl GpuScene {
             for key in keys {
                 let pipeline = pipelines.get(&key)?;
                 labels.push(key.label());
-                let (vb, ib) = mesh_buffers[q.mesh_index];
+                let (vb, ib, cb) = mesh_buffers[q.mesh_index];
                 draws.push((
                     key.pass,
                     Draw {
                         pipeline,
                         vertex_buffer: vb,
+                        color_buffer: if key.vertex_color { cb } else { vk::Buffer::null() },
                         index_buffer: ib,
                         first_index: q.first_index,
                         index_count: q.index_count,
@@ -494,11 +511,13 @@ impl GpuScene {
             part_draws,
             scratch: Vec::with_capacity(draw_count),
             scratch_overlay: Vec::with_capacity(draw_count),
+            scratch_blend: Vec::with_capacity(draw_count),
             objects,
             culled: vec![false; n_parts],
             target: *target,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             wire_color: scene.wire_color,
+            tone: [scene.tone_map.index() as f32, scene.exposure, 0.0, 0.0],
             stats: PreparedStats {
                 pipelines_built,
                 vertex_bytes,

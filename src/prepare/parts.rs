@@ -213,6 +213,17 @@ pub(crate) fn build(
             let effects = EffectSet {
                 albedo_texture: !wire_only && m.albedo.is_some(),
                 emissive_texture: !wire_only && m.emissive_map.is_some(),
+                alpha: match m.alpha_mode {
+                    _ if wire_only => tessera_pipelines::Alpha::Opaque,
+                    tessera_mesh::gltf::AlphaMode::Opaque => tessera_pipelines::Alpha::Opaque,
+                    tessera_mesh::gltf::AlphaMode::Mask(_) => tessera_pipelines::Alpha::Mask,
+                    tessera_mesh::gltf::AlphaMode::Blend => tessera_pipelines::Alpha::Blend,
+                },
+                // Static meshes without parallax (parallax needs a normal map and no tessellation).
+                vertex_color: !(wire_only
+                    || mesh.colors.is_empty()
+                    || tess.is_some()
+                    || has_normal && m.parallax.is_some()),
                 normal_map: if has_normal { m.normal_space } else { NormalMap::None },
                 tessellation: tess,
                 wireframe: obj.wireframe,
@@ -226,6 +237,12 @@ pub(crate) fn build(
                     precomputed_lod: p.precomputed_lod,
                 }),
             };
+            if !mesh.colors.is_empty() && tess.is_some() && pi == 0 {
+                warnings.push(format!(
+                    "objects[{}]: vertex colours (COLOR_0) are not drawn on tessellated objects yet",
+                    obj.index
+                ));
+            }
             let mut od = ObjectData::from_model(obj.transform.as_mat4());
             if effects.parallax.is_some() {
                 // Parallax converts marched metres to UV with the surface's own scale.

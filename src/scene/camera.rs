@@ -80,13 +80,15 @@ impl Ctx<'_> {
     }
 
     /// Aims at the centre of every object's bounds and moves back along the camera's own
-    /// direction until the bounding sphere fits (an orthographic view grows to it instead); the
-    /// near and far planes are set around that sphere.
+    /// direction until the corners of the bounds fit the view of `aspect` (width / height) with a
+    /// margin (an orthographic view grows to the bounding sphere instead); the near and far
+    /// planes are set around the bounding sphere.
     pub(super) fn frame_all(
         &self,
         camera: &mut Camera,
         objects: &[Object],
         materials: &BTreeMap<String, Material>,
+        aspect: f64,
     ) -> Result<(), SceneError> {
         let (mut lo, mut hi) = (glam::DVec3::splat(f64::MAX), glam::DVec3::splat(f64::MIN));
         for o in objects {
@@ -115,8 +117,24 @@ impl Ctx<'_> {
                 camera.position = centre + dir * (radius * 2.0 + near);
             }
             None => {
-                let half = 0.5 * (camera.fov_y_deg as f64).to_radians();
-                camera.position = centre + dir * (radius * margin / half.sin());
+                // Each corner p fits when its offset across the view is at most tan(half-angle)
+                // times its depth, D − (p − c)·dir, for a camera D from the centre.
+                let up = camera.up().as_dvec3();
+                let right = up.cross(dir).normalize_or(glam::DVec3::X);
+                let up = dir.cross(right);
+                let ty = (0.5 * (camera.fov_y_deg as f64).to_radians()).tan() / margin;
+                let tx = ty * aspect;
+                let mut d = 0.0f64;
+                for i in 0..8 {
+                    let p = glam::DVec3::new(
+                        if i & 1 == 0 { lo.x } else { hi.x },
+                        if i & 2 == 0 { lo.y } else { hi.y },
+                        if i & 4 == 0 { lo.z } else { hi.z },
+                    ) - centre;
+                    let need = (p.dot(up).abs() / ty).max(p.dot(right).abs() / tx) + p.dot(dir);
+                    d = d.max(need);
+                }
+                camera.position = centre + dir * d.max(radius * 1e-3);
             }
         }
         // Near and far follow the bounds, so a 2 cm model is not clipped by the default 5 cm near

@@ -36,6 +36,10 @@ pub(crate) struct FileRender {
     /// MSAA samples per pixel: 1, 2, 4 or 8.
     #[serde(default = "default_samples")]
     pub(crate) samples: u32,
+    /// "none" (default), "khronos_neutral" or "aces".
+    pub(crate) tone_map: Option<String>,
+    /// Linear scale before tone mapping (default 1).
+    pub(crate) exposure: Option<f32>,
 }
 
 impl Default for FileRender {
@@ -47,6 +51,8 @@ impl Default for FileRender {
             ambient: default_ambient(),
             wire_color: default_wire_color(),
             samples: default_samples(),
+            tone_map: None,
+            exposure: None,
         }
     }
 }

@@ -87,6 +87,9 @@ pub struct Scene {
     /// `s_a`.
     pub ambient: Vec3,
     pub wire_color: Vec3,
+    /// `[render] tone_map`, and `exposure` applied before it.
+    pub tone_map: tessera_pipelines::gpu::ToneMap,
+    pub exposure: f32,
     pub camera: Camera,
     pub lights: Vec<tessera_pipelines::gpu::Light>,
     pub materials: BTreeMap<String, Material>,

@@ -149,9 +149,36 @@ impl Ctx<'_> {
             return Err(self.err("objects", "the scene has no [[objects]]; add at least one"));
         }
         if f.camera.frame.is_some() {
-            self.frame_all(&mut camera, &objects, &materials)?;
+            self.frame_all(
+                &mut camera,
+                &objects,
+                &materials,
+                r.width as f64 / r.height.max(1) as f64,
+            )?;
+        }
+        use tessera_pipelines::gpu::ToneMap;
+        let tone_map = match r.tone_map.as_deref() {
+            None => ToneMap::None,
+            Some(t) => self.choice(
+                "render.tone_map",
+                t,
+                &[
+                    ("none", ToneMap::None),
+                    ("khronos_neutral", ToneMap::KhronosNeutral),
+                    ("aces", ToneMap::Aces),
+                ],
+            )?,
+        };
+        let exposure = r.exposure.unwrap_or(1.0);
+        if !(exposure.is_finite() && exposure > 0.0) {
+            return Err(self.err(
+                "render.exposure",
+                format!("{exposure} must be a positive, finite scale"),
+            ));
         }
         Ok(Scene {
+            tone_map,
+            exposure,
             file: self.file.to_path_buf(),
             width: r.width,
             height: r.height,

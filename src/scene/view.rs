@@ -51,7 +51,8 @@ pub fn view_scene_text(model: &Path, d: &ViewDesc) -> String {
 width = {w}
 height = {h}
 background = [0.16, 0.17, 0.19]
-ambient = [0.22, 0.22, 0.24]
+ambient = [0.2, 0.2, 0.22]
+tone_map = "khronos_neutral"
 
 [camera]
 position = {eye}
@@ -61,19 +62,19 @@ frame = "all"
 [[lights]]
 type = "directional"
 direction = {key}
-intensity = 2.2
+intensity = 1.6
 color = [1.0, 0.97, 0.92]
 
 [[lights]]
 type = "directional"
 direction = {fill}
-intensity = 0.7
+intensity = 0.5
 color = [0.85, 0.9, 1.0]
 
 [[lights]]
 type = "directional"
 direction = {rim}
-intensity = 0.9
+intensity = 0.6
 
 [[objects]]
 mesh = "gltf"
@@ -92,8 +93,22 @@ impl Scene {
     /// The scene `tessera view MODEL` renders (see the module docs).
     pub fn view(model: &Path, d: &ViewDesc) -> Result<Scene, SceneError> {
         let model = std::path::absolute(model).unwrap_or_else(|_| model.to_path_buf());
+        let plain = |message: String| SceneError {
+            file: model.clone(),
+            line: None,
+            column: None,
+            key: String::new(),
+            message,
+        };
+        if !model.is_file() {
+            return Err(plain("no such file; give the path of a .gltf or .glb model".into()));
+        }
         let text = view_scene_text(&model, d);
-        Scene::parse(&model, &text)
+        // Errors are about the model, not about the scene text built here: no line or key.
+        Scene::parse(&model, &text).map_err(|e| {
+            let own = format!("{}: ", model.display());
+            plain(e.message.strip_prefix(&own).unwrap_or(&e.message).to_string())
+        })
     }
 }
 

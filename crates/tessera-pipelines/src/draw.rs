@@ -21,6 +21,8 @@ pub struct PatchDraw {
 pub struct Draw {
     pub pipeline: vk::Pipeline,
     pub vertex_buffer: vk::Buffer,
+    /// The colour stream (binding 1), or null for pipelines that read none.
+    pub color_buffer: vk::Buffer,
     pub index_buffer: vk::Buffer,
     pub first_index: u32,
     pub index_count: u32,
@@ -52,6 +54,7 @@ pub fn record(
     let mut bound_pipeline = vk::Pipeline::null();
     let mut bound_material = vk::DescriptorSet::null();
     let mut bound_vb = vk::Buffer::null();
+    let mut bound_cb = vk::Buffer::null();
     let mut bound_ib = vk::Buffer::null();
     for draw in draws {
         if draw.pipeline != bound_pipeline {
@@ -77,6 +80,11 @@ pub fn record(
             // SAFETY: the buffer is live and has VERTEX_BUFFER usage.
             unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertex_buffer], &[0]) };
             bound_vb = draw.vertex_buffer;
+        }
+        if draw.color_buffer != vk::Buffer::null() && draw.color_buffer != bound_cb {
+            // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 1 is the colour stream.
+            unsafe { d.cmd_bind_vertex_buffers(cmd, 1, &[draw.color_buffer], &[0]) };
+            bound_cb = draw.color_buffer;
         }
         if draw.index_buffer != bound_ib {
             // SAFETY: the buffer is live and has INDEX_BUFFER usage.

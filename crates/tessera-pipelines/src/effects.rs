@@ -113,12 +113,37 @@ pub struct Tessellation {
     pub displace: bool,
 }
 
+/// How a material's alpha is used (glTF `alphaMode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Alpha {
+    #[default]
+    Opaque,
+    /// Fragments below the material's cutoff are discarded.
+    Mask,
+    /// Blended over what is behind, after every opaque object, back to front, without depth writes.
+    Blend,
+}
+
+impl Alpha {
+    /// The specialization constant value (`ALPHA_MODE` in `shade.frag`).
+    pub fn index(self) -> u32 {
+        match self {
+            Alpha::Opaque => 0,
+            Alpha::Mask => 1,
+            Alpha::Blend => 2,
+        }
+    }
+}
+
 /// The effects one object needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct EffectSet {
     pub albedo_texture: bool,
     /// An emissive texture (glTF `emissiveTexture`) times the emissive factor.
     pub emissive_texture: bool,
+    /// Base colour times the mesh's `COLOR_0` (static meshes without parallax).
+    pub vertex_color: bool,
+    pub alpha: Alpha,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -139,6 +164,14 @@ impl EffectSet {
             }
             if self.emissive_texture {
                 v.push("emissive_texture".into());
+            }
+            if self.vertex_color {
+                v.push("vertex_color".into());
+            }
+            match self.alpha {
+                Alpha::Opaque => {}
+                Alpha::Mask => v.push("alpha_mask".into()),
+                Alpha::Blend => v.push("alpha_blend".into()),
             }
             match self.normal_map {
                 NormalMap::None => {}
@@ -193,6 +226,8 @@ impl EffectSet {
             normal_map: self.normal_map,
             albedo_texture: self.albedo_texture,
             emissive_texture: self.emissive_texture,
+            vertex_color: self.vertex_color,
+            alpha: self.alpha,
             specular: self.specular,
             tessellation: tess,
             double_sided: self.double_sided,
@@ -204,6 +239,8 @@ impl EffectSet {
             normal_map: NormalMap::None,
             albedo_texture: false,
             emissive_texture: false,
+            vertex_color: false,
+            alpha: Alpha::Opaque,
             specular: false,
             parallax: None,
             ..shaded
@@ -242,6 +279,8 @@ pub struct PipelineKey {
     pub normal_map: NormalMap,
     pub albedo_texture: bool,
     pub emissive_texture: bool,
+    pub vertex_color: bool,
+    pub alpha: Alpha,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     pub double_sided: bool,
@@ -308,6 +347,14 @@ impl PipelineKey {
             }
             if self.emissive_texture {
                 s += "/emissive_texture";
+            }
+            if self.vertex_color {
+                s += "/vertex_color";
+            }
+            match self.alpha {
+                Alpha::Opaque => {}
+                Alpha::Mask => s += "/alpha_mask",
+                Alpha::Blend => s += "/alpha_blend",
             }
             if self.specular {
                 s += "/specular";
@@ -388,6 +435,8 @@ mod tests {
             double_sided: false,
             parallax: None,
             emissive_texture: false,
+            vertex_color: false,
+            alpha: Alpha::Opaque,
         };
         let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);

@@ -42,6 +42,31 @@ pub struct FrameUniforms {
     pub light_direction: [[f32; 4]; MAX_LIGHTS],
     pub counts: [u32; 4],
     pub wire_color: [f32; 4],
+    /// x: [`ToneMap::index`], y: exposure.
+    pub tone: [f32; 4],
+}
+
+/// How shaded colour is mapped to the display range (`[render] tone_map`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ToneMap {
+    /// Clamp (the lecture's images, and every scene that does not ask).
+    #[default]
+    None,
+    /// Khronos PBR Neutral: hue-preserving, linear below 0.76 after a 0.04 toe.
+    KhronosNeutral,
+    /// Narkowicz's fit of the ACES filmic curve.
+    Aces,
+}
+
+impl ToneMap {
+    /// The value `FrameBlock.tone.x` carries.
+    pub fn index(self) -> u32 {
+        match self {
+            ToneMap::None => 0,
+            ToneMap::KhronosNeutral => 1,
+            ToneMap::Aces => 2,
+        }
+    }
 }
 
 /// What kind of light, as glTF's `KHR_lights_punctual` has them.
@@ -221,6 +246,7 @@ impl FrameUniforms {
         }
         f.counts[0] = lights.len().min(MAX_LIGHTS) as u32;
         f.wire_color = wire_color.extend(1.0).to_array();
+        f.tone = [0.0, 1.0, 0.0, 0.0];
         f
     }
 }
@@ -312,7 +338,8 @@ mod tests {
         assert_eq!(offset_of!(FrameUniforms, light_direction), 208 + 384);
         assert_eq!(offset_of!(FrameUniforms, counts), 208 + 512);
         assert_eq!(offset_of!(FrameUniforms, wire_color), 208 + 528);
-        assert_eq!(size_of::<FrameUniforms>(), 208 + 544);
+        assert_eq!(offset_of!(FrameUniforms, tone), 208 + 544);
+        assert_eq!(size_of::<FrameUniforms>(), 208 + 560);
         assert_eq!(size_of::<ObjectData>(), 192);
         let one = pack_patch_records(&[Default::default()]);
         assert_eq!(one.len() as u64, PATCH_RECORD_BYTES);

@@ -33,11 +33,11 @@ mod pipeline;
 pub mod vertex;
 
 pub use effects::{
-    EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PipelineKey, TargetDesc, TessKey, Tessellation,
-    Wireframe,
+    Alpha, EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PipelineKey, TargetDesc, TessKey,
+    Tessellation, Wireframe,
 };
 pub use error::{Error, Result};
 pub use layouts::{Layouts, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
 pub use levels::{Domain, Spacing};
 pub use pipeline::{map_or_equal, map_reversed, map_stencil_format, shader_names, viewport, Pipelines};
-pub use vertex::{pack_vertices, VERTEX_STRIDE};
+pub use vertex::{pack_colors, pack_vertices, COLOR_LOCATION, COLOR_STRIDE, VERTEX_STRIDE};

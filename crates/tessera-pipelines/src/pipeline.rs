@@ -16,7 +16,7 @@ use tessera_vk::{vk, Context};
 use crate::effects::{Pass, PipelineKey};
 use crate::error::{Error, Result};
 use crate::layouts::Layouts;
-use crate::vertex::{ATTRIBUTES, VERTEX_STRIDE};
+use crate::vertex::{ATTRIBUTES, COLOR_LOCATION, COLOR_STRIDE, VERTEX_STRIDE};
 
 /// The viewport for a `width × height` target, flipped to y-up (see the module docs).
 pub fn viewport(width: u32, height: u32) -> vk::Viewport {
@@ -51,6 +51,14 @@ pub mod shader_names {
     }
     pub fn mesh_vert(nm: Option<NormalMap>) -> String {
         format!("mesh.{}.vert", variant(nm))
+    }
+    /// The static-mesh vertex stage that also reads and hands on `COLOR_0`.
+    pub fn mesh_color_vert(nm: NormalMap) -> String {
+        format!("mesh.nm{}c.vert", nm.index())
+    }
+    /// The fragment stage that multiplies base colour by the vertex colour.
+    pub fn shade_color_frag(nm: NormalMap) -> String {
+        format!("shade.nm{}c.frag", nm.index())
     }
     /// The static-mesh vertex stage that also hands on what parallax needs (the object index;
     /// the world position is there in every tangent-space variant).
@@ -129,6 +137,7 @@ struct SpecData {
     parallax_lod: vk::Bool32,
     emissive: vk::Bool32,
     double_sided: vk::Bool32,
+    alpha_mode: u32,
 }
 
 /// Builds and owns pipelines; each key is built once.
@@ -250,6 +259,8 @@ impl Pipelines {
         use shader_names as n;
         let wire = key.pass != Pass::Shaded;
         let nm = if wire { None } else { Some(key.normal_map) };
+        // Vertex colours: static, shaded, non-parallax meshes only.
+        let color = key.vertex_color && !wire && key.tessellation.is_none() && key.parallax.is_none();
         let entry: &CStr = c"main";
         let mut stages: Vec<(vk::ShaderStageFlags, vk::ShaderModule)> = Vec::new();
         if let Some(t) = key.tessellation {
@@ -269,6 +280,8 @@ impl Pipelines {
             ));
         } else if key.parallax.is_some() && !wire {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(n::MESH_PARALLAX_VERT)?));
+        } else if let (true, Some(m)) = (color, nm) {
+            stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::mesh_color_vert(m))?));
         } else {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::mesh_vert(nm))?));
         }
@@ -280,6 +293,7 @@ impl Pipelines {
         }
         let frag = match (nm, parallax) {
             (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
+            (Some(nm), None) if color => n::shade_color_frag(nm),
             (Some(nm), None) => n::shade_frag(nm),
             (None, _) => n::WIRE_FRAG.to_string(),
         };
@@ -296,6 +310,7 @@ impl Pipelines {
             parallax_lod: parallax.is_some_and(|p| p.precomputed_lod) as u32,
             emissive: (key.emissive_texture && !wire) as u32,
             double_sided: (key.double_sided && !wire) as u32,
+            alpha_mode: if wire { 0 } else { key.alpha.index() },
         };
         let entries = [
             vk::SpecializationMapEntry {
@@ -348,9 +363,14 @@ impl Pipelines {
                 offset: 36,
                 size: 4,
             },
+            vk::SpecializationMapEntry {
+                constant_id: 11,
+                offset: 40,
+                size: 4,
+            },
         ];
-        let spec_bytes: [u8; 40] = {
-            let mut b = [0u8; 40];
+        let spec_bytes: [u8; 44] = {
+            let mut b = [0u8; 44];
             for (i, v) in [
                 spec.albedo,
                 spec.specular,
@@ -362,6 +382,7 @@ impl Pipelines {
                 spec.parallax_lod,
                 spec.emissive,
                 spec.double_sided,
+                spec.alpha_mode,
             ]
             .iter()
             .enumerate()
@@ -385,10 +406,11 @@ impl Pipelines {
             .collect();
 
         // Exactly the attributes the vertex stage reads.
-        let vert_name = match key.tessellation {
-            Some(_) => n::patch_vert(nm),
-            None if parallax.is_some() => n::MESH_PARALLAX_VERT.to_string(),
-            None => n::mesh_vert(nm),
+        let vert_name = match (key.tessellation, nm) {
+            (Some(_), _) => n::patch_vert(nm),
+            (None, _) if parallax.is_some() => n::MESH_PARALLAX_VERT.to_string(),
+            (None, Some(m)) if color => n::mesh_color_vert(m),
+            (None, _) => n::mesh_vert(nm),
         };
         let read = spirv_input_locations(&self.words(&vert_name)?);
         let attributes: Vec<vk::VertexInputAttributeDescription> = ATTRIBUTES
@@ -400,12 +422,28 @@ impl Pipelines {
                 format,
                 offset,
             })
+            .chain(
+                read.contains(&COLOR_LOCATION)
+                    .then_some(vk::VertexInputAttributeDescription {
+                        location: COLOR_LOCATION,
+                        binding: 1,
+                        format: vk::Format::R32G32B32A32_SFLOAT,
+                        offset: 0,
+                    }),
+            )
             .collect();
-        let bindings = [vk::VertexInputBindingDescription {
+        let mut bindings = vec![vk::VertexInputBindingDescription {
             binding: 0,
             stride: VERTEX_STRIDE,
             input_rate: vk::VertexInputRate::VERTEX,
         }];
+        if read.contains(&COLOR_LOCATION) {
+            bindings.push(vk::VertexInputBindingDescription {
+                binding: 1,
+                stride: COLOR_STRIDE,
+                input_rate: vk::VertexInputRate::VERTEX,
+            });
+        }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
@@ -424,6 +462,7 @@ impl Pipelines {
             .viewport_count(1)
             .scissor_count(1);
         let overlay = key.pass == Pass::WireOverlay;
+        let blending = key.alpha == crate::Alpha::Blend && !wire;
         // Depth bias that moves a fragment toward the eye: down for LESS, up for reversed-Z.
         let toward_eye = if map_reversed(key.target.depth_compare) {
             1.0
@@ -451,14 +490,22 @@ impl Pipelines {
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(t.samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
-            .depth_write_enable(!overlay)
+            // Blended surfaces test depth against the opaque ones but write none (glTF BLEND).
+            .depth_write_enable(!overlay && !blending)
             .depth_compare_op(if overlay {
                 map_or_equal(t.depth_compare)
             } else {
                 t.depth_compare
             });
-        let blend_attachments =
-            [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)
+            .blend_enable(blending)
+            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .alpha_blend_op(vk::BlendOp::ADD)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);

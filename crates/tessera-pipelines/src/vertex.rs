@@ -16,6 +16,17 @@ pub const ATTRIBUTES: [(u32, vk::Format, u32); 4] = [
     (3, vk::Format::R32G32B32A32_SFLOAT, 32),
 ];
 
+/// Vertex colours (glTF `COLOR_0`) live in a stream of their own, binding 1, so that meshes
+/// without them carry nothing: linear RGBA as four floats at this location.
+pub const COLOR_LOCATION: u32 = 4;
+/// Bytes per vertex of the colour stream.
+pub const COLOR_STRIDE: u32 = 16;
+
+/// The colour stream of `mesh` (empty when it has no colours).
+pub fn pack_colors(mesh: &Mesh) -> Vec<u8> {
+    bytemuck::cast_slice(&mesh.colors.iter().map(|c| c.to_array()).collect::<Vec<_>>()).to_vec()
+}
+
 /// Interleaves `mesh` into [`VERTEX_STRIDE`]-byte vertices. A mesh without tangents gets
 /// `(1, 0, 0, 1)`, which only pipelines that never read tangents are given.
 pub fn pack_vertices(mesh: &Mesh) -> Vec<u8> {
