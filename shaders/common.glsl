@@ -71,12 +71,15 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
     vec4 params;           // x: glTF normal scale; y: +1 green up (OpenGL/glTF), -1 green down (DirectX); z: alpha cutoff (MASK)
     vec4 parallax;         // x: height scale (m); y: midlevel; z: min layers; w: max layers
     vec4 parallax_options; // x: relief refinement steps; y: 1 = discard UVs outside [0, 1]
+    vec4 pbr;              // x: metallic; y: roughness; z: occlusion strength
 } material;
 
 layout(set = 1, binding = 1) uniform sampler2D albedo_tex;
 layout(set = 1, binding = 2) uniform sampler2D normal_tex;
 layout(set = 1, binding = 3) uniform sampler2D height_tex;
 layout(set = 1, binding = 4) uniform sampler2D emissive_tex;
+layout(set = 1, binding = 5) uniform sampler2D metal_rough_tex;  // glTF: B metallic, G roughness (linear)
+layout(set = 1, binding = 6) uniform sampler2D occlusion_tex;    // glTF: R occlusion (linear)
 
 // Normalises v, or returns `fallback` where v has (almost) no length. normalize(0) is NaN (v times
 // inversesqrt(0) = 0 · ∞), and one NaN vertex drops its triangles while one NaN varying reaches a

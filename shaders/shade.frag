@@ -5,6 +5,7 @@
 // Specular is added only where n·l > 0, so a light behind the surface leaves no highlight.
 #include "common.glsl"
 #include "varyings.glsl"
+#include "brdf.glsl"
 
 layout(constant_id = 0) const bool HAS_ALBEDO_TEX = false;
 layout(constant_id = 1) const bool SPECULAR = true;
@@ -14,6 +15,11 @@ layout(constant_id = 9) const bool HAS_EMISSIVE_TEX = false;
 layout(constant_id = 10) const bool DOUBLE_SIDED = false;
 // glTF alphaMode: 0 opaque, 1 mask (discard below material.params.z), 2 blend.
 layout(constant_id = 11) const uint ALPHA_MODE = 0u;
+// glTF materials: the metallic-roughness BRDF (brdf.glsl) instead of the Phong term, with the
+// scene's ambient light as a uniform environment; metallic-roughness and occlusion maps.
+layout(constant_id = 12) const bool PBR = false;
+layout(constant_id = 13) const bool HAS_METAL_ROUGH_TEX = false;
+layout(constant_id = 14) const bool HAS_OCCLUSION_TEX = false;
 
 layout(location = 0) out vec4 out_color;
 
@@ -132,6 +138,23 @@ void main() {
     }
     vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex).rgb : vec3(1.0));
     vec3 color = frame.ambient_light.rgb * ma + emissive;
+    // glTF metallic-roughness: base colour, metallic (B) and roughness (G) times their factors,
+    // occlusion (R) on the environment term only, as glTF defines it.
+    vec3 pbr_base = md;
+    float metallic = material.pbr.x;
+    float roughness = material.pbr.y;
+    if (PBR) {
+        if (HAS_METAL_ROUGH_TEX) {
+            vec4 mr = SAMPLE(metal_rough_tex);
+            metallic *= mr.b;
+            roughness *= mr.g;
+        }
+        // Guard: GGX is undefined at roughness 0 (a mirror's delta lobe).
+        roughness = clamp(roughness, 0.03, 1.0);
+        metallic = clamp(metallic, 0.0, 1.0);
+        float ao = HAS_OCCLUSION_TEX ? 1.0 + material.pbr.z * (SAMPLE(occlusion_tex).r - 1.0) : 1.0;
+        color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, frame.ambient_light.rgb) + emissive;
+    }
     uint count = min(frame.counts.x, uint(MAX_LIGHTS));
     for (uint i = 0u; i < count; ++i) {
         float falloff = light_falloff(i, to_light(i, v_world_pos));
@@ -148,7 +171,11 @@ void main() {
             lit = parallax_light(hit, l);
         }
 #endif
-        color += falloff * lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
+        if (PBR) {
+            color += gltf_brdf_light(n, l, v, pbr_base, metallic, roughness, falloff * lit * frame.light_diffuse[i].rgb);
+        } else {
+            color += falloff * lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
+        }
     }
     out_color = vec4(tone_map(color), ALPHA_MODE == 2u ? alpha : 1.0);
 }

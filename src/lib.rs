@@ -51,6 +51,7 @@
 #[cfg(feature = "testing")]
 pub mod accuracy;
 pub mod assets;
+pub mod brdf;
 pub mod offscreen;
 pub mod output;
 pub mod pipeline_cache;

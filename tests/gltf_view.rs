@@ -88,8 +88,12 @@ fn shared_models_render_as_their_authors_meant() {
             assert!(vivid > 2000, "{vivid} vivid pixels");
         }
         if name == "gltf_simple_instancing" {
-            // 125 instances drawn, not one.
-            let covered = img.pixels().filter(|p| p.0[0] > 200 && p.0[1] > 200).count();
+            // 125 instances drawn, not one: the cubes cover a good part of the view.
+            let bg = img.get_pixel(0, 0).0;
+            let covered = img
+                .pixels()
+                .filter(|p| (0..3).any(|c| (p.0[c] as i32 - bg[c] as i32).abs() > 30))
+                .count();
             assert!(covered > 320 * 240 / 10, "{covered} pixels of cubes");
         }
         golden(name, img, GOLDEN);

@@ -69,8 +69,18 @@ pub struct MatDesc {
     pub alpha_mode: tessera_mesh::gltf::AlphaMode,
     pub alpha: f32,
     /// A glTF texture's own sampler (wrap along u and v, filter) per slot: albedo, normal,
-    /// emissive; `None` uses `address` and the default filters.
-    pub samplers: [Option<SamplerState>; 3],
+    /// emissive, metallic-roughness, occlusion; `None` uses `address` and the default filters.
+    pub samplers: [Option<SamplerState>; 5],
+    /// glTF metallic-roughness: factors, maps (linear) and the occlusion strength. Scene
+    /// materials shaded with `shading = "pbr"` get metallic 0 and roughness 0.5.
+    pub metallic: f32,
+    pub roughness: f32,
+    pub metal_rough_map: Option<TexSrc>,
+    pub occlusion_map: Option<TexSrc>,
+    pub occlusion_strength: f32,
+    /// Whether the material came from a glTF file (shaded with the glTF BRDF unless the object
+    /// says `shading = "phong"`).
+    pub gltf: bool,
 }
 
 /// A texture's wrap modes along u and v and its filter.
@@ -131,7 +141,13 @@ impl MatDesc {
             parallax: m.parallax,
             alpha_mode: tessera_mesh::gltf::AlphaMode::Opaque,
             alpha: 1.0,
-            samplers: [None; 3],
+            samplers: [None; 5],
+            metallic: m.metallic,
+            roughness: m.roughness,
+            metal_rough_map: None,
+            occlusion_map: None,
+            occlusion_strength: 1.0,
+            gltf: false,
         }
     }
 
@@ -187,7 +203,20 @@ impl MatDesc {
             parallax: None,
             alpha_mode: m.alpha_mode,
             alpha: bc[3],
-            samplers: [m.base_color_texture, m.normal_texture, m.emissive_texture].map(|t| t.as_ref().map(map_sampler)),
+            samplers: [
+                m.base_color_texture,
+                m.normal_texture,
+                m.emissive_texture,
+                m.metallic_roughness_texture,
+                m.occlusion_texture,
+            ]
+            .map(|t| t.as_ref().map(map_sampler)),
+            metallic: m.metallic_factor,
+            roughness: m.roughness_factor,
+            metal_rough_map: tex(m.metallic_roughness_texture),
+            occlusion_map: tex(m.occlusion_texture),
+            occlusion_strength: m.occlusion_strength,
+            gltf: true,
         }
     }
 }
@@ -212,6 +241,7 @@ pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
             Some(p) => [m.height_scale, m.midlevel, p.min_layers as f32, p.max_layers as f32],
             None => [0.0; 4],
         },
+        pbr: [m.metallic, m.roughness, m.occlusion_strength, 0.0],
         parallax_options: match m.parallax {
             Some(p) => [
                 p.relief_steps as f32,

@@ -23,7 +23,7 @@ use crate::{Error, Result};
 use materials::{material_uniforms, NormalDesc};
 use parts::Part;
 use textures::{
-    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_color,
+    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_color, upload_data,
     upload_normal_map,
 };
 
@@ -230,6 +230,7 @@ impl GpuScene {
         let n = p.materials.len();
         let (mut need_albedo, mut need_normal, mut need_height) = (vec![false; n], vec![false; n], vec![false; n]);
         let mut need_emissive = vec![false; n];
+        let (mut need_mr, mut need_occlusion) = (vec![false; n], vec![false; n]);
         // Height mips only where a parallax march samples at the pixel's LOD.
         let mut need_height_mips = vec![false; n];
         let mut texel_world: Vec<Option<f32>> = vec![None; n];
@@ -237,6 +238,8 @@ impl GpuScene {
             let e = &part.effects;
             need_albedo[part.material] |= e.albedo_texture;
             need_emissive[part.material] |= e.emissive_texture;
+            need_mr[part.material] |= e.metal_rough_texture;
+            need_occlusion[part.material] |= e.occlusion_texture;
             need_normal[part.material] |= e.normal_map != NormalMap::None;
             need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
             need_height_mips[part.material] |= e.parallax.is_some_and(|p| p.precomputed_lod);
@@ -265,6 +268,8 @@ impl GpuScene {
             let sampler = own(0, shared.sampler(m.address, Filter::Anisotropic(16)))?;
             let normal_sampler = own(1, shared.sampler(m.address, m.normal_filter))?;
             let emissive_sampler = own(2, shared.sampler(m.address, Filter::Anisotropic(16)))?;
+            let mr_sampler = own(3, shared.sampler(m.address, Filter::Anisotropic(16)))?;
+            let occlusion_sampler = own(4, shared.sampler(m.address, Filter::Anisotropic(16)))?;
             let height_sampler = shared.sampler(
                 m.address,
                 if opts.anisotropic_height_sampler {
@@ -282,6 +287,20 @@ impl GpuScene {
                 texture_bytes += bytes;
                 images.push(img);
                 slot[3] = (images.last().expect("pushed").view(), emissive_sampler);
+            }
+            for (need, src, what, index, samp) in [
+                (need_mr[mi], &m.metal_rough_map, "metallic_roughness", 4, mr_sampler),
+                (need_occlusion[mi], &m.occlusion_map, "occlusion", 5, occlusion_sampler),
+            ] {
+                if need {
+                    let src = src.as_ref().expect("the effect implies a texture");
+                    let t = Instant::now();
+                    let (img, bytes) = upload_data(up, &format!("{}.{what}", m.key), src)?;
+                    phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
+                    texture_bytes += bytes;
+                    images.push(img);
+                    slot[index] = (images.last().expect("pushed").view(), samp);
+                }
             }
             if need_albedo[mi] {
                 let src = m.albedo.as_ref().expect("albedo effect implies a texture");

@@ -16,7 +16,7 @@ use tessera_pipelines::{EffectSet, NormalMap, Parallax, Tessellation, Wireframe}
 use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::meshes::{build_mesh, tessellation_data, world_bounds};
 use super::PhaseTimes;
-use crate::scene::{MeshSpec, Scene};
+use crate::scene::{MeshSpec, Scene, Shading};
 use crate::Result;
 
 /// One drawable: an object, or one submesh of a glTF object.
@@ -213,6 +213,13 @@ pub(crate) fn build(
             let effects = EffectSet {
                 albedo_texture: !wire_only && m.albedo.is_some(),
                 emissive_texture: !wire_only && m.emissive_map.is_some(),
+                pbr: !wire_only
+                    && obj
+                        .shading
+                        .unwrap_or(if m.gltf { Shading::Pbr } else { Shading::Phong })
+                        == Shading::Pbr,
+                metal_rough_texture: false,
+                occlusion_texture: false,
                 alpha: match m.alpha_mode {
                     _ if wire_only => tessera_pipelines::Alpha::Opaque,
                     tessera_mesh::gltf::AlphaMode::Opaque => tessera_pipelines::Alpha::Opaque,
@@ -243,6 +250,10 @@ pub(crate) fn build(
                     obj.index
                 ));
             }
+            let mut effects = effects;
+            // Maps only where the BRDF that reads them runs.
+            effects.metal_rough_texture = effects.pbr && m.metal_rough_map.is_some();
+            effects.occlusion_texture = effects.pbr && m.occlusion_map.is_some();
             let mut od = ObjectData::from_model(obj.transform.as_mat4());
             if effects.parallax.is_some() {
                 // Parallax converts marched metres to UV with the surface's own scale.

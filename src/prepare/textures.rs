@@ -165,6 +165,18 @@ pub fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image
     upload_color(up, &format!("{key}.albedo"), src)
 }
 
+/// Uploads a data texture (linear RGBA8: metallic-roughness, occlusion) with its mip chain.
+pub fn upload_data(up: &mut Uploads, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
+    let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
+    let img = decode_image(key, src)?.to_rgba8();
+    let (w, h) = img.dimensions();
+    let chain = mips::linear_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
+    let bytes = levels.iter().map(|l| l.len() as u64).sum();
+    let image = up.texture(name, TextureFormat::Rgba8Unorm, w, h, &levels)?;
+    Ok((image, bytes))
+}
+
 /// Uploads a colour texture (sRGB, with its mip chain averaged in linear light) named `name`.
 pub fn upload_color(up: &mut Uploads, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);

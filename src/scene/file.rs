@@ -149,6 +149,10 @@ pub(crate) struct FileMaterial {
     pub(crate) specular: [f32; 3],
     #[serde(default = "default_shininess")]
     pub(crate) shininess: f32,
+    /// For objects shaded with `shading = "pbr"`: 0..=1 (default 0).
+    pub(crate) metallic: Option<f32>,
+    /// For objects shaded with `shading = "pbr"`: 0..=1 (default 0.5).
+    pub(crate) roughness: Option<f32>,
     #[serde(default = "ones")]
     pub(crate) ambient: [f32; 3],
     #[serde(default)]
@@ -219,6 +223,8 @@ pub(crate) struct FileObject {
     pub(crate) rotation_deg: [f32; 3],
     pub(crate) scale: Option<FileScale>,
     pub(crate) wireframe: Option<String>,
+    /// "phong" or "pbr" (default: pbr for glTF materials, phong for the scene's).
+    pub(crate) shading: Option<String>,
     pub(crate) tessellation: Option<FileTessellation>,
     pub(crate) tangents: Option<String>,
     /// Overrides the green-channel convention of a glTF file's normal maps.

@@ -169,6 +169,9 @@ pub struct Material {
     pub diffuse: Vec3,
     pub specular: Vec3,
     pub shininess: f32,
+    /// glTF-style metallic and roughness, for objects shaded with `shading = "pbr"`.
+    pub metallic: f32,
+    pub roughness: f32,
     pub ambient: Vec3,
     pub emissive: Vec3,
     pub height: Option<PathBuf>,
@@ -282,6 +285,17 @@ pub struct Object {
     pub tangent_method: tessera_mesh::tangents::Method,
     /// For glTF objects: `Some(false)` reads their normal maps as DirectX (green down).
     pub normal_green_up: Option<bool>,
+    /// `shading = "phong" | "pbr"`; `None`: pbr for glTF materials, phong for the scene's.
+    pub shading: Option<Shading>,
+}
+
+/// Which lighting model an object is shaded with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shading {
+    /// The lecture's full Phong term.
+    Phong,
+    /// glTF 2.0's metallic-roughness BRDF with a uniform environment (the ambient light).
+    Pbr,
 }
 
 impl Scene {

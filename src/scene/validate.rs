@@ -195,6 +195,13 @@ impl Ctx<'_> {
 
     fn material(&self, name: &str, m: &FileMaterial) -> Result<Material, SceneError> {
         let k = |field: &str| format!("materials.{name}.{field}");
+        let unit = |field: &str, v: Option<f32>, default: f32| -> Result<f32, SceneError> {
+            match v {
+                None => Ok(default),
+                Some(x) if (0.0..=1.0).contains(&x) => Ok(x),
+                Some(x) => Err(self.err(k(field), format!("{x} is outside 0..=1"))),
+            }
+        };
         if !(m.shininess >= 1.0 && m.shininess <= 10000.0) {
             return Err(self.err(k("shininess"), format!("{} is outside 1..=10000", m.shininess)));
         }
@@ -315,6 +322,8 @@ impl Ctx<'_> {
             diffuse: self.color(&k("diffuse"), m.diffuse)?,
             specular: self.color(&k("specular"), m.specular)?,
             shininess: m.shininess,
+            metallic: unit("metallic", m.metallic, 0.0)?,
+            roughness: unit("roughness", m.roughness, 0.5)?,
             ambient: self.color(&k("ambient"), m.ambient)?,
             emissive: self.color(&k("emissive"), m.emissive)?,
             height,
@@ -470,6 +479,14 @@ impl Ctx<'_> {
             rotation,
             self.finite3_f64(&k("translation"), o.translation)?,
         );
+        let shading = match o.shading.as_deref() {
+            None => None,
+            Some(s) => Some(self.choice(
+                &k("shading"),
+                s,
+                &[("phong", super::Shading::Phong), ("pbr", super::Shading::Pbr)],
+            )?),
+        };
         let wireframe = match o.wireframe.as_deref() {
             None => Wireframe::Off,
             Some(s) => self.choice(
@@ -538,6 +555,7 @@ impl Ctx<'_> {
             ));
         }
         Ok(Object {
+            shading,
             normal_green_up,
             index: i,
             mesh,

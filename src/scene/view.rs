@@ -51,7 +51,7 @@ pub fn view_scene_text(model: &Path, d: &ViewDesc) -> String {
 width = {w}
 height = {h}
 background = [0.16, 0.17, 0.19]
-ambient = [0.2, 0.2, 0.22]
+ambient = [0.3, 0.3, 0.32]
 tone_map = "khronos_neutral"
 
 [camera]
@@ -62,19 +62,19 @@ frame = "all"
 [[lights]]
 type = "directional"
 direction = {key}
-intensity = 1.6
+intensity = 3.0
 color = [1.0, 0.97, 0.92]
 
 [[lights]]
 type = "directional"
 direction = {fill}
-intensity = 0.5
+intensity = 1.0
 color = [0.85, 0.9, 1.0]
 
 [[lights]]
 type = "directional"
 direction = {rim}
-intensity = 0.6
+intensity = 1.2
 
 [[objects]]
 mesh = "gltf"

@@ -126,9 +126,37 @@ pub fn srgb_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Leve
     levels
 }
 
+/// The chain of a linear RGBA8 data image (metallic-roughness, occlusion): every channel
+/// averaged as stored, level 0 first.
+pub fn linear_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
+    let mut levels = vec![Level {
+        width,
+        height,
+        texels: rgba,
+    }];
+    while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
+        let next = halve(levels.last().expect("non-empty"), |t| {
+            std::array::from_fn(|c| ((t.iter().map(|p| p[c] as u32).sum::<u32>() + 2) / 4) as u8)
+        });
+        levels.push(next);
+    }
+    levels
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn linear_chains_average_as_stored() {
+        let c = linear_rgba8_chain(
+            2,
+            2,
+            vec![[0, 10, 255, 255], [0, 20, 255, 255], [0, 30, 0, 255], [0, 40, 0, 255]],
+        );
+        assert_eq!(c.len(), 2);
+        assert_eq!(c[1].texels, vec![[0, 25, 128, 255]]);
+    }
 
     #[test]
     fn chain_sizes_and_unit_length() {

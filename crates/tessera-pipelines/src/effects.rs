@@ -144,6 +144,10 @@ pub struct EffectSet {
     /// Base colour times the mesh's `COLOR_0` (static meshes without parallax).
     pub vertex_color: bool,
     pub alpha: Alpha,
+    /// The glTF metallic-roughness BRDF instead of the lecture's Phong term.
+    pub pbr: bool,
+    pub metal_rough_texture: bool,
+    pub occlusion_texture: bool,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -158,7 +162,7 @@ impl EffectSet {
     pub fn names(&self) -> Vec<String> {
         let mut v = Vec::new();
         if self.wireframe != Wireframe::Only {
-            v.push("phong".to_string());
+            v.push(if self.pbr { "pbr" } else { "phong" }.to_string());
             if self.albedo_texture {
                 v.push("albedo_texture".into());
             }
@@ -172,6 +176,12 @@ impl EffectSet {
                 Alpha::Opaque => {}
                 Alpha::Mask => v.push("alpha_mask".into()),
                 Alpha::Blend => v.push("alpha_blend".into()),
+            }
+            if self.metal_rough_texture {
+                v.push("metallic_roughness_texture".into());
+            }
+            if self.occlusion_texture {
+                v.push("occlusion_texture".into());
             }
             match self.normal_map {
                 NormalMap::None => {}
@@ -228,6 +238,9 @@ impl EffectSet {
             emissive_texture: self.emissive_texture,
             vertex_color: self.vertex_color,
             alpha: self.alpha,
+            pbr: self.pbr,
+            metal_rough_texture: self.metal_rough_texture,
+            occlusion_texture: self.occlusion_texture,
             specular: self.specular,
             tessellation: tess,
             double_sided: self.double_sided,
@@ -241,6 +254,9 @@ impl EffectSet {
             emissive_texture: false,
             vertex_color: false,
             alpha: Alpha::Opaque,
+            pbr: false,
+            metal_rough_texture: false,
+            occlusion_texture: false,
             specular: false,
             parallax: None,
             ..shaded
@@ -281,6 +297,9 @@ pub struct PipelineKey {
     pub emissive_texture: bool,
     pub vertex_color: bool,
     pub alpha: Alpha,
+    pub pbr: bool,
+    pub metal_rough_texture: bool,
+    pub occlusion_texture: bool,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     pub double_sided: bool,
@@ -355,6 +374,15 @@ impl PipelineKey {
                 Alpha::Opaque => {}
                 Alpha::Mask => s += "/alpha_mask",
                 Alpha::Blend => s += "/alpha_blend",
+            }
+            if self.pbr {
+                s += "/pbr";
+            }
+            if self.metal_rough_texture {
+                s += "/metallic_roughness_texture";
+            }
+            if self.occlusion_texture {
+                s += "/occlusion_texture";
             }
             if self.specular {
                 s += "/specular";
@@ -437,6 +465,9 @@ mod tests {
             emissive_texture: false,
             vertex_color: false,
             alpha: Alpha::Opaque,
+            pbr: false,
+            metal_rough_texture: false,
+            occlusion_texture: false,
         };
         let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);

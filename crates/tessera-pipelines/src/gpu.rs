@@ -319,6 +319,8 @@ pub struct MaterialUniforms {
     pub parallax: [f32; 4],
     /// Parallax: relief refinement steps, discard UVs outside [0, 1] (1 with `address = "clamp"`).
     pub parallax_options: [f32; 4],
+    /// glTF metallic-roughness: metallic, roughness, occlusion strength.
+    pub pbr: [f32; 4],
 }
 
 #[cfg(test)]
@@ -345,7 +347,7 @@ mod tests {
         assert_eq!(one.len() as u64, PATCH_RECORD_BYTES);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);
-        assert_eq!(size_of::<MaterialUniforms>(), 112);
+        assert_eq!(size_of::<MaterialUniforms>(), 128);
         assert_eq!(offset_of!(MaterialUniforms, parallax), 80);
     }
 

@@ -6,8 +6,9 @@ use tessera_vk::{vk, Context};
 
 use crate::error::Result;
 
-/// Texture slots in set 1: albedo, normal, height, emissive (bindings 1..=4).
-pub const MATERIAL_TEXTURES: usize = 4;
+/// Texture slots in set 1: albedo, normal, height, emissive, metallic-roughness, occlusion
+/// (bindings 1..=6).
+pub const MATERIAL_TEXTURES: usize = 6;
 
 /// Bytes of push constants every pipeline takes: `object_index`, `patch_base` (two `u32`).
 pub const PUSH_CONSTANT_BYTES: u32 = 8;
@@ -18,7 +19,7 @@ pub const PUSH_CONSTANT_BYTES: u32 = 8;
 ///   `PatchBlock` storage array (the dominant-edge records of displaced patches, read by the
 ///   evaluation stage only; see `tessera_mesh::watertight`).
 /// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height
-///   map, 4 = emissive map.
+///   map, 4 = emissive map, 5 = metallic-roughness map, 6 = occlusion map.
 /// * push constant (8 bytes): the object's index into `ObjectBlock`, and the index in
 ///   `PatchBlock` of the draw's first patch ([`PUSH_CONSTANT_BYTES`]).
 pub struct Layouts {
@@ -77,6 +78,8 @@ impl Layouts {
             sampled(2),
             sampled(3),
             sampled(4),
+            sampled(5),
+            sampled(6),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&material_bindings);
         // SAFETY: valid create info on a live device.

@@ -138,6 +138,9 @@ struct SpecData {
     emissive: vk::Bool32,
     double_sided: vk::Bool32,
     alpha_mode: u32,
+    pbr: vk::Bool32,
+    metal_rough: vk::Bool32,
+    occlusion: vk::Bool32,
 }
 
 /// Builds and owns pipelines; each key is built once.
@@ -311,6 +314,9 @@ impl Pipelines {
             emissive: (key.emissive_texture && !wire) as u32,
             double_sided: (key.double_sided && !wire) as u32,
             alpha_mode: if wire { 0 } else { key.alpha.index() },
+            pbr: (key.pbr && !wire) as u32,
+            metal_rough: (key.metal_rough_texture && !wire) as u32,
+            occlusion: (key.occlusion_texture && !wire) as u32,
         };
         let entries = [
             vk::SpecializationMapEntry {
@@ -368,9 +374,24 @@ impl Pipelines {
                 offset: 40,
                 size: 4,
             },
+            vk::SpecializationMapEntry {
+                constant_id: 12,
+                offset: 44,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 13,
+                offset: 48,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: 14,
+                offset: 52,
+                size: 4,
+            },
         ];
-        let spec_bytes: [u8; 44] = {
-            let mut b = [0u8; 44];
+        let spec_bytes: [u8; 56] = {
+            let mut b = [0u8; 56];
             for (i, v) in [
                 spec.albedo,
                 spec.specular,
@@ -383,6 +404,9 @@ impl Pipelines {
                 spec.emissive,
                 spec.double_sided,
                 spec.alpha_mode,
+                spec.pbr,
+                spec.metal_rough,
+                spec.occlusion,
             ]
             .iter()
             .enumerate()

@@ -1,0 +1,72 @@
+// The glTF 2.0 metallic-roughness BRDF (the specification's Appendix B), mirrored on the CPU in
+// src/brdf.rs, whose tests hold it to the formulas (white furnace, F(0°) = F0, the GGX lobe's
+// normalisation). All vectors unit length, in any one orthonormal frame.
+#ifndef TESSERA_BRDF_GLSL
+#define TESSERA_BRDF_GLSL
+
+const float PI = 3.14159265358979;
+
+// Schlick's Fresnel.
+vec3 fresnel_schlick(vec3 f0, float vdh) {
+    return f0 + (1.0 - f0) * pow(1.0 - clamp(vdh, 0.0, 1.0), 5.0);
+}
+
+// Trowbridge-Reitz (GGX) distribution, alpha = roughness².
+float ggx_d(float ndh, float a) {
+    float a2 = a * a;
+    float f = ndh * ndh * (a2 - 1.0) + 1.0;
+    // Guard: a = 0 and n·h = 1 make f = 0; roughness is clamped to ≥ 0.03 on the way in.
+    return a2 / (PI * f * f);
+}
+
+// Height-correlated Smith visibility V = G / (4 |n·l| |n·v|).
+float smith_v(float ndl, float ndv, float a) {
+    float a2 = a * a;
+    float gl = ndv * sqrt(ndl * ndl * (1.0 - a2) + a2);
+    float gv = ndl * sqrt(ndv * ndv * (1.0 - a2) + a2);
+    // Guard: both zero only at grazing light and view together.
+    float s = gl + gv;
+    return s > 0.0 ? 0.5 / s : 0.0;
+}
+
+// Outgoing radiance from one light of irradiance e (colour × intensity × falloff) arriving
+// along l; base colour c, metallic m, roughness r.
+vec3 gltf_brdf_light(vec3 n, vec3 l, vec3 v, vec3 c, float m, float r, vec3 e) {
+    float ndl = dot(n, l);
+    if (ndl <= 0.0) {
+        return vec3(0.0);
+    }
+    float ndv = max(dot(n, v), 1e-4);
+    // Guard: l = −v leaves no half vector; then there is no highlight to speak of.
+    vec3 h = safe_normalize(l + v, n);
+    float a = r * r;
+    vec3 f0 = mix(vec3(0.04), c, m);
+    vec3 f = fresnel_schlick(f0, dot(v, h));
+    vec3 c_diff = mix(c, vec3(0.0), m);
+    vec3 diffuse = (1.0 - f) * c_diff / PI;
+    vec3 specular = f * ggx_d(max(dot(n, h), 0.0), a) * smith_v(ndl, ndv, a);
+    return (diffuse + specular) * e * ndl;
+}
+
+// The split-sum scale and bias of the specular reflectance under a uniform environment
+// (Karis's analytic fit to the pre-integrated table): E = F0 · x + y.
+vec2 env_brdf(float ndv, float r) {
+    const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
+    const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
+    vec4 q = r * c0 + c1;
+    float a004 = min(q.x * q.x, exp2(-9.28 * ndv)) * q.x + q.y;
+    return vec2(-1.04, 1.04) * a004 + q.zw;
+}
+
+// Outgoing radiance under a uniform environment of radiance l_env: what the specular lobe
+// reflects, and the diffuse the rest, so that a white dielectric reflects at most l_env.
+vec3 gltf_brdf_environment(vec3 n, vec3 v, vec3 c, float m, float r, vec3 l_env) {
+    float ndv = clamp(dot(n, v), 1e-4, 1.0);
+    vec3 f0 = mix(vec3(0.04), c, m);
+    vec2 ab = env_brdf(ndv, r);
+    vec3 spec = clamp(f0 * ab.x + ab.y, 0.0, 1.0);
+    vec3 c_diff = mix(c, vec3(0.0), m);
+    return (c_diff * (1.0 - spec) + spec) * l_env;
+}
+
+#endif
