@@ -89,6 +89,10 @@ pub struct Phases {
     pub readback: f64,
     /// The whole render call, plus `parse`.
     pub total: f64,
+    /// Of `load`: decoding the images the effects need, in parallel (not added to `total` again).
+    pub decode: f64,
+    /// Of `load`: building colour and data mip chains (not added to `total` again).
+    pub mips: f64,
 }
 
 /// What a render did and measured.
@@ -353,6 +357,8 @@ impl Renderer {
                     gpu: gpu_ms.iter().sum(),
                     readback: readback_ms,
                     total: start.elapsed().as_secs_f64() * 1e3,
+                    decode: p.decode_ms,
+                    mips: p.mips_ms,
                 },
                 gpu_ms,
                 prepare_ms,

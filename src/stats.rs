@@ -44,6 +44,11 @@ pub fn to_json(s: &Stats) -> Value {
             "readback": s.phases_ms.readback,
             "total": s.phases_ms.total,
         },
+        // Parts of phases_ms.load, for the prepare-time table.
+        "load_breakdown_ms": {
+            "decode": s.phases_ms.decode,
+            "mips": s.phases_ms.mips,
+        },
         "pipeline_statistics": if s.pipeline_statistics.is_some() { Value::Object(ps) } else { Value::Null },
         "effects": effects,
         "objects": s.objects.iter().map(|o| json!({

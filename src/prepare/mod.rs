@@ -24,7 +24,7 @@ use materials::{material_uniforms, NormalDesc};
 use parts::Part;
 use textures::{
     bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_color, upload_data,
-    upload_normal_map,
+    upload_normal_map, Decoded,
 };
 
 /// How a [`GpuScene`] is prepared.
@@ -78,6 +78,10 @@ pub struct PhaseTimes {
     pub pipelines_ms: f64,
     /// All of preparation.
     pub total_ms: f64,
+    /// Of `load_ms`: decoding the images the effects need (in parallel).
+    pub decode_ms: f64,
+    /// Of `load_ms`: building the colour and data textures' mip chains.
+    pub mips_ms: f64,
 }
 
 /// Effects of one drawn object.
@@ -258,6 +262,28 @@ impl GpuScene {
             shared.sampler(tessera_vk::AddressMode::Repeat, Filter::Trilinear),
         );
         let mut albedo_cache = std::collections::HashMap::new();
+        // Every image the effects need, decoded at once in parallel; the loop below builds mip
+        // chains and records uploads from them in material order (so errors keep that order).
+        let decode_start = Instant::now();
+        let mut wanted: Vec<(String, materials::TexSrc)> = Vec::new();
+        for (mi, m) in p.materials.iter().enumerate() {
+            let mut want = |need: bool, src: &Option<materials::TexSrc>| {
+                if let (true, Some(s)) = (need, src) {
+                    wanted.push((m.key.clone(), s.clone()));
+                }
+            };
+            want(need_albedo[mi], &m.albedo);
+            want(need_emissive[mi], &m.emissive_map);
+            want(need_mr[mi], &m.metal_rough_map);
+            want(need_occlusion[mi], &m.occlusion_map);
+            if let (true, NormalDesc::Map(s)) = (need_normal[mi], &m.normal) {
+                wanted.push((m.key.clone(), s.clone()));
+            }
+        }
+        let mut decoded = Decoded::all(&wanted);
+        let decode_ms = decode_start.elapsed().as_secs_f64() * 1e3;
+        phases.load_ms += decode_ms;
+        phases.decode_ms = decode_ms;
         for (mi, m) in p.materials.iter().enumerate() {
             let own = |i: usize, default: vk::Sampler| -> Result<vk::Sampler> {
                 match m.samplers[i] {
@@ -282,7 +308,7 @@ impl GpuScene {
             if need_emissive[mi] {
                 let src = m.emissive_map.as_ref().expect("emissive effect implies a texture");
                 let t = Instant::now();
-                let (img, bytes) = upload_color(up, &format!("{}.emissive", m.key), src)?;
+                let (img, bytes) = upload_color(up, &mut decoded, &format!("{}.emissive", m.key), src)?;
                 phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
                 texture_bytes += bytes;
                 images.push(img);
@@ -295,7 +321,7 @@ impl GpuScene {
                 if need {
                     let src = src.as_ref().expect("the effect implies a texture");
                     let t = Instant::now();
-                    let (img, bytes) = upload_data(up, &format!("{}.{what}", m.key), src)?;
+                    let (img, bytes) = upload_data(up, &mut decoded, &format!("{}.{what}", m.key), src)?;
                     phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
                     texture_bytes += bytes;
                     images.push(img);
@@ -308,7 +334,7 @@ impl GpuScene {
                     Some(&i) => i,
                     None => {
                         let t = Instant::now();
-                        let (img, bytes) = upload_albedo(up, &m.key, src)?;
+                        let (img, bytes) = upload_albedo(up, &mut decoded, &m.key, src)?;
                         phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
                         texture_bytes += bytes;
                         images.push(img);
@@ -320,7 +346,7 @@ impl GpuScene {
             }
             if need_normal[mi] {
                 let t = Instant::now();
-                let (w, h, normals) = normal_vectors(m, texel_world[mi], &mut p.heights, &mut warnings)?;
+                let (w, h, normals) = normal_vectors(m, texel_world[mi], &mut p.heights, &mut decoded, &mut warnings)?;
                 let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
                     // A derived map is tangent-space; bake it onto the first mesh using the material.
                     let part = p.parts.iter().find(|q| q.material == mi).expect("a part uses it");
@@ -350,6 +376,7 @@ impl GpuScene {
             views.push(slot);
         }
         let textures: Vec<String> = images.iter().map(|i| i.name().to_string()).collect();
+        phases.mips_ms = decoded.mips_ms;
 
         // ---- geometry, per-slot frame data, materials, descriptor sets -----------------------
         let upload_start = Instant::now();

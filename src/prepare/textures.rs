@@ -32,6 +32,44 @@ pub fn decode_image(owner: &str, src: &TexSrc) -> Result<image::DynamicImage> {
     }
 }
 
+/// Images decoded ahead of the material loop, in parallel (rayon); a miss decodes on the spot.
+#[derive(Default)]
+pub struct Decoded {
+    images: HashMap<TexSrc, Result<Arc<image::DynamicImage>>>,
+    /// Milliseconds spent building mip chains (the rest of "load" is decoding and staging).
+    pub mips_ms: f64,
+}
+
+impl Decoded {
+    /// Decodes `wanted` (owner for messages, source) in parallel; duplicates are decoded once.
+    pub fn all(wanted: &[(String, TexSrc)]) -> Decoded {
+        use rayon::prelude::*;
+        let mut unique: Vec<&(String, TexSrc)> = Vec::new();
+        for w in wanted {
+            if !unique.iter().any(|u| u.1 == w.1) {
+                unique.push(w);
+            }
+        }
+        let images = unique
+            .par_iter()
+            .map(|(owner, src)| (src.clone(), decode_image(owner, src).map(Arc::new)))
+            .collect();
+        Decoded { images, mips_ms: 0.0 }
+    }
+
+    /// The image of `src`: decoded already, or now.
+    pub fn get(&mut self, owner: &str, src: &TexSrc) -> Result<Arc<image::DynamicImage>> {
+        match self.images.remove(src) {
+            Some(Ok(img)) => {
+                self.images.insert(src.clone(), Ok(img.clone()));
+                Ok(img)
+            }
+            Some(Err(e)) => Err(e),
+            None => decode_image(owner, src).map(Arc::new),
+        }
+    }
+}
+
 /// Loads a height map (luma of the linearised image; 16-bit stays 16-bit).
 pub fn load_height(src: &TexSrc) -> Result<HeightMap> {
     match src {
@@ -161,16 +199,18 @@ pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> V
 }
 
 /// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
-pub fn upload_albedo(up: &mut Uploads, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
-    upload_color(up, &format!("{key}.albedo"), src)
+pub fn upload_albedo(up: &mut Uploads, dec: &mut Decoded, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
+    upload_color(up, dec, &format!("{key}.albedo"), src)
 }
 
 /// Uploads a data texture (linear RGBA8: metallic-roughness, occlusion) with its mip chain.
-pub fn upload_data(up: &mut Uploads, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
+pub fn upload_data(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
-    let img = decode_image(key, src)?.to_rgba8();
+    let img = dec.get(key, src)?.to_rgba8();
     let (w, h) = img.dimensions();
+    let t = std::time::Instant::now();
     let chain = mips::linear_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    dec.mips_ms += t.elapsed().as_secs_f64() * 1e3;
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
     let image = up.texture(name, TextureFormat::Rgba8Unorm, w, h, &levels)?;
@@ -178,11 +218,13 @@ pub fn upload_data(up: &mut Uploads, name: &str, src: &TexSrc) -> Result<(Image,
 }
 
 /// Uploads a colour texture (sRGB, with its mip chain averaged in linear light) named `name`.
-pub fn upload_color(up: &mut Uploads, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
+pub fn upload_color(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
-    let img = decode_image(key, src)?.to_rgba8();
+    let img = dec.get(key, src)?.to_rgba8();
     let (w, h) = img.dimensions();
+    let t = std::time::Instant::now();
     let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    dec.mips_ms += t.elapsed().as_secs_f64() * 1e3;
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
     let image = up.texture(name, TextureFormat::Rgba8Srgb, w, h, &levels)?;
@@ -194,6 +236,7 @@ pub fn normal_vectors(
     m: &MatDesc,
     world_per_uv: Option<f32>,
     heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
+    dec: &mut Decoded,
     warnings: &mut Vec<String>,
 ) -> Result<(u32, u32, Vec<[f32; 3]>)> {
     match &m.normal {
@@ -241,7 +284,7 @@ pub fn normal_vectors(
             Ok((hm.width(), hm.height(), n))
         }
         NormalDesc::Map(src) => {
-            let img = decode_image(&m.key, src)?.to_rgb32f();
+            let img = dec.get(&m.key, src)?.to_rgb32f();
             let (w, h) = img.dimensions();
             // A grey image (R = G = B everywhere) is no normal map: its "normals" all lie along
             // (1, 1, 1) or point away from the surface. It is almost surely a height map.

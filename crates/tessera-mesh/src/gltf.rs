@@ -201,7 +201,8 @@ pub fn check_glb_header(bytes: &[u8]) -> std::result::Result<(), String> {
 pub(crate) fn open_document(path: &Path, bytes: &[u8]) -> Result<(gltf::Document, Option<Vec<u8>>)> {
     let gltf_err = |e: gltf::Error| Error::Gltf {
         path: path.to_path_buf(),
-        msg: e.to_string(),
+        // One "not valid glTF:" is enough (the gltf crate says "invalid glTF:" again).
+        msg: e.to_string().trim_start_matches("invalid glTF: ").to_string(),
     };
     // The gltf crate subtracts 12 from a GLB header's length unchecked (an overflow panic in
     // debug builds, found by the fuzz target `gltf_import` on a fresh machine).
@@ -289,7 +290,8 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     let (document, blob) = open_document(path, &bytes)?;
     let gltf_err = |e: gltf::Error| Error::Gltf {
         path: path.to_path_buf(),
-        msg: e.to_string(),
+        // One "not valid glTF:" is enough (the gltf crate says "invalid glTF:" again).
+        msg: e.to_string().trim_start_matches("invalid glTF: ").to_string(),
     };
     let base = path.parent().unwrap_or(Path::new("."));
     // External buffers are named when missing (the importer would say only "No such file").
