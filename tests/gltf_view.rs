@@ -139,3 +139,89 @@ fn tone_mapping_follows_its_curves() {
     .unwrap_err();
     assert_eq!(e.key, "render.tone_map", "{e}");
 }
+
+/// A flat glTF quad (two triangles) whose material carries `texture`'s extension JSON.
+fn quad_gltf(material_extensions: &str) -> String {
+    use base64::Engine as _;
+    let pos: [f32; 12] = [-1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.0, -1.0, -1.0, 0.0, -1.0];
+    let nrm: [f32; 12] = [0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0];
+    let uv: [f32; 8] = [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut buf: Vec<u8> = Vec::new();
+    for f in pos.iter().chain(&nrm).chain(&uv) {
+        buf.extend_from_slice(&f.to_le_bytes());
+    }
+    for i in idx {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    let b64 = base64::engine::general_purpose::STANDARD.encode(&buf);
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["KHR_materials_displacement"],
+        "buffers":[{{"byteLength":{len},"uri":"data:application/octet-stream;base64,{b64}"}}],
+        "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":48}},
+                       {{"buffer":0,"byteOffset":96,"byteLength":32}},{{"buffer":0,"byteOffset":128,"byteLength":12}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,0,-1],"max":[1,0,1]}},
+                     {{"bufferView":1,"componentType":5126,"count":4,"type":"VEC3"}},
+                     {{"bufferView":2,"componentType":5126,"count":4,"type":"VEC2"}},
+                     {{"bufferView":3,"componentType":5123,"count":6,"type":"SCALAR"}}],
+        "images":[{{"uri":"cliff16.png"}}],"textures":[{{"source":0}}],
+        "materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.7,0.7,0.7,1],"metallicFactor":0,"roughnessFactor":0.6}}{material_extensions}}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3,"material":0}}]}}],
+        "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0}}"#,
+        len = buf.len()
+    )
+}
+
+#[test]
+fn gltf_materials_can_call_for_displacement() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        common::repo().join("tests/hard_cases/cliff16.png"),
+        dir.path().join("cliff16.png"),
+    )
+    .unwrap();
+    let ext = r#","extensions":{"KHR_materials_displacement":{"displacementGeometryTexture":{"index":0},"displacementGeometryFactor":0.4,"displacementGeometryOffset":-0.1}}"#;
+    std::fs::write(dir.path().join("displaced.gltf"), quad_gltf(ext)).unwrap();
+    std::fs::write(dir.path().join("plain.gltf"), quad_gltf("")).unwrap();
+    let scene = |object: &str| {
+        let text = format!(
+            "[render]\nwidth = 160\nheight = 120\n[camera]\nposition = [1.6, 1.8, 2.2]\ntarget = [0, 0.1, 0]\n[[lights]]\ntype = \"directional\"\ndirection = [-0.3, -1, -0.5]\nintensity = 3\n[[objects]]\nmesh = \"gltf\"\n{object}\n"
+        );
+        tessera::scene::Scene::parse(&dir.path().join("s.toml"), &text).unwrap()
+    };
+    let tess = "tessellation = { mode = \"fixed\", level = 16 }";
+    let mut gpu = Gpu::new();
+    // The draft extension: d = 0.4 · h − 0.1, on a tessellated object.
+    let by_ext = gpu.render(
+        &scene(&format!("path = \"displaced.gltf\"\n{tess}")),
+        &RenderOptions::default(),
+    );
+    assert!(by_ext.stats.objects[0].effects.contains(&"displacement".to_string()));
+    // The same from the scene: height on the object, scale 0.4 and midlevel 0.25 (= 0.1 / 0.4).
+    let by_scene = gpu.render(
+        &scene(&format!(
+            "path = \"plain.gltf\"\nheight = \"cliff16.png\"\nheight_scale = 0.4\nmidlevel = 0.25\n{tess}"
+        )),
+        &RenderOptions::default(),
+    );
+    assert_eq!(
+        common::srgb(&by_ext).as_raw(),
+        common::srgb(&by_scene).as_raw(),
+        "the extension and the scene keys displace alike"
+    );
+    // Undisplaced, the block is gone; untessellated, the extension only warns.
+    let flat = gpu.render(&scene("path = \"plain.gltf\""), &RenderOptions::default());
+    let flip = tessera::accuracy::flip_mean(common::srgb(&flat), common::srgb(&by_ext));
+    assert!(flip > 0.02, "displacement changes the picture: FLIP {flip}");
+    let untessellated = gpu.render(&scene("path = \"displaced.gltf\""), &RenderOptions::default());
+    assert!(
+        untessellated
+            .stats
+            .warnings
+            .iter()
+            .any(|w| w.contains("give the object a tessellation table")),
+        "{:?}",
+        untessellated.stats.warnings
+    );
+    gpu.finish();
+}

@@ -184,10 +184,16 @@ impl MatDesc {
             // KHR_materials_emissive_strength scales the factor.
             emissive: Vec3::from(m.emissive_factor) * m.emissive_strength,
             emissive_map: tex(m.emissive_texture).filter(|_| Vec3::from(m.emissive_factor) != Vec3::ZERO),
-            height: None,
-            height_scale: 0.0,
-            midlevel: 0.0,
-            displace: false,
+            // The draft KHR_materials_displacement: d = factor · h + offset, so scale = factor and
+            // midlevel = −offset / factor (it takes effect on tessellated objects).
+            height: m.displacement.and_then(|d| tex(Some(d.texture))),
+            height_scale: m.displacement.map(|d| d.factor).unwrap_or(0.0),
+            midlevel: m
+                .displacement
+                .filter(|d| d.factor != 0.0)
+                .map(|d| -d.offset / d.factor)
+                .unwrap_or(0.0),
+            displace: m.displacement.is_some(),
             normal: normal.map(NormalDesc::Map).unwrap_or(NormalDesc::None),
             normal_space: NormalMap::Tangent,
             kernel: tessera_normalmap::Kernel::Sobel,

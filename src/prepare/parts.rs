@@ -109,7 +109,7 @@ pub(crate) fn build(
                                 path.display(),
                                 s.material.map(|i| i.to_string()).unwrap_or_default()
                             );
-                            let key = format!("{key}/{}", obj.normal_green_up.unwrap_or(true));
+                            let key = format!("{key}/{}/{:?}", obj.normal_green_up.unwrap_or(true), obj.gltf_height);
                             *material_index.entry(key).or_insert_with(|| {
                                 let mut d = MatDesc::from_gltf(
                                     path,
@@ -120,6 +120,13 @@ pub(crate) fn build(
                                 if let Some(up) = obj.normal_green_up {
                                     d.normal_green_up = up;
                                     d.key += if up { "/opengl" } else { "/directx" };
+                                }
+                                if let Some((h, scale, mid)) = &obj.gltf_height {
+                                    d.height = Some(TexSrc::File(h.clone()));
+                                    d.height_scale = *scale;
+                                    d.midlevel = *mid;
+                                    d.displace = true;
+                                    d.key += &format!("/height:{}", h.display());
                                 }
                                 materials.push(d);
                                 materials.len() - 1
@@ -247,6 +254,12 @@ pub(crate) fn build(
             if !mesh.colors.is_empty() && tess.is_some() && pi == 0 {
                 warnings.push(format!(
                     "objects[{}]: vertex colours (COLOR_0) are not drawn on tessellated objects yet",
+                    obj.index
+                ));
+            }
+            if m.gltf && m.displace && obj.tessellation.is_none() && pi == 0 {
+                warnings.push(format!(
+                    "objects[{}]: the glTF material asks for displacement (KHR_materials_displacement); give the object a tessellation table to displace it",
                     obj.index
                 ));
             }

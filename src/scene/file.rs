@@ -209,6 +209,10 @@ pub(crate) struct FileObject {
     pub(crate) mesh: String,
     pub(crate) material: Option<String>,
     pub(crate) path: Option<String>,
+    /// glTF objects using the file's materials: a height map that displaces all of them.
+    pub(crate) height: Option<String>,
+    pub(crate) height_scale: Option<f32>,
+    pub(crate) midlevel: Option<f32>,
     pub(crate) size: Option<[f32; 2]>,
     pub(crate) cells: Option<[u32; 2]>,
     pub(crate) uv_repeat: Option<[f32; 2]>,

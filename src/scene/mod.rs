@@ -287,6 +287,9 @@ pub struct Object {
     pub normal_green_up: Option<bool>,
     /// `shading = "phong" | "pbr"`; `None`: pbr for glTF materials, phong for the scene's.
     pub shading: Option<Shading>,
+    /// `height = "…"` on a glTF object that uses the file's materials: displacement for all of
+    /// them (height map, scale in metres, midlevel).
+    pub gltf_height: Option<(PathBuf, f32, f32)>,
 }
 
 /// Which lighting model an object is shaded with.

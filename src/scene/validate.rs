@@ -510,11 +510,47 @@ impl Ctx<'_> {
                 ],
             )?,
         };
+        let gltf_height = match (&o.height, &mesh) {
+            (None, _) => {
+                for (key, set) in [
+                    ("height_scale", o.height_scale.is_some()),
+                    ("midlevel", o.midlevel.is_some()),
+                ] {
+                    if set {
+                        return Err(self.err(
+                            k(key),
+                            "applies with `height = \"…\"` on a glTF object; add it or remove this",
+                        ));
+                    }
+                }
+                None
+            }
+            (Some(_), MeshSpec::Gltf { .. }) if o.material.is_some() => return Err(self.err(
+                k("height"),
+                "this object's material replaces the file's; give that material `height` and `displace = true` instead",
+            )),
+            (Some(h), MeshSpec::Gltf { .. }) => {
+                let scale = o.height_scale.unwrap_or(0.1);
+                let mid = o.midlevel.unwrap_or(0.0);
+                if !scale.is_finite() || !mid.is_finite() {
+                    return Err(self.err(k("height_scale"), "height_scale and midlevel must be finite"));
+                }
+                Some((self.path(&k("height"), h)?, scale, mid))
+            }
+            (Some(_), _) => {
+                return Err(self.err(
+                    k("height"),
+                    "applies to glTF objects; give a scene material `height` and `displace = true` instead",
+                ))
+            }
+        };
         let quads_ok = matches!(mesh, MeshSpec::Grid { .. });
         let tessellation = match &o.tessellation {
             Some(t) => Some(self.tessellation(&k("tessellation"), t, quads_ok)?),
             // Displacement needs tessellation: default to adaptive levels.
-            None if mat.is_some_and(|m| m.displace) && !matches!(mesh, MeshSpec::Heightfield { .. }) => {
+            None if (mat.is_some_and(|m| m.displace) || gltf_height.is_some())
+                && !matches!(mesh, MeshSpec::Heightfield { .. }) =>
+            {
                 log::info!("objects[{i}]: material displaces, so the object is tessellated adaptively (8 px edges)");
                 Some(TessellationSpec {
                     mode: LevelMode::Adaptive,
@@ -555,6 +591,7 @@ impl Ctx<'_> {
             ));
         }
         Ok(Object {
+            gltf_height,
             shading,
             normal_green_up,
             index: i,
