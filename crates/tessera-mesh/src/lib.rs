@@ -29,6 +29,7 @@ pub mod gltf;
 mod gltf_accessor;
 pub mod gltf_lights;
 pub mod gltf_material;
+mod gltf_walk;
 pub mod tangents;
 pub mod watertight;
 

@@ -103,44 +103,45 @@ pub fn encode_chain_rgba16(chain: &[Level<[f32; 3]>]) -> Vec<Vec<u16>> {
         .collect()
 }
 
-/// The chain of an sRGB RGBA8 image (alpha averaged linearly), level 0 first.
-pub fn srgb_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
-    let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
+/// The chain of an RGBA8 image, each 2×2 block reduced by `reduce`, level 0 first.
+fn rgba8_chain(
+    width: u32,
+    height: u32,
+    rgba: Vec<[u8; 4]>,
+    reduce: impl Fn([&[u8; 4]; 4]) -> [u8; 4] + Sync,
+) -> Vec<Level<[u8; 4]>> {
     let mut levels = vec![Level {
         width,
         height,
         texels: rgba,
     }];
     while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
-        let next = halve(levels.last().expect("non-empty"), |t| {
-            let mut out = [0u8; 4];
-            for c in 0..3 {
-                let lin = t.iter().map(|p| lut[p[c] as usize]).sum::<f32>() / 4.0;
-                out[c] = (linear_to_srgb(lin) * 255.0 + 0.5) as u8;
-            }
-            out[3] = ((t.iter().map(|p| p[3] as u32).sum::<u32>() + 2) / 4) as u8;
-            out
-        });
+        let next = halve(levels.last().expect("non-empty"), &reduce);
         levels.push(next);
     }
     levels
 }
 
+/// The chain of an sRGB RGBA8 image (alpha averaged linearly), level 0 first.
+pub fn srgb_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
+    let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
+    rgba8_chain(width, height, rgba, |t| {
+        let mut out = [0u8; 4];
+        for c in 0..3 {
+            let lin = t.iter().map(|p| lut[p[c] as usize]).sum::<f32>() / 4.0;
+            out[c] = (linear_to_srgb(lin) * 255.0 + 0.5) as u8;
+        }
+        out[3] = ((t.iter().map(|p| p[3] as u32).sum::<u32>() + 2) / 4) as u8;
+        out
+    })
+}
+
 /// The chain of a linear RGBA8 data image (metallic-roughness, occlusion): every channel
 /// averaged as stored, level 0 first.
 pub fn linear_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
-    let mut levels = vec![Level {
-        width,
-        height,
-        texels: rgba,
-    }];
-    while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
-        let next = halve(levels.last().expect("non-empty"), |t| {
-            std::array::from_fn(|c| ((t.iter().map(|p| p[c] as u32).sum::<u32>() + 2) / 4) as u8)
-        });
-        levels.push(next);
-    }
-    levels
+    rgba8_chain(width, height, rgba, |t| {
+        std::array::from_fn(|c| ((t.iter().map(|p| p[c] as u32).sum::<u32>() + 2) / 4) as u8)
+    })
 }
 
 #[cfg(test)]

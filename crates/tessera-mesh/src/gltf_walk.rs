@@ -1,0 +1,154 @@
+//! glTF import, the parts between the file and its primitives: the node walk (with
+//! `EXT_mesh_gpu_instancing` flattened), the one UV set and transform a material reads, reading
+//! attributes of any component type, and the once-per-kind warnings for ignored features.
+
+use glam::{Mat4, Vec3};
+
+use crate::error::{Error, Result};
+use crate::gltf::{Ctx, Material, TextureRef, UvTransform};
+use crate::gltf_accessor;
+
+/// Ignored features, each counted once per kind.
+#[derive(Default)]
+pub(crate) struct Warnings(Vec<(String, usize)>);
+
+impl Warnings {
+    pub(crate) fn add(&mut self, what: String) {
+        match self.0.iter_mut().find(|(w, _)| *w == what) {
+            Some((_, n)) => *n += 1,
+            None => self.0.push((what, 1)),
+        }
+    }
+    pub(crate) fn lines(&self) -> Vec<String> {
+        self.0
+            .iter()
+            .map(|(w, n)| if *n == 1 { w.clone() } else { format!("{w} ({n}×)") })
+            .collect()
+    }
+}
+
+/// The deepest node hierarchy followed (a cycle would otherwise never end).
+const MAX_DEPTH: usize = 256;
+
+/// Collects `(mesh, world)` for `node` and its children; `EXT_mesh_gpu_instancing` nodes give
+/// one entry per instance.
+pub(crate) fn walk(
+    ctx: &Ctx<'_>,
+    doc: &gltf::Document,
+    node: gltf::Node<'_>,
+    parent: Mat4,
+    out: &mut Vec<(usize, Mat4)>,
+    err: &mut Option<Error>,
+    depth: usize,
+) {
+    if depth > MAX_DEPTH || err.is_some() {
+        return;
+    }
+    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if let Some(m) = node.mesh() {
+        match instance_transforms(ctx, doc, &node) {
+            Ok(None) => out.push((m.index(), world)),
+            Ok(Some(list)) => out.extend(list.into_iter().map(|t| (m.index(), world * t))),
+            Err(e) => *err = Some(e),
+        }
+    }
+    for c in node.children() {
+        walk(ctx, doc, c, world, out, err, depth + 1);
+    }
+}
+
+/// The instance transforms of an `EXT_mesh_gpu_instancing` node (TRANSLATION, ROTATION, SCALE;
+/// any may be missing), or `None` for a plain node.
+pub(crate) fn instance_transforms(
+    ctx: &Ctx<'_>,
+    doc: &gltf::Document,
+    node: &gltf::Node<'_>,
+) -> Result<Option<Vec<Mat4>>> {
+    let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else {
+        return Ok(None);
+    };
+    let where_ = format!("node {} EXT_mesh_gpu_instancing", node.index());
+    let attrs = ext.get("attributes").and_then(|a| a.as_object());
+    let read = |name: &str, n: usize| -> Result<Option<Vec<f32>>> {
+        let Some(i) = attrs.and_then(|a| a.get(name)).and_then(|v| v.as_u64()) else {
+            return Ok(None);
+        };
+        let a = doc
+            .accessors()
+            .nth(i as usize)
+            .ok_or_else(|| ctx.prim_err(&where_, format!("{name} refers to accessor {i}, which does not exist")))?;
+        ctx.check_accessor(&where_, name, &a)?;
+        if gltf_accessor::components(a.dimensions()) != n {
+            return Err(ctx.prim_err(&where_, format!("{name} is {:?}, not {n} components", a.dimensions())));
+        }
+        gltf_accessor::read_f32(&a, ctx.buffers)
+            .map(Some)
+            .ok_or_else(|| ctx.prim_err(&where_, format!("{name} is not readable")))
+    };
+    let (t, r, sc) = (read("TRANSLATION", 3)?, read("ROTATION", 4)?, read("SCALE", 3)?);
+    let count = [
+        t.as_ref().map(|v| v.len() / 3),
+        r.as_ref().map(|v| v.len() / 4),
+        sc.as_ref().map(|v| v.len() / 3),
+    ];
+    let n = count.iter().flatten().copied().max().unwrap_or(0);
+    if count.iter().flatten().any(|&c| c != n) {
+        return Err(ctx.prim_err(&where_, format!("the attributes have different counts {count:?}")));
+    }
+    Ok(Some(
+        (0..n)
+            .map(|i| {
+                let tr = t.as_ref().map(|v| Vec3::from_slice(&v[3 * i..])).unwrap_or(Vec3::ZERO);
+                let ro = r
+                    .as_ref()
+                    .map(|v| glam::Quat::from_slice(&v[4 * i..]).normalize())
+                    .filter(|q| q.is_finite())
+                    .unwrap_or(glam::Quat::IDENTITY);
+                let s = sc.as_ref().map(|v| Vec3::from_slice(&v[3 * i..])).unwrap_or(Vec3::ONE);
+                Mat4::from_scale_rotation_translation(s, ro, tr)
+            })
+            .collect(),
+    ))
+}
+
+/// The one UV set and transform a primitive's material reads: its textures' (the base colour's
+/// where they disagree, with a warning).
+pub(crate) fn uv_choice(m: Option<&Material>, warn: &mut Warnings) -> (u32, Option<UvTransform>) {
+    let Some(m) = m else { return (0, None) };
+    let all: Vec<TextureRef> = m.textures().collect();
+    let Some(first) = m.base_color_texture.or_else(|| all.first().copied()) else {
+        return (0, None);
+    };
+    let name = m.name.clone().unwrap_or_else(|| "(unnamed)".into());
+    if all.iter().any(|t| t.texcoord != first.texcoord) {
+        warn.add(format!(
+            "material {name:?} reads different TEXCOORD sets in different textures; Tessera reads one per material, TEXCOORD_{}",
+            first.texcoord
+        ));
+    }
+    let same = |a: Option<UvTransform>, b: Option<UvTransform>| a.unwrap_or_default() == b.unwrap_or_default();
+    if all.iter().any(|t| !same(t.transform, first.transform)) {
+        warn.add(format!(
+            "material {name:?} gives its textures different KHR_texture_transforms; Tessera applies one per material (the base colour's)"
+        ));
+    }
+    (first.texcoord, first.transform)
+}
+
+/// Reads attribute `name` as `n`-component floats (any component type; see gltf_accessor).
+pub(crate) fn read_attr(
+    ctx: &Ctx<'_>,
+    where_: &str,
+    name: &str,
+    a: &gltf::Accessor<'_>,
+    n: &[usize],
+) -> Result<Vec<f32>> {
+    let have = gltf_accessor::components(a.dimensions());
+    if !n.contains(&have) || a.dimensions() == gltf::accessor::Dimensions::Mat2 {
+        return Err(ctx.prim_err(
+            where_,
+            format!("{name} is {:?}; glTF wants {n:?} components", a.dimensions()),
+        ));
+    }
+    gltf_accessor::read_f32(a, ctx.buffers).ok_or_else(|| ctx.prim_err(where_, format!("{name} is not readable")))
+}
