@@ -15,6 +15,24 @@ use std::path::PathBuf;
 #[cfg(feature = "compile-shaders")]
 use tessera_shaderc::shaderc;
 
+/// Static-mesh variants with extra vertex streams: vertex colours (glTF COLOR_0, suffix `c`), the
+/// second UV set (TEXCOORD_1, `u`), or both (`cu`).
+fn extra_variants(
+    v: &mut Vec<(String, Vec<(&'static str, &'static str)>)>,
+    stem: &str,
+    ext: &str,
+    nm: &[(&'static str, &'static str)],
+) {
+    for (n, nv) in nm {
+        for (suffix, color, uv1) in [("c", "1", "0"), ("u", "0", "1"), ("cu", "1", "1")] {
+            v.push((
+                format!("{stem}.{n}{suffix}.{ext}"),
+                vec![("NM", *nv), ("VERTEX_COLOR", color), ("UV1", uv1)],
+            ));
+        }
+    }
+}
+
 /// `(variant name, macros)` for a stage file.
 fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> {
     // Shading variants: vertex normal, tangent-space map, object-space map, wireframe.
@@ -34,10 +52,7 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
                 .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
                 .collect();
             v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
-            // Vertex colours (glTF COLOR_0), static meshes only.
-            for (n, nv) in &nm[..3] {
-                v.push((format!("{stem}.{n}c.{ext}"), vec![("NM", *nv), ("VERTEX_COLOR", "1")]));
-            }
+            extra_variants(&mut v, stem, ext, &nm[..3]);
             v
         }
         "shade.frag" => {
@@ -45,9 +60,7 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
                 .iter()
                 .map(|(n, v)| (format!("{stem}.{n}.{ext}"), vec![("NM", *v)]))
                 .collect();
-            for (n, nv) in &nm[..3] {
-                v.push((format!("{stem}.{n}c.{ext}"), vec![("NM", *nv), ("VERTEX_COLOR", "1")]));
-            }
+            extra_variants(&mut v, stem, ext, &nm[..3]);
             v.push((format!("{stem}.nm1p.{ext}"), vec![("NM", "1"), ("PARALLAX", "1")]));
             v.push((
                 format!("{stem}.nm1pd.{ext}"),

@@ -26,6 +26,10 @@
 #ifndef VERTEX_COLOR
 #define VERTEX_COLOR 0
 #endif
+// A second UV set (glTF TEXCOORD_1): static meshes only.
+#ifndef UV1
+#define UV1 0
+#endif
 // Whether the patch stages carry tangents: only the tangent-space variant reads them.
 #ifndef TANGENT
 #if NM == NM_TANGENT
@@ -72,7 +76,18 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
     vec4 parallax;         // x: height scale (m); y: midlevel; z: min layers; w: max layers
     vec4 parallax_options; // x: relief refinement steps; y: 1 = discard UVs outside [0, 1]
     vec4 pbr;              // x: metallic; y: roughness; z: occlusion strength
+    // Per texture slot s (SLOT_*), rows 2s and 2s + 1 of its UV transform: (a, b, tx, set) and
+    // (c, d, ty, 0), so uv' = (a u + b v + tx, c u + d v + ty) in UV set `set` (glTF texCoord and
+    // KHR_texture_transform). Read only where TEXTURE_TRANSFORM is on.
+    vec4 uv_xform[10];
+    vec4 normal_uv_frame;  // the normal map's x (xy) and y (zw) axes in the untransformed UVs' tangent frame
 } material;
+
+#define SLOT_ALBEDO 0u
+#define SLOT_NORMAL 1u
+#define SLOT_EMISSIVE 2u
+#define SLOT_METAL_ROUGH 3u
+#define SLOT_OCCLUSION 4u
 
 layout(set = 1, binding = 1) uniform sampler2D albedo_tex;
 layout(set = 1, binding = 2) uniform sampler2D normal_tex;

@@ -21,6 +21,10 @@ layout(location = 3) in vec4 in_tangent;
 // Binding 1: a mesh's own colour stream.
 layout(location = 4) in vec4 in_color;
 #endif
+#if UV1
+// Binding 2: a mesh's second UV set.
+layout(location = 5) in vec2 in_uv1;
+#endif
 
 void main() {
     ObjectData o = objects[push.object_index];
@@ -45,6 +49,9 @@ void main() {
     write_varyings(p.xyz, n, t, uv, push.object_index);
 #if VERTEX_COLOR
     v_color = in_color;
+#endif
+#if UV1
+    v_uv1 = in_uv1;
 #endif
     // `precise`: the same position gives the same clip coordinates in every variant (displaced
     // or not, any shading), so two pipelines that place a vertex alike rasterise it alike.

@@ -20,6 +20,12 @@ layout(constant_id = 11) const uint ALPHA_MODE = 0u;
 layout(constant_id = 12) const bool PBR = false;
 layout(constant_id = 13) const bool HAS_METAL_ROUGH_TEX = false;
 layout(constant_id = 14) const bool HAS_OCCLUSION_TEX = false;
+// glTF texCoord and KHR_texture_transform: each texture slot reads its own UV set through its
+// own matrix (material.uv_xform); off, every slot reads v_uv as it is.
+layout(constant_id = 15) const bool TEXTURE_TRANSFORM = false;
+// Alpha-to-coverage (MASK on a multisampled target): instead of discarding, the alpha around
+// the cutoff is sharpened to about one pixel's width and the hardware turns it into coverage.
+layout(constant_id = 16) const bool ALPHA_TO_COVERAGE = false;
 
 layout(location = 0) out vec4 out_color;
 
@@ -74,6 +80,29 @@ vec3 phong(vec3 n, vec3 l, vec3 v, vec3 md, vec3 ms, float sh, vec3 sd, vec3 ss)
     return c;
 }
 
+// Texture slot s's UV at the fragment, from the (possibly marched) first-set UV `uv0`.
+vec2 slot_uv(uint s, vec2 uv0) {
+    if (!TEXTURE_TRANSFORM) {
+        return uv0;
+    }
+    vec4 r0 = material.uv_xform[2u * s];
+    vec4 r1 = material.uv_xform[2u * s + 1u];
+#if UV1
+    vec2 uv = r0.w > 0.5 ? v_uv1 : uv0;
+#else
+    vec2 uv = uv0;
+#endif
+    return vec2(dot(r0.xy, uv) + r0.z, dot(r1.xy, uv) + r1.z);
+}
+
+// A UV gradient through slot s's matrix (its linear part only).
+vec2 slot_grad(uint s, vec2 g) {
+    if (!TEXTURE_TRANSFORM) {
+        return g;
+    }
+    return vec2(dot(material.uv_xform[2u * s].xy, g), dot(material.uv_xform[2u * s + 1u].xy, g));
+}
+
 void main() {
 #if PARALLAX
     ParallaxHit hit = parallax_march();
@@ -89,12 +118,12 @@ void main() {
     // mip selection does not jump at layer boundaries.
     vec2 gx = dFdx(v_uv);
     vec2 gy = dFdy(v_uv);
-#define SAMPLE(tex) textureGrad(tex, uv, gx, gy)
+#define SAMPLE(tex, slot) textureGrad(tex, slot_uv(slot, uv), slot_grad(slot, gx), slot_grad(slot, gy))
 #else
     vec2 uv = v_uv;
-#define SAMPLE(tex) texture(tex, uv)
+#define SAMPLE(tex, slot) texture(tex, slot_uv(slot, uv))
 #endif
-    vec4 base = HAS_ALBEDO_TEX ? SAMPLE(albedo_tex) : vec4(1.0);
+    vec4 base = HAS_ALBEDO_TEX ? SAMPLE(albedo_tex, SLOT_ALBEDO) : vec4(1.0);
 #if VERTEX_COLOR
     // glTF: base colour times COLOR_0.
     base *= v_color;
@@ -102,7 +131,10 @@ void main() {
     vec3 albedo = base.rgb;
     // The base colour factor's alpha rides in material.diffuse.w.
     float alpha = base.a * material.diffuse.w;
-    if (ALPHA_MODE == 1u && alpha < material.params.z) {
+    if (ALPHA_MODE == 1u && ALPHA_TO_COVERAGE) {
+        // Guard: fwidth is 0 on flat alpha; the bound keeps the division finite (a hard edge).
+        alpha = clamp((alpha - material.params.z) / max(fwidth(alpha), 1e-4) + 0.5, 0.0, 1.0);
+    } else if (ALPHA_MODE == 1u && alpha < material.params.z) {
         discard;
     }
     vec3 md = material.diffuse.rgb * albedo;
@@ -113,15 +145,20 @@ void main() {
 #if NM == NM_TANGENT
     // (n + 1) / 2 decoded; params.y flips green for DirectX-style maps; the glTF normal scale
     // tilts x and y only.
-    vec3 n = SAMPLE(normal_tex).xyz * 2.0 - 1.0;
+    vec3 n = SAMPLE(normal_tex, SLOT_NORMAL).xyz * 2.0 - 1.0;
     n.y *= material.params.y;
+    if (TEXTURE_TRANSFORM) {
+        // The map's axes follow the transformed UVs; the frame follows the untransformed ones.
+        vec4 f = material.normal_uv_frame;
+        n.xy = n.x * f.xy + n.y * f.zw;
+    }
     // Guard: filtering between opposing texels averages to zero (texels with no length are
     // read as flat on the CPU: tessera_normalmap::decode_normal_texels).
     n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
     // Guard: the eye on the surface (tests/hard_cases/eye_grazing.toml).
     vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
 #elif NM == NM_OBJECT
-    vec3 n_obj = texture(normal_tex, v_uv).xyz * 2.0 - 1.0;
+    vec3 n_obj = SAMPLE(normal_tex, SLOT_NORMAL).xyz * 2.0 - 1.0;
     // Guard: filtering between opposing texels averages to zero.
     vec3 n = safe_normalize(mat3(objects[v_object].normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
     // Guard: the eye on the surface.
@@ -136,7 +173,7 @@ void main() {
     if (DOUBLE_SIDED && !gl_FrontFacing) {
         n = -n;
     }
-    vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex).rgb : vec3(1.0));
+    vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex, SLOT_EMISSIVE).rgb : vec3(1.0));
     vec3 color = frame.ambient_light.rgb * ma + emissive;
     // glTF metallic-roughness: base colour, metallic (B) and roughness (G) times their factors,
     // occlusion (R) on the environment term only, as glTF defines it.
@@ -145,14 +182,14 @@ void main() {
     float roughness = material.pbr.y;
     if (PBR) {
         if (HAS_METAL_ROUGH_TEX) {
-            vec4 mr = SAMPLE(metal_rough_tex);
+            vec4 mr = SAMPLE(metal_rough_tex, SLOT_METAL_ROUGH);
             metallic *= mr.b;
             roughness *= mr.g;
         }
         // Guard: GGX is undefined at roughness 0 (a mirror's delta lobe).
         roughness = clamp(roughness, 0.03, 1.0);
         metallic = clamp(metallic, 0.0, 1.0);
-        float ao = HAS_OCCLUSION_TEX ? 1.0 + material.pbr.z * (SAMPLE(occlusion_tex).r - 1.0) : 1.0;
+        float ao = HAS_OCCLUSION_TEX ? 1.0 + material.pbr.z * (SAMPLE(occlusion_tex, SLOT_OCCLUSION).r - 1.0) : 1.0;
         color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, frame.ambient_light.rgb) + emissive;
     }
     uint count = min(frame.counts.x, uint(MAX_LIGHTS));
@@ -177,5 +214,5 @@ void main() {
             color += falloff * lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
         }
     }
-    out_color = vec4(tone_map(color), ALPHA_MODE == 2u ? alpha : 1.0);
+    out_color = vec4(tone_map(color), ALPHA_MODE == 2u || ALPHA_TO_COVERAGE ? alpha : 1.0);
 }

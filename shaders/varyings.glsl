@@ -36,6 +36,9 @@ layout(location = 2) flat VARY uint v_object;
 // After every other variant's locations.
 layout(location = 12) VARY vec4 v_color;
 #endif
+#if UV1
+layout(location = 13) VARY vec2 v_uv1;
+#endif
 
 #ifdef VARYING_OUT
 // Writes the fragment inputs for a surface point with world position p, unit normal n, unit

@@ -78,9 +78,39 @@ pub struct MatDesc {
     pub metal_rough_map: Option<TexSrc>,
     pub occlusion_map: Option<TexSrc>,
     pub occlusion_strength: f32,
+    /// Per texture slot (albedo, normal, emissive, metallic-roughness, occlusion): the UV set it
+    /// reads and its `KHR_texture_transform` (glTF; scene materials read set 0 as it is).
+    pub uv: [UvSlot; UV_SLOTS],
+    /// The same for the displacement texture, which is read as set 0 without a transform.
+    pub height_uv: UvSlot,
     /// Whether the material came from a glTF file (shaded with the glTF BRDF unless the object
     /// says `shading = "phong"`).
     pub gltf: bool,
+}
+
+/// Texture slots with their own UV set and transform, in `MaterialBlock.uv_xform` order.
+pub const UV_SLOTS: usize = tessera_pipelines::gpu::UV_SLOTS;
+
+/// The UV set a texture slot reads and its transform.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct UvSlot {
+    pub set: u32,
+    pub transform: Option<tessera_mesh::gltf::UvTransform>,
+}
+
+impl UvSlot {
+    fn of(t: Option<tessera_mesh::gltf::TextureRef>) -> UvSlot {
+        t.map(|t| UvSlot {
+            set: t.texcoord,
+            transform: t.transform,
+        })
+        .unwrap_or_default()
+    }
+
+    /// Whether reading this slot differs from reading set 0 as it is.
+    pub fn is_plain(&self) -> bool {
+        self.set == 0 && self.transform.unwrap_or_default() == tessera_mesh::gltf::UvTransform::default()
+    }
 }
 
 /// A texture's wrap modes along u and v and its filter.
@@ -147,6 +177,8 @@ impl MatDesc {
             metal_rough_map: None,
             occlusion_map: None,
             occlusion_strength: 1.0,
+            uv: [UvSlot::default(); UV_SLOTS],
+            height_uv: UvSlot::default(),
             gltf: false,
         }
     }
@@ -222,6 +254,15 @@ impl MatDesc {
             metal_rough_map: tex(m.metallic_roughness_texture),
             occlusion_map: tex(m.occlusion_texture),
             occlusion_strength: m.occlusion_strength,
+            uv: [
+                m.base_color_texture,
+                m.normal_texture,
+                m.emissive_texture,
+                m.metallic_roughness_texture,
+                m.occlusion_texture,
+            ]
+            .map(UvSlot::of),
+            height_uv: UvSlot::of(m.displacement.map(|d| d.texture)),
             gltf: true,
         }
     }
@@ -248,6 +289,8 @@ pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
             None => [0.0; 4],
         },
         pbr: [m.metallic, m.roughness, m.occlusion_strength, 0.0],
+        uv: uv_rows(&m.uv),
+        normal_uv_frame: m.uv[1].transform.unwrap_or_default().normal_frame(),
         parallax_options: match m.parallax {
             Some(p) => [
                 p.relief_steps as f32,
@@ -258,6 +301,17 @@ pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
             None => [0.0; 4],
         },
     }
+}
+
+/// `MaterialBlock.uv_xform`: two rows per slot, `(a, b, tx, set)` and `(c, d, ty, 0)`.
+pub fn uv_rows(slots: &[UvSlot; UV_SLOTS]) -> [[f32; 4]; 2 * UV_SLOTS] {
+    let mut out = [[0.0; 4]; 2 * UV_SLOTS];
+    for (i, s) in slots.iter().enumerate() {
+        let [r0, r1] = s.transform.unwrap_or_default().rows();
+        out[2 * i] = [r0[0], r0[1], r0[2], s.set as f32];
+        out[2 * i + 1] = [r1[0], r1[1], r1[2], 0.0];
+    }
+    out
 }
 
 #[cfg(test)]
@@ -274,5 +328,29 @@ mod tests {
         assert_eq!(u.params[1], -1.0);
         assert_eq!(m.address, AddressMode::Repeat);
         let _ = PathBuf::new();
+    }
+
+    #[test]
+    fn uv_rows_are_the_identity_without_transforms_and_carry_the_set() {
+        let mut slots = [UvSlot::default(); UV_SLOTS];
+        let id = uv_rows(&slots);
+        for i in 0..UV_SLOTS {
+            assert_eq!(id[2 * i], [1.0, 0.0, 0.0, 0.0]);
+            assert_eq!(id[2 * i + 1], [-0.0, 1.0, 0.0, 0.0]);
+        }
+        assert!(slots.iter().all(UvSlot::is_plain));
+        slots[4] = UvSlot {
+            set: 1,
+            transform: Some(tessera_mesh::gltf::UvTransform {
+                offset: [0.5, 0.25],
+                rotation: 0.0,
+                scale: [2.0, 3.0],
+                tex_coord: Some(1),
+            }),
+        };
+        let r = uv_rows(&slots);
+        assert_eq!(r[8], [2.0, 0.0, 0.5, 1.0]);
+        assert_eq!(r[9], [-0.0, 3.0, 0.25, 0.0]);
+        assert!(!slots[4].is_plain());
     }
 }

@@ -404,7 +404,20 @@ impl GpuScene {
             } else {
                 vk::Buffer::null()
             };
-            mesh_buffers.push((v.raw(), x.raw(), c));
+            // The second UV stream likewise.
+            let wants_uv1 = p.parts.iter().any(|q| q.mesh_index == i && q.effects.uv1);
+            let u = if wants_uv1 {
+                let ub = tessera_pipelines::pack_uvs1(m);
+                vertex_bytes += ub.len() as u64;
+                let name = format!("mesh{i}.uvs1");
+                let u = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &ub)?;
+                let raw = u.raw();
+                buffers.push(u);
+                raw
+            } else {
+                vk::Buffer::null()
+            };
+            mesh_buffers.push((v.raw(), x.raw(), c, u));
             buffers.push(v);
             buffers.push(x);
         }
@@ -516,13 +529,14 @@ impl GpuScene {
             for key in keys {
                 let pipeline = pipelines.get(&key)?;
                 labels.push(key.label());
-                let (vb, ib, cb) = mesh_buffers[q.mesh_index];
+                let (vb, ib, cb, ub) = mesh_buffers[q.mesh_index];
                 draws.push((
                     key.pass,
                     Draw {
                         pipeline,
                         vertex_buffer: vb,
                         color_buffer: if key.vertex_color { cb } else { vk::Buffer::null() },
+                        uv1_buffer: if key.uv1 { ub } else { vk::Buffer::null() },
                         index_buffer: ib,
                         first_index: q.first_index,
                         index_count: q.index_count,

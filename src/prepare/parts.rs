@@ -227,6 +227,8 @@ pub(crate) fn build(
                         == Shading::Pbr,
                 metal_rough_texture: false,
                 occlusion_texture: false,
+                uv_transform: false,
+                uv1: false,
                 alpha: match m.alpha_mode {
                     _ if wire_only => tessera_pipelines::Alpha::Opaque,
                     tessera_mesh::gltf::AlphaMode::Opaque => tessera_pipelines::Alpha::Opaque,
@@ -251,6 +253,18 @@ pub(crate) fn build(
                     precomputed_lod: p.precomputed_lod,
                 }),
             };
+            if m.uv.iter().any(|s| s.set == 1) && tess.is_some() && pi == 0 {
+                warnings.push(format!(
+                    "objects[{}]: TEXCOORD_1 is not carried through tessellation yet; its textures read TEXCOORD_0",
+                    obj.index
+                ));
+            }
+            if m.displace && !m.height_uv.is_plain() && pi == 0 {
+                warnings.push(format!(
+                    "objects[{}]: the displacement texture's texCoord and KHR_texture_transform are not applied (height maps read TEXCOORD_0 as it is)",
+                    obj.index
+                ));
+            }
             if !mesh.colors.is_empty() && tess.is_some() && pi == 0 {
                 warnings.push(format!(
                     "objects[{}]: vertex colours (COLOR_0) are not drawn on tessellated objects yet",
@@ -267,6 +281,20 @@ pub(crate) fn build(
             // Maps only where the BRDF that reads them runs.
             effects.metal_rough_texture = effects.pbr && m.metal_rough_map.is_some();
             effects.occlusion_texture = effects.pbr && m.occlusion_map.is_some();
+            // Per-slot UV sets and transforms, only where a slot that is read needs them.
+            let read = [
+                effects.albedo_texture,
+                effects.normal_map != NormalMap::None,
+                effects.emissive_texture,
+                effects.metal_rough_texture,
+                effects.occlusion_texture,
+            ];
+            let slots = || m.uv.iter().zip(read).filter(|(_, r)| *r).map(|(s, _)| s);
+            effects.uv_transform = slots().any(|s| !s.is_plain());
+            effects.uv1 = slots().any(|s| s.set == 1)
+                && !mesh.uvs1.is_empty()
+                && effects.tessellation.is_none()
+                && effects.parallax.is_none();
             let mut od = ObjectData::from_model(obj.transform.as_mat4());
             if effects.parallax.is_some() {
                 // Parallax converts marched metres to UV with the surface's own scale.

@@ -7,6 +7,7 @@
 //! missing reference always fails.
 #![allow(dead_code)]
 
+pub mod gltf_build;
 pub mod soak;
 
 use std::path::{Path, PathBuf};

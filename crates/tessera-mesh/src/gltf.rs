@@ -2,7 +2,9 @@
 //!
 //! * Every mesh instance in the default scene is flattened into one [`Mesh`] with its node's
 //!   world transform applied; each primitive becomes a [`Submesh`] with its material slot.
-//! * POSITION, NORMAL, TEXCOORD_0 and TANGENT are read. A primitive without NORMAL gets flat
+//! * POSITION, NORMAL, TEXCOORD_0, TANGENT and COLOR_0 are read, and TEXCOORD_1 where a
+//!   material's texture reads it. UVs stay as the file gives them: `KHR_texture_transform` is
+//!   applied per texture slot on the GPU. A primitive without NORMAL gets flat
 //!   normals and its TANGENT is ignored (glTF spec). Missing tangents are generated with
 //!   MikkTSpace when the primitive's material has a normal texture (as glTF asks); otherwise
 //!   they are only filled with cheap fallback frames, and only if another primitive has real ones.
@@ -19,7 +21,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use crate::error::{Error, Result};
 use crate::gltf_accessor;
-use crate::gltf_walk::{read_attr, uv_choice, walk, Warnings};
+use crate::gltf_walk::{read_attr, uv_sets, walk, Warnings};
 use crate::tangents::{self, Method};
 use crate::{Mesh, Submesh, Topology};
 
@@ -417,13 +419,22 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
             }
             if !supplied {
                 all_supplied = false;
-                let needs = prim
+                let normal_tex = prim
                     .material()
                     .index()
                     .and_then(|i| materials.get(i))
-                    .is_some_and(|m| m.normal_texture.is_some());
-                if needs {
+                    .and_then(|m| m.normal_texture);
+                if let Some(t) = normal_tex {
+                    // The frame follows the normal texture's own UV set (glTF); the UV
+                    // transform's rotation is compensated per pixel (shade.frag).
+                    let swap = t.texcoord == 1;
+                    if swap {
+                        std::mem::swap(&mut part.uvs, &mut part.uvs1);
+                    }
                     generated.push(tangents::generate(&mut part, Method::Mikktspace));
+                    if swap {
+                        std::mem::swap(&mut part.uvs, &mut part.uvs1);
+                    }
                 }
             }
             part.transform(world);
@@ -441,6 +452,7 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         });
     }
     let any_colors = parts.iter().any(|(p, _)| !p.colors.is_empty());
+    let any_uv1 = parts.iter().any(|(p, _)| !p.uvs1.is_empty());
     for (mut part, _) in parts {
         if any_tangents && part.tangents.is_empty() {
             part.tangents = part
@@ -454,6 +466,13 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         out.positions.extend(&part.positions);
         out.normals.extend(&part.normals);
         out.uvs.extend(&part.uvs);
+        if any_uv1 {
+            if part.uvs1.is_empty() {
+                out.uvs1.extend(std::iter::repeat_n(Vec2::ZERO, part.positions.len()));
+            } else {
+                out.uvs1.extend(&part.uvs1);
+            }
+        }
         out.tangents.extend(&part.tangents);
         if any_colors {
             if part.colors.is_empty() {
@@ -503,21 +522,18 @@ fn read_primitive(
         warn.add("morph targets are ignored (the base mesh is drawn)".into());
     }
     let material = prim.material().index();
-    let (set, transform) = uv_choice(material.and_then(|i| materials.get(i)), warn);
+    let sets = uv_sets(ctx, where_, material.and_then(|i| materials.get(i)))?;
     let pos_acc = prim
         .get(&gltf::Semantic::Positions)
         .ok_or_else(|| ctx.prim_err(where_, "has no POSITION attribute; every primitive needs one"))?;
     ctx.check_accessor(where_, "POSITION", &pos_acc)?;
-    let uv_name = format!("TEXCOORD_{set}");
-    let mut attrs = vec![
-        (gltf::Semantic::Normals, "NORMAL".to_string()),
-        (gltf::Semantic::Tangents, "TANGENT".to_string()),
-        (gltf::Semantic::TexCoords(set), uv_name.clone()),
-        (gltf::Semantic::Colors(0), "COLOR_0".to_string()),
+    let attrs = [
+        (gltf::Semantic::Normals, "NORMAL"),
+        (gltf::Semantic::Tangents, "TANGENT"),
+        (gltf::Semantic::TexCoords(0), "TEXCOORD_0"),
+        (gltf::Semantic::TexCoords(1), "TEXCOORD_1"),
+        (gltf::Semantic::Colors(0), "COLOR_0"),
     ];
-    if set != 0 {
-        attrs.push((gltf::Semantic::TexCoords(0), "TEXCOORD_0".to_string()));
-    }
     for (sem, name) in &attrs {
         if let Some(a) = prim.get(sem) {
             ctx.check_accessor(where_, name, &a)?;
@@ -529,10 +545,10 @@ fn read_primitive(
             }
         }
     }
-    if set != 0 && prim.get(&gltf::Semantic::TexCoords(set)).is_none() {
+    if sets[1] && prim.get(&gltf::Semantic::TexCoords(1)).is_none() {
         return Err(ctx.prim_err(
             where_,
-            format!("its material's textures read {uv_name}, which the primitive does not have; give it the attribute or set texCoord to 0"),
+            "its material's textures read TEXCOORD_1, which the primitive does not have; give it the attribute or set texCoord to 0",
         ));
     }
     if let Some(a) = prim.indices() {
@@ -573,13 +589,16 @@ fn read_primitive(
             n
         }
     });
-    let mut uvs: Vec<Vec2> = get(gltf::Semantic::TexCoords(set), &uv_name, &[2])?
+    let uvs: Vec<Vec2> = get(gltf::Semantic::TexCoords(0), "TEXCOORD_0", &[2])?
         .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect())
         .unwrap_or_else(|| vec![Vec2::ZERO; n]);
-    if let Some(t) = transform {
-        // KHR_texture_transform, applied once here rather than per texture read.
-        uvs.iter_mut().for_each(|uv| *uv = t.apply(*uv));
-    }
+    // TEXCOORD_1 only where a texture reads it (its presence was checked above).
+    let uvs1: Vec<Vec2> = match sets[1] {
+        true => get(gltf::Semantic::TexCoords(1), "TEXCOORD_1", &[2])?
+            .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect())
+            .unwrap_or_default(),
+        false => Vec::new(),
+    };
     let tangents: Option<Vec<Vec4>> =
         get(gltf::Semantic::Tangents, "TANGENT", &[4])?.map(|v| v.chunks_exact(4).map(Vec4::from_slice).collect());
     let colors: Vec<Vec4> = match prim.get(&gltf::Semantic::Colors(0)) {
@@ -641,6 +660,7 @@ fn read_primitive(
         positions,
         normals: vec![],
         uvs,
+        uvs1,
         tangents: vec![],
         colors,
         indices,
@@ -677,7 +697,7 @@ fn read_primitive(
 
 /// Gives every triangle its own three vertices carrying the face normal.
 fn flat_shade(m: &mut Mesh) {
-    let (mut p, mut n, mut uv, mut col) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut p, mut n, mut uv, mut uv1, mut col) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for t in m.indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.positions[i as usize]);
         let f = (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y);
@@ -685,6 +705,9 @@ fn flat_shade(m: &mut Mesh) {
             p.push(m.positions[i as usize]);
             n.push(f);
             uv.push(m.uvs[i as usize]);
+            if !m.uvs1.is_empty() {
+                uv1.push(m.uvs1[i as usize]);
+            }
             if !m.colors.is_empty() {
                 col.push(m.colors[i as usize]);
             }
@@ -694,5 +717,6 @@ fn flat_shade(m: &mut Mesh) {
     m.positions = p;
     m.normals = n;
     m.uvs = uv;
+    m.uvs1 = uv1;
     m.colors = col;
 }

@@ -60,6 +60,33 @@ impl UvTransform {
         glam::Vec2::new(c * p.x + s * p.y, -s * p.x + c * p.y) + glam::Vec2::from(self.offset)
     }
 
+    /// The transform as two rows `(a, b, tx)`, `(c, d, ty)`: `uv' = (a u + b v + tx, c u + d v + ty)`.
+    pub fn rows(&self) -> [[f32; 3]; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        let [sx, sy] = self.scale;
+        [[c * sx, s * sy, self.offset[0]], [-s * sx, c * sy, self.offset[1]]]
+    }
+
+    /// Where a normal map read through this transform points its x and y axes, in the tangent
+    /// frame of the untransformed UVs: `(Tx, Ty, Bx, By)`, each axis unit length, so that
+    /// `n_raw.xy = n.x · T + n.y · B`. The frame's bitangent runs along −v (green up), so the
+    /// UV matrix is conjugated by `diag(1, −1)` and inverted; a singular transform keeps the
+    /// identity.
+    pub fn normal_frame(&self) -> [f32; 4] {
+        let [[a, b, _], [c, d, _]] = self.rows();
+        // M = F A F with F = diag(1, −1); M⁻¹ = [[d, b], [c, a]] / det(A).
+        let det = a * d - b * c;
+        if det.abs() <= 1e-12 || !det.is_finite() {
+            return [1.0, 0.0, 0.0, 1.0];
+        }
+        let t = glam::Vec2::new(d, c) / det;
+        let bt = glam::Vec2::new(b, a) / det;
+        match (t.try_normalize(), bt.try_normalize()) {
+            (Some(t), Some(bt)) => [t.x, t.y, bt.x, bt.y],
+            _ => [1.0, 0.0, 0.0, 1.0],
+        }
+    }
+
     fn from_json(v: &Value) -> UvTransform {
         let pair = |k: &str, d: [f32; 2]| -> [f32; 2] {
             v.get(k)
@@ -288,5 +315,61 @@ mod tests {
             UvTransform::default().apply(glam::Vec2::new(0.3, 0.7)),
             glam::Vec2::new(0.3, 0.7)
         );
+    }
+
+    #[test]
+    fn rows_are_the_same_transform_as_apply() {
+        let t = UvTransform {
+            offset: [0.25, -0.5],
+            rotation: 0.7,
+            scale: [2.0, -3.0],
+            tex_coord: None,
+        };
+        let [r0, r1] = t.rows();
+        for uv in [
+            glam::Vec2::new(0.0, 0.0),
+            glam::Vec2::new(1.0, 0.0),
+            glam::Vec2::new(0.3, 0.9),
+        ] {
+            let m = glam::Vec2::new(r0[0] * uv.x + r0[1] * uv.y + r0[2], r1[0] * uv.x + r1[1] * uv.y + r1[2]);
+            assert!((m - t.apply(uv)).length() < 1e-6, "{uv}: {m} vs {}", t.apply(uv));
+        }
+    }
+
+    /// The normal frame of a transform, checked against finite differences: T must point where
+    /// u' grows along the surface, B where v' falls (green up), for rotations, mirrors and
+    /// non-uniform scales.
+    #[test]
+    fn normal_frames_follow_the_transformed_uv_axes() {
+        assert_eq!(UvTransform::default().normal_frame(), [1.0, 0.0, 0.0, 1.0]);
+        for (rot, scale) in [
+            (0.0, [1.0, 1.0]),
+            (1.2, [1.0, 1.0]),
+            (0.0, [-1.0, 1.0]),
+            (0.5, [2.0, 0.5]),
+            (3.0, [1.0, -2.0]),
+        ] {
+            let t = UvTransform {
+                offset: [0.1, 0.2],
+                rotation: rot,
+                scale,
+                tex_coord: None,
+            };
+            let [[a, b, _], [c, d, _]] = t.rows();
+            // Surface coordinates (x along T, y along B) with u = x, v = −y. Moving along the
+            // frame's T' must change u' and not v'; along B', −v' and not u'.
+            let [tx, ty, bx, by] = t.normal_frame();
+            let du = |x: f32, y: f32| a * x + b * -y;
+            let dv = |x: f32, y: f32| c * x + d * -y;
+            assert!(
+                dv(tx, ty).abs() < 1e-5 && du(tx, ty) > 0.0,
+                "{rot} {scale:?}: T' = ({tx}, {ty})"
+            );
+            assert!(
+                du(bx, by).abs() < 1e-5 && -dv(bx, by) > 0.0,
+                "{rot} {scale:?}: B' = ({bx}, {by})"
+            );
+            assert!(((tx * tx + ty * ty) - 1.0).abs() < 1e-5 && ((bx * bx + by * by) - 1.0).abs() < 1e-5);
+        }
     }
 }

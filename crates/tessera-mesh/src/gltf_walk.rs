@@ -1,11 +1,11 @@
 //! glTF import, the parts between the file and its primitives: the node walk (with
-//! `EXT_mesh_gpu_instancing` flattened), the one UV set and transform a material reads, reading
+//! `EXT_mesh_gpu_instancing` flattened), the UV sets a material reads, reading
 //! attributes of any component type, and the once-per-kind warnings for ignored features.
 
 use glam::{Mat4, Vec3};
 
 use crate::error::{Error, Result};
-use crate::gltf::{Ctx, Material, TextureRef, UvTransform};
+use crate::gltf::{Ctx, Material};
 use crate::gltf_accessor;
 
 /// Ignored features, each counted once per kind.
@@ -111,28 +111,23 @@ pub(crate) fn instance_transforms(
     ))
 }
 
-/// The one UV set and transform a primitive's material reads: its textures' (the base colour's
-/// where they disagree, with a warning).
-pub(crate) fn uv_choice(m: Option<&Material>, warn: &mut Warnings) -> (u32, Option<UvTransform>) {
-    let Some(m) = m else { return (0, None) };
-    let all: Vec<TextureRef> = m.textures().collect();
-    let Some(first) = m.base_color_texture.or_else(|| all.first().copied()) else {
-        return (0, None);
-    };
-    let name = m.name.clone().unwrap_or_else(|| "(unnamed)".into());
-    if all.iter().any(|t| t.texcoord != first.texcoord) {
-        warn.add(format!(
-            "material {name:?} reads different TEXCOORD sets in different textures; Tessera reads one per material, TEXCOORD_{}",
-            first.texcoord
-        ));
+/// Which UV sets (`TEXCOORD_0`, `TEXCOORD_1`) a primitive's material reads; a texture that reads
+/// another set is an error.
+pub(crate) fn uv_sets(ctx: &Ctx<'_>, where_: &str, m: Option<&Material>) -> Result<[bool; 2]> {
+    let mut sets = [false; 2];
+    for t in m.into_iter().flat_map(Material::textures) {
+        match t.texcoord {
+            0 | 1 => sets[t.texcoord as usize] = true,
+            n => {
+                let name = m.and_then(|m| m.name.clone()).unwrap_or_else(|| "(unnamed)".into());
+                return Err(ctx.prim_err(
+                    where_,
+                    format!("material {name:?} has a texture reading TEXCOORD_{n}; Tessera reads TEXCOORD_0 and TEXCOORD_1, so set texCoord to 0 or 1"),
+                ));
+            }
+        }
     }
-    let same = |a: Option<UvTransform>, b: Option<UvTransform>| a.unwrap_or_default() == b.unwrap_or_default();
-    if all.iter().any(|t| !same(t.transform, first.transform)) {
-        warn.add(format!(
-            "material {name:?} gives its textures different KHR_texture_transforms; Tessera applies one per material (the base colour's)"
-        ));
-    }
-    (first.texcoord, first.transform)
+    Ok(sets)
 }
 
 /// Reads attribute `name` as `n`-component floats (any component type; see gltf_accessor).

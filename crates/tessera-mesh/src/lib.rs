@@ -75,6 +75,8 @@ pub struct Mesh {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
+    /// A second UV set (glTF `TEXCOORD_1`), empty unless a material's texture reads it.
+    pub uvs1: Vec<Vec2>,
     /// xyz = T, w = ±1 handedness with `B = w · cross(N, T)`.
     pub tangents: Vec<Vec4>,
     /// Linear RGBA vertex colours (glTF `COLOR_0`), empty when the mesh has none.
@@ -103,6 +105,9 @@ impl Mesh {
         }
         if self.uvs.len() != n {
             return Err(bad("uvs", self.uvs.len()));
+        }
+        if !self.uvs1.is_empty() && self.uvs1.len() != n {
+            return Err(bad("uvs1", self.uvs1.len()));
         }
         if !self.tangents.is_empty() && self.tangents.len() != n {
             return Err(bad("tangents", self.tangents.len()));

@@ -181,6 +181,9 @@ fn duplicate_vertex(m: &mut Mesh, v: usize) -> u32 {
     m.positions.push(m.positions[v]);
     m.normals.push(m.normals[v]);
     m.uvs.push(m.uvs[v]);
+    if !m.uvs1.is_empty() {
+        m.uvs1.push(m.uvs1[v]);
+    }
     if !m.colors.is_empty() {
         m.colors.push(m.colors[v]);
     }

@@ -23,6 +23,8 @@ pub struct Draw {
     pub vertex_buffer: vk::Buffer,
     /// The colour stream (binding 1), or null for pipelines that read none.
     pub color_buffer: vk::Buffer,
+    /// The second UV stream (binding 2), or null for pipelines that read none.
+    pub uv1_buffer: vk::Buffer,
     pub index_buffer: vk::Buffer,
     pub first_index: u32,
     pub index_count: u32,
@@ -55,6 +57,7 @@ pub fn record(
     let mut bound_material = vk::DescriptorSet::null();
     let mut bound_vb = vk::Buffer::null();
     let mut bound_cb = vk::Buffer::null();
+    let mut bound_ub = vk::Buffer::null();
     let mut bound_ib = vk::Buffer::null();
     for draw in draws {
         if draw.pipeline != bound_pipeline {
@@ -85,6 +88,11 @@ pub fn record(
             // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 1 is the colour stream.
             unsafe { d.cmd_bind_vertex_buffers(cmd, 1, &[draw.color_buffer], &[0]) };
             bound_cb = draw.color_buffer;
+        }
+        if draw.uv1_buffer != vk::Buffer::null() && draw.uv1_buffer != bound_ub {
+            // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 2 is the second UV stream.
+            unsafe { d.cmd_bind_vertex_buffers(cmd, 2, &[draw.uv1_buffer], &[0]) };
+            bound_ub = draw.uv1_buffer;
         }
         if draw.index_buffer != bound_ib {
             // SAFETY: the buffer is live and has INDEX_BUFFER usage.

@@ -143,6 +143,11 @@ pub struct EffectSet {
     pub emissive_texture: bool,
     /// Base colour times the mesh's `COLOR_0` (static meshes without parallax).
     pub vertex_color: bool,
+    /// Per-texture UV sets and transforms (glTF `texCoord`, `KHR_texture_transform`): each
+    /// texture slot reads its own set through its own 2×3 matrix from the material block.
+    pub uv_transform: bool,
+    /// The mesh's second UV set (`TEXCOORD_1`) is read (static meshes without parallax).
+    pub uv1: bool,
     pub alpha: Alpha,
     /// The glTF metallic-roughness BRDF instead of the lecture's Phong term.
     pub pbr: bool,
@@ -171,6 +176,12 @@ impl EffectSet {
             }
             if self.vertex_color {
                 v.push("vertex_color".into());
+            }
+            if self.uv_transform {
+                v.push("texture_transform".into());
+            }
+            if self.uv1 {
+                v.push("texcoord_1".into());
             }
             match self.alpha {
                 Alpha::Opaque => {}
@@ -237,6 +248,8 @@ impl EffectSet {
             albedo_texture: self.albedo_texture,
             emissive_texture: self.emissive_texture,
             vertex_color: self.vertex_color,
+            uv_transform: self.uv_transform,
+            uv1: self.uv1,
             alpha: self.alpha,
             pbr: self.pbr,
             metal_rough_texture: self.metal_rough_texture,
@@ -253,6 +266,8 @@ impl EffectSet {
             albedo_texture: false,
             emissive_texture: false,
             vertex_color: false,
+            uv_transform: false,
+            uv1: false,
             alpha: Alpha::Opaque,
             pbr: false,
             metal_rough_texture: false,
@@ -296,6 +311,8 @@ pub struct PipelineKey {
     pub albedo_texture: bool,
     pub emissive_texture: bool,
     pub vertex_color: bool,
+    pub uv_transform: bool,
+    pub uv1: bool,
     pub alpha: Alpha,
     pub pbr: bool,
     pub metal_rough_texture: bool,
@@ -370,8 +387,17 @@ impl PipelineKey {
             if self.vertex_color {
                 s += "/vertex_color";
             }
+            if self.uv_transform {
+                s += "/texture_transform";
+            }
+            if self.uv1 {
+                s += "/texcoord_1";
+            }
             match self.alpha {
                 Alpha::Opaque => {}
+                Alpha::Mask if self.target.samples != vk::SampleCountFlags::TYPE_1 => {
+                    s += "/alpha_mask/alpha_to_coverage"
+                }
                 Alpha::Mask => s += "/alpha_mask",
                 Alpha::Blend => s += "/alpha_blend",
             }
@@ -464,6 +490,8 @@ mod tests {
             parallax: None,
             emissive_texture: false,
             vertex_color: false,
+            uv_transform: false,
+            uv1: false,
             alpha: Alpha::Opaque,
             pbr: false,
             metal_rough_texture: false,

@@ -321,7 +321,16 @@ pub struct MaterialUniforms {
     pub parallax_options: [f32; 4],
     /// glTF metallic-roughness: metallic, roughness, occlusion strength.
     pub pbr: [f32; 4],
+    /// Per texture slot (albedo, normal, emissive, metallic-roughness, occlusion), two rows of
+    /// its UV transform: `(a, b, tx, set)` and `(c, d, ty, 0)`; read only with the
+    /// `texture_transform` effect.
+    pub uv: [[f32; 4]; 10],
+    /// The normal map's axes in the untransformed UVs' tangent frame (`UvTransform::normal_frame`).
+    pub normal_uv_frame: [f32; 4],
 }
+
+/// Texture slots in [`MaterialUniforms::uv`], in order.
+pub const UV_SLOTS: usize = 5;
 
 #[cfg(test)]
 mod tests {
@@ -347,7 +356,9 @@ mod tests {
         assert_eq!(one.len() as u64, PATCH_RECORD_BYTES);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);
-        assert_eq!(size_of::<MaterialUniforms>(), 128);
+        assert_eq!(size_of::<MaterialUniforms>(), 128 + 176);
+        assert_eq!(offset_of!(MaterialUniforms, uv), 128);
+        assert_eq!(offset_of!(MaterialUniforms, normal_uv_frame), 288);
         assert_eq!(offset_of!(MaterialUniforms, parallax), 80);
     }
 

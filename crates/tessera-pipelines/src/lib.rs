@@ -40,4 +40,6 @@ pub use error::{Error, Result};
 pub use layouts::{Layouts, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
 pub use levels::{Domain, Spacing};
 pub use pipeline::{map_or_equal, map_reversed, map_stencil_format, shader_names, viewport, Pipelines};
-pub use vertex::{pack_colors, pack_vertices, COLOR_LOCATION, COLOR_STRIDE, VERTEX_STRIDE};
+pub use vertex::{
+    pack_colors, pack_uvs1, pack_vertices, COLOR_LOCATION, COLOR_STRIDE, UV1_LOCATION, UV1_STRIDE, VERTEX_STRIDE,
+};

@@ -16,7 +16,7 @@ use tessera_vk::{vk, Context};
 use crate::effects::{Pass, PipelineKey};
 use crate::error::{Error, Result};
 use crate::layouts::Layouts;
-use crate::vertex::{ATTRIBUTES, COLOR_LOCATION, COLOR_STRIDE, VERTEX_STRIDE};
+use crate::vertex::{ATTRIBUTES, COLOR_LOCATION, COLOR_STRIDE, UV1_LOCATION, UV1_STRIDE, VERTEX_STRIDE};
 
 /// The viewport for a `width × height` target, flipped to y-up (see the module docs).
 pub fn viewport(width: u32, height: u32) -> vk::Viewport {
@@ -52,13 +52,18 @@ pub mod shader_names {
     pub fn mesh_vert(nm: Option<NormalMap>) -> String {
         format!("mesh.{}.vert", variant(nm))
     }
-    /// The static-mesh vertex stage that also reads and hands on `COLOR_0`.
-    pub fn mesh_color_vert(nm: NormalMap) -> String {
-        format!("mesh.nm{}c.vert", nm.index())
+    fn extras(color: bool, uv1: bool) -> String {
+        format!("{}{}", if color { "c" } else { "" }, if uv1 { "u" } else { "" })
     }
-    /// The fragment stage that multiplies base colour by the vertex colour.
-    pub fn shade_color_frag(nm: NormalMap) -> String {
-        format!("shade.nm{}c.frag", nm.index())
+    /// The static-mesh vertex stage that also reads and hands on `COLOR_0` (`color`) and
+    /// `TEXCOORD_1` (`uv1`); at least one of them.
+    pub fn mesh_extra_vert(nm: NormalMap, color: bool, uv1: bool) -> String {
+        format!("mesh.nm{}{}.vert", nm.index(), extras(color, uv1))
+    }
+    /// The fragment stage that multiplies base colour by the vertex colour and/or reads the
+    /// second UV set.
+    pub fn shade_extra_frag(nm: NormalMap, color: bool, uv1: bool) -> String {
+        format!("shade.nm{}{}.frag", nm.index(), extras(color, uv1))
     }
     /// The static-mesh vertex stage that also hands on what parallax needs (the object index;
     /// the world position is there in every tangent-space variant).
@@ -141,6 +146,34 @@ struct SpecData {
     pbr: vk::Bool32,
     metal_rough: vk::Bool32,
     occlusion: vk::Bool32,
+    texture_transform: vk::Bool32,
+    alpha_to_coverage: vk::Bool32,
+}
+
+/// The `constant_id` of each [`SpecData`] field, in field order (3 is unused).
+const SPEC_IDS: [u32; 16] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+
+impl SpecData {
+    fn values(&self) -> [u32; 16] {
+        [
+            self.albedo,
+            self.specular,
+            self.adaptive,
+            self.displace,
+            self.parallax_method,
+            self.parallax_shadows,
+            self.debug_uv,
+            self.parallax_lod,
+            self.emissive,
+            self.double_sided,
+            self.alpha_mode,
+            self.pbr,
+            self.metal_rough,
+            self.occlusion,
+            self.texture_transform,
+            self.alpha_to_coverage,
+        ]
+    }
 }
 
 /// Builds and owns pipelines; each key is built once.
@@ -262,8 +295,13 @@ impl Pipelines {
         use shader_names as n;
         let wire = key.pass != Pass::Shaded;
         let nm = if wire { None } else { Some(key.normal_map) };
-        // Vertex colours: static, shaded, non-parallax meshes only.
-        let color = key.vertex_color && !wire && key.tessellation.is_none() && key.parallax.is_none();
+        // Vertex colours and the second UV set: static, shaded, non-parallax meshes only.
+        let plain_static = !wire && key.tessellation.is_none() && key.parallax.is_none();
+        let color = key.vertex_color && plain_static;
+        let uv1 = key.uv1 && plain_static;
+        let extra = color || uv1;
+        // Alpha-to-coverage where there are samples to cover (glTF MASK).
+        let a2c = key.alpha == crate::Alpha::Mask && !wire && key.target.samples != vk::SampleCountFlags::TYPE_1;
         let entry: &CStr = c"main";
         let mut stages: Vec<(vk::ShaderStageFlags, vk::ShaderModule)> = Vec::new();
         if let Some(t) = key.tessellation {
@@ -283,8 +321,11 @@ impl Pipelines {
             ));
         } else if key.parallax.is_some() && !wire {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(n::MESH_PARALLAX_VERT)?));
-        } else if let (true, Some(m)) = (color, nm) {
-            stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::mesh_color_vert(m))?));
+        } else if let (true, Some(m)) = (extra, nm) {
+            stages.push((
+                vk::ShaderStageFlags::VERTEX,
+                self.module(&n::mesh_extra_vert(m, color, uv1))?,
+            ));
         } else {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::mesh_vert(nm))?));
         }
@@ -296,7 +337,7 @@ impl Pipelines {
         }
         let frag = match (nm, parallax) {
             (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
-            (Some(nm), None) if color => n::shade_color_frag(nm),
+            (Some(nm), None) if extra => n::shade_extra_frag(nm, color, uv1),
             (Some(nm), None) => n::shade_frag(nm),
             (None, _) => n::WIRE_FRAG.to_string(),
         };
@@ -317,104 +358,20 @@ impl Pipelines {
             pbr: (key.pbr && !wire) as u32,
             metal_rough: (key.metal_rough_texture && !wire) as u32,
             occlusion: (key.occlusion_texture && !wire) as u32,
+            texture_transform: (key.uv_transform && !wire) as u32,
+            alpha_to_coverage: a2c as u32,
         };
-        let entries = [
-            vk::SpecializationMapEntry {
-                constant_id: 0,
-                offset: 0,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 1,
-                offset: 4,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 2,
-                offset: 8,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 4,
-                offset: 12,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 5,
-                offset: 16,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 6,
-                offset: 20,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 7,
-                offset: 24,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 8,
-                offset: 28,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 9,
-                offset: 32,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 10,
-                offset: 36,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 11,
-                offset: 40,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 12,
-                offset: 44,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 13,
-                offset: 48,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: 14,
-                offset: 52,
-                size: 4,
-            },
-        ];
-        let spec_bytes: [u8; 56] = {
-            let mut b = [0u8; 56];
-            for (i, v) in [
-                spec.albedo,
-                spec.specular,
-                spec.adaptive,
-                spec.displace,
-                spec.parallax_method,
-                spec.parallax_shadows,
-                spec.debug_uv,
-                spec.parallax_lod,
-                spec.emissive,
-                spec.double_sided,
-                spec.alpha_mode,
-                spec.pbr,
-                spec.metal_rough,
-                spec.occlusion,
-            ]
+        let values = spec.values();
+        let entries: Vec<vk::SpecializationMapEntry> = SPEC_IDS
             .iter()
             .enumerate()
-            {
-                b[i * 4..i * 4 + 4].copy_from_slice(&v.to_ne_bytes());
-            }
-            b
-        };
+            .map(|(i, &constant_id)| vk::SpecializationMapEntry {
+                constant_id,
+                offset: 4 * i as u32,
+                size: 4,
+            })
+            .collect();
+        let spec_bytes: Vec<u8> = values.iter().flat_map(|v| v.to_ne_bytes()).collect();
         let spec_info = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&spec_bytes);
@@ -433,7 +390,7 @@ impl Pipelines {
         let vert_name = match (key.tessellation, nm) {
             (Some(_), _) => n::patch_vert(nm),
             (None, _) if parallax.is_some() => n::MESH_PARALLAX_VERT.to_string(),
-            (None, Some(m)) if color => n::mesh_color_vert(m),
+            (None, Some(m)) if extra => n::mesh_extra_vert(m, color, uv1),
             (None, _) => n::mesh_vert(nm),
         };
         let read = spirv_input_locations(&self.words(&vert_name)?);
@@ -455,6 +412,15 @@ impl Pipelines {
                         offset: 0,
                     }),
             )
+            .chain(
+                read.contains(&UV1_LOCATION)
+                    .then_some(vk::VertexInputAttributeDescription {
+                        location: UV1_LOCATION,
+                        binding: 2,
+                        format: vk::Format::R32G32_SFLOAT,
+                        offset: 0,
+                    }),
+            )
             .collect();
         let mut bindings = vec![vk::VertexInputBindingDescription {
             binding: 0,
@@ -465,6 +431,13 @@ impl Pipelines {
             bindings.push(vk::VertexInputBindingDescription {
                 binding: 1,
                 stride: COLOR_STRIDE,
+                input_rate: vk::VertexInputRate::VERTEX,
+            });
+        }
+        if read.contains(&UV1_LOCATION) {
+            bindings.push(vk::VertexInputBindingDescription {
+                binding: 2,
+                stride: UV1_STRIDE,
                 input_rate: vk::VertexInputRate::VERTEX,
             });
         }
@@ -511,7 +484,9 @@ impl Pipelines {
             .depth_bias_constant_factor(if overlay { toward_eye } else { 0.0 })
             .depth_bias_slope_factor(if overlay { toward_eye } else { 0.0 });
         let t = &key.target;
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(t.samples);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(t.samples)
+            .alpha_to_coverage_enable(a2c);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
             // Blended surfaces test depth against the opaque ones but write none (glTF BLEND).
@@ -521,8 +496,15 @@ impl Pipelines {
             } else {
                 t.depth_compare
             });
+        // Alpha-to-coverage's alpha only chooses samples: the covered ones keep the target's
+        // alpha (opaque), as a discard would.
+        let write_mask = if a2c {
+            vk::ColorComponentFlags::R | vk::ColorComponentFlags::G | vk::ColorComponentFlags::B
+        } else {
+            vk::ColorComponentFlags::RGBA
+        };
         let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA)
+            .color_write_mask(write_mask)
             .blend_enable(blending)
             .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
             .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)

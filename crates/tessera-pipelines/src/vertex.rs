@@ -22,6 +22,17 @@ pub const COLOR_LOCATION: u32 = 4;
 /// Bytes per vertex of the colour stream.
 pub const COLOR_STRIDE: u32 = 16;
 
+/// The second UV set (glTF `TEXCOORD_1`) lives in a stream of its own too, binding 2: two
+/// floats at this location, only for meshes whose materials read it.
+pub const UV1_LOCATION: u32 = 5;
+/// Bytes per vertex of the second UV stream.
+pub const UV1_STRIDE: u32 = 8;
+
+/// The second UV stream of `mesh` (empty when it has none).
+pub fn pack_uvs1(mesh: &Mesh) -> Vec<u8> {
+    bytemuck::cast_slice(&mesh.uvs1.iter().map(|c| c.to_array()).collect::<Vec<_>>()).to_vec()
+}
+
 /// The colour stream of `mesh` (empty when it has no colours).
 pub fn pack_colors(mesh: &Mesh) -> Vec<u8> {
     bytemuck::cast_slice(&mesh.colors.iter().map(|c| c.to_array()).collect::<Vec<_>>()).to_vec()
