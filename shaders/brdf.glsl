@@ -69,4 +69,15 @@ vec3 gltf_brdf_environment(vec3 n, vec3 v, vec3 c, float m, float r, vec3 l_env)
     return (c_diff * (1.0 - spec) + spec) * l_env;
 }
 
+// The same under a sky/ground hemisphere: the diffuse part sees the irradiance about n and
+// the specular part the radiance about the reflected direction r (common.glsl: hemisphere).
+vec3 gltf_brdf_hemisphere(vec3 n, vec3 v, vec3 c, float m, float r, float n_up, float r_up) {
+    float ndv = clamp(dot(n, v), 1e-4, 1.0);
+    vec3 f0 = mix(vec3(0.04), c, m);
+    vec2 ab = env_brdf(ndv, r);
+    vec3 spec = clamp(f0 * ab.x + ab.y, 0.0, 1.0);
+    vec3 c_diff = mix(c, vec3(0.0), m);
+    return c_diff * (1.0 - spec) * hemisphere(n_up, 1.0) + spec * hemisphere(r_up, r);
+}
+
 #endif

@@ -174,7 +174,16 @@ void main() {
         n = -n;
     }
     vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex, SLOT_EMISSIVE).rgb : vec3(1.0));
-    vec3 color = frame.ambient_light.rgb * ma + emissive;
+    // A sky/ground hemisphere needs world up where n lives (tangent space for a tangent map).
+    bool hemi = frame.ground_light.w > 0.5;
+#if NM == NM_TANGENT
+    vec3 up = v_up_ts;
+#else
+    vec3 up = vec3(0.0, 1.0, 0.0);
+#endif
+    // Guard: up interpolated between opposite tangent frames can vanish; then n reads as facing the sky.
+    float n_up = dot(n, safe_normalize(up, n));
+    vec3 color = (hemi ? hemisphere(n_up, 1.0) : frame.ambient_light.rgb) * ma + emissive;
     // glTF metallic-roughness: base colour, metallic (B) and roughness (G) times their factors,
     // occlusion (R) on the environment term only, as glTF defines it.
     vec3 pbr_base = md;
@@ -190,7 +199,12 @@ void main() {
         roughness = clamp(roughness, 0.03, 1.0);
         metallic = clamp(metallic, 0.0, 1.0);
         float ao = HAS_OCCLUSION_TEX ? 1.0 + material.pbr.z * (SAMPLE(occlusion_tex, SLOT_OCCLUSION).r - 1.0) : 1.0;
-        color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, frame.ambient_light.rgb) + emissive;
+        if (hemi) {
+            float r_up = dot(reflect(-v, n), safe_normalize(up, n));
+            color = ao * gltf_brdf_hemisphere(n, v, pbr_base, metallic, roughness, n_up, r_up) + emissive;
+        } else {
+            color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, frame.ambient_light.rgb) + emissive;
+        }
     }
     uint count = min(frame.counts.x, uint(MAX_LIGHTS));
     for (uint i = 0u; i < count; ++i) {

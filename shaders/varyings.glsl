@@ -19,6 +19,9 @@ layout(location = 0) VARY vec2 v_uv;
 layout(location = 1) VARY vec3 v_view_ts;
 layout(location = 2) VARY vec3 v_light_ts[MAX_LIGHTS];
 layout(location = 2 + MAX_LIGHTS) VARY vec3 v_world_pos;
+// World up (+y) in tangent space, for a sky/ground hemisphere environment; after every other
+// variant's locations.
+layout(location = 14) VARY vec3 v_up_ts;
 #elif NM != NM_WIRE
 layout(location = 1) VARY vec3 v_world_pos;
 #endif
@@ -54,6 +57,7 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
     vec3 b = (t.w < 0.0 ? -1.0 : 1.0) * cross(n, tt);
     mat3 to_tangent = transpose(mat3(tt, b, n));
     v_view_ts = to_tangent * (frame.camera_pos.xyz - p);
+    v_up_ts = to_tangent * vec3(0.0, 1.0, 0.0);
     for (uint i = 0u; i < uint(MAX_LIGHTS); ++i) {
         // Every slot is rotated, the unused ones too (they are never read): masking them with a
         // select on frame.counts leaks host memory on lavapipe, as in to_light.

@@ -67,9 +67,91 @@ pub fn environment(n: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32, l_e
     (c_diff * (Vec3::ONE - spec) + spec) * l_env
 }
 
+/// A sky/ground hemisphere around +y seen over a lobe about a direction with up component `dy`
+/// (what `hemisphere` in `common.glsl` returns): width 1 is the cosine lobe, for which this is
+/// the exact irradiance over π; narrower widths approach the sharp horizon a mirror sees.
+pub fn hemisphere(dy: f32, width: f32, sky: Vec3, ground: Vec3) -> Vec3 {
+    let t = (0.5 + 0.5 * dy / width.max(1e-3)).clamp(0.0, 1.0);
+    ground.lerp(sky, t)
+}
+
+/// Outgoing radiance under a sky/ground hemisphere (what `gltf_brdf_hemisphere` returns): the
+/// diffuse part sees the irradiance about `n`, the specular part the radiance about the
+/// reflected direction.
+pub fn environment_hemisphere(
+    n: Vec3,
+    v: Vec3,
+    c: Vec3,
+    metallic: f32,
+    roughness: f32,
+    sky: Vec3,
+    ground: Vec3,
+) -> Vec3 {
+    let ndv = n.dot(v).clamp(1e-4, 1.0);
+    let f0 = Vec3::splat(0.04).lerp(c, metallic);
+    let (x, y) = env_brdf(ndv, roughness);
+    let spec = (f0 * x + Vec3::splat(y)).clamp(Vec3::ZERO, Vec3::ONE);
+    let c_diff = c.lerp(Vec3::ZERO, metallic);
+    let r = 2.0 * n.dot(v) * n - v;
+    c_diff * (Vec3::ONE - spec) * hemisphere(n.y, 1.0, sky, ground) + spec * hemisphere(r.y, roughness, sky, ground)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The diffuse hemisphere term is the cosine-weighted integral of the environment, checked
+    /// by quadrature over the sphere for normals from straight up to straight down.
+    #[test]
+    fn hemisphere_irradiance_is_the_cosine_weighted_integral() {
+        let (sky, ground) = (Vec3::new(1.0, 0.8, 0.6), Vec3::new(0.1, 0.2, 0.05));
+        for deg in [0.0f32, 30.0, 75.0, 90.0, 120.0, 180.0] {
+            let n = Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0);
+            let (nt, np) = (400, 800);
+            let mut e = Vec3::ZERO;
+            for i in 0..nt {
+                let th = (i as f32 + 0.5) / nt as f32 * PI;
+                for j in 0..np {
+                    let ph = (j as f32 + 0.5) / np as f32 * 2.0 * PI;
+                    let w = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
+                    let l = if w.y > 0.0 { sky } else { ground };
+                    e += l * n.dot(w).max(0.0) * th.sin() * (PI / nt as f32) * (2.0 * PI / np as f32);
+                }
+            }
+            let want = e / PI;
+            let got = hemisphere(n.y, 1.0, sky, ground);
+            assert!(
+                (got - want).abs().max_element() < 2e-3,
+                "{deg}°: {got} vs quadrature {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_hemisphere_of_one_colour_is_the_uniform_environment_and_stays_within_it() {
+        let v = Vec3::new(0.3, 0.5, 0.8).normalize();
+        let n = Vec3::new(0.1, 0.9, 0.2).normalize();
+        let l = Vec3::new(0.4, 0.5, 0.6);
+        for (c, m, r) in [
+            (Vec3::ONE, 0.0, 1.0),
+            (Vec3::new(0.9, 0.6, 0.3), 1.0, 0.2),
+            (Vec3::splat(0.5), 0.3, 0.6),
+        ] {
+            let a = environment_hemisphere(n, v, c, m, r, l, l);
+            let b = environment(n, v, c, m, r, l);
+            assert!((a - b).abs().max_element() < 1e-6, "{a} vs {b}");
+        }
+        // White furnace, bounded: a white rough dielectric under sky 1 and ground 0.2 returns at
+        // most the brighter half, and at least the darker.
+        for deg in [0.0f32, 45.0, 90.0, 135.0, 180.0] {
+            let n = Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0);
+            let out = environment_hemisphere(n, n, Vec3::ONE, 0.0, 1.0, Vec3::ONE, Vec3::splat(0.2));
+            assert!(
+                out.max_element() <= 1.0 + 1e-6 && out.min_element() >= 0.2 - 1e-6,
+                "{deg}°: {out}"
+            );
+        }
+    }
 
     #[test]
     fn fresnel_at_normal_incidence_is_f0_and_one_at_grazing() {

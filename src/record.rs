@@ -34,8 +34,10 @@ pub struct FrameParams<'a> {
     pub scissor: vk::Rect2D,
     /// At most [`tessera_pipelines::gpu::MAX_LIGHTS`] point lights; more are ignored.
     pub lights: &'a [Light],
-    /// The ambient light `s_a`.
+    /// The ambient light `s_a`: a uniform environment's radiance, or the sky's.
     pub ambient: Vec3,
+    /// The ground's radiance for a sky/ground hemisphere environment around +y; `None`: uniform.
+    pub ambient_ground: Option<Vec3>,
 }
 
 impl<'a> FrameParams<'a> {
@@ -54,6 +56,7 @@ impl<'a> FrameParams<'a> {
             scissor: area,
             lights: &scene.lights,
             ambient: scene.ambient,
+            ambient_ground: scene.ambient_ground,
         }
     }
 }
@@ -101,6 +104,10 @@ impl GpuScene {
             self.wire_color,
         );
         frame.tone = self.tone;
+        frame.ground_light = match params.ambient_ground {
+            Some(g) => g.extend(1.0).to_array(),
+            None => [0.0; 4],
+        };
         for (od, part) in self.objects.iter_mut().zip(&self.parts) {
             od.model = part.model_relative(params.origin).to_cols_array_2d();
         }

@@ -40,6 +40,8 @@ pub(crate) struct FileRender {
     pub(crate) tone_map: Option<String>,
     /// Linear scale before tone mapping (default 1).
     pub(crate) exposure: Option<f32>,
+    /// The ground half of a sky/ground hemisphere environment (`ambient` is then the sky).
+    pub(crate) ambient_ground: Option<[f32; 3]>,
 }
 
 impl Default for FileRender {
@@ -53,6 +55,7 @@ impl Default for FileRender {
             samples: default_samples(),
             tone_map: None,
             exposure: None,
+            ambient_ground: None,
         }
     }
 }

@@ -84,8 +84,11 @@ pub struct Scene {
     pub samples: u32,
     /// Linear RGB.
     pub background: Vec3,
-    /// `s_a`.
+    /// `s_a`: the uniform environment's radiance, or the sky's when `ambient_ground` is set.
     pub ambient: Vec3,
+    /// `[render] ambient_ground`: the radiance below the horizon of a sky/ground hemisphere
+    /// environment (`None`: uniform).
+    pub ambient_ground: Option<Vec3>,
     pub wire_color: Vec3,
     /// `[render] tone_map`, and `exposure` applied before it.
     pub tone_map: tessera_pipelines::gpu::ToneMap,

@@ -185,6 +185,10 @@ impl Ctx<'_> {
             samples: r.samples,
             background: self.color("render.background", r.background)?,
             ambient: self.color("render.ambient", r.ambient)?,
+            ambient_ground: r
+                .ambient_ground
+                .map(|g| self.color("render.ambient_ground", g))
+                .transpose()?,
             wire_color: self.color("render.wire_color", r.wire_color)?,
             camera,
             lights,

@@ -44,6 +44,9 @@ pub struct FrameUniforms {
     pub wire_color: [f32; 4],
     /// x: [`ToneMap::index`], y: exposure.
     pub tone: [f32; 4],
+    /// rgb: the ground's radiance of a sky/ground hemisphere environment (`ambient_light` is
+    /// the sky's); w: 1 for the hemisphere, 0 for a uniform environment of `ambient_light`.
+    pub ground_light: [f32; 4],
 }
 
 /// How shaded colour is mapped to the display range (`[render] tone_map`).
@@ -350,7 +353,8 @@ mod tests {
         assert_eq!(offset_of!(FrameUniforms, counts), 208 + 512);
         assert_eq!(offset_of!(FrameUniforms, wire_color), 208 + 528);
         assert_eq!(offset_of!(FrameUniforms, tone), 208 + 544);
-        assert_eq!(size_of::<FrameUniforms>(), 208 + 560);
+        assert_eq!(offset_of!(FrameUniforms, ground_light), 208 + 560);
+        assert_eq!(size_of::<FrameUniforms>(), 208 + 576);
         assert_eq!(size_of::<ObjectData>(), 192);
         let one = pack_patch_records(&[Default::default()]);
         assert_eq!(one.len() as u64, PATCH_RECORD_BYTES);
