@@ -21,7 +21,8 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use crate::error::{Error, Result};
 use crate::gltf_accessor;
-use crate::gltf_walk::{read_attr, uv_sets, walk, Warnings};
+use crate::gltf_deform::{self, Attrs, Deform};
+use crate::gltf_walk::{read_attr, uv_sets, walk, Instance, Walk, Warnings};
 use crate::tangents::{self, Method};
 use crate::{Mesh, Submesh, Topology};
 
@@ -332,10 +333,10 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         warn.add("cameras are ignored (Tessera frames the model itself)".into());
     }
     for _ in document.animations() {
-        warn.add("animations are ignored (the first frame's rest pose is drawn)".into());
-    }
-    for _ in document.skins() {
-        warn.add("skins are ignored (the mesh is drawn unskinned)".into());
+        warn.add(
+            "animations are ignored (the file's rest pose is drawn: node transforms, default morph weights, skins at their joints' rest)"
+                .into(),
+        );
     }
 
     let mut images = Vec::new();
@@ -378,17 +379,20 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     }
     // World transforms of every mesh instance in the default scene (EXT_mesh_gpu_instancing
     // instances flattened: node world · instance TRS).
-    let mut instances: Vec<(usize, Mat4)> = Vec::new();
-    let mut walk_err = None;
+    let mut walked = Walk::default();
     match document.default_scene().or_else(|| document.scenes().next()) {
         Some(scene) => {
             for n in scene.nodes() {
-                walk(&ctx, &document, n, Mat4::IDENTITY, &mut instances, &mut walk_err, 0);
+                walk(&ctx, &document, n, Mat4::IDENTITY, &mut walked, 0);
             }
         }
-        None => instances.extend(document.meshes().map(|m| (m.index(), Mat4::IDENTITY))),
+        None => walked.instances.extend(document.meshes().map(|m| Instance {
+            mesh: m.index(),
+            world: Mat4::IDENTITY,
+            node: None,
+        })),
     }
-    if let Some(e) = walk_err {
+    if let Some(e) = walked.err.take() {
         return Err(e);
     }
 
@@ -397,8 +401,23 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
     let mut any_tangents = false;
     let mut parts: Vec<(Mesh, bool)> = Vec::new();
     let mut generated = Vec::new();
-    for (mesh_index, world) in instances {
+    for inst in walked.instances {
+        let (mesh_index, world) = (inst.mesh, inst.world);
         let mesh = document.meshes().nth(mesh_index).expect("index from document");
+        let node = inst.node.and_then(|i| document.nodes().nth(i));
+        // Morph weights: the node's, else the mesh's; a skinned node's joints at rest.
+        let deform = Deform {
+            weights: node
+                .as_ref()
+                .and_then(|n| n.weights())
+                .or(mesh.weights())
+                .map(<[f32]>::to_vec)
+                .unwrap_or_default(),
+            joints: match node.as_ref().and_then(|n| n.skin()) {
+                Some(s) => Some(gltf_deform::joint_matrices(&ctx, &s, &walked.node_world)?),
+                None => None,
+            },
+        };
         for prim in mesh.primitives() {
             let where_ = format!(
                 "mesh {} {:?} primitive {}",
@@ -406,7 +425,8 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
                 mesh.name().unwrap_or(""),
                 prim.index()
             );
-            let Some((mut part, supplied)) = read_primitive(&ctx, &where_, &prim, &materials, &mut warn)? else {
+            let Some((mut part, supplied)) = read_primitive(&ctx, &where_, &prim, &materials, &deform, &mut warn)?
+            else {
                 continue;
             };
             if part.positions.len() as u64 > limits.max_vertices {
@@ -437,7 +457,10 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
                     }
                 }
             }
-            part.transform(world);
+            // A skinned mesh is in world space already (its node's transform does not apply).
+            if deform.joints.is_none() {
+                part.transform(world);
+            }
             any_tangents |= !part.tangents.is_empty();
             parts.push((part, supplied));
         }
@@ -509,6 +532,7 @@ fn read_primitive(
     where_: &str,
     prim: &gltf::Primitive<'_>,
     materials: &[Material],
+    deform: &Deform,
     warn: &mut Warnings,
 ) -> Result<Option<(Mesh, bool)>> {
     use gltf::mesh::Mode;
@@ -517,9 +541,6 @@ fn read_primitive(
         log::warn!("{}: {where_}: {mode:?} primitives are skipped", ctx.path.display());
         warn.add(format!("{mode:?} primitives are skipped (Tessera draws triangles)"));
         return Ok(None);
-    }
-    if prim.morph_targets().next().is_some() {
-        warn.add("morph targets are ignored (the base mesh is drawn)".into());
     }
     let material = prim.material().index();
     let sets = uv_sets(ctx, where_, material.and_then(|i| materials.get(i)))?;
@@ -555,7 +576,7 @@ fn read_primitive(
         ctx.check_accessor(where_, "indices", &a)?;
     }
     let vec3s = |v: Vec<f32>| -> Vec<Vec3> { v.chunks_exact(3).map(Vec3::from_slice).collect() };
-    let positions = vec3s(read_attr(ctx, where_, "POSITION", &pos_acc, &[3])?);
+    let mut positions = vec3s(read_attr(ctx, where_, "POSITION", &pos_acc, &[3])?);
     if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
         return Err(ctx.prim_err(
             where_,
@@ -581,7 +602,7 @@ fn read_primitive(
     let quantized_normals = prim
         .get(&gltf::Semantic::Normals)
         .is_some_and(|a| a.data_type() != gltf::accessor::DataType::F32);
-    let normals: Option<Vec<Vec3>> = get(gltf::Semantic::Normals, "NORMAL", &[3])?.map(|v| {
+    let mut normals: Option<Vec<Vec3>> = get(gltf::Semantic::Normals, "NORMAL", &[3])?.map(|v| {
         let n = vec3s(v);
         if quantized_normals {
             n.into_iter().map(|n| n.normalize_or(n)).collect()
@@ -599,8 +620,30 @@ fn read_primitive(
             .unwrap_or_default(),
         false => Vec::new(),
     };
-    let tangents: Option<Vec<Vec4>> =
+    let mut tangents: Option<Vec<Vec4>> =
         get(gltf::Semantic::Tangents, "TANGENT", &[4])?.map(|v| v.chunks_exact(4).map(Vec4::from_slice).collect());
+    // Morph targets at their default weights, then the skin at rest (gltf_deform).
+    let mut attrs = Attrs {
+        positions: &mut positions,
+        normals: normals.as_mut(),
+        tangents: tangents.as_mut(),
+    };
+    gltf_deform::morph(ctx, where_, prim, &deform.weights, &mut attrs)?;
+    if let Some(j) = &deform.joints {
+        gltf_deform::skin(ctx, where_, prim, j, &mut attrs)?;
+    }
+    if let Some(i) = positions
+        .iter()
+        .position(|p| !p.is_finite() || p.abs().max_element() > MAX_COORDINATE)
+    {
+        return Err(ctx.prim_err(
+            where_,
+            format!(
+                "POSITION {i} is {:?} after its morph targets and skin: not finite or beyond ±{MAX_COORDINATE:e} m",
+                positions[i].to_array()
+            ),
+        ));
+    }
     let colors: Vec<Vec4> = match prim.get(&gltf::Semantic::Colors(0)) {
         None => Vec::new(),
         Some(a) => {

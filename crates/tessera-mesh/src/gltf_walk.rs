@@ -30,30 +30,53 @@ impl Warnings {
 /// The deepest node hierarchy followed (a cycle would otherwise never end).
 const MAX_DEPTH: usize = 256;
 
-/// Collects `(mesh, world)` for `node` and its children; `EXT_mesh_gpu_instancing` nodes give
+/// One drawn mesh: its index, world transform and the node that places it.
+pub(crate) struct Instance {
+    pub(crate) mesh: usize,
+    pub(crate) world: Mat4,
+    pub(crate) node: Option<usize>,
+}
+
+/// What the node walk gathers: the mesh instances and every visited node's world transform.
+#[derive(Default)]
+pub(crate) struct Walk {
+    pub(crate) instances: Vec<Instance>,
+    pub(crate) node_world: Vec<Option<Mat4>>,
+    pub(crate) err: Option<Error>,
+}
+
+/// Collects the instances under `node` and its children; `EXT_mesh_gpu_instancing` nodes give
 /// one entry per instance.
 pub(crate) fn walk(
     ctx: &Ctx<'_>,
     doc: &gltf::Document,
     node: gltf::Node<'_>,
     parent: Mat4,
-    out: &mut Vec<(usize, Mat4)>,
-    err: &mut Option<Error>,
+    out: &mut Walk,
     depth: usize,
 ) {
-    if depth > MAX_DEPTH || err.is_some() {
+    if depth > MAX_DEPTH || out.err.is_some() {
         return;
     }
     let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if out.node_world.len() <= node.index() {
+        out.node_world.resize(node.index() + 1, None);
+    }
+    out.node_world[node.index()] = Some(world);
     if let Some(m) = node.mesh() {
+        let at = |world| Instance {
+            mesh: m.index(),
+            world,
+            node: Some(node.index()),
+        };
         match instance_transforms(ctx, doc, &node) {
-            Ok(None) => out.push((m.index(), world)),
-            Ok(Some(list)) => out.extend(list.into_iter().map(|t| (m.index(), world * t))),
-            Err(e) => *err = Some(e),
+            Ok(None) => out.instances.push(at(world)),
+            Ok(Some(list)) => out.instances.extend(list.into_iter().map(|t| at(world * t))),
+            Err(e) => out.err = Some(e),
         }
     }
     for c in node.children() {
-        walk(ctx, doc, c, world, out, err, depth + 1);
+        walk(ctx, doc, c, world, out, depth + 1);
     }
 }
 
