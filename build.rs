@@ -68,15 +68,28 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
             ));
             v
         }
+        // Suffix `x`: the patch stages that also carry COLOR_0 and TEXCOORD_1.
         "patch.vert" => tangent
             .iter()
-            .map(|(t, v)| (format!("{stem}.{t}.{ext}"), vec![("TANGENT", *v)]))
+            .flat_map(|(t, v)| {
+                [
+                    (format!("{stem}.{t}.{ext}"), vec![("TANGENT", *v)]),
+                    (
+                        format!("{stem}.{t}x.{ext}"),
+                        vec![("TANGENT", *v), ("PATCH_EXTRAS", "1")],
+                    ),
+                ]
+            })
             .collect(),
         "patch.tesc" => {
             let mut v = Vec::new();
             for (d, dm) in domains {
                 for (t, tv) in tangent {
                     v.push((format!("{stem}.{d}.{t}.{ext}"), vec![(dm, "1"), ("TANGENT", tv)]));
+                    v.push((
+                        format!("{stem}.{d}.{t}x.{ext}"),
+                        vec![(dm, "1"), ("TANGENT", tv), ("PATCH_EXTRAS", "1")],
+                    ));
                 }
             }
             v
@@ -90,6 +103,19 @@ fn permutations(file: &str) -> Vec<(String, Vec<(&'static str, &'static str)>)> 
                             format!("{stem}.{d}.{s}.{n}.{ext}"),
                             vec![(dm, "1"), ("SPACING", sm), ("NM", nv)],
                         ));
+                        if n != "wire" {
+                            v.push((
+                                format!("{stem}.{d}.{s}.{n}x.{ext}"),
+                                vec![
+                                    (dm, "1"),
+                                    ("SPACING", sm),
+                                    ("NM", nv),
+                                    ("PATCH_EXTRAS", "1"),
+                                    ("VERTEX_COLOR", "1"),
+                                    ("UV1", "1"),
+                                ],
+                            ));
+                        }
                     }
                 }
             }

@@ -22,13 +22,17 @@
 #ifndef PARALLAX_DEPTH
 #define PARALLAX_DEPTH 0
 #endif
-// Vertex colours (glTF COLOR_0, linear RGBA): static meshes only.
+// Vertex colours (glTF COLOR_0, linear RGBA).
 #ifndef VERTEX_COLOR
 #define VERTEX_COLOR 0
 #endif
-// A second UV set (glTF TEXCOORD_1): static meshes only.
+// A second UV set (glTF TEXCOORD_1).
 #ifndef UV1
 #define UV1 0
+#endif
+// The patch stages carry both COLOR_0 and TEXCOORD_1 (one variant, for either or both).
+#ifndef PATCH_EXTRAS
+#define PATCH_EXTRAS 0
 #endif
 // Whether the patch stages carry tangents: only the tangent-space variant reads them.
 #ifndef TANGENT

@@ -33,6 +33,13 @@ layout(location = 2) in vec2 cp_uv[];
 layout(location = 3) in vec4 cp_tangent[];
 #endif
 
+#if PATCH_EXTRAS
+layout(location = 4) in vec4 cp_color[];
+layout(location = 5) in vec2 cp_uv1[];
+layout(location = 4) out vec4 tc_color[];
+layout(location = 5) out vec2 tc_uv1[];
+#endif
+
 layout(location = 0) out vec3 tc_position[];
 layout(location = 1) out vec3 tc_normal[];
 layout(location = 2) out vec2 tc_uv[];
@@ -90,6 +97,10 @@ void main() {
     tc_position[gl_InvocationID] = cp_position[gl_InvocationID];
     tc_normal[gl_InvocationID] = cp_normal[gl_InvocationID];
     tc_uv[gl_InvocationID] = cp_uv[gl_InvocationID];
+#if PATCH_EXTRAS
+    tc_color[gl_InvocationID] = cp_color[gl_InvocationID];
+    tc_uv1[gl_InvocationID] = cp_uv1[gl_InvocationID];
+#endif
 #if TANGENT
     tc_tangent[gl_InvocationID] = cp_tangent[gl_InvocationID];
 #endif

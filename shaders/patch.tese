@@ -53,6 +53,12 @@ layout(location = 3) in vec4 tc_tangent[];
 #else
 #define TC_TANGENT(i) vec4(1.0, 0.0, 0.0, 1.0)
 #endif
+#if PATCH_EXTRAS
+// Shading-only attributes (COLOR_0, TEXCOORD_1): interpolated plainly, since nothing that
+// places a vertex depends on them.
+layout(location = 4) in vec4 tc_color[];
+layout(location = 5) in vec2 tc_uv1[];
+#endif
 
 struct Surface {
     vec3 p;
@@ -168,6 +174,17 @@ void main() {
     // Guard: interpolated tangents cancel where a patch's corners are mirrored.
     vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
     write_varyings(p, n, t, s.uv, push.object_index);
+#if PATCH_EXTRAS
+#if NCP == 4
+    vec2 q = gl_TessCoord.xy;
+    v_color = mix(mix(tc_color[0], tc_color[1], q.x), mix(tc_color[3], tc_color[2], q.x), q.y);
+    v_uv1 = mix(mix(tc_uv1[0], tc_uv1[1], q.x), mix(tc_uv1[3], tc_uv1[2], q.x), q.y);
+#else
+    vec3 q = gl_TessCoord;
+    v_color = q.x * tc_color[0] + q.y * tc_color[1] + q.z * tc_color[2];
+    v_uv1 = q.x * tc_uv1[0] + q.y * tc_uv1[1] + q.z * tc_uv1[2];
+#endif
+#endif
     // `precise`: see mesh.vert.
     precise vec4 clip = frame.view_proj * vec4(p, 1.0);
     gl_Position = clip;

@@ -12,6 +12,15 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_tangent;
 #endif
 
+#if PATCH_EXTRAS
+// Bindings 1 and 2: COLOR_0 and TEXCOORD_1, each either the mesh's stream or one constant
+// element (stride 0) where the mesh has none.
+layout(location = 4) in vec4 in_color;
+layout(location = 5) in vec2 in_uv1;
+layout(location = 4) out vec4 cp_color;
+layout(location = 5) out vec2 cp_uv1;
+#endif
+
 layout(location = 0) out vec3 cp_position;
 layout(location = 1) out vec3 cp_normal;
 layout(location = 2) out vec2 cp_uv;
@@ -25,6 +34,10 @@ void main() {
     // Guard: a zero normal in the mesh data (glTF files have them).
     cp_normal = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
     cp_uv = in_uv;
+#if PATCH_EXTRAS
+    cp_color = in_color;
+    cp_uv1 = in_uv1;
+#endif
 #if TANGENT
     // Guard: a zero tangent in the mesh data.
     cp_tangent = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(cp_normal)), in_tangent.w * o.misc.x);

@@ -38,11 +38,17 @@ fn float_quad(extra_material: &str, extra_attribute: &str, views: Vec<(Vec<u8>, 
 }
 
 fn render(gpu: &mut Gpu, dir: &std::path::Path, file: &str) -> image::RgbaImage {
+    render_with(gpu, dir, file, "").0
+}
+
+/// Renders `file` with `extra` added to its object, and the pipelines used.
+fn render_with(gpu: &mut Gpu, dir: &std::path::Path, file: &str, extra: &str) -> (image::RgbaImage, Vec<String>) {
     let text = format!(
-        "[render]\nwidth = 160\nheight = 120\nambient = [0.2, 0.2, 0.2]\n[camera]\nposition = [1.5, 2.0, 2.5]\ntarget = [0, 0, 0]\n[[lights]]\ntype = \"directional\"\ndirection = [-0.3, -1, -0.4]\nintensity = 3\n[[objects]]\nmesh = \"gltf\"\npath = \"{file}\"\n"
+        "[render]\nwidth = 160\nheight = 120\nambient = [0.2, 0.2, 0.2]\n[camera]\nposition = [1.5, 2.0, 2.5]\ntarget = [0, 0, 0]\n[[lights]]\ntype = \"directional\"\ndirection = [-0.3, -1, -0.4]\nintensity = 3\n[[objects]]\nmesh = \"gltf\"\npath = \"{file}\"\n{extra}\n"
     );
     let s = tessera::scene::Scene::parse(&dir.join("s.toml"), &text).unwrap();
-    common::srgb(&gpu.render(&s, &RenderOptions::default())).clone()
+    let f = gpu.render(&s, &RenderOptions::default());
+    (common::srgb(&f).clone(), common::pipelines_used(&f))
 }
 
 #[test]
@@ -115,6 +121,24 @@ fn quantized_instanced_and_coloured_meshes_match_their_float_equivalents() {
         assert!(covered > 160 * 120 / 10, "{a} is in view");
         assert!(flip <= bound, "{b} against {a}: FLIP {flip} over {bound}");
     }
+    // Tessellated too: COLOR_0 rides through the patch stages (with a constant TEXCOORD_1).
+    let tess = "tessellation = { mode = \"fixed\", level = 8 }";
+    let (ia, _) = render_with(&mut gpu, d, "factor.gltf", tess);
+    let (ib, used) = render_with(&mut gpu, d, "coloured.gltf", tess);
+    assert!(
+        used.iter()
+            .any(|l| l.contains("/vertex_color/") && l.contains("/tessellated_")),
+        "{used:?}"
+    );
+    let flip = tessera::accuracy::flip_mean(&ia, &ib);
+    println!("coloured.gltf against factor.gltf, tessellated: FLIP mean {flip:.5}");
+    assert!(
+        flip <= 0.002,
+        "tessellated coloured.gltf against factor.gltf: FLIP {flip}"
+    );
+    let (plain, _) = render_with(&mut gpu, d, "float.gltf", tess);
+    let flip = tessera::accuracy::flip_mean(&plain, &ib);
+    assert!(flip > 0.05, "tessellated: the colour must show (FLIP {flip})");
     // The comparisons can fail: a single plain quad is far from three, and white from red.
     for (a, b) in [("float.gltf", "instanced.gltf"), ("float.gltf", "coloured.gltf")] {
         let flip = tessera::accuracy::flip_mean(&render(&mut gpu, d, a), &render(&mut gpu, d, b));

@@ -68,8 +68,13 @@ fn quad(uv0: [[f32; 2]; 4], uv1: [[f32; 2]; 4], material: &str) -> String {
 }
 
 fn render(gpu: &mut Gpu, dir: &Path, file: &str) -> (image::RgbaImage, Vec<String>) {
+    render_with(gpu, dir, file, "")
+}
+
+/// Renders `file` with `extra` added to its object.
+fn render_with(gpu: &mut Gpu, dir: &Path, file: &str, extra: &str) -> (image::RgbaImage, Vec<String>) {
     let text = format!(
-        "[render]\nwidth = 160\nheight = 120\nambient = [0.3, 0.3, 0.3]\n[camera]\nposition = [0.0, 2.6, 1.6]\ntarget = [0, 0, 0]\n[[lights]]\ntype = \"directional\"\ndirection = [-0.8, -0.5, 0.3]\nintensity = 3\n[[objects]]\nmesh = \"gltf\"\npath = \"{file}\"\n"
+        "[render]\nwidth = 160\nheight = 120\nambient = [0.3, 0.3, 0.3]\n[camera]\nposition = [0.0, 2.6, 1.6]\ntarget = [0, 0, 0]\n[[lights]]\ntype = \"directional\"\ndirection = [-0.8, -0.5, 0.3]\nintensity = 3\n[[objects]]\nmesh = \"gltf\"\npath = \"{file}\"\n{extra}\n"
     );
     let s = tessera::scene::Scene::parse(&dir.join("s.toml"), &text).unwrap();
     let frame = gpu.render(&s, &RenderOptions::default());
@@ -185,6 +190,18 @@ fn each_texture_slot_reads_its_own_set_and_transform() {
         println!("{b} against {a}: FLIP mean {f:.5}");
         assert!(f <= 0.002, "{b} against {a}: FLIP {f}");
     }
+    // Tessellated: TEXCOORD_1 rides through the patch stages (with a constant COLOR_0).
+    let tess = "tessellation = { mode = \"fixed\", level = 8 }";
+    let (ia, _) = render_with(&mut gpu, d, "baked.gltf", tess);
+    let (ib, used) = render_with(&mut gpu, d, "set1_transform.gltf", tess);
+    assert!(
+        used.iter()
+            .any(|l| l.contains("/texcoord_1") && l.contains("/tessellated_")),
+        "{used:?}"
+    );
+    let f = tessera::accuracy::flip_mean(&ia, &ib);
+    println!("set1_transform.gltf against baked.gltf, tessellated: FLIP mean {f:.5}");
+    assert!(f <= 0.002, "tessellated: FLIP {f}");
     // Negative controls: the set, the transform and the normal map's rotation each show.
     for (a, b) in [
         ("baked.gltf", "both0.gltf"),

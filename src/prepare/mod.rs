@@ -421,6 +421,29 @@ impl GpuScene {
             buffers.push(v);
             buffers.push(x);
         }
+        // Tessellated parts that carry one of COLOR_0 and TEXCOORD_1 read the other as one
+        // constant element (stride 0): white, and UV (0, 0).
+        let needs_defaults = p.parts.iter().any(|q| {
+            q.effects.tessellation.is_some()
+                && q.effects.wireframe != tessera_pipelines::Wireframe::Only
+                && q.effects.vertex_color != q.effects.uv1
+        });
+        let (default_color, default_uv1) = if needs_defaults {
+            let c = up.buffer(
+                &gpu_buffer("scene.default_color", vk::BufferUsageFlags::VERTEX_BUFFER),
+                bytemuck::cast_slice(&[1.0f32; 4]),
+            )?;
+            let u = up.buffer(
+                &gpu_buffer("scene.default_uv1", vk::BufferUsageFlags::VERTEX_BUFFER),
+                bytemuck::cast_slice(&[0.0f32; 2]),
+            )?;
+            let raw = (c.raw(), u.raw());
+            buffers.push(c);
+            buffers.push(u);
+            raw
+        } else {
+            (vk::Buffer::null(), vk::Buffer::null())
+        };
         // Patch records for watertight displacement; one zero record where nothing displaces,
         // since set 0 must bind a buffer (the evaluation stage reads it only when it displaces).
         let records = if p.patch_records.is_empty() {
@@ -530,13 +553,22 @@ impl GpuScene {
                 let pipeline = pipelines.get(&key)?;
                 labels.push(key.label());
                 let (vb, ib, cb, ub) = mesh_buffers[q.mesh_index];
+                let tess_extra = key.tessellation.is_some() && (key.vertex_color || key.uv1);
                 draws.push((
                     key.pass,
                     Draw {
                         pipeline,
                         vertex_buffer: vb,
-                        color_buffer: if key.vertex_color { cb } else { vk::Buffer::null() },
-                        uv1_buffer: if key.uv1 { ub } else { vk::Buffer::null() },
+                        color_buffer: match (key.vertex_color, tess_extra) {
+                            (true, _) => cb,
+                            (false, true) => default_color,
+                            (false, false) => vk::Buffer::null(),
+                        },
+                        uv1_buffer: match (key.uv1, tess_extra) {
+                            (true, _) => ub,
+                            (false, true) => default_uv1,
+                            (false, false) => vk::Buffer::null(),
+                        },
                         index_buffer: ib,
                         first_index: q.first_index,
                         index_count: q.index_count,

@@ -235,11 +235,10 @@ pub(crate) fn build(
                     tessera_mesh::gltf::AlphaMode::Mask(_) => tessera_pipelines::Alpha::Mask,
                     tessera_mesh::gltf::AlphaMode::Blend => tessera_pipelines::Alpha::Blend,
                 },
-                // Static meshes without parallax (parallax needs a normal map and no tessellation).
+                // Not with parallax (parallax needs a normal map and no tessellation).
                 vertex_color: !(wire_only
                     || mesh.colors.is_empty()
-                    || tess.is_some()
-                    || has_normal && m.parallax.is_some()),
+                    || has_normal && m.parallax.is_some() && tess.is_none()),
                 normal_map: if has_normal { m.normal_space } else { NormalMap::None },
                 tessellation: tess,
                 wireframe: obj.wireframe,
@@ -253,21 +252,9 @@ pub(crate) fn build(
                     precomputed_lod: p.precomputed_lod,
                 }),
             };
-            if m.uv.iter().any(|s| s.set == 1) && tess.is_some() && pi == 0 {
-                warnings.push(format!(
-                    "objects[{}]: TEXCOORD_1 is not carried through tessellation yet; its textures read TEXCOORD_0",
-                    obj.index
-                ));
-            }
             if m.displace && !m.height_uv.is_plain() && pi == 0 {
                 warnings.push(format!(
                     "objects[{}]: the displacement texture's texCoord and KHR_texture_transform are not applied (height maps read TEXCOORD_0 as it is)",
-                    obj.index
-                ));
-            }
-            if !mesh.colors.is_empty() && tess.is_some() && pi == 0 {
-                warnings.push(format!(
-                    "objects[{}]: vertex colours (COLOR_0) are not drawn on tessellated objects yet",
                     obj.index
                 ));
             }
@@ -291,10 +278,7 @@ pub(crate) fn build(
             ];
             let slots = || m.uv.iter().zip(read).filter(|(_, r)| *r).map(|(s, _)| s);
             effects.uv_transform = slots().any(|s| !s.is_plain());
-            effects.uv1 = slots().any(|s| s.set == 1)
-                && !mesh.uvs1.is_empty()
-                && effects.tessellation.is_none()
-                && effects.parallax.is_none();
+            effects.uv1 = slots().any(|s| s.set == 1) && !mesh.uvs1.is_empty() && effects.parallax.is_none();
             let mut od = ObjectData::from_model(obj.transform.as_mat4());
             if effects.parallax.is_some() {
                 // Parallax converts marched metres to UV with the surface's own scale.

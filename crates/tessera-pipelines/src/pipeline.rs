@@ -72,14 +72,22 @@ pub mod shader_names {
     pub fn shade_parallax_frag(depth: bool) -> String {
         format!("shade.nm1p{}.frag", if depth { "d" } else { "" })
     }
-    pub fn patch_vert(nm: Option<NormalMap>) -> String {
-        format!("patch.{}.vert", tan(nm))
+    fn x(extra: bool) -> &'static str {
+        if extra {
+            "x"
+        } else {
+            ""
+        }
     }
-    pub fn patch_tesc(d: Domain, nm: Option<NormalMap>) -> String {
-        format!("patch.{}.{}.tesc", d.name(), tan(nm))
+    /// The patch stages; `extra`: they also carry COLOR_0 and TEXCOORD_1 (shaded passes only).
+    pub fn patch_vert(nm: Option<NormalMap>, extra: bool) -> String {
+        format!("patch.{}{}.vert", tan(nm), x(extra))
     }
-    pub fn patch_tese(d: Domain, s: Spacing, nm: Option<NormalMap>) -> String {
-        format!("patch.{}.{}.{}.tese", d.name(), s.name(), variant(nm))
+    pub fn patch_tesc(d: Domain, nm: Option<NormalMap>, extra: bool) -> String {
+        format!("patch.{}.{}{}.tesc", d.name(), tan(nm), x(extra))
+    }
+    pub fn patch_tese(d: Domain, s: Spacing, nm: Option<NormalMap>, extra: bool) -> String {
+        format!("patch.{}.{}.{}{}.tese", d.name(), s.name(), variant(nm), x(extra))
     }
     pub fn shade_frag(nm: NormalMap) -> String {
         format!("shade.nm{}.frag", nm.index())
@@ -300,6 +308,8 @@ impl Pipelines {
         let color = key.vertex_color && plain_static;
         let uv1 = key.uv1 && plain_static;
         let extra = color || uv1;
+        // Tessellated: one set of patch stages carries both; the absent one reads a constant.
+        let patch_extra = !wire && key.tessellation.is_some() && (key.vertex_color || key.uv1);
         // Alpha-to-coverage where there are samples to cover (glTF MASK).
         let a2c = key.alpha == crate::Alpha::Mask && !wire && key.target.samples != vk::SampleCountFlags::TYPE_1;
         let entry: &CStr = c"main";
@@ -310,14 +320,17 @@ impl Pipelines {
             if cps > max {
                 return Err(Error::PatchTooLarge { needed: cps, max });
             }
-            stages.push((vk::ShaderStageFlags::VERTEX, self.module(&n::patch_vert(nm))?));
+            stages.push((
+                vk::ShaderStageFlags::VERTEX,
+                self.module(&n::patch_vert(nm, patch_extra))?,
+            ));
             stages.push((
                 vk::ShaderStageFlags::TESSELLATION_CONTROL,
-                self.module(&n::patch_tesc(t.domain, nm))?,
+                self.module(&n::patch_tesc(t.domain, nm, patch_extra))?,
             ));
             stages.push((
                 vk::ShaderStageFlags::TESSELLATION_EVALUATION,
-                self.module(&n::patch_tese(t.domain, t.spacing, nm))?,
+                self.module(&n::patch_tese(t.domain, t.spacing, nm, patch_extra))?,
             ));
         } else if key.parallax.is_some() && !wire {
             stages.push((vk::ShaderStageFlags::VERTEX, self.module(n::MESH_PARALLAX_VERT)?));
@@ -338,6 +351,7 @@ impl Pipelines {
         let frag = match (nm, parallax) {
             (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
             (Some(nm), None) if extra => n::shade_extra_frag(nm, color, uv1),
+            (Some(nm), None) if patch_extra => n::shade_extra_frag(nm, true, true),
             (Some(nm), None) => n::shade_frag(nm),
             (None, _) => n::WIRE_FRAG.to_string(),
         };
@@ -388,7 +402,7 @@ impl Pipelines {
 
         // Exactly the attributes the vertex stage reads.
         let vert_name = match (key.tessellation, nm) {
-            (Some(_), _) => n::patch_vert(nm),
+            (Some(_), _) => n::patch_vert(nm, patch_extra),
             (None, _) if parallax.is_some() => n::MESH_PARALLAX_VERT.to_string(),
             (None, Some(m)) if extra => n::mesh_extra_vert(m, color, uv1),
             (None, _) => n::mesh_vert(nm),
@@ -427,17 +441,19 @@ impl Pipelines {
             stride: VERTEX_STRIDE,
             input_rate: vk::VertexInputRate::VERTEX,
         }];
+        // Stride 0 repeats one element for every vertex: the constant colour or UV a
+        // tessellated mesh without that stream reads.
         if read.contains(&COLOR_LOCATION) {
             bindings.push(vk::VertexInputBindingDescription {
                 binding: 1,
-                stride: COLOR_STRIDE,
+                stride: if key.vertex_color { COLOR_STRIDE } else { 0 },
                 input_rate: vk::VertexInputRate::VERTEX,
             });
         }
         if read.contains(&UV1_LOCATION) {
             bindings.push(vk::VertexInputBindingDescription {
                 binding: 2,
-                stride: UV1_STRIDE,
+                stride: if key.uv1 { UV1_STRIDE } else { 0 },
                 input_rate: vk::VertexInputRate::VERTEX,
             });
         }
