@@ -27,6 +27,9 @@ use textures::{
     upload_normal_map, Decoded,
 };
 
+/// Packs one optional vertex stream of a mesh (colours, second UVs).
+type PackStream = fn(&tessera_mesh::Mesh) -> Vec<u8>;
+
 /// How a [`GpuScene`] is prepared.
 #[derive(Debug, Clone, Copy)]
 pub struct PrepareOptions {
@@ -391,32 +394,31 @@ impl GpuScene {
             let v = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &vb)?;
             let name = format!("mesh{i}.indices");
             let x = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::INDEX_BUFFER), ib)?;
-            // The colour stream only where a part of this mesh draws it.
-            let wants_colors = p.parts.iter().any(|q| q.mesh_index == i && q.effects.vertex_color);
-            let c = if wants_colors {
-                let cb = tessera_pipelines::pack_colors(m);
-                vertex_bytes += cb.len() as u64;
-                let name = format!("mesh{i}.colors");
-                let c = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &cb)?;
-                let raw = c.raw();
-                buffers.push(c);
-                raw
-            } else {
-                vk::Buffer::null()
-            };
-            // The second UV stream likewise.
-            let wants_uv1 = p.parts.iter().any(|q| q.mesh_index == i && q.effects.uv1);
-            let u = if wants_uv1 {
-                let ub = tessera_pipelines::pack_uvs1(m);
-                vertex_bytes += ub.len() as u64;
-                let name = format!("mesh{i}.uvs1");
-                let u = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &ub)?;
-                let raw = u.raw();
-                buffers.push(u);
-                raw
-            } else {
-                vk::Buffer::null()
-            };
+            // The colour and second UV streams only where a part of this mesh reads them.
+            let streams: [(bool, PackStream, &str); 2] = [
+                (
+                    p.parts.iter().any(|q| q.mesh_index == i && q.effects.vertex_color),
+                    tessera_pipelines::pack_colors,
+                    "colors",
+                ),
+                (
+                    p.parts.iter().any(|q| q.mesh_index == i && q.effects.uv1),
+                    tessera_pipelines::pack_uvs1,
+                    "uvs1",
+                ),
+            ];
+            let mut extra = [vk::Buffer::null(); 2];
+            for (slot, (wanted, pack, label)) in extra.iter_mut().zip(streams) {
+                if wanted {
+                    let bytes = pack(m);
+                    vertex_bytes += bytes.len() as u64;
+                    let name = format!("mesh{i}.{label}");
+                    let b = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &bytes)?;
+                    *slot = b.raw();
+                    buffers.push(b);
+                }
+            }
+            let [c, u] = extra;
             mesh_buffers.push((v.raw(), x.raw(), c, u));
             buffers.push(v);
             buffers.push(x);

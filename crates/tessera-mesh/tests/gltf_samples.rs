@@ -32,11 +32,19 @@ fn quantized_avocado_loads_at_its_real_size_with_uvs_in_its_texture() {
     let size = hi - lo;
     // The float model is 6.3 cm tall; u16 positions × the node's 3.84e-6 scale give the same.
     assert!((size.y - 0.063).abs() < 0.002, "{size}");
-    // u16 UVs × KHR_texture_transform's scale land inside the texture.
+    // u16 UVs through the base colour's KHR_texture_transform land inside the texture (the
+    // importer keeps UVs as stored; the renderer applies each slot's transform).
+    let t = s.materials[0].base_color_texture.expect("a base colour texture");
+    let xf = t.transform.expect("the quantized model's UV transform");
+    assert!(
+        s.mesh.uvs.iter().any(|uv| uv.x > 1.5 || uv.y > 1.5),
+        "UVs are stored quantized"
+    );
     assert!(s
         .mesh
         .uvs
         .iter()
+        .map(|&uv| xf.apply(uv))
         .all(|uv| (-0.01..=1.01).contains(&uv.x) && (-0.01..=1.01).contains(&uv.y)));
     // i8 normalised normals come out unit length.
     assert!(s.mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-3));
