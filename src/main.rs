@@ -70,6 +70,10 @@ enum Command {
         /// Degrees above the horizon (−89..=89).
         #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
         elevation: f64,
+        /// Look through the model's own camera N (0-based, in the default scene's node order)
+        /// instead of framing its bounds; the image keeps --width and --height.
+        #[arg(long)]
+        camera: Option<usize>,
         /// Write GPU time, pipeline statistics and effects as JSON.
         #[arg(long)]
         stats: Option<PathBuf>,
@@ -340,6 +344,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
             height,
             azimuth,
             elevation,
+            camera,
             stats,
         } => {
             for (flag, v) in [("--width", width), ("--height", height)] {
@@ -369,6 +374,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
                 height,
                 azimuth_deg: azimuth,
                 elevation_deg: elevation,
+                camera,
             };
             let s = Scene::view(&model, &desc).map_err(tessera::Error::from)?;
             let parse_ms = parse.elapsed().as_secs_f64() * 1e3;

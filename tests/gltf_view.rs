@@ -67,6 +67,7 @@ fn shared_models_render_as_their_authors_meant() {
             height: 240,
             azimuth_deg: azimuth,
             elevation_deg: if azimuth == 0.0 { 0.0 } else { 20.0 },
+            camera: None,
         };
         let scene = tessera::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{e}"));
         let f = gpu.render(&scene, &RenderOptions::default());
@@ -223,5 +224,57 @@ fn gltf_materials_can_call_for_displacement() {
         "{:?}",
         untessellated.stats.warnings
     );
+    gpu.finish();
+}
+
+/// `tessera view --camera N` looks through the file's own camera: the image equals a scene
+/// whose camera is written out by hand at the same place, and the framed view differs.
+#[test]
+fn view_looks_through_the_files_own_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("cam.gltf");
+    // quad_gltf's 2 m quad lies in the XZ plane facing +Y; a camera 3 m in front of it and 1 m
+    // up, tilted down 18°.
+    let text = quad_gltf("").replacen(
+        r#""nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]"#,
+        r#""cameras":[{"type":"perspective","perspective":{"yfov":0.6,"znear":0.05,"zfar":40}}],
+        "nodes":[{"mesh":0},{"translation":[0,1,3],"rotation":[-0.156434,0,0,0.987688],"camera":0}],
+        "scenes":[{"nodes":[0,1]}]"#,
+        1,
+    );
+    assert!(
+        text.contains("cameras"),
+        "the quad's node list changed; update this test"
+    );
+    std::fs::write(&model, text).unwrap();
+    let desc = ViewDesc {
+        width: 160,
+        height: 120,
+        camera: Some(0),
+        ..Default::default()
+    };
+    let through = tessera::Scene::view(&model, &desc).unwrap();
+    let c = &through.camera;
+    assert!(
+        (c.position - glam::DVec3::new(0.0, 1.0, 3.0)).length() < 1e-6,
+        "{:?}",
+        c.position
+    );
+    assert!((c.fov_y_deg - 0.6f32.to_degrees()).abs() < 1e-4 && c.near == 0.05 && c.far == 40.0);
+    // −18° about X: forward (0, −sin 18°, −cos 18°), up (0, cos 18°, −sin 18°).
+    let (s, co) = (18f64.to_radians().sin(), 18f64.to_radians().cos());
+    assert!(((c.target - c.position) - glam::DVec3::new(0.0, -s, -co)).length() < 1e-5);
+    assert!((c.up.unwrap().as_dvec3() - glam::DVec3::new(0.0, co, -s)).length() < 1e-5);
+    let mut by_hand = tessera::Scene::view(&model, &ViewDesc { camera: None, ..desc }).unwrap();
+    let framed = by_hand.camera;
+    by_hand.camera = *c;
+    let mut gpu = Gpu::new();
+    let a = common::srgb(&gpu.render(&through, &RenderOptions::default())).clone();
+    let b = common::srgb(&gpu.render(&by_hand, &RenderOptions::default())).clone();
+    assert_eq!(tessera::accuracy::flip_mean(&a, &b), 0.0);
+    by_hand.camera = framed;
+    let f = common::srgb(&gpu.render(&by_hand, &RenderOptions::default())).clone();
+    let d = tessera::accuracy::flip_mean(&a, &f);
+    assert!(d > 0.02, "the file's camera and the framed one see alike: FLIP {d}");
     gpu.finish();
 }

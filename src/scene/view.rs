@@ -2,6 +2,8 @@
 //! path and a few numbers. The camera frames the model's bounds (node transforms included) from
 //! the given azimuth and elevation, with near and far planes around them; a three-light rig of
 //! directional lights (key, fill, rim) turns with the camera, so any model size is lit alike.
+//! `camera = Some(n)` looks through the n-th camera the file places instead (the lights still
+//! turn with the given azimuth and elevation).
 
 use std::path::Path;
 
@@ -16,6 +18,9 @@ pub struct ViewDesc {
     pub azimuth_deg: f64,
     /// Degrees above the horizon.
     pub elevation_deg: f64,
+    /// Look through the file's n-th placed camera (default scene, node order) instead of
+    /// framing the bounds; its aspect ratio gives way to `width`/`height`.
+    pub camera: Option<usize>,
 }
 
 impl Default for ViewDesc {
@@ -25,6 +30,7 @@ impl Default for ViewDesc {
             height: 720,
             azimuth_deg: 30.0,
             elevation_deg: 20.0,
+            camera: None,
         }
     }
 }
@@ -105,11 +111,53 @@ impl Scene {
         }
         let text = view_scene_text(&model, d);
         // Errors are about the model, not about the scene text built here: no line or key.
-        Scene::parse(&model, &text).map_err(|e| {
+        let mut scene = Scene::parse(&model, &text).map_err(|e| {
             let own = format!("{}: ", model.display());
             plain(e.message.strip_prefix(&own).unwrap_or(&e.message).to_string())
-        })
+        })?;
+        if let Some(n) = d.camera {
+            let placed =
+                tessera_mesh::gltf_cameras::cameras(&model, tessera_mesh::gltf::Limits::default().max_file_bytes)
+                    .map_err(|e| plain(e.to_string()))?;
+            let c = placed.get(n).ok_or_else(|| {
+                plain(match placed.len() {
+                    0 => format!("--camera {n}: the model places no cameras; leave --camera out to frame it"),
+                    k => format!("--camera {n}: the model places {k} camera(s), 0..={}", k - 1),
+                })
+            })?;
+            scene.camera = through(c, &scene.camera);
+        }
+        Ok(scene)
     }
+}
+
+/// The scene camera that looks through `c`; `framed` (the bounds-fitted camera) bounds an
+/// infinite far plane.
+fn through(c: &tessera_mesh::gltf_cameras::PlacedCamera, framed: &super::Camera) -> super::Camera {
+    use tessera_mesh::gltf_cameras::Projection;
+    let position = c.position.as_dvec3();
+    // Beyond the far side of the bounds as seen from the framed camera, from wherever c is.
+    let reach = (position - framed.target).length() + (framed.position - framed.target).length();
+    let mut cam = super::Camera {
+        position,
+        target: position + c.forward.as_dvec3(),
+        up: Some(c.up),
+        ..*framed
+    };
+    match c.projection {
+        Projection::Perspective { yfov, znear, zfar } => {
+            cam.fov_y_deg = yfov.to_degrees();
+            cam.near = znear;
+            cam.far = zfar.unwrap_or((2.0 * reach) as f32).max(znear * 2.0);
+            cam.ortho_height = None;
+        }
+        Projection::Orthographic { ymag, znear, zfar } => {
+            cam.near = znear;
+            cam.far = zfar.max(znear * 2.0);
+            cam.ortho_height = Some(2.0 * ymag);
+        }
+    }
+    cam
 }
 
 #[cfg(test)]

@@ -330,7 +330,7 @@ pub fn load(path: &Path, limits: Limits) -> Result<Scene> {
         }
     }
     for _ in document.cameras() {
-        warn.add("cameras are ignored (Tessera frames the model itself)".into());
+        warn.add("cameras are not used unless asked for (Tessera frames the model itself; tessera view --camera N looks through one)".into());
     }
     for _ in document.animations() {
         warn.add(

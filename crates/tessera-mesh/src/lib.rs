@@ -27,6 +27,7 @@ mod error;
 pub mod generate;
 pub mod gltf;
 mod gltf_accessor;
+pub mod gltf_cameras;
 mod gltf_deform;
 pub mod gltf_lights;
 pub mod gltf_material;
