@@ -62,7 +62,8 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock {
 // The sky/ground hemisphere around +y seen over a cosine lobe about direction d whose width
 // grows with `width` (1: the cosine lobe itself): for the diffuse term (width 1, d = n) this is
 // exact, E/π = sky (1 + n_y)/2 + ground (1 − n_y)/2; for the specular lobe (d = r, width =
-// roughness) it is an approximation that narrows to the sharp horizon of a mirror.
+// roughness) it is an approximation that narrows to the sharp horizon of a mirror (within 0.088
+// of sky − ground of the prefiltered GGX lobe; src/brdf.rs tests it).
 vec3 hemisphere(float dy, float width) {
     float t = clamp(0.5 + 0.5 * dy / max(width, 1e-3), 0.0, 1.0);
     return mix(frame.ground_light.rgb, frame.ambient_light.rgb, t);

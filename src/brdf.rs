@@ -127,6 +127,51 @@ mod tests {
         }
     }
 
+    /// How far the specular hemisphere blend is from the radiance a GGX lobe actually gathers
+    /// from a sky (1) over a ground (0): the split-sum's prefiltered term, `∫ L D (n·l) / ∫ D (n·l)`
+    /// with n = v = r, by quadrature. Exact at roughness 1 (GGX at α = 1 is the cosine lobe); at
+    /// most 0.089 of sky − ground in between (worst near roughness 0.5, 30° off the horizon).
+    #[test]
+    fn the_specular_hemisphere_blend_tracks_the_prefiltered_ggx_lobe() {
+        let prefiltered = |theta: f32, rough: f32| {
+            let r = Vec3::new(theta.sin(), theta.cos(), 0.0);
+            let a = rough * rough;
+            let (nt, np) = (100, 200);
+            let (mut num, mut den) = (0.0f64, 0.0f64);
+            for i in 0..nt {
+                let th = (i as f32 + 0.5) / nt as f32 * PI;
+                for j in 0..np {
+                    let ph = (j as f32 + 0.5) / np as f32 * 2.0 * PI;
+                    let l = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
+                    let ndl = r.dot(l);
+                    if ndl <= 0.0 {
+                        continue;
+                    }
+                    let h = (r + l).normalize();
+                    let w = (ggx_d(r.dot(h).max(0.0), a) * ndl * th.sin()) as f64;
+                    num += w * if l.y > 0.0 { 1.0 } else { 0.0 };
+                    den += w;
+                }
+            }
+            (num / den) as f32
+        };
+        let mut worst = 0.0f32;
+        for rough in [0.1f32, 0.3, 0.5, 0.7, 1.0] {
+            for deg in [0.0f32, 30.0, 60.0, 80.0, 90.0, 100.0, 120.0, 150.0, 180.0] {
+                let t = deg.to_radians();
+                let want = prefiltered(t, rough);
+                let got = hemisphere(t.cos(), rough, Vec3::ONE, Vec3::ZERO).x;
+                let err = (got - want).abs();
+                if rough == 1.0 {
+                    assert!(err < 2e-3, "roughness 1, {deg}°: {got} vs {want}");
+                }
+                worst = worst.max(err);
+            }
+        }
+        println!("worst specular hemisphere error: {worst:.4} of sky − ground");
+        assert!(worst < 0.09, "{worst}");
+    }
+
     #[test]
     fn a_hemisphere_of_one_colour_is_the_uniform_environment_and_stays_within_it() {
         let v = Vec3::new(0.3, 0.5, 0.8).normalize();
