@@ -555,7 +555,7 @@ impl GpuScene {
                 let pipeline = pipelines.get(&key)?;
                 labels.push(key.label());
                 let (vb, ib, cb, ub) = mesh_buffers[q.mesh_index];
-                let tess_extra = key.tessellation.is_some() && (key.vertex_color || key.uv1);
+                let tess_extra = key.patch_extras();
                 draws.push((
                     key.pass,
                     Draw {

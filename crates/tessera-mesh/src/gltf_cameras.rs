@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::gltf_walk::{for_each_node, read_document};
 
 /// A camera's projection, as glTF gives it (angles in radians, distances in metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,28 +32,9 @@ pub struct PlacedCamera {
 
 /// The cameras on the nodes of `path`'s default scene, in node order (reading the JSON only).
 pub fn cameras(path: &Path, max_file_bytes: u64) -> Result<Vec<PlacedCamera>> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > max_file_bytes {
-        return Err(Error::TooLarge {
-            path: path.to_path_buf(),
-            what: "file size in bytes",
-            got: len,
-            limit: max_file_bytes,
-        });
-    }
-    let bytes = std::fs::read(path).map_err(io)?;
-    let (doc, _) = crate::gltf::open_document(path, &bytes)?;
+    let doc = read_document(path, max_file_bytes)?;
     let mut out = Vec::new();
-    // Depth-bounded, so a node graph with a cycle cannot recurse forever.
-    fn walk(node: gltf::Node<'_>, parent: Mat4, depth: u32, out: &mut Vec<PlacedCamera>) {
-        if depth > 256 {
-            return;
-        }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    for_each_node(&doc, |node, world| {
         if let Some(c) = node.camera() {
             let projection = match c.projection() {
                 gltf::camera::Projection::Perspective(p) => Projection::Perspective {
@@ -74,15 +56,7 @@ pub fn cameras(path: &Path, max_file_bytes: u64) -> Result<Vec<PlacedCamera>> {
                 index: c.index(),
             });
         }
-        for c in node.children() {
-            walk(c, world, depth + 1, out);
-        }
-    }
-    if let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) {
-        for n in scene.nodes() {
-            walk(n, Mat4::IDENTITY, 0, &mut out);
-        }
-    }
+    });
     Ok(out)
 }
 

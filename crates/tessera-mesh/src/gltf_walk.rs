@@ -30,6 +30,46 @@ impl Warnings {
 /// The deepest node hierarchy followed (a cycle would otherwise never end).
 const MAX_DEPTH: usize = 256;
 
+/// The validated document of `path`, reading the JSON only (no buffers or images): what the
+/// readers of node-placed things (lights, cameras) start from.
+pub(crate) fn read_document(path: &std::path::Path, max_file_bytes: u64) -> Result<gltf::Document> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > max_file_bytes {
+        return Err(Error::TooLarge {
+            path: path.to_path_buf(),
+            what: "file size in bytes",
+            got: len,
+            limit: max_file_bytes,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    Ok(crate::gltf::open_document(path, &bytes)?.0)
+}
+
+/// Calls `f` with every node of the default scene and its world transform, parents first
+/// (depth-bounded, so a node graph with a cycle cannot recurse forever).
+pub(crate) fn for_each_node(doc: &gltf::Document, mut f: impl FnMut(&gltf::Node<'_>, Mat4)) {
+    fn go(node: gltf::Node<'_>, parent: Mat4, depth: usize, f: &mut dyn FnMut(&gltf::Node<'_>, Mat4)) {
+        if depth > MAX_DEPTH {
+            return;
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        f(&node, world);
+        for c in node.children() {
+            go(c, world, depth + 1, f);
+        }
+    }
+    if let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) {
+        for n in scene.nodes() {
+            go(n, Mat4::IDENTITY, 0, &mut f);
+        }
+    }
+}
+
 /// One drawn mesh: its index, world transform and the node that places it.
 pub(crate) struct Instance {
     pub(crate) mesh: usize,

@@ -395,9 +395,7 @@ impl PipelineKey {
             }
             match self.alpha {
                 Alpha::Opaque => {}
-                Alpha::Mask if self.target.samples != vk::SampleCountFlags::TYPE_1 => {
-                    s += "/alpha_mask/alpha_to_coverage"
-                }
+                Alpha::Mask if self.alpha_to_coverage() => s += "/alpha_mask/alpha_to_coverage",
                 Alpha::Mask => s += "/alpha_mask",
                 Alpha::Blend => s += "/alpha_blend",
             }
@@ -452,6 +450,17 @@ impl PipelineKey {
     /// Whether this pipeline has hull and domain stages.
     pub fn is_tessellated(&self) -> bool {
         self.tessellation.is_some()
+    }
+
+    /// Whether MASK uses alpha-to-coverage: a shaded pass on a multisampled target.
+    pub fn alpha_to_coverage(&self) -> bool {
+        self.alpha == Alpha::Mask && self.pass == Pass::Shaded && self.target.samples != vk::SampleCountFlags::TYPE_1
+    }
+
+    /// Whether the patch stages carry COLOR_0 and TEXCOORD_1 (a shaded, tessellated pass that
+    /// reads either; the one the mesh lacks is bound as a constant).
+    pub fn patch_extras(&self) -> bool {
+        self.pass == Pass::Shaded && self.tessellation.is_some() && (self.vertex_color || self.uv1)
     }
 }
 

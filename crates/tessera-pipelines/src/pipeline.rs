@@ -309,9 +309,9 @@ impl Pipelines {
         let uv1 = key.uv1 && plain_static;
         let extra = color || uv1;
         // Tessellated: one set of patch stages carries both; the absent one reads a constant.
-        let patch_extra = !wire && key.tessellation.is_some() && (key.vertex_color || key.uv1);
+        let patch_extra = key.patch_extras();
         // Alpha-to-coverage where there are samples to cover (glTF MASK).
-        let a2c = key.alpha == crate::Alpha::Mask && !wire && key.target.samples != vk::SampleCountFlags::TYPE_1;
+        let a2c = key.alpha_to_coverage();
         let entry: &CStr = c"main";
         let mut stages: Vec<(vk::ShaderStageFlags, vk::ShaderModule)> = Vec::new();
         if let Some(t) = key.tessellation {
