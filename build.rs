@@ -142,12 +142,42 @@ fn table_entry(table: &mut String, variant: &str, path: &str) {
     writeln!(table, "    ({variant:?}, include_bytes!({path:?})),").unwrap();
 }
 
+/// Embeds the repository's example assets (`assets/scenes`, `assets/textures`, `assets/models`)
+/// as `$OUT_DIR/builtin_assets.rs`, so that the installed binary needs no source tree: its
+/// built-in scenes (`tessera bench accuracy`, `tessera examples`) come from this table.
+fn write_asset_table(root: &std::path::Path, out: &std::path::Path) {
+    println!("cargo:rerun-if-changed=assets");
+    let mut table = String::from(
+        "/// Every built-in asset: `(path under assets/, bytes)`.\npub static ASSETS: &[(&str, &[u8])] = &[\n",
+    );
+    for sub in ["scenes", "textures", "models"] {
+        let dir = root.join("assets").join(sub);
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .map(|e| e.expect("readable assets/").file_name().to_string_lossy().to_string())
+            .collect();
+        names.sort();
+        for n in names {
+            // Only self-contained scenes: one that reads files outside assets/ (the shared
+            // Khronos models) is not a built-in.
+            let text = std::fs::read(dir.join(&n)).unwrap_or_default();
+            if sub == "scenes" && String::from_utf8_lossy(&text).contains("\"../../") {
+                continue;
+            }
+            table_entry(&mut table, &format!("{sub}/{n}"), &dir.join(&n).display().to_string());
+        }
+    }
+    table.push_str("];\n");
+    std::fs::write(out.join("builtin_assets.rs"), table).expect("write asset table");
+}
+
 /// Embeds `shaders/spirv/*.spv` as they are.
 #[cfg(not(feature = "compile-shaders"))]
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let dir = root.join("shaders/spirv");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    write_asset_table(&root, &out);
     println!("cargo:rerun-if-changed=shaders/spirv");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .expect("shaders/spirv/ exists (committed SPIR-V)")
@@ -178,6 +208,7 @@ fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let dir = root.join("shaders");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    write_asset_table(&root, &out);
     println!("cargo:rerun-if-changed=shaders");
 
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)

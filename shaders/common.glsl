@@ -96,6 +96,7 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
     // KHR_texture_transform). Read only where TEXTURE_TRANSFORM is on.
     vec4 uv_xform[10];
     vec4 normal_uv_frame;  // the normal map's x (xy) and y (zw) axes in the untransformed UVs' tangent frame
+    vec4 back_face;        // rgb: the flat colour back faces show (`back_face_color`); w: 1 where set
 } material;
 
 #define SLOT_ALBEDO 0u

@@ -40,6 +40,9 @@ layout(location = 4) out vec4 tc_color[];
 layout(location = 5) out vec2 tc_uv1[];
 #endif
 
+layout(location = 6) in uint cp_vertex[];
+layout(location = 6) out uint tc_vertex[];
+
 layout(location = 0) out vec3 tc_position[];
 layout(location = 1) out vec3 tc_normal[];
 layout(location = 2) out vec2 tc_uv[];
@@ -97,6 +100,7 @@ void main() {
     tc_position[gl_InvocationID] = cp_position[gl_InvocationID];
     tc_normal[gl_InvocationID] = cp_normal[gl_InvocationID];
     tc_uv[gl_InvocationID] = cp_uv[gl_InvocationID];
+    tc_vertex[gl_InvocationID] = cp_vertex[gl_InvocationID];
 #if PATCH_EXTRAS
     tc_color[gl_InvocationID] = cp_color[gl_InvocationID];
     tc_uv1[gl_InvocationID] = cp_uv1[gl_InvocationID];

@@ -8,8 +8,9 @@
 //   operands in the same order (the tessellator places edge points at exactly complementary
 //   parameters t and 1 − t).
 // * Those operands are the same in both patches even where the mesh splits there (hard edges,
-//   UV seams): displacement reads the patch's `PatchRecord` (tessera_mesh::watertight), which
-//   gives every edge and corner its owner's UVs and every position one shared direction. The
+//   UV seams): displacement reads the dominant-edge data (tessera_mesh::watertight, compact form
+//   in watertight_gpu), which give every edge and corner its owner's UVs and every position one
+//   shared direction. The
 //   height map is sampled at those UVs and the point moves along that direction; shading keeps
 //   the patch's own UVs and normals.
 #include "common.glsl"
@@ -33,20 +34,25 @@ layout(constant_id = 4) const bool DISPLACE = false;
 
 layout(push_constant) uniform PushBlock { uint object_index; uint patch_base; } push;
 
-// Dominant-edge data (tessera_mesh::watertight::PatchRecord, std430, 160 bytes). Edges in the
-// order evaluate() walks them: quads (0,1) (3,2) (0,3) (1,2); triangles (1,2) (0,2) (0,1).
-struct PatchRecord {
-    vec4 direction[4];     // per corner: xyz shared displacement direction (object space), w its scale
-    vec2 corner_uv[4];     // per corner: the corner owner's UV
-    vec4 edge_uv[4];       // per edge: the owner's UV at its first (xy) and second (zw) corner
+// Dominant-edge data in compact form (tessera_mesh::watertight_gpu). It is found through the
+// control points' vertex indices, never through gl_PrimitiveID: lavapipe restarts
+// gl_PrimitiveID every 1,024 control points within a draw, which read other patches' data and
+// cracked every mesh of more than 341 triangle (256 quad) patches.
+// * Per vertex (index patch_base + vertex): 3 vec2, the shared displacement direction (xyz)
+//   and its scale (w), then the corner owner's UV at the vertex's position.
+// * Per seam edge (where a patch's UVs differ from the edge owner's): a hash-table slot of 3
+//   uvec2, the key (the two global vertex indices, smaller first), then the owner's UV at each.
+layout(set = 0, binding = 2, std430) readonly buffer VertexRecordBlock {
+    vec2 vertex_records[];
 };
-layout(set = 0, binding = 2, std430) readonly buffer PatchBlock {
-    PatchRecord patches[];
+layout(set = 0, binding = 3, std430) readonly buffer SeamBlock {
+    uvec2 seams[];
 };
 
 layout(location = 0) in vec3 tc_position[];
 layout(location = 1) in vec3 tc_normal[];
 layout(location = 2) in vec2 tc_uv[];
+layout(location = 6) in uint tc_vertex[];
 #if TANGENT
 layout(location = 3) in vec4 tc_tangent[];
 #define TC_TANGENT(i) tc_tangent[i]
@@ -69,18 +75,65 @@ struct Surface {
     vec4 dir;  // displacement direction (object space) and scale
 };
 
-PatchRecord rec;
-
 Surface at(int i) {
     return Surface(tc_position[i], tc_normal[i], tc_uv[i], TC_TANGENT(i), tc_uv[i], vec4(0.0));
+}
+
+uint global_vertex(int i) {
+    return push.patch_base + tc_vertex[i];
+}
+
+// The shared displacement direction (xyz) and scale (w) at control point i.
+vec4 shared_direction(int i) {
+    uint b = 3u * global_vertex(i);
+    return vec4(vertex_records[b], vertex_records[b + 1u]);
+}
+
+// The corner owner's UV at control point i's position.
+vec2 corner_owner_uv(int i) {
+    return vertex_records[3u * global_vertex(i) + 2u];
+}
+
+// tessera_mesh::watertight_gpu::seam_hash.
+uint seam_hash(uvec2 k, uint mask) {
+    uint y = k.y * 0x85EBCA77u;
+    uint h = (k.x * 0x9E3779B1u) ^ ((y << 13) | (y >> 19));
+    return (h ^ (h >> 16)) & mask;
+}
+
+// The edge owner's UVs at control points ia and ib, where they differ from this patch's own;
+// false where the edge is not a seam (then the patch's own UVs are the owner's).
+bool seam_uvs(int ia, int ib, out vec2 ua, out vec2 ub) {
+    uint va = global_vertex(ia);
+    uint vb = global_vertex(ib);
+    uvec2 key = va < vb ? uvec2(va, vb) : uvec2(vb, va);
+    uint slots = uint(seams.length()) / 3u;
+    uint mask = slots - 1u;
+    uint i = seam_hash(key, mask);
+    // Linear probing; the table always has an empty slot, and the bound is a guard.
+    for (uint n = 0u; n < slots; ++n) {
+        uvec2 k = seams[3u * i];
+        if (k == uvec2(0xFFFFFFFFu)) {
+            return false;
+        }
+        if (k == key) {
+            vec2 u0 = uintBitsToFloat(seams[3u * i + 1u]);
+            vec2 u1 = uintBitsToFloat(seams[3u * i + 2u]);
+            ua = va < vb ? u0 : u1;
+            ub = va < vb ? u1 : u0;
+            return true;
+        }
+        i = (i + 1u) & mask;
+    }
+    return false;
 }
 
 // Corner i exactly: the corner owner's UV and the shared direction.
 Surface corner(int i) {
     Surface s = at(i);
     if (DISPLACE) {
-        s.huv = rec.corner_uv[i];
-        s.dir = rec.direction[i];
+        s.huv = corner_owner_uv(i);
+        s.dir = shared_direction(i);
     }
     return s;
 }
@@ -89,17 +142,28 @@ bool before(vec3 a, vec3 b) {
     return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
 }
 
-// Point at parameter t from a to b on record edge e, computed from whichever endpoint sorts first.
-Surface edge(int ia, int ib, int e, float t) {
+// Point at parameter t from a to b on the edge from control point ia to ib, computed from whichever endpoint sorts first.
+Surface edge(int ia, int ib, float t) {
     if (t == 0.0) return corner(ia);
     if (t == 1.0) return corner(ib);
     Surface a = at(ia);
     Surface b = at(ib);
     if (DISPLACE) {
-        a.huv = rec.edge_uv[e].xy;
-        b.huv = rec.edge_uv[e].zw;
-        a.dir = rec.direction[ia];
-        b.dir = rec.direction[ib];
+        if (all(equal(a.p, b.p))) {
+            // A degenerate edge (a UV sphere's pole) is one point in space: it samples one UV
+            // along its length, or it would open into a loop.
+            a.huv = corner_owner_uv(ia);
+            b.huv = a.huv;
+        } else {
+            vec2 ua;
+            vec2 ub;
+            if (seam_uvs(ia, ib, ua, ub)) {
+                a.huv = ua;
+                b.huv = ub;
+            }
+        }
+        a.dir = shared_direction(ia);
+        b.dir = shared_direction(ib);
     }
     if (before(b.p, a.p)) {
         Surface s = a;
@@ -124,10 +188,10 @@ Surface evaluate() {
     float v = gl_TessCoord.y;
 #if NCP == 4
     // Edges first (u or v exactly 0 or 1), then the bilinear interior.
-    if (v == 0.0) return edge(0, 1, 0, u);
-    if (v == 1.0) return edge(3, 2, 1, u);
-    if (u == 0.0) return edge(0, 3, 2, v);
-    if (u == 1.0) return edge(1, 2, 3, v);
+    if (v == 0.0) return edge(0, 1, u);
+    if (v == 1.0) return edge(3, 2, u);
+    if (u == 0.0) return edge(0, 3, v);
+    if (u == 1.0) return edge(1, 2, v);
     Surface s;
     precise vec3 p = mix(mix(tc_position[0], tc_position[1], u), mix(tc_position[3], tc_position[2], u), v);
     s.p = p;
@@ -135,13 +199,13 @@ Surface evaluate() {
     s.uv = mix(mix(tc_uv[0], tc_uv[1], u), mix(tc_uv[3], tc_uv[2], u), v);
     s.t = mix(mix(TC_TANGENT(0), TC_TANGENT(1), u), mix(TC_TANGENT(3), TC_TANGENT(2), u), v);
     s.huv = s.uv;
-    s.dir = DISPLACE ? mix(mix(rec.direction[0], rec.direction[1], u), mix(rec.direction[3], rec.direction[2], u), v) : vec4(0.0);
+    s.dir = DISPLACE ? mix(mix(shared_direction(0), shared_direction(1), u), mix(shared_direction(3), shared_direction(2), u), v) : vec4(0.0);
     return s;
 #else
     float w = gl_TessCoord.z;
-    if (u == 0.0) return edge(1, 2, 0, w);
-    if (v == 0.0) return edge(0, 2, 1, w);
-    if (w == 0.0) return edge(0, 1, 2, v);
+    if (u == 0.0) return edge(1, 2, w);
+    if (v == 0.0) return edge(0, 2, w);
+    if (w == 0.0) return edge(0, 1, v);
     Surface s;
     precise vec3 p = u * tc_position[0] + v * tc_position[1] + w * tc_position[2];
     s.p = p;
@@ -149,16 +213,13 @@ Surface evaluate() {
     s.uv = u * tc_uv[0] + v * tc_uv[1] + w * tc_uv[2];
     s.t = u * TC_TANGENT(0) + v * TC_TANGENT(1) + w * TC_TANGENT(2);
     s.huv = s.uv;
-    s.dir = DISPLACE ? u * rec.direction[0] + v * rec.direction[1] + w * rec.direction[2] : vec4(0.0);
+    s.dir = DISPLACE ? u * shared_direction(0) + v * shared_direction(1) + w * shared_direction(2) : vec4(0.0);
     return s;
 #endif
 }
 
 void main() {
     ObjectData o = objects[push.object_index];
-    if (DISPLACE) {
-        rec = patches[push.patch_base + uint(gl_PrimitiveID)];
-    }
     Surface s = evaluate();
     // Guard: interpolated normals cancel where a patch's corners face opposite ways; without it
     // tests/hard_cases/opposite_normals.toml opens notches (NaN vertices drop their triangles).

@@ -21,6 +21,10 @@ layout(location = 4) out vec4 cp_color;
 layout(location = 5) out vec2 cp_uv1;
 #endif
 
+// The vertex's index in its mesh: the evaluation stage finds the watertightness data by it
+// (never by gl_PrimitiveID; see patch.tese).
+layout(location = 6) out uint cp_vertex;
+
 layout(location = 0) out vec3 cp_position;
 layout(location = 1) out vec3 cp_normal;
 layout(location = 2) out vec2 cp_uv;
@@ -34,6 +38,7 @@ void main() {
     // Guard: a zero normal in the mesh data (glTF files have them).
     cp_normal = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
     cp_uv = in_uv;
+    cp_vertex = uint(gl_VertexIndex);
 #if PATCH_EXTRAS
     cp_color = in_color;
     cp_uv1 = in_uv1;

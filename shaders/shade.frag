@@ -104,6 +104,13 @@ vec2 slot_grad(uint s, vec2 g) {
 }
 
 void main() {
+    // `back_face_color`: back faces flat and unlit (a crack probe: inside a closed surface that
+    // only moves outward, a visible back face is a hole). gl_FrontFacing is uniform per primitive,
+    // hence per 2×2 quad, so the early return leaves no quad half-shaded.
+    if (DOUBLE_SIDED && !gl_FrontFacing && material.back_face.w > 0.5) {
+        out_color = vec4(material.back_face.rgb, 1.0);
+        return;
+    }
 #if PARALLAX
     ParallaxHit hit = parallax_march();
 #if PARALLAX_DEPTH

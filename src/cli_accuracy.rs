@@ -116,8 +116,8 @@ fn spacing_name(s: Spacing) -> &'static str {
 }
 
 fn load(rel: &str) -> Result<Scene, Failure> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
-    let p = if p.exists() { p } else { PathBuf::from(rel) };
+    // A built-in scene, from the binary's own copy (see `cli_builtin`).
+    let p = crate::cli_builtin::path(rel);
     Scene::load(&p).map_err(|e| Failure::from(tessera::Error::from(e)))
 }
 

@@ -9,8 +9,9 @@ use tessera_bake::{BakeDesc, HighMesh};
 use crate::cli_accuracy::Sweep;
 use crate::{user, Failure};
 
+/// A built-in asset (embedded in the binary; see `cli_builtin`).
 fn repo(rel: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+    crate::cli_builtin::path(rel)
 }
 
 fn parse(path: &Path, text: &str) -> Result<Scene, Failure> {
@@ -106,6 +107,9 @@ pub fn bake(quick: bool, dir: &Path) -> Result<Sweep, Failure> {
         .map_err(err)?;
         let p = dir.join(format!("bumpy_torus_normal_{size}.png"));
         tessera::output::write_png(&p, &tessera_bake::encode_normals(&b, 8))?;
+        // The scene names the map by an absolute path: a relative `--out` is relative to the
+        // working folder, the scene's paths to the scene's.
+        let p = std::path::absolute(&p).map_err(|e| user(format!("{}: {e}", p.display())))?;
         let text = baked_text.replace(
             "\"../textures/bumpy_torus_normal.png\"",
             &format!("{:?}", p.to_string_lossy()),

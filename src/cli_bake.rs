@@ -44,6 +44,33 @@ pub enum TangentsArg {
     Lecture,
 }
 
+/// A ray distance flag: `auto` (measured from the meshes) or a fraction of the diagonal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Distance {
+    Auto,
+    Relative(f32),
+}
+
+impl Distance {
+    /// Parses a `--max-front`/`--max-back` value; `flag` names it in the one-line error.
+    pub fn parse(flag: &str, s: &str) -> Result<Self, Failure> {
+        if s.eq_ignore_ascii_case("auto") {
+            return Ok(Distance::Auto);
+        }
+        match s.parse::<f32>() {
+            Ok(v) if v.is_finite() && v >= 0.0 => Ok(Distance::Relative(v)),
+            _ => Err(user(format!(
+                "{flag} {s}: use auto (measured from the meshes) or a fraction of the bounding-box diagonal ≥ 0 (e.g. 0.02)"
+            ))),
+        }
+    }
+}
+
+/// Missed texels above this share of the covered ones are a warning with a mask.
+pub const MISS_WARN_RATIO: f32 = 0.001;
+/// Above this share, the bake fails.
+pub const MISS_ERROR_RATIO: f32 = 0.5;
+
 #[derive(Args)]
 pub struct BakeArgs {
     /// The high-resolution model whose normals are baked (.gltf or .glb).
@@ -57,12 +84,14 @@ pub struct BakeArgs {
     #[arg(long, default_value_t = 1024)]
     pub size: u32,
     /// How far above the low surface rays start, as a fraction of the low model's
-    /// bounding-box diagonal (as Substance Painter's "max frontal distance").
-    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE, allow_negative_numbers = true)]
-    pub max_front: f32,
-    /// How far below the low surface rays reach, as a fraction of the diagonal.
-    #[arg(long, default_value_t = tessera_bake::DEFAULT_RELATIVE_DISTANCE, allow_negative_numbers = true)]
-    pub max_back: f32,
+    /// bounding-box diagonal (as Substance Painter's "max frontal distance"), or `auto`: the
+    /// highest the high surface rises over the low one, measured, plus 10%.
+    #[arg(long, default_value = "auto", allow_negative_numbers = true)]
+    pub max_front: String,
+    /// How far below the low surface rays reach, as a fraction of the diagonal, or `auto`: the
+    /// deepest the high surface dips below the low one, measured, plus 10%.
+    #[arg(long, default_value = "auto", allow_negative_numbers = true)]
+    pub max_back: String,
     /// A cage (the low model pushed outward, same triangles): rays start on it.
     #[arg(long)]
     pub cage: Option<PathBuf>,
@@ -224,6 +253,38 @@ fn normal_maps(path: &Path, g: &GltfScene) -> Result<Vec<Option<Arc<NormalTextur
     Ok(out)
 }
 
+/// The rays the flags ask for: both `auto` measures the reach inside the bake; an explicit
+/// fraction overrides its side of a measured reach.
+fn rays(
+    a: &BakeArgs,
+    (front, back): (Distance, Distance),
+    high: &HighMesh,
+    low: &tessera_mesh::Mesh,
+) -> Result<Option<Rays>, Failure> {
+    let (lo, hi) = low.bounds().unwrap_or_default();
+    let diag = (hi - lo).length();
+    let measured = match (front, back, &a.cage) {
+        (Distance::Auto, Distance::Auto, None) => return Ok(None),
+        (_, Distance::Relative(_), Some(_)) | (Distance::Relative(_), Distance::Relative(_), None) => None,
+        _ => Some(tessera_bake::measure_reach(high.mesh(), low).map_err(bake_err)?),
+    };
+    let pick = |d: Distance, auto: fn(&tessera_bake::Reach) -> f32| match d {
+        Distance::Relative(v) => v * diag,
+        Distance::Auto => measured.as_ref().map(auto).unwrap_or(0.0),
+    };
+    let back_d = pick(back, |r| r.back);
+    Ok(Some(match &a.cage {
+        Some(c) => Rays::Cage {
+            cage: tessera_mesh::gltf::load(c, Default::default()).map_err(mesh_err)?.mesh,
+            back: back_d,
+        },
+        None => Rays::Distances {
+            front: pick(front, |r| r.front),
+            back: back_d,
+        },
+    }))
+}
+
 pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     check_ext("-o", &a.output, "png")?;
     if let Some(p) = &a.ao {
@@ -239,13 +300,10 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
             tessera_bake::MAX_SIZE
         )));
     }
-    for (flag, v) in [("--max-front", a.max_front), ("--max-back", a.max_back)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(user(format!(
-                "{flag} {v}: use a fraction of the bounding-box diagonal ≥ 0 (e.g. 0.02)"
-            )));
-        }
-    }
+    let distances = (
+        Distance::parse("--max-front", &a.max_front)?,
+        Distance::parse("--max-back", &a.max_back)?,
+    );
     let start = Instant::now();
     let low = tessera_mesh::gltf::load(&a.low, Default::default()).map_err(mesh_err)?;
     // A few non-manifold edges are common in real assets (DamagedHelmet has 7) and only make
@@ -272,18 +330,7 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     let maps = normal_maps(&a.high, &high_scene)?;
     let high_has_maps = maps.iter().any(Option::is_some);
     let high = HighMesh::new(high_scene.mesh, maps).map_err(bake_err)?;
-    let (lo, hi) = low.mesh.bounds().unwrap_or_default();
-    let diag = (hi - lo).length();
-    let rays = match &a.cage {
-        Some(c) => Rays::Cage {
-            cage: tessera_mesh::gltf::load(c, Default::default()).map_err(mesh_err)?.mesh,
-            back: a.max_back * diag,
-        },
-        None => Rays::Distances {
-            front: a.max_front * diag,
-            back: a.max_back * diag,
-        },
-    };
+    let rays = rays(&a, distances, &high, &low.mesh)?;
     let method = match a.tangents {
         TangentsArg::Mikktspace => tessera_mesh::tangents::Method::Mikktspace,
         TangentsArg::Lecture => tessera_mesh::tangents::Method::Lecture,
@@ -296,7 +343,7 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
     }
     let desc = BakeDesc {
         size: a.size,
-        rays: Some(rays),
+        rays,
         padding: a.padding,
         tangents: method,
         ao_rays: if a.ao.is_some() { a.ao_rays } else { 0 },
@@ -317,8 +364,9 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
         )));
     }
     let ratio = r.miss_ratio();
+    let mask_path = a.output.with_extension("missed.png");
     let hint = format!(
-        "{:.1}% of the covered texels ({} of {}) found no high surface within {:.4} in front and {:.4} behind; the meshes may be apart: align them, or raise --max-front/--max-back (now {} and {} of the diagonal {:.4})",
+        "{:.1}% of the covered texels ({} of {}) found no high surface within {:.4} in front and {:.4} behind (--max-front {}, --max-back {}; diagonal {:.4}); they keep the flat normal",
         100.0 * ratio,
         r.missed,
         r.covered,
@@ -328,10 +376,19 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
         a.max_back,
         r.diagonal
     );
-    if ratio > 0.5 {
-        return Err(user(hint));
-    } else if ratio > 0.05 {
-        eprintln!("warning: {hint}");
+    if ratio > MISS_ERROR_RATIO {
+        return Err(user(format!(
+            "{hint}: the meshes may be apart; align them, or raise --max-front/--max-back"
+        )));
+    } else if ratio > MISS_WARN_RATIO {
+        tessera::output::write_png(&mask_path, &tessera_bake::encode_missed(&baked))?;
+        eprintln!(
+            "warning: {hint}; white in {} marks them: raise --max-front (high surface above the low) or --max-back (below) until it is black",
+            mask_path.display()
+        );
+    } else if mask_path.exists() {
+        // A mask from an earlier bake of the same output no longer describes it.
+        let _ = std::fs::remove_file(&mask_path);
     }
     if r.overlapping > 0 {
         eprintln!(
@@ -365,9 +422,22 @@ pub fn bake(a: BakeArgs) -> Result<(), Failure> {
         r.overlapping
     );
     println!(
-        "rays:      front {:.5}, back {:.5} (world units){}",
+        "rays:      front {:.5}, back {:.5} (world units{}){}",
         r.front,
         r.back,
+        match &r.reach {
+            Some(m) => format!(
+                "; auto: the high surface rises {:.5} above the low and dips {:.5} below it, +10%{}",
+                m.measured_front,
+                m.measured_back,
+                if m.capped {
+                    ", capped at 25% of the diagonal"
+                } else {
+                    ""
+                }
+            ),
+            None => String::new(),
+        },
         if high_has_maps {
             "; the high mesh's normal maps are applied"
         } else {

@@ -10,6 +10,7 @@ mod cli_accuracy_out;
 mod cli_accuracy_run;
 mod cli_accuracy_scenes;
 mod cli_bake;
+mod cli_builtin;
 mod cli_plot;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -165,6 +166,12 @@ enum Command {
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
+    },
+    /// Write the built-in example scenes with the textures and models they read (scenes/,
+    /// textures/, models/ under --out), ready to render or edit.
+    Examples {
+        #[arg(short, long, default_value = "tessera-examples")]
+        out: PathBuf,
     },
     /// Regenerate Tessera's procedural textures (paving, bricks).
     GenerateAssets {
@@ -596,7 +603,20 @@ fn run(cmd: Command) -> Result<(), Failure> {
         Command::Simplify(a) => cli_bake::simplify(a),
         Command::Bench {
             what: BenchCommand::Accuracy(a),
-        } => cli_accuracy_run::bench_accuracy(a, context()?),
+        } => {
+            // The built-in scenes come from the binary, never from a source tree.
+            let _assets = cli_builtin::Extracted::new()?;
+            cli_accuracy_run::bench_accuracy(a, context()?)
+        }
+        Command::Examples { out } => {
+            let n = cli_builtin::write_all(&out)?;
+            println!(
+                "wrote {n} files under {}: render one with `tessera render {} -o out.png`",
+                out.display(),
+                out.join("scenes/paved_ground.toml").display()
+            );
+            Ok(())
+        }
         Command::Bake(a) => cli_bake::bake(a),
         Command::GenerateAssets { out, models } => {
             for (flag, dir) in [("--out", &out), ("--models", &models)] {

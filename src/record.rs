@@ -148,8 +148,16 @@ impl GpuScene {
         }
         // Draw in pipeline order so each pipeline is bound once, and in part order within one
         // (an in-place sort: recording must not allocate); overlays last, over the surfaces.
-        self.scratch
-            .sort_unstable_by_key(|d| (vk::Handle::as_raw(d.pipeline), d.object_index, d.first_index));
+        // Keys stable from run to run (never the raw handle, a heap address): the same scene
+        // draws in the same order, so overlapping objects give the same pixels every run.
+        let rank = &self.pipeline_rank;
+        self.scratch.sort_unstable_by_key(|d| {
+            (
+                rank.get(&d.pipeline).copied().unwrap_or(u32::MAX),
+                d.object_index,
+                d.first_index,
+            )
+        });
         // Blended parts after every opaque one, farthest first (glTF BLEND: per primitive).
         self.scratch_blend
             .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.object_index.cmp(&b.1.object_index)));

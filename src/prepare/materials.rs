@@ -62,6 +62,8 @@ pub struct MatDesc {
     /// How the normal map is filtered (`normal_filter`).
     pub normal_filter: tessera_vk::conv::Filter,
     pub double_sided: bool,
+    /// Back faces flat in this colour (`back_face_color`).
+    pub back_face: Option<Vec3>,
     pub normal_green_up: bool,
     pub parallax: Option<crate::scene::ParallaxSpec>,
     /// glTF `alphaMode` with the cutoff (scene materials are opaque), and the base colour
@@ -167,6 +169,7 @@ impl MatDesc {
             address: m.address,
             normal_filter: m.normal_filter,
             double_sided: m.double_sided,
+            back_face: m.back_face_color,
             normal_green_up: m.normal_green_up,
             parallax: m.parallax,
             alpha_mode: tessera_mesh::gltf::AlphaMode::Opaque,
@@ -236,6 +239,7 @@ impl MatDesc {
             address: AddressMode::Repeat,
             normal_filter: tessera_vk::conv::Filter::Anisotropic(16),
             double_sided: m.double_sided,
+            back_face: None,
             // glTF normal maps follow the OpenGL convention.
             normal_green_up: true,
             parallax: None,
@@ -291,6 +295,7 @@ pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
         pbr: [m.metallic, m.roughness, m.occlusion_strength, 0.0],
         uv: uv_rows(&m.uv),
         normal_uv_frame: m.uv[1].transform.unwrap_or_default().normal_frame(),
+        back_face: m.back_face.map(|c| c.extend(1.0).to_array()).unwrap_or([0.0; 4]),
         parallax_options: match m.parallax {
             Some(p) => [
                 p.relief_steps as f32,

@@ -7,6 +7,7 @@ mod meshes;
 mod parts;
 pub mod textures;
 
+use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -152,6 +153,8 @@ pub struct GpuScene {
     pub(crate) scratch_blend: Vec<(f32, Draw)>,
     pub(crate) objects: Vec<ObjectData>,
     pub(crate) culled: Vec<bool>,
+    /// Each pipeline's place in the draw order: its key's rank, stable from run to run.
+    pub(crate) pipeline_rank: HashMap<vk::Pipeline, u32>,
     pub(crate) target: TargetDesc,
     pub(crate) max_evaluations_per_draw: u64,
     pub(crate) wire_color: Vec3,
@@ -446,40 +449,32 @@ impl GpuScene {
         } else {
             (vk::Buffer::null(), vk::Buffer::null())
         };
-        // Patch records for watertight displacement; one zero record where nothing displaces,
-        // since set 0 must bind a buffer (the evaluation stage reads it only when it displaces).
-        let records = if p.patch_records.is_empty() {
-            vec![Default::default()]
-        } else {
-            std::mem::take(&mut p.patch_records)
-        };
-        let record_bytes = tessera_pipelines::gpu::pack_patch_records(&records);
-        let patch_buf = up.buffer(
-            &gpu_buffer("scene.patch_records", vk::BufferUsageFlags::STORAGE_BUFFER),
-            &record_bytes,
+        // Watertight-displacement data (one zero element each where nothing displaces, since
+        // set 0 must bind a buffer; the evaluation stage reads them only when it displaces).
+        let vertex_bytes_wt = bytemuck::cast_slice::<f32, u8>(&p.watertight.vertex_floats()).to_vec();
+        let seam_bytes = bytemuck::cast_slice::<u32, u8>(&p.watertight.seam_words()).to_vec();
+        let vertex_record_buf = up.buffer(
+            &gpu_buffer("scene.vertex_records", vk::BufferUsageFlags::STORAGE_BUFFER),
+            &vertex_bytes_wt,
         )?;
-        let patch_raw = patch_buf.raw();
-        buffers.push(patch_buf);
+        let seam_buf = up.buffer(
+            &gpu_buffer("scene.seams", vk::BufferUsageFlags::STORAGE_BUFFER),
+            &seam_bytes,
+        )?;
+        let (vertex_record_raw, seam_raw) = (vertex_record_buf.raw(), seam_buf.raw());
+        buffers.push(vertex_record_buf);
+        buffers.push(seam_buf);
         let slots_n = opts.frames_in_flight.max(1);
         let mats = p.materials.len() as u32;
+        // Sized from the layouts' own tables (one definition of what each set holds).
         let pool = DescriptorPool::new(
             &ctx,
             "scene.descriptor_pool",
             slots_n + mats,
-            &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: slots_n + mats,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: 2 * slots_n,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 3 * mats.max(1),
-                },
-            ],
+            &tessera_pipelines::layouts::pool_sizes(&[
+                (&tessera_pipelines::layouts::FRAME_SET, slots_n),
+                (&tessera_pipelines::layouts::MATERIAL_SET, mats),
+            ]),
         )?;
         let objects: Vec<ObjectData> = p.parts.iter().map(|q| q.object_data).collect();
         let pipelines = shared.pipelines();
@@ -503,7 +498,7 @@ impl GpuScene {
                 obj_buf.write(0, bytemuck::cast_slice(&objects))?;
             }
             let set = pool.allocate(&format!("frame{i}.set"), layouts.frame)?;
-            layouts.write_frame_set(set, frame.raw(), obj_buf.raw(), patch_raw);
+            layouts.write_frame_set(set, frame.raw(), obj_buf.raw(), vertex_record_raw, seam_raw);
             slots.push(Slot {
                 frame,
                 objects: obj_buf,
@@ -531,6 +526,9 @@ impl GpuScene {
         let built_before = pipelines.built().len();
         let static_planes = opts.static_view_proj.map(tessera_pipelines::gpu::frustum_planes);
         let mut part_draws = Vec::new();
+        // Every pipeline by its key's full description, for a draw order that does not depend
+        // on where the driver put a pipeline (`VkPipeline` handles are heap addresses).
+        let mut by_key: std::collections::BTreeMap<String, vk::Pipeline> = Default::default();
         for (oi, q) in p.parts.iter().enumerate() {
             let mut labels = Vec::new();
             let mut draws = Vec::new();
@@ -554,6 +552,7 @@ impl GpuScene {
             for key in keys {
                 let pipeline = pipelines.get(&key)?;
                 labels.push(key.label());
+                by_key.insert(format!("{key:?}"), pipeline);
                 let (vb, ib, cb, ub) = mesh_buffers[q.mesh_index];
                 let tess_extra = key.patch_extras();
                 draws.push((
@@ -587,6 +586,8 @@ impl GpuScene {
                 never_seen,
             });
         }
+        let pipeline_rank: HashMap<vk::Pipeline, u32> =
+            by_key.values().enumerate().map(|(i, &p)| (p, i as u32)).collect();
         let pipelines_built = pipelines.built()[built_before..].to_vec();
         drop(pipelines);
         phases.pipelines_ms += pipelines_start.elapsed().as_secs_f64() * 1e3;
@@ -608,6 +609,7 @@ impl GpuScene {
             scratch_blend: Vec::with_capacity(draw_count),
             objects,
             culled: vec![false; n_parts],
+            pipeline_rank,
             target: *target,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             wire_color: scene.wire_color,

@@ -6,7 +6,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{DMat4, DVec3, Mat4, Vec3};
-use tessera_mesh::watertight::{self, PatchRecord};
+use tessera_mesh::watertight;
+use tessera_mesh::watertight_gpu::Compact;
 use tessera_mesh::{tangents, Mesh};
 use tessera_normalmap::HeightMap;
 use tessera_pipelines::draw::PatchDraw;
@@ -37,7 +38,8 @@ pub(crate) struct Part {
     pub local_bounds: Option<(Vec3, Vec3)>,
     pub pad: f32,
     pub world_per_uv: Option<f32>,
-    /// Index of the part's first patch in [`Parts::patch_records`] (0 when it displaces nothing).
+    /// Index of the part's mesh's first vertex in [`Parts::watertight`]'s vertex records (0
+    /// when it displaces nothing).
     pub patch_base: u32,
 }
 
@@ -61,9 +63,9 @@ pub(crate) struct Parts {
     pub meshes: Vec<Mesh>,
     pub parts: Vec<Part>,
     pub heights: HashMap<TexSrc, Arc<HeightMap>>,
-    /// Dominant-edge records of every displaced patch (`PatchBlock`), built only for meshes
-    /// that displace.
-    pub patch_records: Vec<PatchRecord>,
+    /// Dominant-edge data of every displaced mesh in compact form (`VertexRecordBlock`,
+    /// `SeamBlock`), built only for meshes that displace.
+    pub watertight: Compact,
 }
 
 /// Positions closer than this fraction of a mesh's diagonal are one point for displacement.
@@ -88,7 +90,7 @@ pub(crate) fn build(
     let mut meshes: Vec<Mesh> = Vec::new();
     let mut parts: Vec<Part> = Vec::new();
     let mut heights: HashMap<TexSrc, Arc<HeightMap>> = HashMap::new();
-    let mut patch_records: Vec<PatchRecord> = Vec::new();
+    let mut compact = Compact::default();
     for obj in &scene.objects {
         let wire_only = obj.wireframe == Wireframe::Only;
         let load = Instant::now();
@@ -181,22 +183,18 @@ pub(crate) fn build(
         let (records_base, max_scale) = if displaces {
             let derive = Instant::now();
             let welded = watertight::weld_positions(&mut mesh, WELD_TOLERANCE);
-            let records = if own_records {
-                watertight::own_records(&mesh)
-            } else {
-                watertight::patch_records(&mesh)
-            };
-            let max_scale = records
+            let seams_before = compact.seams.len();
+            let base = compact.push(&mesh, own_records);
+            let max_scale = compact.vertices[base as usize..]
                 .iter()
-                .flat_map(|r| r.direction.iter().map(|d| d.w))
+                .map(|r| r.direction.w)
                 .fold(1.0f32, f32::max);
             log::info!(
-                "objects[{}]: {} patch records for watertight displacement ({welded} positions welded)",
+                "objects[{}]: watertight displacement data for {} vertices and {} seam edges ({welded} positions welded)",
                 obj.index,
-                records.len()
+                mesh.positions.len(),
+                compact.seams.len() - seams_before
             );
-            let base = patch_records.len() as u32;
-            patch_records.extend(records);
             phases.derive_ms += derive.elapsed().as_secs_f64() * 1e3;
             (base, max_scale)
         } else {
@@ -329,11 +327,7 @@ pub(crate) fn build(
                 local_bounds,
                 pad,
                 world_per_uv,
-                patch_base: if displaces {
-                    records_base + first / mesh.topology.vertices_per_primitive() as u32
-                } else {
-                    0
-                },
+                patch_base: if displaces { records_base } else { 0 },
             });
         }
         meshes.push(mesh);
@@ -343,6 +337,6 @@ pub(crate) fn build(
         meshes,
         parts,
         heights,
-        patch_records,
+        watertight: compact,
     })
 }

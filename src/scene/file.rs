@@ -181,6 +181,7 @@ pub(crate) struct FileMaterial {
     pub(crate) normal_convention: Option<String>,
     #[serde(default)]
     pub(crate) double_sided: bool,
+    pub(crate) back_face_color: Option<[f32; 3]>,
     pub(crate) parallax: Option<String>,
     pub(crate) parallax_layers: Option<[u32; 2]>,
     pub(crate) parallax_relief_steps: Option<u32>,

@@ -192,6 +192,8 @@ pub struct Material {
     /// `normal_filter`: how the normal map is sampled (default anisotropic ×16).
     pub normal_filter: tessera_vk::conv::Filter,
     pub double_sided: bool,
+    /// `back_face_color`: back faces drawn flat in this colour (implies `double_sided`).
+    pub back_face_color: Option<Vec3>,
     /// `false` for DirectX-style maps whose green channel points down the image.
     pub normal_green_up: bool,
     /// Per-pixel ray marching in the height map instead of (never with) displacement.

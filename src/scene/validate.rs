@@ -343,7 +343,11 @@ impl Ctx<'_> {
             normal_bits: m.normal_bits,
             address,
             normal_filter,
-            double_sided: m.double_sided,
+            double_sided: m.double_sided || m.back_face_color.is_some(),
+            back_face_color: m
+                .back_face_color
+                .map(|c| self.color(&k("back_face_color"), c))
+                .transpose()?,
         })
     }
 

@@ -14,6 +14,7 @@ use tessera_mesh::tangents::{self, Method};
 use tessera_mesh::Mesh;
 
 use crate::raster::{rasterize, Texel};
+use crate::reach::{measure_reach, Reach};
 use crate::topology::to_parry;
 use crate::{dilate, Error, Result};
 
@@ -190,7 +191,9 @@ impl Default for BakeDesc {
     }
 }
 
-/// Relative front and back distances used when [`BakeDesc::rays`] is `None`.
+/// A typical explicit front and back distance, as a fraction of the low mesh's diagonal
+/// (Substance Painter's default). [`BakeDesc::rays`] `None` measures the reach instead
+/// ([`crate::measure_reach`]).
 pub const DEFAULT_RELATIVE_DISTANCE: f32 = 0.02;
 
 /// What the bake did.
@@ -213,6 +216,8 @@ pub struct BakeReport {
     /// Whether the low mesh's tangents came from the caller (file or loader) rather than
     /// [`BakeDesc::tangents`].
     pub tangents_supplied: bool,
+    /// The measured reach, where the distances were measured ([`BakeDesc::rays`] `None`).
+    pub reach: Option<Reach>,
 }
 
 impl BakeReport {
@@ -228,6 +233,8 @@ pub struct Baked {
     pub normals: Vec<Vec3>,
     /// Texels inside the UV layout (before padding).
     pub covered: Vec<bool>,
+    /// Covered texels whose rays hit nothing.
+    pub missed: Vec<bool>,
     pub occlusion: Option<Vec<f32>>,
     pub report: BakeReport,
 }
@@ -277,12 +284,13 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
     }
     let (lo, hi) = low.bounds().expect("validated non-empty");
     let diagonal = (hi - lo).length();
+    let mut reach = None;
     let (front, back, cage) = match &desc.rays {
-        None => (
-            diagonal * DEFAULT_RELATIVE_DISTANCE,
-            diagonal * DEFAULT_RELATIVE_DISTANCE,
-            None,
-        ),
+        None => {
+            let r = measure_reach(&high.mesh, &low)?;
+            reach = Some(r);
+            (r.front, r.back, None)
+        }
         Some(Rays::Distances { front, back }) => (*front, *back, None),
         Some(Rays::Cage { cage, back }) => (0.0, *back, Some(cage)),
     };
@@ -314,13 +322,13 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
     let size = desc.size as usize;
     let rows_done = AtomicUsize::new(0);
     let missed = AtomicUsize::new(0);
-    let rows: Vec<Vec<(Vec3, f32)>> = (0..size)
+    let rows: Vec<Vec<(Vec3, f32, bool)>> = (0..size)
         .into_par_iter()
         .map(|y| {
             let row = (0..size)
                 .map(|x| {
                     let Some(Texel { triangle, bary }) = cov.texels[y * size + x] else {
-                        return (Vec3::Z, 1.0);
+                        return (Vec3::Z, 1.0, false);
                     };
                     let tri = low_tris[triangle as usize];
                     let w = bary.to_array();
@@ -363,7 +371,7 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
                         });
                     let Some((origin, hit)) = hit else {
                         missed.fetch_add(1, Ordering::Relaxed);
-                        return (Vec3::Z, 1.0);
+                        return (Vec3::Z, 1.0, true);
                     };
                     let t = hit.subshape as usize;
                     let h = origin + dir * hit.time_of_impact;
@@ -391,7 +399,7 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
                     } else {
                         1.0
                     };
-                    (ts, ao)
+                    (ts, ao, false)
                 })
                 .collect();
             progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
@@ -399,7 +407,9 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
         })
         .collect();
     let covered: Vec<bool> = cov.texels.iter().map(Option::is_some).collect();
-    let mut values: Vec<Vec4> = rows.into_iter().flatten().map(|(n, ao)| n.extend(ao)).collect();
+    let texels: Vec<(Vec3, f32, bool)> = rows.into_iter().flatten().collect();
+    let missed_mask: Vec<bool> = texels.iter().map(|t| t.2).collect();
+    let mut values: Vec<Vec4> = texels.iter().map(|(n, ao, _)| n.extend(*ao)).collect();
     let mut filled = covered.clone();
     dilate::dilate(&mut values, &mut filled, size, size, desc.padding);
     let report = BakeReport {
@@ -415,11 +425,13 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
         threads: rayon::current_num_threads(),
         elapsed: start.elapsed(),
         tangents_supplied,
+        reach,
     };
     Ok(Baked {
         size: desc.size,
         normals: values.iter().map(|v| v.truncate()).collect(),
         covered,
+        missed: missed_mask,
         occlusion: (desc.ao_rays > 0).then(|| values.iter().map(|v| v.w).collect()),
         report,
     })
@@ -480,6 +492,22 @@ pub fn encode_normals(b: &Baked, bits: u8) -> image::DynamicImage {
             .collect();
         image::DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(s, s, data).expect("sized"))
     }
+}
+
+/// Where rays missed, as an 8-bit grey image the size of the map: white where a covered texel
+/// found no high surface, mid grey where one did, black outside the UV layout.
+pub fn encode_missed(b: &Baked) -> image::DynamicImage {
+    let data: Vec<u8> = b
+        .covered
+        .iter()
+        .zip(&b.missed)
+        .map(|(&c, &m)| match (c, m) {
+            (_, true) => 255,
+            (true, false) => 96,
+            (false, false) => 0,
+        })
+        .collect();
+    image::DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(b.size, b.size, data).expect("sized"))
 }
 
 /// Occlusion as an 8-bit grey image (white: open).

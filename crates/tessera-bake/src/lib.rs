@@ -6,7 +6,8 @@
 //! * [`hausdorff()`]: the two-sided Hausdorff distance between two meshes, sampled on
 //!   vertices and area-uniform surface points as Metro/MeshLab do.
 //! * [`bake()`]: for each texel the low mesh covers, rays along the interpolated low normal
-//!   (front and back, or from a cage) hit the high mesh through parry3d's BVH; the high
+//!   (front and back, by default as far as [`measure_reach`] finds the high surface from the
+//!   low, or from a cage) hit the high mesh through parry3d's BVH; the high
 //!   shading normal (perturbed by the high mesh's own normal map, if any) is expressed in the
 //!   low mesh's tangent frame, exactly the frame the renderer shades with. Misses keep
 //!   (0, 0, 1); [`dilate`] pads the islands; ambient occlusion comes from the same BVH.
@@ -29,14 +30,16 @@ mod error;
 pub mod glb;
 mod hausdorff;
 pub mod raster;
+mod reach;
 mod simplify;
 mod topology;
 
 pub use bake::{
-    bake, encode_normals, encode_occlusion, BakeDesc, BakeReport, Baked, HighMesh, NormalTexture, Rays,
+    bake, encode_missed, encode_normals, encode_occlusion, BakeDesc, BakeReport, Baked, HighMesh, NormalTexture, Rays,
     DEFAULT_RELATIVE_DISTANCE, MAX_SIZE,
 };
 pub use error::{Error, Result};
 pub use hausdorff::{hausdorff, Directed, Hausdorff};
+pub use reach::{measure_reach, Reach, MAX_RELATIVE_REACH, MIN_RELATIVE_REACH, REACH_MARGIN};
 pub use simplify::{simplify, Simplified, SimplifyDesc, Target};
 pub use topology::{non_manifold_edges, to_parry, NonManifold};

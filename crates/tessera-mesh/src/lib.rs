@@ -34,6 +34,7 @@ pub mod gltf_material;
 mod gltf_walk;
 pub mod tangents;
 pub mod watertight;
+pub mod watertight_gpu;
 
 use glam::{Vec2, Vec3, Vec4};
 

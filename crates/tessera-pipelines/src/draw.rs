@@ -29,7 +29,9 @@ pub struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub object_index: u32,
-    /// Index in `PatchBlock` of this draw's first patch (0 where the draw reads no records).
+    /// Index in `VertexRecordBlock` of the draw's mesh's vertex 0 (0 where the draw reads no
+    /// records): the evaluation stage adds each control point's vertex index to it. The same
+    /// for every part and split of one mesh.
     pub patch_base: u32,
     pub material_set: vk::DescriptorSet,
     pub patch: Option<PatchDraw>,
@@ -100,7 +102,10 @@ pub fn record(
             bound_ib = draw.index_buffer;
         }
         let push = |patch_base: u32| {
-            let words = [draw.object_index, patch_base];
+            let words = crate::layouts::PushConstants {
+                object_index: draw.object_index,
+                patch_base,
+            };
             // SAFETY: 8 bytes at offset 0, the layout's push range for these stages.
             unsafe {
                 d.cmd_push_constants(
@@ -110,7 +115,7 @@ pub fn record(
                         | vk::ShaderStageFlags::TESSELLATION_CONTROL
                         | vk::ShaderStageFlags::TESSELLATION_EVALUATION,
                     0,
-                    bytemuck::cast_slice(&words),
+                    bytemuck::bytes_of(&words),
                 )
             };
         };
@@ -125,8 +130,8 @@ pub fn record(
                 let patches = draw.index_count / p.control_points;
                 let per = patches_per_draw(p.max_rounded_level, max_evaluations_per_draw);
                 for (first, count) in split_draws(patches, per) {
-                    // gl_PrimitiveID restarts at 0 in every draw; the record index must not.
-                    push(draw.patch_base + first);
+                    // Records are found by vertex index, so every split pushes the same base.
+                    push(draw.patch_base);
                     // SAFETY: the index range lies inside the bound index buffer.
                     unsafe {
                         d.cmd_draw_indexed(

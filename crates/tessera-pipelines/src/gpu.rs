@@ -9,19 +9,6 @@ use glam::{Mat4, Vec3, Vec4};
 /// use only, so a scene with one light does not pay for eight (README: "Lights").
 pub const MAX_LIGHTS: usize = 8;
 
-/// Bytes of one `PatchRecord` in `PatchBlock` (set 0, binding 2): std430, the layout of
-/// [`tessera_mesh::watertight::PatchRecord::to_floats`].
-pub const PATCH_RECORD_BYTES: u64 = 160;
-
-/// Packs patch records into `PatchBlock`'s bytes.
-pub fn pack_patch_records(records: &[tessera_mesh::watertight::PatchRecord]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(records.len() * PATCH_RECORD_BYTES as usize);
-    for r in records {
-        out.extend_from_slice(bytemuck::cast_slice(&r.to_floats()));
-    }
-    out
-}
-
 /// `FrameBlock`: set 0, binding 0.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -327,9 +314,11 @@ pub struct MaterialUniforms {
     /// Per texture slot (albedo, normal, emissive, metallic-roughness, occlusion), two rows of
     /// its UV transform: `(a, b, tx, set)` and `(c, d, ty, 0)`; read only with the
     /// `texture_transform` effect.
-    pub uv: [[f32; 4]; 10],
+    pub uv: [[f32; 4]; 2 * UV_SLOTS],
     /// The normal map's axes in the untransformed UVs' tangent frame (`UvTransform::normal_frame`).
     pub normal_uv_frame: [f32; 4],
+    /// rgb: the flat colour of back faces (`back_face_color`); w: 1 where set, else 0.
+    pub back_face: [f32; 4],
 }
 
 /// Texture slots in [`MaterialUniforms::uv`], in order.
@@ -356,11 +345,10 @@ mod tests {
         assert_eq!(offset_of!(FrameUniforms, ground_light), 208 + 560);
         assert_eq!(size_of::<FrameUniforms>(), 208 + 576);
         assert_eq!(size_of::<ObjectData>(), 192);
-        let one = pack_patch_records(&[Default::default()]);
-        assert_eq!(one.len() as u64, PATCH_RECORD_BYTES);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);
-        assert_eq!(size_of::<MaterialUniforms>(), 128 + 176);
+        assert_eq!(size_of::<MaterialUniforms>(), 128 + 192);
+        assert_eq!(offset_of!(MaterialUniforms, back_face), 304);
         assert_eq!(offset_of!(MaterialUniforms, uv), 128);
         assert_eq!(offset_of!(MaterialUniforms, normal_uv_frame), 288);
         assert_eq!(offset_of!(MaterialUniforms, parallax), 80);

@@ -10,18 +10,133 @@ use crate::error::Result;
 /// (bindings 1..=6).
 pub const MATERIAL_TEXTURES: usize = 6;
 
-/// Bytes of push constants every pipeline takes: `object_index`, `patch_base` (two `u32`).
-pub const PUSH_CONSTANT_BYTES: u32 = 8;
+/// The push constants every pipeline takes (`PushBlock` in the shaders).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PushConstants {
+    /// The object's index into `ObjectBlock`.
+    pub object_index: u32,
+    /// The draw's mesh's first vertex record in `VertexRecordBlock`.
+    pub patch_base: u32,
+}
+
+/// Bytes of [`PushConstants`]: the layout's range and what a draw pushes come from one struct.
+pub const PUSH_CONSTANT_BYTES: u32 = std::mem::size_of::<PushConstants>() as u32;
+
+/// One binding of a set layout, as plain data: the layouts and the descriptor pools that hold
+/// their sets are both made from these tables, so a pool can never be sized for fewer
+/// descriptors than a set needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BindingDesc {
+    pub binding: u32,
+    pub ty: vk::DescriptorType,
+    pub count: u32,
+    pub stages: vk::ShaderStageFlags,
+}
+
+const GEOMETRY: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw()
+        | vk::ShaderStageFlags::TESSELLATION_CONTROL.as_raw()
+        | vk::ShaderStageFlags::TESSELLATION_EVALUATION.as_raw(),
+);
+const ALL: vk::ShaderStageFlags =
+    vk::ShaderStageFlags::from_raw(GEOMETRY.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw());
+const SAMPLED: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::TESSELLATION_EVALUATION.as_raw(),
+);
+
+const fn texture(binding: u32) -> BindingDesc {
+    BindingDesc {
+        binding,
+        ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        count: 1,
+        stages: SAMPLED,
+    }
+}
+
+/// Set 0 (per frame): see [`Layouts`].
+pub const FRAME_SET: [BindingDesc; 4] = [
+    BindingDesc {
+        binding: 0,
+        ty: vk::DescriptorType::UNIFORM_BUFFER,
+        count: 1,
+        stages: ALL,
+    },
+    BindingDesc {
+        binding: 1,
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        count: 1,
+        stages: ALL,
+    },
+    BindingDesc {
+        binding: 2,
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+    },
+    BindingDesc {
+        binding: 3,
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+    },
+];
+
+/// Set 1 (per material): the uniform block, then [`MATERIAL_TEXTURES`] textures.
+pub const MATERIAL_SET: [BindingDesc; 1 + MATERIAL_TEXTURES] = [
+    BindingDesc {
+        binding: 0,
+        ty: vk::DescriptorType::UNIFORM_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    texture(1),
+    texture(2),
+    texture(3),
+    texture(4),
+    texture(5),
+    texture(6),
+];
+
+/// The Vulkan binding for a table row.
+pub fn map_binding(b: &BindingDesc) -> vk::DescriptorSetLayoutBinding<'static> {
+    vk::DescriptorSetLayoutBinding::default()
+        .binding(b.binding)
+        .descriptor_type(b.ty)
+        .descriptor_count(b.count)
+        .stage_flags(b.stages)
+}
+
+/// Pool sizes for `sets`: (a set's table, how many of that set the pool must hold). One entry
+/// per descriptor type, in first-seen order; types no set uses are left out.
+pub fn pool_sizes(sets: &[(&[BindingDesc], u32)]) -> Vec<vk::DescriptorPoolSize> {
+    let mut out: Vec<vk::DescriptorPoolSize> = Vec::new();
+    for &(table, n) in sets {
+        for b in table {
+            let need = b.count * n;
+            match out.iter_mut().find(|s| s.ty == b.ty) {
+                Some(s) => s.descriptor_count += need,
+                None => out.push(vk::DescriptorPoolSize {
+                    ty: b.ty,
+                    descriptor_count: need,
+                }),
+            }
+        }
+    }
+    out.retain(|s| s.descriptor_count > 0);
+    out
+}
 
 /// Set and pipeline layouts shared by every pipeline.
 ///
 /// * set 0 (per frame): 0 = `FrameBlock` uniform, 1 = `ObjectBlock` storage array, 2 =
-///   `PatchBlock` storage array (the dominant-edge records of displaced patches, read by the
-///   evaluation stage only; see `tessera_mesh::watertight`).
+///   `VertexRecordBlock` and 3 = `SeamBlock` storage arrays (the dominant-edge data of
+///   displaced meshes in compact form, read by the evaluation stage only; see
+///   `tessera_mesh::watertight_gpu`).
 /// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height
 ///   map, 4 = emissive map, 5 = metallic-roughness map, 6 = occlusion map.
 /// * push constant (8 bytes): the object's index into `ObjectBlock`, and the index in
-///   `PatchBlock` of the draw's first patch ([`PUSH_CONSTANT_BYTES`]).
+///   `VertexRecordBlock` of the draw's mesh's first vertex ([`PUSH_CONSTANT_BYTES`]).
 pub struct Layouts {
     ctx: Arc<Context>,
     pub frame: vk::DescriptorSetLayout,
@@ -32,27 +147,7 @@ pub struct Layouts {
 impl Layouts {
     pub fn new(ctx: &Arc<Context>) -> Result<Self> {
         let device = ctx.device();
-        let geometry = vk::ShaderStageFlags::VERTEX
-            | vk::ShaderStageFlags::TESSELLATION_CONTROL
-            | vk::ShaderStageFlags::TESSELLATION_EVALUATION;
-        let all = geometry | vk::ShaderStageFlags::FRAGMENT;
-        let frame_bindings = [
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(all),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(1)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(all),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(2)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::TESSELLATION_EVALUATION),
-        ];
+        let frame_bindings: Vec<_> = FRAME_SET.iter().map(map_binding).collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&frame_bindings);
         // SAFETY: valid create info on a live device.
         let frame =
@@ -61,26 +156,7 @@ impl Layouts {
                 result,
             })?;
         ctx.set_name(frame, "tessera.layout.frame");
-        let sampled = |b: u32| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(b)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT | vk::ShaderStageFlags::TESSELLATION_EVALUATION)
-        };
-        let material_bindings = [
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-            sampled(1),
-            sampled(2),
-            sampled(3),
-            sampled(4),
-            sampled(5),
-            sampled(6),
-        ];
+        let material_bindings: Vec<_> = MATERIAL_SET.iter().map(map_binding).collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&material_bindings);
         // SAFETY: valid create info on a live device.
         let material = match unsafe { device.create_descriptor_set_layout(&info, None) } {
@@ -98,7 +174,7 @@ impl Layouts {
         ctx.set_name(material, "tessera.layout.material");
         let sets = [frame, material];
         let push = [vk::PushConstantRange::default()
-            .stage_flags(geometry)
+            .stage_flags(GEOMETRY)
             .offset(0)
             .size(PUSH_CONSTANT_BYTES)];
         let info = vk::PipelineLayoutCreateInfo::default()
@@ -128,16 +204,25 @@ impl Layouts {
         })
     }
 
-    /// Writes set 0: the frame uniforms, the object array and the patch records (a buffer of
-    /// at least one record, [`crate::gpu::PATCH_RECORD_BYTES`], where nothing displaces).
-    pub fn write_frame_set(&self, set: vk::DescriptorSet, frame: vk::Buffer, objects: vk::Buffer, patches: vk::Buffer) {
+    /// Writes set 0: the frame uniforms, the object array, the vertex records and the seam
+    /// table (each at least one element where nothing displaces:
+    /// `tessera_mesh::watertight_gpu::Compact::vertex_floats` and `seam_words` give that).
+    pub fn write_frame_set(
+        &self,
+        set: vk::DescriptorSet,
+        frame: vk::Buffer,
+        objects: vk::Buffer,
+        vertex_records: vk::Buffer,
+        seams: vk::Buffer,
+    ) {
         let fb = [vk::DescriptorBufferInfo::default().buffer(frame).range(vk::WHOLE_SIZE)];
         let ob = [vk::DescriptorBufferInfo::default()
             .buffer(objects)
             .range(vk::WHOLE_SIZE)];
         let pb = [vk::DescriptorBufferInfo::default()
-            .buffer(patches)
+            .buffer(vertex_records)
             .range(vk::WHOLE_SIZE)];
+        let sb = [vk::DescriptorBufferInfo::default().buffer(seams).range(vk::WHOLE_SIZE)];
         let writes = [
             vk::WriteDescriptorSet::default()
                 .dst_set(set)
@@ -154,6 +239,11 @@ impl Layouts {
                 .dst_binding(2)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&pb),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(3)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&sb),
         ];
         // SAFETY: the set and buffers are live and not in use by pending work.
         unsafe { self.ctx.device().update_descriptor_sets(&writes, &[]) };
@@ -207,5 +297,51 @@ impl Drop for Layouts {
         unsafe { d.destroy_descriptor_set_layout(self.material, None) };
         // SAFETY: as above.
         unsafe { d.destroy_descriptor_set_layout(self.frame, None) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn count(sizes: &[vk::DescriptorPoolSize], ty: vk::DescriptorType) -> u32 {
+        sizes.iter().filter(|s| s.ty == ty).map(|s| s.descriptor_count).sum()
+    }
+
+    #[test]
+    fn pool_sizes_are_what_the_sets_need() {
+        // Two frame slots and 64 materials: set 0 has a uniform and three storage buffers, set 1
+        // a uniform and one combined image sampler per texture slot.
+        let sizes = pool_sizes(&[(&FRAME_SET, 2), (&MATERIAL_SET, 64)]);
+        assert_eq!(count(&sizes, vk::DescriptorType::UNIFORM_BUFFER), 2 + 64);
+        assert_eq!(count(&sizes, vk::DescriptorType::STORAGE_BUFFER), 2 * 3);
+        assert_eq!(
+            count(&sizes, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            64 * MATERIAL_TEXTURES as u32
+        );
+        assert_eq!(sizes.len(), 3, "one entry per type");
+        // No materials: no sampler entry (a zero-count pool size is invalid Vulkan).
+        let sizes = pool_sizes(&[(&FRAME_SET, 1), (&MATERIAL_SET, 0)]);
+        assert_eq!(count(&sizes, vk::DescriptorType::COMBINED_IMAGE_SAMPLER), 0);
+        assert!(sizes.iter().all(|s| s.descriptor_count > 0));
+    }
+
+    #[test]
+    fn tables_number_their_bindings_in_order_and_map_one_to_one() {
+        for table in [&FRAME_SET[..], &MATERIAL_SET[..]] {
+            for (i, b) in table.iter().enumerate() {
+                assert_eq!(b.binding, i as u32);
+                let v = map_binding(b);
+                assert_eq!(
+                    (v.binding, v.descriptor_type, v.descriptor_count, v.stage_flags),
+                    (b.binding, b.ty, b.count, b.stages)
+                );
+            }
+        }
+        let textures = MATERIAL_SET
+            .iter()
+            .filter(|b| b.ty == vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .count();
+        assert_eq!(textures, MATERIAL_TEXTURES);
     }
 }

@@ -27,7 +27,7 @@ pub mod draw;
 mod effects;
 mod error;
 pub mod gpu;
-mod layouts;
+pub mod layouts;
 pub mod levels;
 mod pipeline;
 pub mod vertex;
@@ -37,7 +37,7 @@ pub use effects::{
     Tessellation, Wireframe,
 };
 pub use error::{Error, Result};
-pub use layouts::{Layouts, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
+pub use layouts::{Layouts, PushConstants, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
 pub use levels::{Domain, Spacing};
 pub use pipeline::{map_or_equal, map_reversed, map_stencil_format, shader_names, viewport, Pipelines};
 pub use vertex::{
