@@ -4,9 +4,15 @@
 //! renderers whose pipeline caches were warmed in opposite orders.
 //!
 //! Why the order ever mattered: the draw order came from sorting by the raw `VkPipeline` handle
-//! (a heap address), and on lavapipe a parallax-mapped surface drawn after an object in front
-//! of it shades the quads that object partly covers differently from when it is drawn first
-//! (its early depth test masks lanes whose marched UVs the anisotropic sampler still reads).
+//! (a heap address), and on lavapipe the order of two overlapping objects changes a few pixels
+//! when one of them is parallax-mapped. Measured on the scene (helmet before a
+//! parallax wall over the paving, 480 × 320), drawing the two in the other order: 49 pixels
+//! differ by up to 58 levels with occlusion parallax, 49 with steep, 36 with basic (no march
+//! loop at all), 45 with an untextured wall, 51 with a trilinear normal sampler, 31 with a
+//! sphere in place of the helmet, and 0 with `parallax = "none"`. So it is neither the march
+//! loop, nor the albedo, nor anisotropic filtering; which part of llvmpipe's parallax path
+//! depends on what was drawn before is not pinned down. A stable order makes it moot: the same
+//! scene always draws the same way.
 
 mod common;
 
