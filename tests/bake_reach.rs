@@ -135,6 +135,20 @@ fn the_cli_defaults_to_auto_and_a_short_reach_warns_with_a_mask() {
     assert!(text.contains("auto: the high surface rises"), "{text}");
     assert!(!text.contains("warning"), "{text}");
     assert!(!d.join("n.missed.png").exists());
+    // The map as written (8 bits, (n + 1) / 2) against the analytic normals, away from the border.
+    let map = image::open(d.join("n.png")).unwrap().to_rgb8();
+    let size = map.width() as usize;
+    let mut worst = 0.0f32;
+    for y in 4..size - 4 {
+        for x in 4..size - 4 {
+            let p = map.get_pixel(x as u32, y as u32).0.map(|c| c as f32 / 255.0 * 2.0 - 1.0);
+            let got = Vec3::from_array(p).normalize();
+            let uv = Vec2::new((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32);
+            worst = worst.max(got.dot(analytic(0.03, uv)).clamp(-1.0, 1.0).acos().to_degrees());
+        }
+    }
+    println!("the issue's bake, as written: max error {worst:.2}° away from the border");
+    assert!(worst <= 1.5, "{worst}°");
     // `auto` by name is the same bake.
     let o = tessera(
         d,
