@@ -185,6 +185,7 @@ fn the_cli_defaults_to_auto_and_a_short_reach_warns_with_a_mask() {
         "{warning}"
     );
     let mask = image::open(d.join("short.missed.png")).unwrap().to_luma8();
+    mask.save("target/bake-missed-example.png").ok();
     let white = mask.pixels().filter(|p| p.0[0] == 255).count();
     assert!(white > 0 && white < mask.len() / 2, "{white}");
     // A later clean bake to the same output removes the stale mask.
