@@ -120,6 +120,8 @@ pub struct Stats {
     pub vertex_bytes: u64,
     pub index_bytes: u64,
     pub texture_bytes: u64,
+    /// Bytes of watertight-displacement data on the GPU (0 where nothing displaces).
+    pub watertight_bytes: u64,
     /// Debug names of the textures this render created (e.g. `materials.paving.normal`).
     pub textures: Vec<String>,
     pub warnings: Vec<String>,
@@ -372,6 +374,7 @@ impl Renderer {
                 vertex_bytes: prepared.vertex_bytes,
                 index_bytes: prepared.index_bytes,
                 texture_bytes: prepared.texture_bytes,
+                watertight_bytes: prepared.watertight_bytes,
                 textures: prepared.textures,
                 warnings: prepared.warnings,
             },

@@ -66,6 +66,7 @@ pub fn to_json(s: &Stats) -> Value {
         "vertex_bytes": s.vertex_bytes,
         "index_bytes": s.index_bytes,
         "texture_bytes": s.texture_bytes,
+        "watertight_bytes": s.watertight_bytes,
         "textures": s.textures,
         "warnings": s.warnings,
     })

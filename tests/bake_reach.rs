@@ -141,7 +141,10 @@ fn the_cli_defaults_to_auto_and_a_short_reach_warns_with_a_mask() {
     let mut worst = 0.0f32;
     for y in 4..size - 4 {
         for x in 4..size - 4 {
-            let p = map.get_pixel(x as u32, y as u32).0.map(|c| c as f32 / 255.0 * 2.0 - 1.0);
+            let p = map
+                .get_pixel(x as u32, y as u32)
+                .0
+                .map(|c| c as f32 / 255.0 * 2.0 - 1.0);
             let got = Vec3::from_array(p).normalize();
             let uv = Vec2::new((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32);
             worst = worst.max(got.dot(analytic(0.03, uv)).clamp(-1.0, 1.0).acos().to_degrees());

@@ -512,6 +512,34 @@ fn a_mesh_of_over_100000_patches_is_watertight() {
         }
     }
     assert_eq!(renders, 6);
+    // What the watertightness data costs here, against the mesh, as `--stats` reports it.
+    let f = gpu.render(
+        &probe(
+            dir.path(),
+            object,
+            "{ mode = \"fixed\", level = 1 }",
+            VIEWS[0],
+            0.08,
+            false,
+        ),
+        &RenderOptions::default(),
+    );
+    let mesh = f.stats.vertex_bytes + f.stats.index_bytes;
+    println!(
+        "102,400 patches: watertight data {} bytes, mesh {mesh} bytes",
+        f.stats.watertight_bytes
+    );
+    assert!(f.stats.watertight_bytes > 0 && f.stats.watertight_bytes < mesh / 2);
+    // Nothing displaces: no watertightness data.
+    let flat = probe(
+        dir.path(),
+        object,
+        "{ mode = \"fixed\", level = 1 }",
+        VIEWS[0],
+        0.0,
+        false,
+    );
+    assert_eq!(gpu.render(&flat, &RenderOptions::default()).stats.watertight_bytes, 0);
     gpu.finish();
 }
 

@@ -106,6 +106,9 @@ pub struct PreparedStats {
     pub vertex_bytes: u64,
     pub index_bytes: u64,
     pub texture_bytes: u64,
+    /// Bytes of watertight-displacement data (vertex records and seam table; 0 where nothing
+    /// displaces).
+    pub watertight_bytes: u64,
     /// Debug names of the textures created (e.g. `materials.paving.normal`).
     pub textures: Vec<String>,
     pub warnings: Vec<String>,
@@ -462,6 +465,11 @@ impl GpuScene {
             &seam_bytes,
         )?;
         let (vertex_record_raw, seam_raw) = (vertex_record_buf.raw(), seam_buf.raw());
+        let watertight_bytes = if p.watertight.vertices.is_empty() {
+            0
+        } else {
+            (vertex_bytes_wt.len() + seam_bytes.len()) as u64
+        };
         buffers.push(vertex_record_buf);
         buffers.push(seam_buf);
         let slots_n = opts.frames_in_flight.max(1);
@@ -619,6 +627,7 @@ impl GpuScene {
                 vertex_bytes,
                 index_bytes,
                 texture_bytes,
+                watertight_bytes,
                 textures,
                 warnings,
                 phases,
