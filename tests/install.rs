@@ -13,23 +13,49 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The checkout as a user would clone it: tracked files and untracked ones git does not ignore.
+/// The checkout as a user would clone it: tracked files and untracked ones git does not ignore
+/// (without git, or outside a repository, every file but `target/` and `.git/`).
 fn copy_checkout(to: &Path) {
-    let o = Command::new("git")
+    let listed = Command::new("git")
         .args(["ls-files", "-z", "--cached", "--others", "--exclude-standard"])
         .current_dir(repo())
         .output()
-        .expect("git");
-    assert!(o.status.success());
-    for rel in o.stdout.split(|&b| b == 0).filter(|r| !r.is_empty()) {
-        let rel = std::str::from_utf8(rel).unwrap();
-        let (from, dest) = (repo().join(rel), to.join(rel));
+        .ok()
+        .filter(|o| o.status.success());
+    let files: Vec<PathBuf> = match listed {
+        Some(o) => o
+            .stdout
+            .split(|&b| b == 0)
+            .filter(|r| !r.is_empty())
+            .map(|r| PathBuf::from(std::str::from_utf8(r).unwrap()))
+            .collect(),
+        None => walk(&repo(), Path::new("")),
+    };
+    for rel in files {
+        let (from, dest) = (repo().join(&rel), to.join(&rel));
         if !from.is_file() {
             continue; // deleted in the work tree, or a submodule
         }
         std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
         std::fs::copy(&from, &dest).unwrap();
     }
+}
+
+fn walk(root: &Path, rel: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(root.join(rel)).unwrap() {
+        let e = e.unwrap();
+        let r = rel.join(e.file_name());
+        if r == Path::new("target") || r == Path::new(".git") {
+            continue;
+        }
+        if e.file_type().unwrap().is_dir() {
+            out.extend(walk(root, &r));
+        } else {
+            out.push(r);
+        }
+    }
+    out
 }
 
 fn run(bin: &Path, cwd: &Path, tmp: &Path, args: &[&str]) -> Output {
