@@ -183,8 +183,8 @@ impl Compact {
         out
     }
 
-    /// The seam table as the shader's std430 `uvec2` array (3 per slot: key, UV at key[0], UV
-    /// at key[1]; empty slots have key [`EMPTY_KEY`]).
+    /// The seam table as the shader's std430 `uvec2` array (3 per slot: the key, the UV at its
+    /// first vertex, the UV at its second; empty slots have key [`EMPTY_KEY`]).
     pub fn seam_words(&self) -> Vec<u32> {
         let table = self.seam_table();
         let mut out = Vec::with_capacity(table.len() * 6);
