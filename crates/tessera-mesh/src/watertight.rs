@@ -222,11 +222,12 @@ pub fn own_records(mesh: &Mesh) -> Vec<PatchRecord> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::generate;
 
-    fn as_patches(mut m: Mesh) -> Mesh {
+    /// A mesh as the tessellated path prepares it: triangles as patches, positions welded.
+    pub(crate) fn as_patches(mut m: Mesh) -> Mesh {
         if m.topology == Topology::Triangles {
             m.topology = Topology::TrianglePatches;
         }

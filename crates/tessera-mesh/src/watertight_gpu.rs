@@ -211,16 +211,9 @@ impl Compact {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::watertight::{patch_records, weld_positions};
-    use crate::{generate, Topology};
-
-    fn as_patches(mut m: Mesh) -> Mesh {
-        if m.topology == Topology::Triangles {
-            m.topology = Topology::TrianglePatches;
-        }
-        weld_positions(&mut m, 1e-6);
-        m
-    }
+    use crate::generate;
+    use crate::watertight::patch_records;
+    use crate::watertight::tests::as_patches;
 
     /// A UV sphere whose right half mirrors the left's UVs (u → 1 − u past the middle), so a
     /// mirrored seam runs down both meridians.
