@@ -10,7 +10,7 @@ setup:
 	@sh scripts/setup.sh
 
 run: setup
-	$(CARGO) run --release -- render assets/scenes/paved_ground.toml -o $(OUT) --stats target/paved_ground.stats.json
+	$(CARGO) run --release -p tessera-cli -- render assets/scenes/paved_ground.toml -o $(OUT) --stats target/paved_ground.stats.json
 
 # Validation is forced on inside the test harness too; TESSERA_VALIDATION covers the CLI tests.
 test: setup

@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use tessera::offscreen::{RenderOptions, Renderer};
+use tessera::offscreen::RenderOptions;
 use tessera::scene::Scene;
+use tessera::Renderer;
 use tessera_bake::{BakeDesc, HighMesh, Rays, SimplifyDesc, Target};
 use tessera_vk::{Context, ContextDesc};
 
@@ -45,7 +46,10 @@ fn render(r: &mut Renderer, scene_path: &Path, text: &str, frames: u32) -> Shot 
         img: f.pixels.as_srgb8().unwrap().clone(),
         gpu_ms: f.stats.median_gpu_ms().unwrap_or(f64::NAN),
         triangles: f.stats.static_triangles,
-        bytes: (f.stats.vertex_bytes + f.stats.index_bytes, f.stats.texture_bytes),
+        bytes: (
+            f.stats.prepared.vertex_bytes + f.stats.prepared.index_bytes,
+            f.stats.prepared.texture_bytes,
+        ),
     }
 }
 

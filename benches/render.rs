@@ -12,8 +12,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use tessera::offscreen::{Frame, RenderOptions, Renderer};
+use tessera::offscreen::{Frame, RenderOptions};
 use tessera::scene::Scene;
+use tessera::Renderer;
 use tessera_normalmap::HeightMap;
 use tessera_vk::{Context, ContextDesc};
 
@@ -52,7 +53,7 @@ impl Bench {
         Run {
             ms: f.stats.median_gpu_ms().unwrap_or(f64::NAN),
             triangles: ps.clipping_invocations,
-            vertex_bytes: f.stats.vertex_bytes + f.stats.index_bytes,
+            vertex_bytes: f.stats.prepared.vertex_bytes + f.stats.prepared.index_bytes,
             image: f.pixels.as_srgb8().expect("sRGB").clone(),
         }
     }

@@ -5,19 +5,19 @@
 //! ground. Tessera only prepares the scene once and records into the engine's command buffers.
 //!
 //! `cargo run --example embed [SCENE.toml]` writes `target/embed/frame{0,1,2}.png`.
-//! `tests/embed.rs` runs it and checks every frame against `tessera render`.
+//! `tests/gpu/embed.rs` runs it and checks every frame against `tessera render`.
 //!
-//! The glue to Tessera is between the `TESSERA GLUE` markers; everything else is the engine.
+//! The glue to Tessera is [`Tessera::new`] and [`Tessera::record`]; everything else is the
+//! engine, which depends on nothing but `tessera` (ash and gpu-allocator are re-exported).
 #![allow(dead_code)]
 
 use std::ffi::{c_void, CStr};
 use std::sync::{Arc, Mutex};
 
-use ash::vk;
 use glam::{Mat4, Vec3};
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc};
 use gpu_allocator::MemoryLocation;
-use tessera_vk::{ash, gpu_allocator};
+use tessera::{ash, gpu_allocator, vk};
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -59,8 +59,8 @@ pub struct EngineReport {
     /// Messages the engine's own debug messenger received (validation included), over the whole run.
     pub messages: Vec<String>,
     /// Tessera's counters and the engine allocator's live allocations, after frame 1 and after the last.
-    pub counters_after_first: (tessera_vk::Counters, usize),
-    pub counters_after_last: (tessera_vk::Counters, usize),
+    pub counters_after_first: (tessera::Counters, usize),
+    pub counters_after_last: (tessera::Counters, usize),
 }
 
 /// The camera of frame `i`: moving around the ground's centre.
@@ -93,13 +93,13 @@ unsafe extern "system" fn engine_messenger(
     }
     if !user.is_null() {
         // SAFETY: user data is the Tessera MessageLog the engine keeps alive past the messenger.
-        let log = unsafe { &*(user as *const tessera_vk::MessageLog) };
+        let log = unsafe { &*(user as *const tessera::MessageLog) };
         let severity = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
-            tessera_vk::Severity::Error
+            tessera::Severity::Error
         } else {
-            tessera_vk::Severity::Warning
+            tessera::Severity::Warning
         };
-        log.push(tessera_vk::Message {
+        log.push(tessera::Message {
             severity,
             id_name: String::new(),
             text,
@@ -262,205 +262,424 @@ fn box_pipeline(
     Ok((p[0], modules))
 }
 
-/// Runs the engine on `scene_path` and returns its frames.
-pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineReport> {
-    MESSAGES.lock().unwrap().clear();
-    // ---- the engine's own Vulkan set-up ------------------------------------------------------
-    // SAFETY: loading the system loader.
-    let entry = unsafe { ash::Entry::load() }?;
-    let tessera_log = Arc::new(tessera_vk::MessageLog::default());
-    let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-        .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
-        .message_type(
-            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+/// The engine's own Vulkan objects: instance, messenger, device, queue, allocator.
+struct Engine {
+    entry: ash::Entry,
+    instance: ash::Instance,
+    debug: ash::ext::debug_utils::Instance,
+    messenger: vk::DebugUtilsMessengerEXT,
+    physical_device: vk::PhysicalDevice,
+    device: ash::Device,
+    queue: vk::Queue,
+    allocator: Arc<Mutex<Allocator>>,
+    /// Tessera's message log, which the engine's messenger forwards into.
+    tessera_log: Arc<tessera::MessageLog>,
+}
+
+impl Engine {
+    /// An instance with the validation layer and a messenger, a device with one queue and the
+    /// features the scene needs, and an allocator.
+    fn new() -> AnyResult<Engine> {
+        // SAFETY: loading the system loader.
+        let entry = unsafe { ash::Entry::load() }?;
+        let tessera_log = Arc::new(tessera::MessageLog::default());
+        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            )
+            .message_type(
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            )
+            .pfn_user_callback(Some(engine_messenger))
+            .user_data(Arc::as_ptr(&tessera_log) as *mut c_void);
+        let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
+        let exts = [ash::ext::debug_utils::NAME.as_ptr()];
+        let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+        let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut validation_features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
+        let info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&exts)
+            .push_next(&mut messenger_info)
+            .push_next(&mut validation_features);
+        // SAFETY: valid create info.
+        let instance = unsafe { entry.create_instance(&info, None) }?;
+        let debug = ash::ext::debug_utils::Instance::new(&entry, &instance);
+        // SAFETY: the instance is live; the log outlives the messenger.
+        let messenger = unsafe { debug.create_debug_utils_messenger(&messenger_info, None) }?;
+        // SAFETY: the instance is live.
+        let physical_device = unsafe { instance.enumerate_physical_devices() }?[0];
+        let (device, queue) = Self::device(&instance, physical_device)?;
+        let allocator = Arc::new(Mutex::new(Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })?));
+        Ok(Engine {
+            entry,
+            instance,
+            debug,
+            messenger,
+            physical_device,
+            device,
+            queue,
+            allocator,
+            tessera_log,
+        })
+    }
+
+    /// The device, with dynamic rendering, synchronization2, tessellation and anisotropy.
+    fn device(instance: &ash::Instance, pd: vk::PhysicalDevice) -> AnyResult<(ash::Device, vk::Queue)> {
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true);
+        let core = Self::core_features();
+        let prio = [1.0];
+        let qi = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(0)
+            .queue_priorities(&prio)];
+        let dinfo = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&qi)
+            .enabled_features(&core)
+            .push_next(&mut f13);
+        // SAFETY: valid create info for a live physical device.
+        let device = unsafe { instance.create_device(pd, &dinfo, None) }?;
+        // SAFETY: one queue was requested in family 0.
+        let queue = unsafe { device.get_device_queue(0, 0) };
+        Ok((device, queue))
+    }
+
+    fn core_features() -> vk::PhysicalDeviceFeatures {
+        vk::PhysicalDeviceFeatures::default()
+            .tessellation_shader(true)
+            .sampler_anisotropy(true)
+    }
+
+    /// Tessera's counters and the allocator's live allocations.
+    fn counters(&self, ctx: &tessera::Context) -> (tessera::Counters, usize) {
+        (
+            ctx.counters(),
+            self.allocator.lock().unwrap().generate_report().allocations.len(),
         )
-        .pfn_user_callback(Some(engine_messenger))
-        .user_data(Arc::as_ptr(&tessera_log) as *mut c_void);
-    let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
-    let exts = [ash::ext::debug_utils::NAME.as_ptr()];
-    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
-    let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-    let mut validation_features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
-    let info = vk::InstanceCreateInfo::default()
-        .application_info(&app)
-        .enabled_layer_names(&layers)
-        .enabled_extension_names(&exts)
-        .push_next(&mut messenger_info)
-        .push_next(&mut validation_features);
-    // SAFETY: valid create info.
-    let instance = unsafe { entry.create_instance(&info, None) }?;
-    let debug = ash::ext::debug_utils::Instance::new(&entry, &instance);
-    // SAFETY: the instance is live; the log outlives the messenger.
-    let messenger = unsafe { debug.create_debug_utils_messenger(&messenger_info, None) }?;
-    // SAFETY: the instance is live.
-    let pd = unsafe { instance.enumerate_physical_devices() }?[0];
-    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
-        .dynamic_rendering(true)
-        .synchronization2(true);
-    let core = vk::PhysicalDeviceFeatures::default()
-        .tessellation_shader(true)
-        .sampler_anisotropy(true);
-    let prio = [1.0];
-    let qi = [vk::DeviceQueueCreateInfo::default()
-        .queue_family_index(0)
-        .queue_priorities(&prio)];
-    let dinfo = vk::DeviceCreateInfo::default()
-        .queue_create_infos(&qi)
-        .enabled_features(&core)
-        .push_next(&mut f13);
-    // SAFETY: valid create info for a live physical device.
-    let device = unsafe { instance.create_device(pd, &dinfo, None) }?;
-    // SAFETY: one queue was requested in family 0.
-    let queue = unsafe { device.get_device_queue(0, 0) };
-    let allocator = Arc::new(Mutex::new(Allocator::new(&AllocatorCreateDesc {
-        instance: instance.clone(),
-        device: device.clone(),
-        physical_device: pd,
-        debug_settings: Default::default(),
-        buffer_device_address: false,
-        allocation_sizes: Default::default(),
-    })?));
-    let pool_info = vk::CommandPoolCreateInfo::default()
-        .queue_family_index(0)
-        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-    // SAFETY: the device is live.
-    let pool = unsafe { device.create_command_pool(&pool_info, None) }?;
-    let alloc_info = vk::CommandBufferAllocateInfo::default()
-        .command_pool(pool)
-        .command_buffer_count(2);
-    // SAFETY: the pool is live.
-    let cmds = unsafe { device.allocate_command_buffers(&alloc_info) }?;
-    let signalled = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-    // SAFETY: the device is live.
-    let fences = [unsafe { device.create_fence(&signalled, None) }?, unsafe {
-        device.create_fence(&signalled, None)
-    }?];
-    let (color_fmt, depth_fmt) = (vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT_S8_UINT);
-    let samples = if o.samples == 4 {
-        vk::SampleCountFlags::TYPE_4
-    } else {
-        vk::SampleCountFlags::TYPE_1
-    };
-    let compare = if o.reversed_z {
-        vk::CompareOp::GREATER
-    } else {
-        vk::CompareOp::LESS
-    };
-    let size = (o.width, o.height);
-    let (ca, da) = (
-        vk::ImageAspectFlags::COLOR,
-        vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL,
-    );
-    let mut targets = Vec::new();
-    for _ in 0..2 {
+    }
+
+    /// Destroys the device, messenger and instance (everything made from them is gone).
+    fn destroy(self) -> AnyResult<()> {
+        drop(Arc::try_unwrap(self.allocator).map_err(|_| "Tessera kept the engine's allocator")?);
+        // SAFETY: no child objects of the device remain.
+        unsafe { self.device.destroy_device(None) };
+        // SAFETY: the device is gone; the messenger goes before the instance.
+        unsafe { self.debug.destroy_debug_utils_messenger(self.messenger, None) };
+        // SAFETY: no child objects remain.
+        unsafe { self.instance.destroy_instance(None) };
+        Ok(())
+    }
+}
+
+/// The engine's frame resources: two command buffers and fences (two frames in flight), a
+/// colour, depth/stencil and (with MSAA) resolve target per slot, a readback buffer per frame.
+struct Frames {
+    pool: vk::CommandPool,
+    cmds: Vec<vk::CommandBuffer>,
+    fences: [vk::Fence; 2],
+    targets: Vec<(EngineImage, EngineImage, Option<EngineImage>)>,
+    readbacks: Vec<(vk::Buffer, Option<Allocation>)>,
+    color_format: vk::Format,
+    depth_format: vk::Format,
+    samples: vk::SampleCountFlags,
+}
+
+const COLOR_ASPECT: vk::ImageAspectFlags = vk::ImageAspectFlags::COLOR;
+const DEPTH_ASPECT: vk::ImageAspectFlags =
+    vk::ImageAspectFlags::from_raw(vk::ImageAspectFlags::DEPTH.as_raw() | vk::ImageAspectFlags::STENCIL.as_raw());
+
+impl Frames {
+    fn new(e: &Engine, o: &EngineOptions) -> AnyResult<Frames> {
+        let device = &e.device;
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(0)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: the device is live.
+        let pool = unsafe { device.create_command_pool(&pool_info, None) }?;
+        let alloc_info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .command_buffer_count(2);
+        // SAFETY: the pool is live.
+        let cmds = unsafe { device.allocate_command_buffers(&alloc_info) }?;
+        let signalled = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+        // SAFETY: the device is live.
+        let fences = [unsafe { device.create_fence(&signalled, None) }?, unsafe {
+            device.create_fence(&signalled, None)
+        }?];
+        let samples = if o.samples == 4 {
+            vk::SampleCountFlags::TYPE_4
+        } else {
+            vk::SampleCountFlags::TYPE_1
+        };
+        let mut f = Frames {
+            pool,
+            cmds,
+            fences,
+            targets: Vec::new(),
+            readbacks: Vec::new(),
+            color_format: vk::Format::R8G8B8A8_SRGB,
+            depth_format: vk::Format::D32_SFLOAT_S8_UINT,
+            samples,
+        };
+        for _ in 0..2 {
+            let t = f.target(e, o)?;
+            f.targets.push(t);
+        }
+        for _ in 0..o.frames {
+            let r = readback_buffer(e, (o.width * o.height * 4) as u64)?;
+            f.readbacks.push(r);
+        }
+        Ok(f)
+    }
+
+    /// One slot's colour, depth/stencil and (with MSAA) resolve images.
+    fn target(&self, e: &Engine, o: &EngineOptions) -> AnyResult<(EngineImage, EngineImage, Option<EngineImage>)> {
+        let (d, a, size) = (&e.device, &e.allocator, (o.width, o.height));
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        let color = engine_image(&device, &allocator, color_fmt, size, samples, usage, ca)?;
+        let color = engine_image(d, a, self.color_format, size, self.samples, usage, COLOR_ASPECT)?;
         let depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
-        let depth = engine_image(&device, &allocator, depth_fmt, size, samples, depth_usage, da)?;
-        let resolve = if o.samples > 1 {
-            Some(engine_image(
-                &device,
-                &allocator,
-                color_fmt,
+        let depth = engine_image(d, a, self.depth_format, size, self.samples, depth_usage, DEPTH_ASPECT)?;
+        let resolve = match o.samples > 1 {
+            true => Some(engine_image(
+                d,
+                a,
+                self.color_format,
                 size,
                 vk::SampleCountFlags::TYPE_1,
                 usage,
-                ca,
-            )?)
-        } else {
-            None
+                COLOR_ASPECT,
+            )?),
+            false => None,
         };
-        targets.push((color, depth, resolve));
+        Ok((color, depth, resolve))
     }
-    let bytes = (o.width * o.height * 4) as u64;
-    let mut readbacks = Vec::new();
-    for _ in 0..o.frames {
-        let info = vk::BufferCreateInfo::default()
-            .size(bytes)
-            .usage(vk::BufferUsageFlags::TRANSFER_DST);
-        // SAFETY: valid create info.
-        let buffer = unsafe { device.create_buffer(&info, None) }?;
-        // SAFETY: the buffer was just created.
-        let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
-        let memory = allocator.lock().unwrap().allocate(&AllocationCreateDesc {
-            name: "engine.readback",
-            requirements,
-            location: MemoryLocation::GpuToCpu,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        })?;
-        // SAFETY: the allocation satisfies the buffer's requirements.
-        unsafe { device.bind_buffer_memory(buffer, memory.memory(), memory.offset()) }?;
-        readbacks.push((buffer, Some(memory)));
-    }
-    let push = [vk::PushConstantRange::default()
-        .stage_flags(vk::ShaderStageFlags::VERTEX)
-        .size(64)];
-    // SAFETY: valid create info.
-    let box_layout = unsafe {
-        device.create_pipeline_layout(
-            &vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&push),
-            None,
-        )
-    }?;
-    let (box_pipe, box_modules) = box_pipeline(&device, box_layout, color_fmt, depth_fmt, samples, compare)?;
 
-    // ---- TESSERA GLUE (begin) ----------------------------------------------------------------
-    let scene = tessera::Scene::load(scene_path)?;
-    let features = tessera_vk::EnabledFeatures {
-        tessellation_shader: true,
-        sampler_anisotropy: true,
-        ..tessera_vk::EnabledFeatures::BASE
-    };
-    let ctx = Arc::new(tessera_vk::Context::from_external(tessera_vk::ExternalContext {
-        entry: entry.clone(),
-        instance: instance.clone(),
-        physical_device: pd,
-        device: device.clone(),
-        queue_family_index: 0,
-        queue,
-        enabled: features,
-        debug_utils: true,
-        allocator: allocator.clone(),
-        queue_lock: None,
-        message_log: Some(tessera_log.clone()),
-    })?);
-    let renderer = tessera::Renderer::new(&ctx)?;
-    let target = tessera::TargetDesc {
-        samples,
-        depth_compare: compare,
-        ..tessera::TargetDesc::new(color_fmt, depth_fmt)
-    };
-    // The uploads go into the first frame's command buffer; `uploads` lives until it completed.
-    // SAFETY: the command buffer is new (its fence starts signalled and nothing was submitted).
-    unsafe { device.begin_command_buffer(cmds[0], &vk::CommandBufferBeginInfo::default()) }?;
-    let prepare = tessera::PrepareOptions::default(); // 2 frames in flight, as the engine has
-    let (mut gpu_scene, uploads) = tessera::GpuScene::prepare_async(&renderer, &scene, &target, &prepare, cmds[0])?;
-    let aspect = o.width as f32 / o.height as f32;
-    let projection = |c: &tessera::scene::Camera| {
-        if o.reversed_z {
-            tessera_pipelines::gpu::projection_reversed_z(c.fov_y_deg.to_radians(), aspect, c.near)
-        } else {
-            c.projection(aspect)
+    /// The frames read back, as images.
+    fn images(&self, o: &EngineOptions) -> AnyResult<Vec<image::RgbaImage>> {
+        let bytes = (o.width * o.height * 4) as usize;
+        let mut frames = Vec::new();
+        for (_, mem) in &self.readbacks {
+            let data = mem
+                .as_ref()
+                .and_then(|m| m.mapped_slice())
+                .ok_or("readback is host-visible")?;
+            frames.push(image::RgbaImage::from_raw(o.width, o.height, data[..bytes].to_vec()).ok_or("size")?);
         }
-    };
-    // Records Tessera's scene inside the engine's pass; called once per frame below.
-    let mut record_tessera = |cmd: vk::CommandBuffer, slot: u32, camera: &tessera::scene::Camera| {
-        let mut params = tessera::FrameParams::from_scene(&scene, o.width, o.height);
-        params.slot = slot;
-        // Camera-relative: Tessera renders `world − origin`, so the view is a rotation only. An
-        // engine that keeps a world-space view matrix sets `origin` to zero instead.
-        params.view = camera.view_relative();
-        params.origin = camera.position;
-        params.proj = projection(camera);
-        gpu_scene.record(cmd, &params).map(|_| ())
-    };
-    // ---- TESSERA GLUE (end; teardown below) ----------------------------------------------------
+        Ok(frames)
+    }
 
-    let mut cameras = Vec::new();
-    let mut counters_after_first = (ctx.counters(), 0);
+    fn destroy(self, e: &Engine) -> AnyResult<()> {
+        let mut alloc = e.allocator.lock().unwrap();
+        // SAFETY: every submitted frame has completed; nothing below is in use.
+        unsafe {
+            for (buffer, mem) in self.readbacks {
+                e.device.destroy_buffer(buffer, None);
+                alloc.free(mem.expect("allocated"))?;
+            }
+            for (c, d, r) in self.targets {
+                for mut img in [Some(c), Some(d), r].into_iter().flatten() {
+                    e.device.destroy_image_view(img.view, None);
+                    e.device.destroy_image(img.image, None);
+                    alloc.free(img.memory.take().expect("allocated"))?;
+                }
+            }
+            for f in self.fences {
+                e.device.destroy_fence(f, None);
+            }
+            e.device.destroy_command_pool(self.pool, None);
+        }
+        Ok(())
+    }
+}
+
+/// A host-visible buffer to copy one frame into.
+fn readback_buffer(e: &Engine, bytes: u64) -> AnyResult<(vk::Buffer, Option<Allocation>)> {
+    let info = vk::BufferCreateInfo::default()
+        .size(bytes)
+        .usage(vk::BufferUsageFlags::TRANSFER_DST);
+    // SAFETY: valid create info.
+    let buffer = unsafe { e.device.create_buffer(&info, None) }?;
+    // SAFETY: the buffer was just created.
+    let requirements = unsafe { e.device.get_buffer_memory_requirements(buffer) };
+    let memory = e.allocator.lock().unwrap().allocate(&AllocationCreateDesc {
+        name: "engine.readback",
+        requirements,
+        location: MemoryLocation::GpuToCpu,
+        linear: true,
+        allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+    })?;
+    // SAFETY: the allocation satisfies the buffer's requirements.
+    unsafe { e.device.bind_buffer_memory(buffer, memory.memory(), memory.offset()) }?;
+    Ok((buffer, Some(memory)))
+}
+
+/// The engine's own box: its pipeline layout (an MVP push constant), pipeline and modules.
+struct BoxDraw {
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    modules: [vk::ShaderModule; 2],
+}
+
+impl BoxDraw {
+    fn new(e: &Engine, f: &Frames, compare: vk::CompareOp) -> AnyResult<BoxDraw> {
+        let push = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::VERTEX)
+            .size(64)];
+        // SAFETY: valid create info.
+        let layout = unsafe {
+            e.device.create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&push),
+                None,
+            )
+        }?;
+        let (pipeline, modules) = box_pipeline(&e.device, layout, f.color_format, f.depth_format, f.samples, compare)?;
+        Ok(BoxDraw {
+            layout,
+            pipeline,
+            modules,
+        })
+    }
+
+    /// Draws the box with `mvp`, binding all of its own state.
+    fn draw(&self, device: &ash::Device, cmd: vk::CommandBuffer, mvp: Mat4, area: vk::Rect2D) {
+        // SAFETY: cmd is recording inside the engine's pass; the engine rebinds all of its state.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            device.cmd_set_viewport(cmd, 0, &[tessera::viewport(area.extent.width, area.extent.height)]);
+            device.cmd_set_scissor(cmd, 0, &[area]);
+            device.cmd_push_constants(
+                cmd,
+                self.layout,
+                vk::ShaderStageFlags::VERTEX,
+                0,
+                bytemuck::cast_slice(&mvp.to_cols_array()),
+            );
+            device.cmd_draw(cmd, 36, 1, 0, 0);
+        }
+    }
+
+    fn destroy(self, device: &ash::Device) {
+        // SAFETY: every frame that drew the box has completed.
+        unsafe {
+            device.destroy_pipeline(self.pipeline, None);
+            for m in self.modules {
+                device.destroy_shader_module(m, None);
+            }
+            device.destroy_pipeline_layout(self.layout, None);
+        }
+    }
+}
+
+/// The glue: Tessera on the engine's device, the scene prepared once (its uploads recorded into
+/// the engine's first command buffer), recorded into the engine's pass every frame.
+struct Tessera {
+    // Field order is drop order: the scene and its uploads before the renderer and context.
+    gpu_scene: tessera::GpuScene,
+    uploads: tessera::Uploads,
+    renderer: tessera::Renderer,
+    ctx: Arc<tessera::Context>,
+    reversed_z: bool,
+}
+
+impl Tessera {
+    /// Wraps the engine's handles and prepares `scene`; `cmd` is recording (the first frame's).
+    fn new(
+        e: &Engine,
+        f: &Frames,
+        scene: &tessera::Scene,
+        reversed_z: bool,
+        cmd: vk::CommandBuffer,
+    ) -> AnyResult<Self> {
+        let core = Engine::core_features();
+        let v13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true);
+        let external = tessera::ExternalContext::new(
+            e.entry.clone(),
+            e.instance.clone(),
+            e.physical_device,
+            e.device.clone(),
+            0,
+            e.queue,
+            e.allocator.clone(),
+        )
+        .with_features(tessera::EnabledFeatures::from_vk(&core, &v13))
+        .with_debug_utils()
+        .with_message_log(e.tessera_log.clone());
+        let ctx = Arc::new(tessera::Context::from_external(external)?);
+        let renderer = tessera::Renderer::new(&ctx)?;
+        let target = tessera::TargetDesc {
+            samples: f.samples,
+            depth_compare: if reversed_z {
+                vk::CompareOp::GREATER
+            } else {
+                vk::CompareOp::LESS
+            },
+            ..tessera::TargetDesc::new(f.color_format, f.depth_format)
+        };
+        let prepare = tessera::PrepareOptions::default(); // 2 frames in flight, as the engine has
+        let (gpu_scene, uploads) = tessera::GpuScene::prepare_async(&renderer, scene, &target, &prepare, cmd)?;
+        Ok(Tessera {
+            gpu_scene,
+            uploads,
+            renderer,
+            ctx,
+            reversed_z,
+        })
+    }
+
+    /// The projection the engine and Tessera share.
+    fn projection(&self, camera: &tessera::Camera, aspect: f32) -> Mat4 {
+        match self.reversed_z {
+            true => camera.projection_reversed_z(aspect),
+            false => camera.projection(aspect),
+        }
+    }
+
+    /// Records the scene inside the engine's pass, seen through the engine's camera.
+    fn record(
+        &mut self,
+        scene: &tessera::Scene,
+        cmd: vk::CommandBuffer,
+        slot: u32,
+        camera: &tessera::Camera,
+        (w, h): (u32, u32),
+    ) -> AnyResult<()> {
+        // Camera-relative: Tessera renders `world − origin`, so the view is a rotation only. An
+        // engine that keeps a world-space view matrix sets `view` and a zero `origin` instead.
+        let mut params = tessera::FrameParams::from_camera(scene, camera, w, h);
+        params.slot = slot;
+        params.proj = self.projection(camera, w as f32 / h as f32);
+        self.gpu_scene.record(cmd, &params)?;
+        Ok(())
+    }
+}
+
+/// Records frame `f` into `cmd`: the engine's pass with Tessera's ground and its own box, then
+/// the copy into the frame's readback buffer.
+fn record_frame(
+    e: &Engine,
+    frames: &Frames,
+    tessera: &mut Tessera,
+    (scene, camera): (&tessera::Scene, &tessera::Camera),
+    boxed: &BoxDraw,
+    (f, cmd): (u32, vk::CommandBuffer),
+    o: &EngineOptions,
+) -> AnyResult<()> {
+    let device = &e.device;
+    let slot = (f % 2) as usize;
+    let (color, depth, resolve) = &frames.targets[slot];
     let area = vk::Rect2D {
         offset: vk::Offset2D::default(),
         extent: vk::Extent2D {
@@ -468,172 +687,165 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
             height: o.height,
         },
     };
+    let (u, ca_l, ds_l) = (
+        vk::ImageLayout::UNDEFINED,
+        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    );
+    let all = vk::PipelineStageFlags2::ALL_COMMANDS;
+    barrier(device, cmd, color.image, COLOR_ASPECT, (u, ca_l), (all, all));
+    barrier(device, cmd, depth.image, DEPTH_ASPECT, (u, ds_l), (all, all));
+    if let Some(r) = resolve {
+        barrier(device, cmd, r.image, COLOR_ASPECT, (u, ca_l), (all, all));
+    }
+    begin_pass(
+        device,
+        cmd,
+        (color, depth, resolve.as_ref()),
+        scene.background,
+        o.reversed_z,
+        area,
+    );
+    if o.tessera {
+        tessera.record(scene, cmd, slot as u32, camera, (o.width, o.height))?;
+    }
+    if o.own_object {
+        let mvp = tessera.projection(camera, o.width as f32 / o.height as f32) * camera.view() * box_model();
+        boxed.draw(device, cmd, mvp, area);
+    }
+    // SAFETY: matches cmd_begin_rendering.
+    unsafe { device.cmd_end_rendering(cmd) };
+    let out = resolve.as_ref().unwrap_or(color).image;
+    let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+    barrier(device, cmd, out, COLOR_ASPECT, (ca_l, src), (all, all));
+    let region = vk::BufferImageCopy::default()
+        .image_subresource(
+            vk::ImageSubresourceLayers::default()
+                .aspect_mask(COLOR_ASPECT)
+                .layer_count(1),
+        )
+        .image_extent(vk::Extent3D {
+            width: o.width,
+            height: o.height,
+            depth: 1,
+        });
+    // SAFETY: the buffer holds the whole image; cmd is recording.
+    unsafe { device.cmd_copy_image_to_buffer(cmd, out, src, frames.readbacks[f as usize].0, &[region]) };
+    Ok(())
+}
+
+/// Begins the engine's dynamic-rendering pass: colour cleared to the background (resolved
+/// into `resolve` with MSAA), depth cleared to far (0 with reversed-Z).
+fn begin_pass(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    (color, depth, resolve): (&EngineImage, &EngineImage, Option<&EngineImage>),
+    bg: Vec3,
+    reversed_z: bool,
+    area: vk::Rect2D,
+) {
+    let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+    let mut color_att = vk::RenderingAttachmentInfo::default()
+        .image_view(color.view)
+        .image_layout(layout)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [bg.x, bg.y, bg.z, 1.0],
+            },
+        });
+    if let Some(r) = resolve {
+        color_att = color_att
+            .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+            .resolve_image_view(r.view)
+            .resolve_image_layout(layout);
+    }
+    let depth_clear = vk::ClearDepthStencilValue {
+        depth: if reversed_z { 0.0 } else { 1.0 },
+        stencil: 0,
+    };
+    let depth_att = vk::RenderingAttachmentInfo::default()
+        .image_view(depth.view)
+        .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: depth_clear,
+        });
+    let color_atts = [color_att];
+    let info = vk::RenderingInfo::default()
+        .render_area(area)
+        .layer_count(1)
+        .color_attachments(&color_atts)
+        .depth_attachment(&depth_att)
+        .stencil_attachment(&depth_att);
+    // SAFETY: the attachments are in the layouts named above.
+    unsafe { device.cmd_begin_rendering(cmd, &info) };
+}
+
+/// Runs the engine on `scene_path` and returns its frames.
+pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineReport> {
+    MESSAGES.lock().unwrap().clear();
+    let e = Engine::new()?;
+    let frames = Frames::new(&e, o)?;
+    let compare = if o.reversed_z {
+        vk::CompareOp::GREATER
+    } else {
+        vk::CompareOp::LESS
+    };
+    let boxed = BoxDraw::new(&e, &frames, compare)?;
+    let scene = tessera::Scene::load(scene_path)?;
+    // The uploads go into the first frame's command buffer; they live until it completed.
+    // SAFETY: the command buffer is new (its fence starts signalled and nothing was submitted).
+    unsafe {
+        e.device
+            .begin_command_buffer(frames.cmds[0], &vk::CommandBufferBeginInfo::default())
+    }?;
+    let mut tessera = Tessera::new(&e, &frames, &scene, o.reversed_z, frames.cmds[0])?;
+    let mut cameras = Vec::new();
+    let mut counters_after_first = (tessera.ctx.counters(), 0);
     for f in 0..o.frames {
         let slot = (f % 2) as usize;
-        let cmd = cmds[slot];
+        let cmd = frames.cmds[slot];
         // SAFETY: the fence belongs to this device; waiting makes the slot's targets free.
-        unsafe { device.wait_for_fences(&[fences[slot]], true, u64::MAX) }?;
+        unsafe { e.device.wait_for_fences(&[frames.fences[slot]], true, u64::MAX) }?;
         // SAFETY: the fence is signalled and unused.
-        unsafe { device.reset_fences(&[fences[slot]]) }?;
+        unsafe { e.device.reset_fences(&[frames.fences[slot]]) }?;
         let mut camera = scene.camera;
         let moved = camera_for_frame(scene.camera.position.as_vec3(), scene.camera.target.as_vec3(), f);
         camera.position = moved.as_dvec3();
         cameras.push(moved);
-        let (color, depth, resolve) = &targets[slot];
         if f > 0 {
             // SAFETY: the command buffer is not pending (its fence was waited for).
-            unsafe { device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()) }?;
-        }
-        let (u, ca_l, ds_l) = (
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-        );
-        let all = vk::PipelineStageFlags2::ALL_COMMANDS;
-        barrier(&device, cmd, color.image, ca, (u, ca_l), (all, all));
-        barrier(&device, cmd, depth.image, da, (u, ds_l), (all, all));
-        if let Some(r) = resolve {
-            barrier(&device, cmd, r.image, ca, (u, ca_l), (all, all));
-        }
-        let bg = scene.background;
-        let mut color_att = vk::RenderingAttachmentInfo::default()
-            .image_view(color.view)
-            .image_layout(ca_l)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [bg.x, bg.y, bg.z, 1.0],
-                },
-            });
-        if let Some(r) = resolve {
-            color_att = color_att
-                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                .resolve_image_view(r.view)
-                .resolve_image_layout(ca_l);
-        }
-        let depth_clear = vk::ClearDepthStencilValue {
-            depth: if o.reversed_z { 0.0 } else { 1.0 },
-            stencil: 0,
-        };
-        let depth_att = vk::RenderingAttachmentInfo::default()
-            .image_view(depth.view)
-            .image_layout(ds_l)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: depth_clear,
-            });
-        let color_atts = [color_att];
-        let info = vk::RenderingInfo::default()
-            .render_area(area)
-            .layer_count(1)
-            .color_attachments(&color_atts)
-            .depth_attachment(&depth_att)
-            .stencil_attachment(&depth_att);
-        // SAFETY: the attachments are in the layouts named above.
-        unsafe { device.cmd_begin_rendering(cmd, &info) };
-        if o.tessera {
-            record_tessera(cmd, slot as u32, &camera)?;
-        }
-        if o.own_object {
-            let mvp = projection(&camera) * camera.view() * box_model();
-            // SAFETY: cmd is recording inside the engine's pass; the engine rebinds all of its state.
             unsafe {
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, box_pipe);
-                device.cmd_set_viewport(cmd, 0, &[tessera_pipelines::viewport(o.width, o.height)]);
-                device.cmd_set_scissor(cmd, 0, &[area]);
-                device.cmd_push_constants(
-                    cmd,
-                    box_layout,
-                    vk::ShaderStageFlags::VERTEX,
-                    0,
-                    bytemuck::cast_slice(&mvp.to_cols_array()),
-                );
-                device.cmd_draw(cmd, 36, 1, 0, 0);
-            }
+                e.device
+                    .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+            }?;
         }
-        // SAFETY: matches cmd_begin_rendering.
-        unsafe { device.cmd_end_rendering(cmd) };
-        let out = resolve.as_ref().unwrap_or(color).image;
-        let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-        barrier(&device, cmd, out, ca, (ca_l, src), (all, all));
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(ca).layer_count(1))
-            .image_extent(vk::Extent3D {
-                width: o.width,
-                height: o.height,
-                depth: 1,
-            });
-        // SAFETY: the buffer holds the whole image; cmd is recording.
-        unsafe { device.cmd_copy_image_to_buffer(cmd, out, src, readbacks[f as usize].0, &[region]) };
+        record_frame(&e, &frames, &mut tessera, (&scene, &camera), &boxed, (f, cmd), o)?;
         // SAFETY: cmd is recording.
-        unsafe { device.end_command_buffer(cmd) }?;
+        unsafe { e.device.end_command_buffer(cmd) }?;
         let submit = [vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&cmd))];
         // SAFETY: the engine owns the queue; cmd is executable.
-        unsafe { device.queue_submit(queue, &submit, fences[slot]) }?;
+        unsafe { e.device.queue_submit(e.queue, &submit, frames.fences[slot]) }?;
         if f == 0 {
-            counters_after_first = (
-                ctx.counters(),
-                allocator.lock().unwrap().generate_report().allocations.len(),
-            );
+            counters_after_first = e.counters(&tessera.ctx);
         }
     }
     // SAFETY: waiting for the engine's own fences.
-    unsafe { device.wait_for_fences(&fences, true, u64::MAX) }?;
-    let counters_after_last = (
-        ctx.counters(),
-        allocator.lock().unwrap().generate_report().allocations.len(),
-    );
-    let mut frames = Vec::new();
-    for (_, mem) in &readbacks {
-        let data = mem
-            .as_ref()
-            .and_then(|m| m.mapped_slice())
-            .ok_or("readback is host-visible")?;
-        frames.push(image::RgbaImage::from_raw(o.width, o.height, data[..bytes as usize].to_vec()).ok_or("size")?);
-    }
-
-    // ---- teardown: Tessera first (its frames are done: the fences were waited for) -----------
-    drop(uploads);
-    drop(gpu_scene);
-    drop(renderer);
-    drop(ctx);
-    // SAFETY: every submitted frame has completed; nothing below is in use.
-    unsafe {
-        device.destroy_pipeline(box_pipe, None);
-        for m in box_modules {
-            device.destroy_shader_module(m, None);
-        }
-        device.destroy_pipeline_layout(box_layout, None);
-        for (buffer, mem) in readbacks {
-            device.destroy_buffer(buffer, None);
-            allocator.lock().unwrap().free(mem.expect("allocated"))?;
-        }
-        for (c, d, r) in targets {
-            for mut img in [Some(c), Some(d), r].into_iter().flatten() {
-                device.destroy_image_view(img.view, None);
-                device.destroy_image(img.image, None);
-                allocator.lock().unwrap().free(img.memory.take().expect("allocated"))?;
-            }
-        }
-        for f in fences {
-            device.destroy_fence(f, None);
-        }
-        device.destroy_command_pool(pool, None);
-    }
-    drop(Arc::try_unwrap(allocator).map_err(|_| "Tessera kept the engine's allocator")?);
-    // SAFETY: no child objects of the device remain.
-    unsafe { device.destroy_device(None) };
-    // SAFETY: the device is gone; the messenger goes before the instance.
-    unsafe { debug.destroy_debug_utils_messenger(messenger, None) };
-    // SAFETY: no child objects remain.
-    unsafe { instance.destroy_instance(None) };
-    let messages = MESSAGES.lock().unwrap().clone();
+    unsafe { e.device.wait_for_fences(&frames.fences, true, u64::MAX) }?;
+    let counters_after_last = e.counters(&tessera.ctx);
+    let images = frames.images(o)?;
+    // Teardown: Tessera first (its frames are done: the fences were waited for).
+    drop(tessera);
+    boxed.destroy(&e.device);
+    frames.destroy(&e)?;
+    e.destroy()?;
     Ok(EngineReport {
-        frames,
+        frames: images,
         cameras,
-        messages,
+        messages: MESSAGES.lock().unwrap().clone(),
         counters_after_first,
         counters_after_last,
     })

@@ -1,5 +1,5 @@
 //! The fuzz targets, shared by `cargo fuzz` (`fuzz/fuzz_targets/*.rs`) and the bounded proptests
-//! in `tests/fuzz.rs` that `make test` runs on stable Rust. Each takes arbitrary bytes and
+//! in `tests/gpu/fuzz.rs` that `make test` runs on stable Rust. Each takes arbitrary bytes and
 //! checks the contract: no panic, and every rejection is an `Err` with a one-line message.
 #![allow(dead_code)]
 

@@ -1,7 +1,7 @@
 //! Tessera: normal mapping and hardware tessellation on raw Vulkan, rendered offscreen and
 //! measured. This root crate owns the scene format, the three phases of drawing a scene, the
-//! offscreen renderer and test harness, and the embedded SPIR-V; the CLI is behind the `cli`
-//! feature.
+//! offscreen renderer and test harness, and the embedded SPIR-V. The `tessera` command line is
+//! its own crate (`crates/tessera-cli`).
 //!
 //! # Three phases
 //! 1. [`Scene`] — parsed and validated, CPU only ([`scene`]).
@@ -21,8 +21,7 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use tessera::{FrameParams, GpuScene, PrepareOptions, Renderer, Scene, TargetDesc};
-//! use tessera_vk::{vk, Context, ExternalContext};
+//! use tessera::{vk, Context, ExternalContext, FrameParams, GpuScene, PrepareOptions, Renderer, Scene, TargetDesc};
 //!
 //! # fn engine() -> (ExternalContext, vk::CommandBuffer) { unimplemented!() }
 //! let (external, cmd) = engine(); // the engine's instance, device, queue, allocator, command buffer
@@ -36,39 +35,46 @@
 //! };
 //! let mut gpu = GpuScene::prepare(&renderer, &scene, &target, &PrepareOptions::default())?;
 //! // Every frame, inside the engine's own vkCmdBeginRendering … vkCmdEndRendering:
-//! let mut params = FrameParams::from_scene(&scene, 1280, 720);
+//! let camera = scene.camera; // or the engine's own, moved every frame
+//! let mut params = FrameParams::from_camera(&scene, &camera, 1280, 720);
 //! params.slot = 1; // the engine's frame-in-flight index
-//! params.proj = tessera_pipelines::gpu::projection_reversed_z(0.8, 1280.0 / 720.0, 0.05);
+//! params.proj = camera.projection_reversed_z(1280.0 / 720.0);
 //! gpu.record(cmd, &params)?;
 //! // After the engine's fence says the last frame is done:
 //! drop(gpu);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! `examples/embed.rs` is a whole engine doing this; the README's "Embedding" section has the
-//! lifetime rules.
+//! Everything an engine needs is re-exported here, so `tessera` is its one dependency.
+//! `examples/embed.rs` is a whole engine doing this; `docs/embedding.md` has the lifetime rules.
 
 #[cfg(feature = "testing")]
 pub mod accuracy;
 pub mod assets;
+mod atomic;
 pub mod brdf;
 pub mod offscreen;
-pub mod output;
 pub mod pipeline_cache;
 pub mod prepare;
 pub mod record;
 mod renderer;
 pub mod scene;
-pub mod stats;
 #[cfg(feature = "testing")]
 pub mod testing;
 
 pub use offscreen::{Frame, Pixels, RenderOptions, Stats};
-pub use prepare::{GpuScene, PrepareOptions};
+pub use prepare::{GpuScene, ObjectEffects, PhaseTimes, PrepareOptions, PreparedStats};
 pub use record::FrameParams;
 pub use renderer::Renderer;
-pub use scene::Scene;
-pub use tessera_pipelines::TargetDesc;
+pub use scene::{Camera, Scene};
+// What an engine meets on the way, so that it needs no other Tessera crate.
+pub use tessera_pipelines::draw::DrawCounts;
+pub use tessera_pipelines::gpu::{projection, projection_reversed_z, Light};
+pub use tessera_pipelines::{viewport, TargetDesc};
+pub use tessera_vk::{
+    ash, gpu_allocator, vk, Context, ContextDesc, Counters, EnabledFeatures, ExternalContext, Message, MessageLog,
+    Severity, Uploads, Validation,
+};
 
 /// Every compiled shader variant, embedded at build time by `build.rs`.
 pub mod shaders {
@@ -88,6 +94,39 @@ pub enum Error {
     Mesh(#[from] tessera_mesh::Error),
     #[error(transparent)]
     NormalMap(#[from] tessera_normalmap::Error),
+    /// The scene needs device features the context was not created with.
+    #[error(
+        "{}: this scene needs the device feature(s) {}, which the device was not created with; \
+         enable them (an engine declares them in ExternalContext::enabled) or pick another device",
+        scene.display(),
+        missing.join(", ")
+    )]
+    MissingFeatures {
+        scene: std::path::PathBuf,
+        /// Vulkan feature names (`tessellationShader`, `fillModeNonSolid`).
+        missing: Vec<&'static str>,
+    },
+    /// [`FrameParams::slot`] at or past the frames in flight the scene was prepared with.
+    #[error(
+        "FrameParams::slot {slot} is out of range: the scene was prepared with {frames_in_flight} frames in flight"
+    )]
+    SlotOutOfRange { slot: u32, frames_in_flight: u32 },
+    /// [`GpuScene::set_transform`] on an object index the scene does not draw.
+    #[error("set_transform: the scene has no drawn object {object} (it has {parts} parts)")]
+    UnknownObject { object: usize, parts: usize },
+    /// An MSAA sample count the device's framebuffers do not support.
+    #[error(
+        "render.samples = {samples}: {device} supports {} sample(s) per pixel; use one of those",
+        supported.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+    )]
+    UnsupportedSamples {
+        samples: u32,
+        device: String,
+        supported: Vec<u32>,
+    },
+    /// A render size of 0 or past the device's largest image.
+    #[error("--width/--height {width}x{height}: must be 1..={max} on this device")]
+    ImageSize { width: u32, height: u32, max: u32 },
     /// Bad input that is not a scene key: a flag, a size, an embedded image.
     #[error("{0}")]
     Input(String),
@@ -99,28 +138,9 @@ pub enum Error {
     },
 }
 
-impl Error {
-    /// Whether the user can fix this (bad input, missing packages, an unsuitable device): the CLI
-    /// exits with code 2 for these and 1 for internal failures.
-    pub fn is_user_error(&self) -> bool {
-        use tessera_vk::Error as V;
-        match self {
-            Error::Scene(_) | Error::Mesh(_) | Error::NormalMap(_) | Error::Input(_) | Error::Write { .. } => true,
-            Error::Vk(v) | Error::Pipelines(tessera_pipelines::Error::Vk(v)) => matches!(
-                v,
-                V::Loader(_)
-                    | V::ValidationLayerMissing
-                    | V::DeviceNotFound { .. }
-                    | V::NoSuitableDevice { .. }
-                    | V::MissingFeatures { .. }
-                    | V::Invalid { .. }
-            ),
-            Error::Pipelines(p) => matches!(
-                p,
-                tessera_pipelines::Error::InvalidLevel { .. } | tessera_pipelines::Error::PatchTooLarge { .. }
-            ),
-        }
-    }
+/// Milliseconds since `t`.
+pub(crate) fn ms_since(t: std::time::Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
 }
 
 /// The crate's result type.

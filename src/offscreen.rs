@@ -7,11 +7,9 @@ use tessera_pipelines::draw::DrawCounts;
 use tessera_pipelines::{levels, TargetDesc};
 use tessera_vk::{vk, ColorFormat, Image, ImageBarrier, PipelineStatistics, PipelineStatisticsQuery, TimestampQueries};
 
-pub use crate::prepare::ObjectEffects;
-use crate::prepare::{GpuScene, PrepareOptions};
+use crate::prepare::ObjectEffects;
+use crate::prepare::{GpuScene, PreparedStats, TestKnobs};
 use crate::record::FrameParams;
-pub use crate::renderer::Renderer;
-use crate::scene::Scene;
 use crate::{Error, Result};
 
 /// Per-render options.
@@ -26,10 +24,9 @@ pub struct RenderOptions {
     pub frames: u32,
     /// Upper bound on tessellation-evaluation invocations in one draw.
     pub max_evaluations_per_draw: u64,
-    /// See [`PrepareOptions::anisotropic_height_sampler`]: for positive-control tests only.
-    pub anisotropic_height_sampler: bool,
-    /// See [`PrepareOptions::own_patch_records`]: for positive-control tests only.
-    pub own_patch_records: bool,
+    /// See [`PrepareOptions::testing`]: for positive-control tests only.
+    #[doc(hidden)]
+    pub testing: TestKnobs,
     /// Overrides the scene's `[render] samples` (MSAA).
     pub samples: Option<u32>,
 }
@@ -42,8 +39,7 @@ impl Default for RenderOptions {
             format: ColorFormat::Rgba8Srgb,
             frames: 1,
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
-            anisotropic_height_sampler: false,
-            own_patch_records: false,
+            testing: TestKnobs::default(),
             samples: None,
         }
     }
@@ -68,19 +64,12 @@ impl Pixels {
     }
 }
 
-/// Wall-clock time of each phase of a render, in milliseconds (`--stats` `phases_ms`).
+/// Wall-clock time of the phases of a render that are not preparation, in milliseconds
+/// (`--stats` `phases_ms`, with [`crate::prepare::PhaseTimes`] for the preparation phases).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Phases {
     /// Reading and validating the scene file (filled in by whoever parsed it).
     pub parse: f64,
-    /// Decoding images and height maps, loading glTF, generating meshes.
-    pub load: f64,
-    /// Deriving normal maps, mip chains and tangents.
-    pub derive: f64,
-    /// Creating buffers and textures and copying them to the device.
-    pub upload: f64,
-    /// Building pipelines (or finding them in the cache).
-    pub pipelines: f64,
     /// CPU time recording every frame's commands.
     pub record: f64,
     /// GPU time of every frame (timestamps), summed.
@@ -89,10 +78,6 @@ pub struct Phases {
     pub readback: f64,
     /// The whole render call, plus `parse`.
     pub total: f64,
-    /// Of `load`: decoding the images the effects need, in parallel (not added to `total` again).
-    pub decode: f64,
-    /// Of `load`: building colour and data mip chains (not added to `total` again).
-    pub mips: f64,
 }
 
 /// What a render did and measured.
@@ -107,24 +92,17 @@ pub struct Stats {
     pub gpu_ms: Vec<f64>,
     /// CPU time spent preparing the scene (loading, generating, uploading, building pipelines).
     pub prepare_ms: f64,
+    /// What preparation made (bytes, textures, pipelines, warnings) and where its time went.
+    pub prepared: PreparedStats,
     pub phases_ms: Phases,
     pub pipeline_statistics: Option<PipelineStatistics>,
     pub objects: Vec<ObjectEffects>,
-    pub pipelines_built: Vec<String>,
     pub draw_calls: u32,
     pub patches: u64,
     /// Triangles the CPU mirror of the tessellator predicts for fixed-level objects with every
     /// patch visible (`None` if any object is adaptive).
     pub expected_tessellated_triangles: Option<u64>,
     pub static_triangles: u64,
-    pub vertex_bytes: u64,
-    pub index_bytes: u64,
-    pub texture_bytes: u64,
-    /// Bytes of watertight-displacement data on the GPU (0 where nothing displaces).
-    pub watertight_bytes: u64,
-    /// Debug names of the textures this render created (e.g. `materials.paving.normal`).
-    pub textures: Vec<String>,
-    pub warnings: Vec<String>,
 }
 
 impl Stats {
@@ -197,16 +175,10 @@ impl OffscreenTarget {
         let supported = ctx.caps().framebuffer_sample_counts;
         let flag = tessera_vk::conv::map_sample_count(samples)
             .filter(|f| supported.contains(*f))
-            .ok_or_else(|| {
-                Error::Input(format!(
-                    "render.samples = {samples}: {} supports {} sample(s) per pixel; use one of those",
-                    ctx.caps().device_name,
-                    tessera_vk::conv::map_sample_counts_list(supported)
-                        .iter()
-                        .map(u32::to_string)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
+            .ok_or_else(|| Error::UnsupportedSamples {
+                samples,
+                device: ctx.caps().device_name.clone(),
+                supported: tessera_vk::conv::map_sample_counts_list(supported),
             })?;
         let msaa = (samples > 1)
             .then(|| Image::color_target_msaa(ctx, "frame.color.msaa", width, height, format, flag))
@@ -238,7 +210,7 @@ impl OffscreenTarget {
         let counts = ctx.submit_and_wait("frame", |cmd| {
             let r = Instant::now();
             let c = record_frame(cmd, self, scene, params, background, w, h);
-            record_ms = r.elapsed().as_secs_f64() * 1e3;
+            record_ms = crate::ms_since(r);
             c.map_err(|e| match e {
                 Error::Vk(v) => v,
                 other => tessera_vk::Error::Invalid {
@@ -292,96 +264,6 @@ impl OffscreenTarget {
     }
 }
 
-impl Renderer {
-    /// Renders `scene` offscreen: [`GpuScene::prepare`], then `opts.frames` times record, submit
-    /// and wait, then read the last image back.
-    pub fn render(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<Frame> {
-        let start = Instant::now();
-        let ctx = self.context().clone();
-        let caps = ctx.caps().clone();
-        let width = opts.width.unwrap_or(scene.width);
-        let height = opts.height.unwrap_or(scene.height);
-        if width == 0 || height == 0 || width > caps.max_image_dimension_2d || height > caps.max_image_dimension_2d {
-            return Err(Error::Input(format!(
-                "--width/--height {width}x{height}: must be 1..={} on this device",
-                caps.max_image_dimension_2d
-            )));
-        }
-        let params = FrameParams::from_scene(scene, width, height);
-        let prepare = PrepareOptions {
-            frames_in_flight: 1,
-            max_evaluations_per_draw: opts.max_evaluations_per_draw,
-            static_view_proj: Some(params.proj * params.view),
-            static_origin: params.origin,
-            anisotropic_height_sampler: opts.anisotropic_height_sampler,
-            own_patch_records: opts.own_patch_records,
-        };
-        let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;
-        let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;
-        let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
-        let frames = opts.frames.max(1);
-        let mut gpu_ms = Vec::new();
-        let mut stats = None;
-        let mut counts = DrawCounts::default();
-        let mut record_ms = 0.0;
-        for _ in 0..frames {
-            let f = t.draw(&mut gpu_scene, &params, scene.background)?;
-            counts = f.counts;
-            record_ms += f.record_ms;
-            gpu_ms.extend(f.gpu_ms);
-            stats = f.pipeline_statistics;
-        }
-        let readback = Instant::now();
-        let pixels = t.read()?;
-        let readback_ms = readback.elapsed().as_secs_f64() * 1e3;
-        let prepared = gpu_scene.stats().clone();
-        let (static_triangles, expected) = gpu_scene.triangle_counts();
-        let objects = gpu_scene.object_effects();
-        // Every submit above waited for its fence, so nothing is pending: drop in reverse order.
-        drop(t);
-        drop(gpu_scene);
-        let p = prepared.phases;
-        Ok(Frame {
-            pixels,
-            stats: Stats {
-                width,
-                height,
-                device: caps.device_name.clone(),
-                driver: format!("{} {}", caps.driver_name, caps.driver_info),
-                frames,
-                phases_ms: Phases {
-                    parse: 0.0,
-                    load: p.load_ms,
-                    derive: p.derive_ms,
-                    upload: p.upload_ms,
-                    pipelines: p.pipelines_ms,
-                    record: record_ms,
-                    gpu: gpu_ms.iter().sum(),
-                    readback: readback_ms,
-                    total: start.elapsed().as_secs_f64() * 1e3,
-                    decode: p.decode_ms,
-                    mips: p.mips_ms,
-                },
-                gpu_ms,
-                prepare_ms,
-                pipeline_statistics: stats,
-                objects,
-                pipelines_built: prepared.pipelines_built,
-                draw_calls: counts.draw_calls,
-                patches: counts.patches,
-                expected_tessellated_triangles: expected,
-                static_triangles,
-                vertex_bytes: prepared.vertex_bytes,
-                index_bytes: prepared.index_bytes,
-                texture_bytes: prepared.texture_bytes,
-                watertight_bytes: prepared.watertight_bytes,
-                textures: prepared.textures,
-                warnings: prepared.warnings,
-            },
-        })
-    }
-}
-
 /// Records one offscreen frame: query resets, layout transitions, the timed and counted
 /// rendering pass around [`GpuScene::record`], and the closing timestamp.
 fn record_frame(
@@ -401,6 +283,29 @@ fn record_frame(
     if let Some(q) = &t.queries {
         q.reset(cmd);
     }
+    to_attachment_layouts(&ctx, cmd, t);
+    if let Some(ts) = &t.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
+    }
+    if let Some(q) = &t.queries {
+        q.begin(cmd, 0);
+    }
+    begin_rendering(d, cmd, t, clear, scene.target().far_depth(), (width, height));
+    let counts = scene.record(cmd, params);
+    // SAFETY: matches cmd_begin_rendering above (also when recording failed, so cmd can end).
+    unsafe { d.cmd_end_rendering(cmd) };
+    let counts = counts?;
+    if let Some(q) = &t.queries {
+        q.end(cmd, 0);
+    }
+    if let Some(ts) = &t.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
+    }
+    Ok(counts)
+}
+
+/// The colour (and MSAA) images to colour-attachment layout, depth to depth-attachment.
+fn to_attachment_layouts(ctx: &tessera_vk::Context, cmd: vk::CommandBuffer, t: &OffscreenTarget) {
     let depth_access =
         vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ;
     let fragment_tests = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
@@ -416,10 +321,10 @@ fn record_frame(
         mip_levels: 1,
     };
     if let Some(m) = &t.msaa {
-        tessera_vk::image_barrier(&ctx, cmd, &[color_barrier(m.raw())]);
+        tessera_vk::image_barrier(ctx, cmd, &[color_barrier(m.raw())]);
     }
     tessera_vk::image_barrier(
-        &ctx,
+        ctx,
         cmd,
         &[
             color_barrier(t.color.raw()),
@@ -436,12 +341,18 @@ fn record_frame(
             },
         ],
     );
-    if let Some(ts) = &t.timestamps {
-        ts.write(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
-    }
-    if let Some(q) = &t.queries {
-        q.begin(cmd, 0);
-    }
+}
+
+/// Begins the rendering pass: colour cleared to `clear` (resolved from the MSAA image when
+/// there is one), depth cleared to `far_depth` and stored for depth readback.
+fn begin_rendering(
+    d: &tessera_vk::ash::Device,
+    cmd: vk::CommandBuffer,
+    t: &OffscreenTarget,
+    clear: glam::Vec3,
+    far_depth: f32,
+    (width, height): (u32, u32),
+) {
     let clear_color = vk::ClearValue {
         color: vk::ClearColorValue {
             float32: [clear.x, clear.y, clear.z, 1.0],
@@ -477,7 +388,7 @@ fn record_frame(
         })
         .clear_value(vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
-                depth: scene.target().far_depth(),
+                depth: far_depth,
                 stencil: 0,
             },
         });
@@ -492,17 +403,6 @@ fn record_frame(
         .depth_attachment(&depth_att);
     // SAFETY: attachments are in the layouts named above; cmd is recording.
     unsafe { d.cmd_begin_rendering(cmd, &info) };
-    let counts = scene.record(cmd, params);
-    // SAFETY: matches cmd_begin_rendering above (also when recording failed, so cmd can end).
-    unsafe { d.cmd_end_rendering(cmd) };
-    let counts = counts?;
-    if let Some(q) = &t.queries {
-        q.end(cmd, 0);
-    }
-    if let Some(ts) = &t.timestamps {
-        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
-    }
-    Ok(counts)
 }
 
 /// Every pixel of a float render is finite.

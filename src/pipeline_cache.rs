@@ -1,12 +1,11 @@
 //! A `VkPipelineCache` kept on disk between runs, one file per device and driver.
 //!
-//! Off by default: on lavapipe (Mesa 22.3) it does not measurably shorten a cold start (the
-//! README's startup table: 390 ms against 421 ms, inside the run-to-run spread), because
+//! The caller picks the folder (the `tessera` CLI reads `TESSERA_PIPELINE_CACHE`; an engine
+//! usually has its own cache). On lavapipe (Mesa 22.3) it does not measurably shorten a cold
+//! start (390 ms against 421 ms, inside the run-to-run spread; docs/measurements.md), because
 //! lavapipe compiles shaders at first draw, not at pipeline creation, and Mesa's own disk cache
-//! already covers the warm case. `TESSERA_PIPELINE_CACHE=on` keeps it under the user's cache
-//! folder (`$XDG_CACHE_HOME/tessera`, else `~/.cache/tessera`); `TESSERA_PIPELINE_CACHE=<folder>`
-//! puts it there. A missing, unreadable or foreign file only means an empty cache (the driver
-//! checks the header); failing to write it is logged, never an error.
+//! already covers the warm case. A missing, unreadable or foreign file only means an empty cache
+//! (the driver checks the header); failing to write it is logged, never an error.
 
 use std::path::PathBuf;
 
@@ -36,26 +35,16 @@ pub fn map_file_stem(s: &str) -> String {
 }
 
 impl PipelineCacheFile {
-    /// The cache file for `ctx`'s device, or `None` when off (the default) or no cache folder
-    /// is known.
-    pub fn for_context(ctx: &Context) -> Option<Self> {
-        let v = std::env::var("TESSERA_PIPELINE_CACHE").ok()?;
-        let dir = match v.to_ascii_lowercase().as_str() {
-            "" | "off" | "0" | "no" | "false" => return None,
-            "on" | "1" | "yes" | "true" => std::env::var_os("XDG_CACHE_HOME")
-                .map(PathBuf::from)
-                .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?
-                .join("tessera"),
-            _ => PathBuf::from(v),
-        };
+    /// The cache file for `ctx`'s device in `dir`.
+    pub fn in_dir(dir: &std::path::Path, ctx: &Context) -> Self {
         let c = ctx.caps();
         let stem = map_file_stem(&format!(
             "{:04x} {} {} {}",
             c.vendor_id, c.device_name, c.driver_name, c.driver_info
         ));
-        Some(PipelineCacheFile {
+        PipelineCacheFile {
             path: dir.join(format!("pipelines-{stem}.bin")),
-        })
+        }
     }
 
     /// The stored data, if any.
@@ -71,7 +60,7 @@ impl PipelineCacheFile {
                 return;
             }
         }
-        if let Err(e) = crate::output::write_atomic(&self.path, data) {
+        if let Err(e) = crate::atomic::write_atomic(&self.path, data) {
             log::warn!("pipeline cache: {e}");
         }
     }

@@ -9,7 +9,7 @@ use tessera_pipelines::Pass;
 use tessera_vk::vk;
 
 use crate::prepare::GpuScene;
-use crate::scene::Scene;
+use crate::scene::{Camera, Scene};
 use crate::{Error, Result};
 
 /// What one frame needs: which slot, the camera, the area drawn, and the lighting.
@@ -43,15 +43,22 @@ pub struct FrameParams<'a> {
 impl<'a> FrameParams<'a> {
     /// The scene's own camera, lights and ambient term, drawing all of a `width × height` target.
     pub fn from_scene(scene: &'a Scene, width: u32, height: u32) -> Self {
+        Self::from_camera(scene, &scene.camera, width, height)
+    }
+
+    /// The scene's lights and ambient term seen through `camera` (an engine's moving camera:
+    /// one per frame), drawing all of a `width × height` target. For a reversed-Z target, set
+    /// `proj` to [`Camera::projection_reversed_z`] afterwards.
+    pub fn from_camera(scene: &'a Scene, camera: &Camera, width: u32, height: u32) -> Self {
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D { width, height },
         };
         FrameParams {
             slot: 0,
-            view: scene.camera.view_relative(),
-            origin: scene.camera.position,
-            proj: scene.camera.projection(width as f32 / height as f32),
+            view: camera.view_relative(),
+            origin: camera.position,
+            proj: camera.projection(width as f32 / height as f32),
             viewport: area,
             scissor: area,
             lights: &scene.lights,
@@ -80,12 +87,19 @@ impl GpuScene {
     pub fn record(&mut self, cmd: vk::CommandBuffer, params: &FrameParams<'_>) -> Result<DrawCounts> {
         let slot = params.slot as usize;
         if slot >= self.slots.len() {
-            return Err(Error::Input(format!(
-                "FrameParams::slot {} is out of range: the scene was prepared with {} frames in flight",
-                params.slot,
-                self.slots.len()
-            )));
+            return Err(Error::SlotOutOfRange {
+                slot: params.slot,
+                frames_in_flight: self.slots.len() as u32,
+            });
         }
+        let frame = self.frame_uniforms(params);
+        self.write_slot(slot, &frame, params)?;
+        self.gather_draws(params);
+        Ok(self.bind_and_draw(cmd, slot, params))
+    }
+
+    /// The frame block: camera, lights moved with the origin, ambient and tone map.
+    fn frame_uniforms(&self, params: &FrameParams<'_>) -> FrameUniforms {
         let extent = params.viewport.extent;
         // Lights move with the origin too (on the stack: recording does not allocate).
         let mut lights = [Light::point(Vec3::ZERO, Vec3::ZERO, Vec3::ZERO); MAX_LIGHTS];
@@ -108,14 +122,26 @@ impl GpuScene {
             Some(g) => g.extend(1.0).to_array(),
             None => [0.0; 4],
         };
+        frame
+    }
+
+    /// Writes the frame block and every object's origin-relative model matrix into `slot`.
+    fn write_slot(&mut self, slot: usize, frame: &FrameUniforms, params: &FrameParams<'_>) -> Result<()> {
         for (od, part) in self.objects.iter_mut().zip(&self.parts) {
             od.model = part.model_relative(params.origin).to_cols_array_2d();
         }
         let s = &mut self.slots[slot];
-        s.frame.write(0, bytemuck::bytes_of(&frame))?;
+        s.frame.write(0, bytemuck::bytes_of(frame))?;
         if !self.objects.is_empty() {
             s.objects.write(0, bytemuck::cast_slice(&self.objects))?;
         }
+        Ok(())
+    }
+
+    /// The frame's draws into the scratch lists, without allocating: parts outside the view
+    /// culled on the CPU; opaque draws by pipeline rank, blended ones farthest first, overlays
+    /// last.
+    fn gather_draws(&mut self, params: &FrameParams<'_>) {
         let planes = frustum_planes(params.proj * params.view);
         // The eye in the origin-relative space the parts are placed in.
         let eye = params.view.inverse().w_axis.truncate();
@@ -163,9 +189,12 @@ impl GpuScene {
             .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.object_index.cmp(&b.1.object_index)));
         self.scratch.extend(self.scratch_blend.iter().map(|(_, d)| *d));
         self.scratch.extend_from_slice(&self.scratch_overlay);
+    }
 
+    /// Sets viewport, scissor and set 0, then records the gathered draws.
+    fn bind_and_draw(&self, cmd: vk::CommandBuffer, slot: usize, params: &FrameParams<'_>) -> DrawCounts {
         let d = self.ctx.device();
-        let shared = self._shared.clone();
+        let shared = self.shared.clone();
         let pipelines = shared.pipelines();
         let layouts = pipelines.layouts();
         // SAFETY: the pipelines declare viewport and scissor as dynamic state; cmd is recording.
@@ -183,13 +212,7 @@ impl GpuScene {
                 &[],
             )
         };
-        Ok(draw::record(
-            &self.ctx,
-            cmd,
-            layouts,
-            &self.scratch,
-            self.max_evaluations_per_draw,
-        ))
+        draw::record(&self.ctx, cmd, layouts, &self.scratch, self.max_evaluations_per_draw)
     }
 }
 

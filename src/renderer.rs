@@ -8,7 +8,15 @@ use tessera_pipelines::Pipelines;
 use tessera_vk::conv::Filter;
 use tessera_vk::{vk, AddressMode, Context, Image, Sampler, SamplerDesc, TextureFormat};
 
-use crate::Result;
+use std::time::Instant;
+
+use tessera_pipelines::draw::DrawCounts;
+
+use crate::offscreen::{Frame, OffscreenTarget, Phases, RenderOptions, Stats};
+use crate::prepare::{GpuScene, PrepareOptions};
+use crate::record::FrameParams;
+use crate::scene::Scene;
+use crate::{Error, Result};
 
 /// The filters the renderer keeps a sampler for.
 pub(crate) const FILTERS: [Filter; 5] = [
@@ -149,5 +157,82 @@ impl Renderer {
     /// The pipeline cache's contents, to store for the next run (`None` without a cache).
     pub fn pipeline_cache_data(&self) -> Result<Option<Vec<u8>>> {
         Ok(self.shared.pipelines().pipeline_cache_data()?)
+    }
+}
+
+impl Renderer {
+    /// Renders `scene` offscreen: [`GpuScene::prepare`], then `opts.frames` times record, submit
+    /// and wait, then read the last image back.
+    pub fn render(&mut self, scene: &Scene, opts: &RenderOptions) -> Result<Frame> {
+        let start = Instant::now();
+        let ctx = self.context().clone();
+        let caps = ctx.caps().clone();
+        let width = opts.width.unwrap_or(scene.width);
+        let height = opts.height.unwrap_or(scene.height);
+        if width == 0 || height == 0 || width > caps.max_image_dimension_2d || height > caps.max_image_dimension_2d {
+            return Err(Error::ImageSize {
+                width,
+                height,
+                max: caps.max_image_dimension_2d,
+            });
+        }
+        let params = FrameParams::from_scene(scene, width, height);
+        let prepare = PrepareOptions {
+            frames_in_flight: 1,
+            max_evaluations_per_draw: opts.max_evaluations_per_draw,
+            static_view_proj: Some(params.proj * params.view),
+            static_origin: params.origin,
+            testing: opts.testing,
+        };
+        let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;
+        let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;
+        let prepare_ms = crate::ms_since(start);
+        let frames = opts.frames.max(1);
+        let mut gpu_ms = Vec::new();
+        let mut stats = None;
+        let mut counts = DrawCounts::default();
+        let mut record_ms = 0.0;
+        for _ in 0..frames {
+            let f = t.draw(&mut gpu_scene, &params, scene.background)?;
+            counts = f.counts;
+            record_ms += f.record_ms;
+            gpu_ms.extend(f.gpu_ms);
+            stats = f.pipeline_statistics;
+        }
+        let readback = Instant::now();
+        let pixels = t.read()?;
+        let readback_ms = crate::ms_since(readback);
+        let prepared = gpu_scene.stats().clone();
+        let (static_triangles, expected) = gpu_scene.triangle_counts();
+        let objects = gpu_scene.object_effects();
+        // Every submit above waited for its fence, so nothing is pending: drop in reverse order.
+        drop(t);
+        drop(gpu_scene);
+        Ok(Frame {
+            pixels,
+            stats: Stats {
+                width,
+                height,
+                device: caps.device_name.clone(),
+                driver: format!("{} {}", caps.driver_name, caps.driver_info),
+                frames,
+                phases_ms: Phases {
+                    parse: 0.0,
+                    record: record_ms,
+                    gpu: gpu_ms.iter().sum(),
+                    readback: readback_ms,
+                    total: crate::ms_since(start),
+                },
+                gpu_ms,
+                prepare_ms,
+                pipeline_statistics: stats,
+                objects,
+                prepared,
+                draw_calls: counts.draw_calls,
+                patches: counts.patches,
+                expected_tessellated_triangles: expected,
+                static_triangles,
+            },
+        })
     }
 }

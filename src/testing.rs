@@ -43,7 +43,7 @@ pub const BAD_PIXEL_FLIP: f32 = 0.1;
 
 /// FLIP limits for comparing renders that should show the same thing. Set on lavapipe
 /// (Mesa 22.3.6, LLVM 15.0.6, 256-bit): at most 0.01% clearly wrong pixels (51 of a 960×540
-/// image; a 40-pixel crack in a 256² image fails, see `tests/render.rs`), a mean of 0.001 and a
+/// image; a 40-pixel crack in a 256² image fails, see `tests/gpu/render.rs`), a mean of 0.001 and a
 /// 99th percentile of 0.02.
 pub const DEFAULT: Tolerance = Tolerance {
     mean: 0.001,
@@ -170,7 +170,7 @@ pub fn write_difference(path: &Path, reference: &image::RgbaImage, test: &image:
     let rgb = d.apply_color_lut(&nv_flip::magma_lut()).to_vec();
     let img = image::RgbImage::from_raw(d.width(), d.height(), rgb)
         .ok_or_else(|| Error::Input("FLIP map has an unexpected size".into()))?;
-    crate::output::write_png(path, &image::DynamicImage::ImageRgb8(img))
+    crate::atomic::write_png(path, &image::DynamicImage::ImageRgb8(img))
 }
 
 /// Where `-actual`/`-difference` images go: `$CARGO_TARGET_DIR/golden`, else `target/golden`.
@@ -190,7 +190,7 @@ pub fn compare_golden_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol:
         let _ = std::fs::create_dir_all(&out_dir);
         let a = out_dir.join(format!("{name}-actual.png"));
         let rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
-        let _ = crate::output::write_png(&a, &image::DynamicImage::ImageRgb8(rgb));
+        let _ = crate::atomic::write_png(&a, &image::DynamicImage::ImageRgb8(rgb));
         let mut msg = format!("actual: {}", a.display());
         if let Some(r) = reference {
             let p = out_dir.join(format!("{name}-difference.png"));
@@ -202,7 +202,7 @@ pub fn compare_golden_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol:
     };
     if blessing() {
         let rgb = image::DynamicImage::ImageRgba8(actual.clone()).to_rgb8();
-        crate::output::write_png(&reference_path, &image::DynamicImage::ImageRgb8(rgb)).map_err(|e| e.to_string())?;
+        crate::atomic::write_png(&reference_path, &image::DynamicImage::ImageRgb8(rgb)).map_err(|e| e.to_string())?;
         BLESSED.with(|b| b.set(b.get() + 1));
         return Ok(format!("blessed {}", reference_path.display()));
     }

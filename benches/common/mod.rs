@@ -4,11 +4,21 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The repository root (the workspace's, also from `crates/tessera-cli`'s benchmarks).
+pub fn repo() -> PathBuf {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest
+        .ancestors()
+        .find(|p| p.join("Cargo.lock").is_file())
+        .unwrap_or(manifest)
+        .to_path_buf()
+}
+
 /// Cargo's target folder (where criterion writes its estimates and we write result tables).
 pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+        .unwrap_or_else(|| repo().join("target"))
 }
 
 /// Criterion's median estimate for `group/id` in this run, in seconds.

@@ -61,6 +61,9 @@ pub struct MatDesc {
     pub address: AddressMode,
     /// How the normal map is filtered (`normal_filter`).
     pub normal_filter: tessera_vk::conv::Filter,
+    /// How the albedo, emissive, metallic-roughness and occlusion textures are filtered where
+    /// the file gives no sampler of its own (`texture_filter`; anisotropic ×16 for glTF).
+    pub texture_filter: tessera_vk::conv::Filter,
     pub double_sided: bool,
     /// Back faces flat in this colour (`back_face_color`).
     pub back_face: Option<Vec3>,
@@ -168,6 +171,7 @@ impl MatDesc {
             normal_bits: m.normal_bits,
             address: m.address,
             normal_filter: m.normal_filter,
+            texture_filter: m.texture_filter,
             double_sided: m.double_sided,
             back_face: m.back_face_color,
             normal_green_up: m.normal_green_up,
@@ -238,6 +242,7 @@ impl MatDesc {
             normal_bits: 8,
             address: AddressMode::Repeat,
             normal_filter: tessera_vk::conv::Filter::Anisotropic(16),
+            texture_filter: tessera_vk::conv::Filter::Anisotropic(16),
             double_sided: m.double_sided,
             back_face: None,
             // glTF normal maps follow the OpenGL convention.

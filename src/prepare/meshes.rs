@@ -76,6 +76,46 @@ pub(crate) fn build_mesh(
     Ok(mesh)
 }
 
+/// Levels clamped to what the device can do, each reported once per object and kind.
+struct Clamped {
+    max_level: u32,
+    raised: Vec<String>,
+    lowered: Vec<String>,
+}
+
+impl Clamped {
+    fn level(&mut self, key: String, v: f64) -> Result<f32> {
+        let (clamped, w) = levels::sanitize_level(&key, v, self.max_level)?;
+        if w.is_some() {
+            let field = key.rsplit_once('.').map(|(_, f)| f.to_string()).unwrap_or(key);
+            if v < 1.0 {
+                self.raised.push(format!("{field} = {v}"));
+            } else {
+                self.lowered.push(format!("{field} = {v}"));
+            }
+        }
+        Ok(clamped)
+    }
+
+    /// One warning for the levels raised to 1, one for those lowered to the device's maximum.
+    fn warn(&self, key: &str, warnings: &mut Vec<String>) {
+        let list = |v: &[String]| (v.join(", "), if v.len() == 1 { "is" } else { "are" });
+        if !self.raised.is_empty() {
+            let (l, verb) = list(&self.raised);
+            warnings.push(format!(
+                "{key}: {l} {verb} below 1 and raised to 1 (a level of 0 would discard every patch)"
+            ));
+        }
+        if !self.lowered.is_empty() {
+            let (l, verb) = list(&self.lowered);
+            warnings.push(format!(
+                "{key}: {l} {verb} above this device's maxTessellationGenerationLevel and lowered to {}",
+                self.max_level
+            ));
+        }
+    }
+}
+
 /// Fills the tessellation fields of `od`; returns the draw's patch info and, for fixed levels,
 /// the triangles the CPU mirror predicts.
 pub(crate) fn tessellation_data(
@@ -87,82 +127,28 @@ pub(crate) fn tessellation_data(
     index_count: u32,
     warnings: &mut Vec<String>,
 ) -> Result<(Option<PatchDraw>, Option<u64>)> {
-    // Clamped levels are reported once per object and kind, not once per level.
-    let (mut raised, mut lowered) = (Vec::new(), Vec::new());
-    let mut check = |key: String, v: f64| -> Result<f32> {
-        let (clamped, w) = levels::sanitize_level(&key, v, max_level)?;
-        if w.is_some() {
-            let field = key.rsplit_once('.').map(|(_, f)| f.to_string()).unwrap_or(key);
-            if v < 1.0 {
-                raised.push(format!("{field} = {v}"));
-            } else {
-                lowered.push(format!("{field} = {v}"));
-            }
-        }
-        Ok(clamped)
+    let mut c = Clamped {
+        max_level,
+        raised: Vec::new(),
+        lowered: Vec::new(),
     };
     let cps = te.domain.control_points();
     let patches = (index_count / cps) as u64;
     let (max_rounded, expected) = match te.mode {
         LevelMode::Fixed => {
-            let outer: Vec<f32> = t
-                .outer
-                .iter()
-                .enumerate()
-                .map(|(i, &v)| check(format!("{}.outer[{i}]", t.key), v))
-                .collect::<Result<_>>()?;
-            let inner: Vec<f32> = t
-                .inner
-                .iter()
-                .enumerate()
-                .map(|(i, &v)| check(format!("{}.inner[{i}]", t.key), v))
-                .collect::<Result<_>>()?;
-            for (i, v) in outer.iter().enumerate() {
-                od.outer[i] = *v;
-            }
-            od.inner[0] = inner[0];
-            od.inner[1] = *inner.get(1).unwrap_or(&inner[0]);
-            let all = outer.iter().chain(&inner).cloned().fold(1.0f32, f32::max);
-            let per_patch = match te.domain {
-                Domain::Quads => levels::quad_triangles(
-                    [outer[0], outer[1], outer[2], outer[3]],
-                    [inner[0], inner[1]],
-                    te.spacing,
-                    max_level,
-                ),
-                Domain::Triangles => {
-                    levels::triangle_triangles([outer[0], outer[1], outer[2]], inner[0], te.spacing, max_level)
-                }
-            };
-            (
-                levels::max_rounded_level(all, te.spacing, max_level),
-                Some(per_patch * patches),
-            )
+            let (max_rounded, per_patch) = fixed_levels(t, te, &mut c, od)?;
+            (max_rounded, Some(per_patch * patches))
         }
         LevelMode::Adaptive => {
-            let lo = check(format!("{}.min_level", t.key), t.min_level)?;
-            let hi = check(format!("{}.max_level", t.key), t.max_level)?;
+            let lo = c.level(format!("{}.min_level", t.key), t.min_level)?;
+            let hi = c.level(format!("{}.max_level", t.key), t.max_level)?;
             od.inner[2] = t.target_px;
             od.inner[3] = hi;
             od.displacement[3] = lo;
             (levels::max_rounded_level(hi, te.spacing, max_level), None)
         }
     };
-    let list = |v: &[String]| (v.join(", "), if v.len() == 1 { "is" } else { "are" });
-    if !raised.is_empty() {
-        let (l, verb) = list(&raised);
-        warnings.push(format!(
-            "{}: {l} {verb} below 1 and raised to 1 (a level of 0 would discard every patch)",
-            t.key
-        ));
-    }
-    if !lowered.is_empty() {
-        let (l, verb) = list(&lowered);
-        warnings.push(format!(
-            "{}: {l} {verb} above this device's maxTessellationGenerationLevel and lowered to {max_level}",
-            t.key
-        ));
-    }
+    c.warn(&t.key, warnings);
     if te.displace {
         let s = m.height_scale;
         od.displacement[0] = s;
@@ -176,6 +162,42 @@ pub(crate) fn tessellation_data(
         }),
         expected,
     ))
+}
+
+/// Fixed outer and inner levels into `od`; returns the largest rounded level and the
+/// triangles one patch makes.
+fn fixed_levels(t: &TessellationSpec, te: Tessellation, c: &mut Clamped, od: &mut ObjectData) -> Result<(u32, u64)> {
+    let max_level = c.max_level;
+    let outer: Vec<f32> = t
+        .outer
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| c.level(format!("{}.outer[{i}]", t.key), v))
+        .collect::<Result<_>>()?;
+    let inner: Vec<f32> = t
+        .inner
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| c.level(format!("{}.inner[{i}]", t.key), v))
+        .collect::<Result<_>>()?;
+    for (i, v) in outer.iter().enumerate() {
+        od.outer[i] = *v;
+    }
+    od.inner[0] = inner[0];
+    od.inner[1] = *inner.get(1).unwrap_or(&inner[0]);
+    let all = outer.iter().chain(&inner).cloned().fold(1.0f32, f32::max);
+    let per_patch = match te.domain {
+        Domain::Quads => levels::quad_triangles(
+            [outer[0], outer[1], outer[2], outer[3]],
+            [inner[0], inner[1]],
+            te.spacing,
+            max_level,
+        ),
+        Domain::Triangles => {
+            levels::triangle_triangles([outer[0], outer[1], outer[2]], inner[0], te.spacing, max_level)
+        }
+    };
+    Ok((levels::max_rounded_level(all, te.spacing, max_level), per_patch))
 }
 
 pub(crate) fn world_bounds(m: Mat4, lo: Vec3, hi: Vec3, pad: f32) -> (Vec3, Vec3) {

@@ -2,10 +2,14 @@
 //! textures, uniforms, descriptor sets, pipelines from the shared cache), ready to be recorded
 //! any number of times into any command buffer (see [`crate::record`]).
 
-pub mod materials;
+mod descriptors;
+mod draws;
+mod geometry;
+mod material_textures;
+pub(crate) mod materials;
 mod meshes;
 mod parts;
-pub mod textures;
+pub(crate) mod textures;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -14,22 +18,17 @@ use std::time::Instant;
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use tessera_pipelines::draw::Draw;
 use tessera_pipelines::gpu::ObjectData;
-use tessera_pipelines::{levels, NormalMap, Pass, TargetDesc, Wireframe};
-use tessera_vk::conv::Filter;
-use tessera_vk::{vk, Buffer, BufferDesc, Context, DescriptorPool, EnabledFeatures, Image, MemoryLocation, Uploads};
+use tessera_pipelines::{levels, Pass, TargetDesc, Wireframe};
+use tessera_vk::{vk, Buffer, Context, DescriptorPool, EnabledFeatures, Image, Uploads};
 
 use crate::renderer::{Renderer, Shared};
 use crate::scene::Scene;
-use crate::{Error, Result};
-use materials::{material_uniforms, NormalDesc};
+use crate::{ms_since, Error, Result};
+use descriptors::build_descriptors;
+use draws::build_draws;
+use geometry::upload_geometry;
+use material_textures::{material_needs, upload_textures};
 use parts::Part;
-use textures::{
-    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_albedo, upload_color, upload_data,
-    upload_normal_map, Decoded,
-};
-
-/// Packs one optional vertex stream of a mesh (colours, second UVs).
-type PackStream = fn(&tessera_mesh::Mesh) -> Vec<u8>;
 
 /// How a [`GpuScene`] is prepared.
 #[derive(Debug, Clone, Copy)]
@@ -46,13 +45,21 @@ pub struct PrepareOptions {
     pub static_view_proj: Option<Mat4>,
     /// The world point `static_view_proj` is relative to (its [`crate::FrameParams::origin`]).
     pub static_origin: DVec3,
+    /// Knobs that break things on purpose, for the tests that prove a check sees what it
+    /// checks for. Never set otherwise.
+    #[doc(hidden)]
+    pub testing: TestKnobs,
+}
+
+/// Deliberate defects, for positive-control tests only (see [`PrepareOptions::testing`]).
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TestKnobs {
     /// Sample height maps with the anisotropic sampler, which cracks shared patch edges on
-    /// lavapipe (see the README's driver defects). Only for tests that prove a crack check
-    /// sees cracks; never on otherwise.
+    /// lavapipe (see the driver defects in docs/how-it-works.md).
     pub anisotropic_height_sampler: bool,
     /// Displace each patch by its own UVs and normals, ignoring the dominant edges and corners
     /// it shares (`tessera_mesh::watertight::own_records`): hard edges and UV seams crack.
-    /// Only for tests that prove a crack check sees cracks; never on otherwise.
     pub own_patch_records: bool,
 }
 
@@ -63,8 +70,7 @@ impl Default for PrepareOptions {
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             static_view_proj: None,
             static_origin: DVec3::ZERO,
-            anisotropic_height_sampler: false,
-            own_patch_records: false,
+            testing: TestKnobs::default(),
         }
     }
 }
@@ -163,7 +169,8 @@ pub struct GpuScene {
     pub(crate) wire_color: Vec3,
     pub(crate) tone: [f32; 4],
     pub(crate) stats: PreparedStats,
-    pub(crate) _shared: Arc<Shared>,
+    /// Keeps the renderer's shared state (pipelines, samplers) alive; recording reads it.
+    pub(crate) shared: Arc<Shared>,
     pub(crate) ctx: Arc<Context>,
 }
 
@@ -187,7 +194,7 @@ impl GpuScene {
         let mut s = Self::prepare_into(renderer, scene, target, opts, &mut uploads)?;
         let t = Instant::now();
         uploads.submit_and_wait("tessera.prepare.uploads")?;
-        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let ms = ms_since(t);
         s.stats.phases.upload_ms += ms;
         s.stats.phases.total_ms += ms;
         Ok(s)
@@ -209,6 +216,8 @@ impl GpuScene {
         Ok((s, uploads))
     }
 
+    /// The phases of preparation, in order: CPU parts, textures, geometry, descriptor sets,
+    /// pipelines and draws.
     fn prepare_into(
         renderer: &Renderer,
         scene: &Scene,
@@ -219,420 +228,80 @@ impl GpuScene {
         let start = Instant::now();
         let shared = renderer.shared().clone();
         let ctx = shared.ctx.clone();
-        let missing = required_features(scene).missing_from(&ctx.caps().enabled);
-        if !missing.is_empty() {
-            return Err(Error::Input(format!(
-                "{}: this scene needs the device feature(s) {}, which the device was not created with; \
-                 enable them (an engine declares them in ExternalContext::enabled) or pick another device",
-                scene.file.display(),
-                missing.join(", ")
-            )));
-        }
+        check_features(scene, &ctx)?;
         let mut warnings = Vec::new();
         let mut phases = PhaseTimes::default();
         let max_level = ctx.caps().max_tessellation_generation_level;
-        let mut p = parts::build(scene, max_level, opts.own_patch_records, &mut warnings, &mut phases)?;
-        if scene.lights.is_empty() && p.parts.iter().any(|q| q.effects.wireframe != Wireframe::Only) {
-            warnings.push(format!(
-                "{}: the scene has no [[lights]], so it is lit by the ambient term alone; add a [[lights]] table",
-                scene.file.display()
-            ));
-        }
-
-        // ---- what each material must provide, given the effects that use it -------------------
-        let n = p.materials.len();
-        let (mut need_albedo, mut need_normal, mut need_height) = (vec![false; n], vec![false; n], vec![false; n]);
-        let mut need_emissive = vec![false; n];
-        let (mut need_mr, mut need_occlusion) = (vec![false; n], vec![false; n]);
-        // Height mips only where a parallax march samples at the pixel's LOD.
-        let mut need_height_mips = vec![false; n];
-        let mut texel_world: Vec<Option<f32>> = vec![None; n];
-        for part in &p.parts {
-            let e = &part.effects;
-            need_albedo[part.material] |= e.albedo_texture;
-            need_emissive[part.material] |= e.emissive_texture;
-            need_mr[part.material] |= e.metal_rough_texture;
-            need_occlusion[part.material] |= e.occlusion_texture;
-            need_normal[part.material] |= e.normal_map != NormalMap::None;
-            need_height[part.material] |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
-            need_height_mips[part.material] |= e.parallax.is_some_and(|p| p.precomputed_lod);
-            if texel_world[part.material].is_none() {
-                texel_world[part.material] = part.world_per_uv;
-            }
-        }
-
-        let mut images: Vec<Image> = Vec::new();
-        let mut buffers: Vec<Buffer> = Vec::new();
-        let mut texture_bytes = 0u64;
-        // Views per material slot: albedo, normal, height, emissive.
-        let mut views: Vec<[(vk::ImageView, vk::Sampler); tessera_pipelines::MATERIAL_TEXTURES]> = Vec::new();
-        let dummy = (
-            shared.dummy.view(),
-            shared.sampler(tessera_vk::AddressMode::Repeat, Filter::Trilinear),
-        );
-        let mut albedo_cache = std::collections::HashMap::new();
-        // Every image the effects need, decoded at once in parallel; the loop below builds mip
-        // chains and records uploads from them in material order (so errors keep that order).
-        let decode_start = Instant::now();
-        let mut wanted: Vec<(String, materials::TexSrc)> = Vec::new();
-        for (mi, m) in p.materials.iter().enumerate() {
-            let mut want = |need: bool, src: &Option<materials::TexSrc>| {
-                if let (true, Some(s)) = (need, src) {
-                    wanted.push((m.key.clone(), s.clone()));
-                }
-            };
-            want(need_albedo[mi], &m.albedo);
-            want(need_emissive[mi], &m.emissive_map);
-            want(need_mr[mi], &m.metal_rough_map);
-            want(need_occlusion[mi], &m.occlusion_map);
-            if let (true, NormalDesc::Map(s)) = (need_normal[mi], &m.normal) {
-                wanted.push((m.key.clone(), s.clone()));
-            }
-        }
-        let mut decoded = Decoded::all(&wanted);
-        let decode_ms = decode_start.elapsed().as_secs_f64() * 1e3;
-        phases.load_ms += decode_ms;
-        phases.decode_ms = decode_ms;
-        for (mi, m) in p.materials.iter().enumerate() {
-            let own = |i: usize, default: vk::Sampler| -> Result<vk::Sampler> {
-                match m.samplers[i] {
-                    Some((address, filter)) => shared.sampler_for(address, filter),
-                    None => Ok(default),
-                }
-            };
-            let sampler = own(0, shared.sampler(m.address, Filter::Anisotropic(16)))?;
-            let normal_sampler = own(1, shared.sampler(m.address, m.normal_filter))?;
-            let emissive_sampler = own(2, shared.sampler(m.address, Filter::Anisotropic(16)))?;
-            let mr_sampler = own(3, shared.sampler(m.address, Filter::Anisotropic(16)))?;
-            let occlusion_sampler = own(4, shared.sampler(m.address, Filter::Anisotropic(16)))?;
-            let height_sampler = shared.sampler(
-                m.address,
-                if opts.anisotropic_height_sampler {
-                    Filter::Anisotropic(16)
-                } else {
-                    Filter::Trilinear
-                },
-            );
-            let mut slot = [dummy; tessera_pipelines::MATERIAL_TEXTURES];
-            if need_emissive[mi] {
-                let src = m.emissive_map.as_ref().expect("emissive effect implies a texture");
-                let t = Instant::now();
-                let (img, bytes) = upload_color(up, &mut decoded, &format!("{}.emissive", m.key), src)?;
-                phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
-                texture_bytes += bytes;
-                images.push(img);
-                slot[3] = (images.last().expect("pushed").view(), emissive_sampler);
-            }
-            for (need, src, what, index, samp) in [
-                (need_mr[mi], &m.metal_rough_map, "metallic_roughness", 4, mr_sampler),
-                (need_occlusion[mi], &m.occlusion_map, "occlusion", 5, occlusion_sampler),
-            ] {
-                if need {
-                    let src = src.as_ref().expect("the effect implies a texture");
-                    let t = Instant::now();
-                    let (img, bytes) = upload_data(up, &mut decoded, &format!("{}.{what}", m.key), src)?;
-                    phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
-                    texture_bytes += bytes;
-                    images.push(img);
-                    slot[index] = (images.last().expect("pushed").view(), samp);
-                }
-            }
-            if need_albedo[mi] {
-                let src = m.albedo.as_ref().expect("albedo effect implies a texture");
-                let idx = match albedo_cache.get(src) {
-                    Some(&i) => i,
-                    None => {
-                        let t = Instant::now();
-                        let (img, bytes) = upload_albedo(up, &mut decoded, &m.key, src)?;
-                        phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
-                        texture_bytes += bytes;
-                        images.push(img);
-                        albedo_cache.insert(src.clone(), images.len() - 1);
-                        images.len() - 1
-                    }
-                };
-                slot[0] = (images[idx].view(), sampler);
-            }
-            if need_normal[mi] {
-                let t = Instant::now();
-                let (w, h, normals) = normal_vectors(m, texel_world[mi], &mut p.heights, &mut decoded, &mut warnings)?;
-                let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
-                    // A derived map is tangent-space; bake it onto the first mesh using the material.
-                    let part = p.parts.iter().find(|q| q.material == mi).expect("a part uses it");
-                    bake_object_space(&p.meshes[part.mesh_index], w, h, &normals)
-                } else {
-                    normals
-                };
-                let (img, bytes) = upload_normal_map(up, m, w, h, normals)?;
-                phases.derive_ms += t.elapsed().as_secs_f64() * 1e3;
-                texture_bytes += bytes;
-                images.push(img);
-                slot[1] = (images.last().expect("pushed").view(), normal_sampler);
-            }
-            if need_height[mi] {
-                let t = Instant::now();
-                let hm = cached_height(
-                    &mut p.heights,
-                    m.height.as_ref().expect("displacement implies a height map"),
-                )?;
-                let (fmt, levels) = height_texture_levels(&hm, need_height_mips[mi]);
-                texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
-                let level_refs: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
-                images.push(up.texture(&format!("{}.height", m.key), fmt, hm.width(), hm.height(), &level_refs)?);
-                phases.load_ms += t.elapsed().as_secs_f64() * 1e3;
-                slot[2] = (images.last().expect("pushed").view(), height_sampler);
-            }
-            views.push(slot);
-        }
-        let textures: Vec<String> = images.iter().map(|i| i.name().to_string()).collect();
-        phases.mips_ms = decoded.mips_ms;
-
-        // ---- geometry, per-slot frame data, materials, descriptor sets -----------------------
-        let upload_start = Instant::now();
-        let (mut vertex_bytes, mut index_bytes) = (0u64, 0u64);
-        let mut mesh_buffers = Vec::new();
-        for (i, m) in p.meshes.iter().enumerate() {
-            let vb = tessera_pipelines::pack_vertices(m);
-            let ib: &[u8] = bytemuck::cast_slice(&m.indices);
-            vertex_bytes += vb.len() as u64;
-            index_bytes += ib.len() as u64;
-            let name = format!("mesh{i}.vertices");
-            let v = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &vb)?;
-            let name = format!("mesh{i}.indices");
-            let x = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::INDEX_BUFFER), ib)?;
-            // The colour and second UV streams only where a part of this mesh reads them.
-            let streams: [(bool, PackStream, &str); 2] = [
-                (
-                    p.parts.iter().any(|q| q.mesh_index == i && q.effects.vertex_color),
-                    tessera_pipelines::pack_colors,
-                    "colors",
-                ),
-                (
-                    p.parts.iter().any(|q| q.mesh_index == i && q.effects.uv1),
-                    tessera_pipelines::pack_uvs1,
-                    "uvs1",
-                ),
-            ];
-            let mut extra = [vk::Buffer::null(); 2];
-            for (slot, (wanted, pack, label)) in extra.iter_mut().zip(streams) {
-                if wanted {
-                    let bytes = pack(m);
-                    vertex_bytes += bytes.len() as u64;
-                    let name = format!("mesh{i}.{label}");
-                    let b = up.buffer(&gpu_buffer(&name, vk::BufferUsageFlags::VERTEX_BUFFER), &bytes)?;
-                    *slot = b.raw();
-                    buffers.push(b);
-                }
-            }
-            let [c, u] = extra;
-            mesh_buffers.push((v.raw(), x.raw(), c, u));
-            buffers.push(v);
-            buffers.push(x);
-        }
-        // Tessellated parts that carry one of COLOR_0 and TEXCOORD_1 read the other as one
-        // constant element (stride 0): white, and UV (0, 0).
-        let needs_defaults = p.parts.iter().any(|q| {
-            q.effects.tessellation.is_some()
-                && q.effects.wireframe != tessera_pipelines::Wireframe::Only
-                && q.effects.vertex_color != q.effects.uv1
-        });
-        let (default_color, default_uv1) = if needs_defaults {
-            let c = up.buffer(
-                &gpu_buffer("scene.default_color", vk::BufferUsageFlags::VERTEX_BUFFER),
-                bytemuck::cast_slice(&[1.0f32; 4]),
-            )?;
-            let u = up.buffer(
-                &gpu_buffer("scene.default_uv1", vk::BufferUsageFlags::VERTEX_BUFFER),
-                bytemuck::cast_slice(&[0.0f32; 2]),
-            )?;
-            let raw = (c.raw(), u.raw());
-            buffers.push(c);
-            buffers.push(u);
-            raw
-        } else {
-            (vk::Buffer::null(), vk::Buffer::null())
-        };
-        // Watertight-displacement data (one zero element each where nothing displaces, since
-        // set 0 must bind a buffer; the evaluation stage reads them only when it displaces).
-        let vertex_bytes_wt = bytemuck::cast_slice::<f32, u8>(&p.watertight.vertex_floats()).to_vec();
-        let seam_bytes = bytemuck::cast_slice::<u32, u8>(&p.watertight.seam_words()).to_vec();
-        let vertex_record_buf = up.buffer(
-            &gpu_buffer("scene.vertex_records", vk::BufferUsageFlags::STORAGE_BUFFER),
-            &vertex_bytes_wt,
+        let mut p = parts::build(
+            scene,
+            max_level,
+            opts.testing.own_patch_records,
+            &mut warnings,
+            &mut phases,
         )?;
-        let seam_buf = up.buffer(
-            &gpu_buffer("scene.seams", vk::BufferUsageFlags::STORAGE_BUFFER),
-            &seam_bytes,
+        warn_if_unlit(scene, &p, &mut warnings);
+        let needs = material_needs(&p);
+        let tex = upload_textures(
+            &shared,
+            opts.testing.anisotropic_height_sampler,
+            &mut p,
+            &needs,
+            up,
+            &mut warnings,
+            &mut phases,
         )?;
-        let (vertex_record_raw, seam_raw) = (vertex_record_buf.raw(), seam_buf.raw());
-        let watertight_bytes = if p.watertight.vertices.is_empty() {
-            0
-        } else {
-            (vertex_bytes_wt.len() + seam_bytes.len()) as u64
-        };
-        buffers.push(vertex_record_buf);
-        buffers.push(seam_buf);
-        let slots_n = opts.frames_in_flight.max(1);
-        let mats = p.materials.len() as u32;
-        // Sized from the layouts' own tables (one definition of what each set holds).
-        let pool = DescriptorPool::new(
-            &ctx,
-            "scene.descriptor_pool",
-            slots_n + mats,
-            &tessera_pipelines::layouts::pool_sizes(&[
-                (&tessera_pipelines::layouts::FRAME_SET, slots_n),
-                (&tessera_pipelines::layouts::MATERIAL_SET, mats),
-            ]),
-        )?;
+        let t = Instant::now();
+        let geometry = upload_geometry(&p, up)?;
         let objects: Vec<ObjectData> = p.parts.iter().map(|q| q.object_data).collect();
-        let pipelines = shared.pipelines();
-        let layouts = pipelines.layouts();
-        let mut slots = Vec::new();
-        for i in 0..slots_n {
-            let frame = Buffer::new(
-                &ctx,
-                &host_buffer(
-                    &format!("frame{i}.uniforms"),
-                    std::mem::size_of::<tessera_pipelines::gpu::FrameUniforms>() as u64,
-                    vk::BufferUsageFlags::UNIFORM_BUFFER,
-                ),
-            )?;
-            let size = (std::mem::size_of::<ObjectData>() * objects.len().max(1)) as u64;
-            let mut obj_buf = Buffer::new(
-                &ctx,
-                &host_buffer(&format!("frame{i}.objects"), size, vk::BufferUsageFlags::STORAGE_BUFFER),
-            )?;
-            if !objects.is_empty() {
-                obj_buf.write(0, bytemuck::cast_slice(&objects))?;
-            }
-            let set = pool.allocate(&format!("frame{i}.set"), layouts.frame)?;
-            layouts.write_frame_set(set, frame.raw(), obj_buf.raw(), vertex_record_raw, seam_raw);
-            slots.push(Slot {
-                frame,
-                objects: obj_buf,
-                set,
-            });
-        }
-        let mut material_sets = Vec::new();
-        for (mi, m) in p.materials.iter().enumerate() {
-            let u = material_uniforms(m);
-            let b = up.buffer(
-                &host_buffer(&format!("{}.uniforms", m.key), 0, vk::BufferUsageFlags::UNIFORM_BUFFER),
-                bytemuck::bytes_of(&u),
-            )?;
-            let set = pool.allocate(&format!("{}.set", m.key), layouts.material)?;
-            layouts.write_material_set(set, b.raw(), views[mi]);
-            buffers.push(b);
-            material_sets.push(set);
-        }
-        drop(pipelines);
-        phases.upload_ms += upload_start.elapsed().as_secs_f64() * 1e3;
-
-        // ---- pipelines and draws ---------------------------------------------------------------
-        let pipelines_start = Instant::now();
-        let mut pipelines = shared.pipelines();
-        let built_before = pipelines.built().len();
-        let static_planes = opts.static_view_proj.map(tessera_pipelines::gpu::frustum_planes);
-        let mut part_draws = Vec::new();
-        // Every pipeline by its key's full description, for a draw order that does not depend
-        // on where the driver put a pipeline (`VkPipeline` handles are heap addresses).
-        let mut by_key: std::collections::BTreeMap<String, vk::Pipeline> = Default::default();
-        for (oi, q) in p.parts.iter().enumerate() {
-            let mut labels = Vec::new();
-            let mut draws = Vec::new();
-            let never_seen = match (&static_planes, q.bounds_relative(opts.static_origin)) {
-                (Some(planes), Some((lo, hi))) => tessera_pipelines::gpu::box_outside(planes, lo, hi),
-                _ => false,
-            };
-            let keys = if never_seen {
-                Vec::new()
-            } else {
-                q.effects.pipeline_keys(target)
-            };
-            if let (Some(vp), false) = (opts.static_view_proj, never_seen) {
-                if faces_away(&p.meshes[q.mesh_index], q, vp, opts.static_origin) {
-                    warnings.push(format!(
-                        "objects[{}] drew nothing: it faces away from the camera; set double_sided = true on its material, or rotate it",
-                        q.object
-                    ));
-                }
-            }
-            for key in keys {
-                let pipeline = pipelines.get(&key)?;
-                labels.push(key.label());
-                by_key.insert(format!("{key:?}"), pipeline);
-                let (vb, ib, cb, ub) = mesh_buffers[q.mesh_index];
-                let tess_extra = key.patch_extras();
-                draws.push((
-                    key.pass,
-                    Draw {
-                        pipeline,
-                        vertex_buffer: vb,
-                        color_buffer: match (key.vertex_color, tess_extra) {
-                            (true, _) => cb,
-                            (false, true) => default_color,
-                            (false, false) => vk::Buffer::null(),
-                        },
-                        uv1_buffer: match (key.uv1, tess_extra) {
-                            (true, _) => ub,
-                            (false, true) => default_uv1,
-                            (false, false) => vk::Buffer::null(),
-                        },
-                        index_buffer: ib,
-                        first_index: q.first_index,
-                        index_count: q.index_count,
-                        object_index: oi as u32,
-                        patch_base: q.patch_base,
-                        material_set: material_sets[q.material],
-                        patch: q.patch,
-                    },
-                ));
-            }
-            part_draws.push(PartDraws {
-                labels,
-                draws,
-                never_seen,
-            });
-        }
-        let pipeline_rank: HashMap<vk::Pipeline, u32> =
-            by_key.values().enumerate().map(|(i, &p)| (p, i as u32)).collect();
-        let pipelines_built = pipelines.built()[built_before..].to_vec();
-        drop(pipelines);
-        phases.pipelines_ms += pipelines_start.elapsed().as_secs_f64() * 1e3;
-        phases.total_ms = start.elapsed().as_secs_f64() * 1e3;
+        let sets = build_descriptors(
+            &shared,
+            opts.frames_in_flight,
+            &objects,
+            &p.materials,
+            &tex.views,
+            &geometry,
+            up,
+        )?;
+        phases.upload_ms += ms_since(t);
+        let t = Instant::now();
+        let draws = build_draws(&shared, target, opts, &p, &geometry, &sets.material_sets, &mut warnings)?;
+        phases.pipelines_ms += ms_since(t);
+        phases.total_ms = ms_since(start);
         for w in &warnings {
             log::warn!("{w}");
         }
-        let draw_count: usize = part_draws.iter().map(|d| d.draws.len()).sum();
-        let n_parts = p.parts.len();
+        let stats = PreparedStats {
+            pipelines_built: draws.pipelines_built,
+            vertex_bytes: geometry.vertex_bytes,
+            index_bytes: geometry.index_bytes,
+            texture_bytes: tex.bytes,
+            watertight_bytes: geometry.watertight_bytes,
+            textures: tex.images.iter().map(|i| i.name().to_string()).collect(),
+            warnings,
+            phases,
+        };
+        let draw_count: usize = draws.part_draws.iter().map(|d| d.draws.len()).sum();
+        let mut buffers = geometry.buffers;
+        buffers.extend(sets.buffers);
         Ok(GpuScene {
-            slots,
-            pool,
+            slots: sets.slots,
+            pool: sets.pool,
             buffers,
-            images,
+            images: tex.images,
+            culled: vec![false; p.parts.len()],
             parts: p.parts,
-            part_draws,
+            part_draws: draws.part_draws,
             scratch: Vec::with_capacity(draw_count),
             scratch_overlay: Vec::with_capacity(draw_count),
             scratch_blend: Vec::with_capacity(draw_count),
             objects,
-            culled: vec![false; n_parts],
-            pipeline_rank,
+            pipeline_rank: draws.pipeline_rank,
             target: *target,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             wire_color: scene.wire_color,
             tone: [scene.tone_map.index() as f32, scene.exposure, 0.0, 0.0],
-            stats: PreparedStats {
-                pipelines_built,
-                vertex_bytes,
-                index_bytes,
-                texture_bytes,
-                watertight_bytes,
-                textures,
-                warnings,
-                phases,
-            },
-            _shared: shared,
+            stats,
+            shared,
             ctx,
         })
     }
@@ -675,14 +344,14 @@ impl GpuScene {
             let od = &mut self.objects[i];
             od.model = t.model;
             od.normal_matrix = t.normal_matrix;
-            od.misc[0] = t.misc[0];
+            od.misc[ObjectData::HANDEDNESS] = t.handedness();
             part.model = model;
         }
         if !found {
-            return Err(Error::Input(format!(
-                "set_transform: the scene has no drawn object {object} (it has {} parts)",
-                self.parts.len()
-            )));
+            return Err(Error::UnknownObject {
+                object,
+                parts: self.parts.len(),
+            });
         }
         Ok(())
     }
@@ -724,46 +393,24 @@ impl GpuScene {
     }
 }
 
-/// The eye of a perspective view-projection: where clip x, y and w are all 0.
-fn eye_of(view_proj: Mat4) -> Option<Vec3> {
-    let (r0, r1, r3) = (view_proj.row(0), view_proj.row(1), view_proj.row(3));
-    let m = glam::Mat3::from_cols(r0.truncate(), r1.truncate(), r3.truncate()).transpose();
-    (m.determinant().abs() > 1e-12).then(|| m.inverse() * -Vec3::new(r0.w, r1.w, r3.w))
-}
-
-/// Whether a static, single-sided, shaded part shows the camera only its back faces, so that
-/// back-face culling leaves nothing of it.
-fn faces_away(mesh: &tessera_mesh::Mesh, q: &Part, view_proj: Mat4, origin: DVec3) -> bool {
-    let e = &q.effects;
-    if e.tessellation.is_some() || e.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
-        return false;
+/// Refuses a scene whose effects need device features the context was not created with.
+fn check_features(scene: &Scene, ctx: &Context) -> Result<()> {
+    let missing = required_features(scene).missing_from(&ctx.caps().enabled);
+    if missing.is_empty() {
+        return Ok(());
     }
-    let Some(eye) = eye_of(view_proj) else { return false };
-    let model = q.model_relative(origin);
-    let first = q.first_index as usize;
-    let idx = &mesh.indices[first..first + q.index_count as usize];
-    !idx.chunks_exact(3).any(|t| {
-        let [a, b, c] = [t[0], t[1], t[2]].map(|i| model.transform_point3(mesh.positions[i as usize]));
-        let n = (b - a).cross(c - a);
-        // A mirroring transform flips the winding, and so the front face.
-        n.dot(eye - a) * q.object_data.misc[0] > 0.0
+    Err(Error::MissingFeatures {
+        scene: scene.file.clone(),
+        missing,
     })
 }
 
-fn gpu_buffer(name: &str, usage: vk::BufferUsageFlags) -> BufferDesc<'_> {
-    BufferDesc {
-        name,
-        size: 0,
-        usage,
-        location: MemoryLocation::GpuOnly,
-    }
-}
-
-fn host_buffer(name: &str, size: u64, usage: vk::BufferUsageFlags) -> BufferDesc<'_> {
-    BufferDesc {
-        name,
-        size,
-        usage,
-        location: MemoryLocation::CpuToGpu,
+/// A scene with shaded objects and no lights is lit by the ambient term alone: say so.
+fn warn_if_unlit(scene: &Scene, p: &parts::Parts, warnings: &mut Vec<String>) {
+    if scene.lights.is_empty() && p.parts.iter().any(|q| q.effects.wireframe != Wireframe::Only) {
+        warnings.push(format!(
+            "{}: the scene has no [[lights]], so it is lit by the ambient term alone; add a [[lights]] table",
+            scene.file.display()
+        ));
     }
 }

@@ -17,7 +17,7 @@ use tessera_pipelines::{EffectSet, NormalMap, Parallax, Tessellation, Wireframe}
 use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::meshes::{build_mesh, tessellation_data, world_bounds};
 use super::PhaseTimes;
-use crate::scene::{MeshSpec, Scene, Shading};
+use crate::scene::{MeshSpec, Object, Scene, Shading};
 use crate::Result;
 
 /// One drawable: an object, or one submesh of a glTF object.
@@ -71,6 +71,14 @@ pub(crate) struct Parts {
 /// Positions closer than this fraction of a mesh's diagonal are one point for displacement.
 const WELD_TOLERANCE: f32 = 1e-6;
 
+/// One part of an object's mesh: its index range and material.
+#[derive(Debug, Clone, Copy)]
+struct SubPart {
+    first: u32,
+    count: u32,
+    material: usize,
+}
+
 /// Resolves materials, builds or loads every mesh, and splits objects into parts. With
 /// `own_records`, displaced patches ignore what they share (the watertightness tests' positive
 /// control).
@@ -81,262 +89,338 @@ pub(crate) fn build(
     warnings: &mut Vec<String>,
     phases: &mut PhaseTimes,
 ) -> Result<Parts> {
-    let mut materials: Vec<MatDesc> = Vec::new();
-    let mut material_index: HashMap<String, usize> = HashMap::new();
+    let mut b = Builder {
+        out: Parts {
+            materials: Vec::new(),
+            meshes: Vec::new(),
+            parts: Vec::new(),
+            heights: HashMap::new(),
+            watertight: Compact::default(),
+        },
+        material_index: HashMap::new(),
+        warnings,
+        phases,
+    };
     for (name, m) in &scene.materials {
-        material_index.insert(name.clone(), materials.len());
-        materials.push(MatDesc::from_scene(m));
+        b.material_index.insert(name.clone(), b.out.materials.len());
+        b.out.materials.push(MatDesc::from_scene(m));
     }
-    let mut meshes: Vec<Mesh> = Vec::new();
-    let mut parts: Vec<Part> = Vec::new();
-    let mut heights: HashMap<TexSrc, Arc<HeightMap>> = HashMap::new();
-    let mut compact = Compact::default();
     for obj in &scene.objects {
-        let wire_only = obj.wireframe == Wireframe::Only;
         let load = Instant::now();
-        // (mesh, per-part (first, count, material index))
-        let (mesh, subparts): (Mesh, Vec<(u32, u32, usize)>) = match &obj.mesh {
-            MeshSpec::Gltf { path } => {
-                let g = tessera_mesh::gltf::load(path, Default::default())?;
-                for w in &g.warnings {
-                    warnings.push(format!("objects[{}]: {}: {w}", obj.index, path.display()));
-                }
-                let mut sub = Vec::new();
-                for s in &g.mesh.submeshes {
-                    let mi = match &obj.material {
-                        Some(n) => material_index[n],
-                        None => {
-                            let key = format!(
-                                "{}#material{}",
-                                path.display(),
-                                s.material.map(|i| i.to_string()).unwrap_or_default()
-                            );
-                            let key = format!("{key}/{}/{:?}", obj.normal_green_up.unwrap_or(true), obj.gltf_height);
-                            *material_index.entry(key).or_insert_with(|| {
-                                let mut d = MatDesc::from_gltf(
-                                    path,
-                                    s.material,
-                                    s.material.and_then(|i| g.materials.get(i)),
-                                    &g.images,
-                                );
-                                if let Some(up) = obj.normal_green_up {
-                                    d.normal_green_up = up;
-                                    d.key += if up { "/opengl" } else { "/directx" };
-                                }
-                                if let Some((h, scale, mid)) = &obj.gltf_height {
-                                    d.height = Some(TexSrc::File(h.clone()));
-                                    d.height_scale = *scale;
-                                    d.midlevel = *mid;
-                                    d.displace = true;
-                                    d.key += &format!("/height:{}", h.display());
-                                }
-                                materials.push(d);
-                                materials.len() - 1
-                            })
-                        }
-                    };
-                    sub.push((s.first_index, s.index_count, mi));
-                }
-                (g.mesh, sub)
-            }
-            spec => {
-                let mi = material_index[obj
-                    .material
-                    .as_ref()
-                    .expect("validated: non-glTF objects name a material")];
-                let m = build_mesh(spec, obj.tessellation.as_ref(), &materials[mi], &mut heights)?;
-                let n = m.indices.len() as u32;
-                (m, vec![(0, n, mi)])
-            }
-        };
-        phases.load_ms += load.elapsed().as_secs_f64() * 1e3;
-        let mut mesh = mesh;
-        // Tangents only where a tangent-space map or a patch (whose vertex stage reads them) needs them.
-        let needs_tangents = obj.tessellation.is_some()
-            || subparts.iter().any(|&(_, _, mi)| {
-                !wire_only
-                    && !matches!(materials[mi].normal, NormalDesc::None)
-                    && materials[mi].normal_space == NormalMap::Tangent
-            })
-            || subparts.iter().any(|&(_, _, mi)| {
-                materials[mi].normal_space == NormalMap::Object && !matches!(materials[mi].normal, NormalDesc::None)
-            });
-        if needs_tangents && mesh.tangents.len() != mesh.positions.len() {
-            let derive = Instant::now();
-            let r = tangents::generate(&mut mesh, obj.tangent_method);
-            phases.derive_ms += derive.elapsed().as_secs_f64() * 1e3;
-            log::info!(
-                "objects[{}]: generated {:?} tangents in {:?} ({} split, {} fallback)",
-                obj.index,
-                obj.tangent_method,
-                r.elapsed,
-                r.split_vertices,
-                r.fallback_frames
-            );
+        let (mut mesh, subparts) = b.load(obj)?;
+        b.phases.load_ms += crate::ms_since(load);
+        b.add_tangents(obj, &mut mesh, &subparts);
+        let shared = b.add_watertight(obj, &mut mesh, &subparts, own_records);
+        for (pi, sp) in subparts.iter().enumerate() {
+            let part = b.part(obj, &mesh, pi, *sp, shared, max_level)?;
+            b.out.parts.push(part);
         }
-        // Displaced patches get dominant edges and corners (see tessera_mesh::watertight).
-        let displaces = obj.tessellation.is_some()
-            && subparts.iter().any(|&(_, _, mi)| {
-                let m = &materials[mi];
-                m.displace && m.height.is_some() && m.height_scale != 0.0
-            });
-        let (records_base, max_scale) = if displaces {
-            let derive = Instant::now();
-            let welded = watertight::weld_positions(&mut mesh, WELD_TOLERANCE);
-            let seams_before = compact.seams.len();
-            let base = compact.push(&mesh, own_records);
-            let max_scale = compact.vertices[base as usize..]
-                .iter()
-                .map(|r| r.direction.w)
-                .fold(1.0f32, f32::max);
-            log::info!(
-                "objects[{}]: watertight displacement data for {} vertices and {} seam edges ({welded} positions welded)",
-                obj.index,
-                mesh.positions.len(),
-                compact.seams.len() - seams_before
-            );
-            phases.derive_ms += derive.elapsed().as_secs_f64() * 1e3;
-            (base, max_scale)
-        } else {
-            (0, 1.0)
+        b.out.meshes.push(mesh);
+    }
+    Ok(b.out)
+}
+
+/// Builds [`Parts`] object by object.
+struct Builder<'a> {
+    out: Parts,
+    /// Scene material names, and glTF materials by file, index and per-object overrides.
+    material_index: HashMap<String, usize>,
+    warnings: &'a mut Vec<String>,
+    phases: &'a mut PhaseTimes,
+}
+
+/// A displaced mesh's place in the watertight data: its first vertex record and the largest
+/// stretch of its shared directions.
+#[derive(Debug, Clone, Copy)]
+struct SharedRecords {
+    base: u32,
+    max_scale: f32,
+}
+
+impl Builder<'_> {
+    /// The object's mesh, loaded or generated, and its parts.
+    fn load(&mut self, obj: &Object) -> Result<(Mesh, Vec<SubPart>)> {
+        let MeshSpec::Gltf { path } = &obj.mesh else {
+            let mi = self.material_index[obj
+                .material
+                .as_ref()
+                .expect("validated: non-glTF objects name a material")];
+            let m = build_mesh(
+                &obj.mesh,
+                obj.tessellation.as_ref(),
+                &self.out.materials[mi],
+                &mut self.out.heights,
+            )?;
+            let count = m.indices.len() as u32;
+            return Ok((
+                m,
+                vec![SubPart {
+                    first: 0,
+                    count,
+                    material: mi,
+                }],
+            ));
         };
+        let g = tessera_mesh::gltf::load(path, Default::default())?;
+        for w in &g.warnings {
+            self.warnings
+                .push(format!("objects[{}]: {}: {w}", obj.index, path.display()));
+        }
+        let mut sub = Vec::with_capacity(g.mesh.submeshes.len());
+        for s in &g.mesh.submeshes {
+            let material = match &obj.material {
+                Some(n) => self.material_index[n],
+                None => self.gltf_material(obj, path, s.material, &g),
+            };
+            sub.push(SubPart {
+                first: s.first_index,
+                count: s.index_count,
+                material,
+            });
+        }
+        Ok((g.mesh, sub))
+    }
+
+    /// The index of a glTF file's material `index` as this object sees it (its normal
+    /// convention and height overrides make it a material of its own).
+    fn gltf_material(
+        &mut self,
+        obj: &Object,
+        path: &std::path::Path,
+        index: Option<usize>,
+        g: &tessera_mesh::gltf::Model,
+    ) -> usize {
+        let key = format!(
+            "{}#material{}",
+            path.display(),
+            index.map(|i| i.to_string()).unwrap_or_default()
+        );
+        let key = format!("{key}/{}/{:?}", obj.normal_green_up.unwrap_or(true), obj.gltf_height);
+        if let Some(&i) = self.material_index.get(&key) {
+            return i;
+        }
+        let mut d = MatDesc::from_gltf(path, index, index.and_then(|i| g.materials.get(i)), &g.images);
+        if let Some(up) = obj.normal_green_up {
+            d.normal_green_up = up;
+            d.key += if up { "/opengl" } else { "/directx" };
+        }
+        if let Some((h, scale, mid)) = &obj.gltf_height {
+            d.height = Some(TexSrc::File(h.clone()));
+            d.height_scale = *scale;
+            d.midlevel = *mid;
+            d.displace = true;
+            d.key += &format!("/height:{}", h.display());
+        }
+        self.out.materials.push(d);
+        let i = self.out.materials.len() - 1;
+        self.material_index.insert(key, i);
+        i
+    }
+
+    /// Tangents, only where a tangent-space map or a patch (whose vertex stage reads them)
+    /// needs them and the mesh has none.
+    fn add_tangents(&mut self, obj: &Object, mesh: &mut Mesh, subparts: &[SubPart]) {
+        let wire_only = obj.wireframe == Wireframe::Only;
+        let mats = &self.out.materials;
+        let needs_tangents = obj.tessellation.is_some()
+            || subparts.iter().any(|sp| {
+                let m = &mats[sp.material];
+                let mapped = !matches!(m.normal, NormalDesc::None);
+                (!wire_only && mapped && m.normal_space == NormalMap::Tangent)
+                    || (mapped && m.normal_space == NormalMap::Object)
+            });
+        if !needs_tangents || mesh.tangents.len() == mesh.positions.len() {
+            return;
+        }
+        let derive = Instant::now();
+        let r = tangents::generate(mesh, obj.tangent_method);
+        self.phases.derive_ms += crate::ms_since(derive);
+        log::info!(
+            "objects[{}]: generated {:?} tangents in {:?} ({} split, {} fallback)",
+            obj.index,
+            obj.tangent_method,
+            r.elapsed,
+            r.split_vertices,
+            r.fallback_frames
+        );
+    }
+
+    /// Displaced patches get dominant edges and corners (see `tessera_mesh::watertight`).
+    fn add_watertight(
+        &mut self,
+        obj: &Object,
+        mesh: &mut Mesh,
+        subparts: &[SubPart],
+        own_records: bool,
+    ) -> Option<SharedRecords> {
+        let displaces =
+            obj.tessellation.is_some() && subparts.iter().any(|sp| displaces(&self.out.materials[sp.material]));
+        if !displaces {
+            return None;
+        }
+        let derive = Instant::now();
+        let compact = &mut self.out.watertight;
+        let welded = watertight::weld_positions(mesh, WELD_TOLERANCE);
+        let seams_before = compact.seams.len();
+        let base = compact.push(mesh, own_records);
+        let max_scale = compact.vertices[base as usize..]
+            .iter()
+            .map(|r| r.direction.w)
+            .fold(1.0f32, f32::max);
+        log::info!(
+            "objects[{}]: watertight displacement data for {} vertices and {} seam edges ({welded} positions welded)",
+            obj.index,
+            mesh.positions.len(),
+            compact.seams.len() - seams_before
+        );
+        self.phases.derive_ms += crate::ms_since(derive);
+        Some(SharedRecords { base, max_scale })
+    }
+
+    /// One drawable part of `obj`: its effects, object data and patch draw.
+    fn part(
+        &mut self,
+        obj: &Object,
+        mesh: &Mesh,
+        pi: usize,
+        sp: SubPart,
+        shared: Option<SharedRecords>,
+        max_level: u32,
+    ) -> Result<Part> {
+        let m = &self.out.materials[sp.material];
+        let effects = effects(obj, m, mesh);
+        if pi == 0 {
+            warn_unsupported(self.warnings, obj, m);
+        }
         let world_per_uv = mesh
             .world_per_uv()
             .map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element() as f32);
-        let local_bounds = mesh.bounds();
-        let mesh_index = meshes.len();
-        for (pi, &(first, count, mi)) in subparts.iter().enumerate() {
-            let m = &materials[mi];
-            let has_normal = !wire_only && !matches!(m.normal, NormalDesc::None);
-            let tess = obj.tessellation.as_ref().map(|t| Tessellation {
-                domain: t.domain,
-                spacing: t.spacing,
-                mode: t.mode,
-                // A scale of exactly 0 displaces nothing, so it is no displacement work.
-                displace: m.displace && m.height.is_some() && m.height_scale != 0.0,
-            });
-            let effects = EffectSet {
-                albedo_texture: !wire_only && m.albedo.is_some(),
-                emissive_texture: !wire_only && m.emissive_map.is_some(),
-                pbr: !wire_only
-                    && obj
-                        .shading
-                        .unwrap_or(if m.gltf { Shading::Pbr } else { Shading::Phong })
-                        == Shading::Pbr,
-                metal_rough_texture: false,
-                occlusion_texture: false,
-                uv_transform: false,
-                uv1: false,
-                alpha: match m.alpha_mode {
-                    _ if wire_only => tessera_pipelines::Alpha::Opaque,
-                    tessera_mesh::gltf::AlphaMode::Opaque => tessera_pipelines::Alpha::Opaque,
-                    tessera_mesh::gltf::AlphaMode::Mask(_) => tessera_pipelines::Alpha::Mask,
-                    tessera_mesh::gltf::AlphaMode::Blend => tessera_pipelines::Alpha::Blend,
-                },
-                // Not with parallax (parallax needs a normal map and no tessellation).
-                vertex_color: !(wire_only
-                    || mesh.colors.is_empty()
-                    || has_normal && m.parallax.is_some() && tess.is_none()),
-                normal_map: if has_normal { m.normal_space } else { NormalMap::None },
-                tessellation: tess,
-                wireframe: obj.wireframe,
-                specular: !wire_only && m.specular.max_element() > 0.0,
-                double_sided: m.double_sided,
-                parallax: m.parallax.filter(|_| has_normal && tess.is_none()).map(|p| Parallax {
-                    method: p.method,
-                    shadows: p.shadows,
-                    depth: p.depth,
-                    debug_uv: p.debug_uv,
-                    precomputed_lod: p.precomputed_lod,
-                }),
+        let mut od = ObjectData::from_model(obj.transform.as_mat4());
+        if effects.parallax.is_some() {
+            // Parallax converts marched metres to UV with the surface's own scale.
+            od.misc[ObjectData::UV_PER_METRE] = match world_per_uv {
+                Some(w) if w > 0.0 => 1.0 / w,
+                _ => {
+                    self.warnings.push(format!(
+                        "objects[{}]: parallax needs UV area to scale its march; using 1 UV unit per metre",
+                        obj.index
+                    ));
+                    1.0
+                }
             };
-            if m.displace && !m.height_uv.is_plain() && pi == 0 {
-                warnings.push(format!(
-                    "objects[{}]: the displacement texture's texCoord and KHR_texture_transform are not applied (height maps read TEXCOORD_0 as it is)",
-                    obj.index
-                ));
-            }
-            if m.gltf && m.displace && obj.tessellation.is_none() && pi == 0 {
-                warnings.push(format!(
-                    "objects[{}]: the glTF material asks for displacement (KHR_materials_displacement); give the object a tessellation table to displace it",
-                    obj.index
-                ));
-            }
-            let mut effects = effects;
-            // Maps only where the BRDF that reads them runs.
-            effects.metal_rough_texture = effects.pbr && m.metal_rough_map.is_some();
-            effects.occlusion_texture = effects.pbr && m.occlusion_map.is_some();
-            // Per-slot UV sets and transforms, only where a slot that is read needs them.
-            let read = [
-                effects.albedo_texture,
-                effects.normal_map != NormalMap::None,
-                effects.emissive_texture,
-                effects.metal_rough_texture,
-                effects.occlusion_texture,
-            ];
-            let slots = || m.uv.iter().zip(read).filter(|(_, r)| *r).map(|(s, _)| s);
-            effects.uv_transform = slots().any(|s| !s.is_plain());
-            effects.uv1 = slots().any(|s| s.set == 1) && !mesh.uvs1.is_empty() && effects.parallax.is_none();
-            let mut od = ObjectData::from_model(obj.transform.as_mat4());
-            if effects.parallax.is_some() {
-                // Parallax converts marched metres to UV with the surface's own scale.
-                od.misc[3] = match world_per_uv {
-                    Some(w) if w > 0.0 => 1.0 / w,
-                    _ => {
-                        warnings.push(format!(
-                            "objects[{}]: parallax needs UV area to scale its march; using 1 UV unit per metre",
-                            obj.index
-                        ));
-                        1.0
-                    }
-                };
-            }
-            let (patch, expected) = match (&obj.tessellation, tess) {
-                (Some(t), Some(te)) => tessellation_data(t, te, m, max_level, &mut od, count, warnings)?,
-                _ => (None, None),
-            };
-            od.misc[2] = obj
-                .tessellation
-                .as_ref()
-                .map(|t| t.frustum_cull as u32 as f32)
-                .unwrap_or(0.0);
-            od.misc[1] = obj
-                .tessellation
-                .as_ref()
-                .map(|t| t.cull_backfaces as u32 as f32)
-                .unwrap_or(0.0);
-            let pad = if effects.tessellation.is_some_and(|t| t.displace) {
-                // Shared directions at hard edges stretch displacement (a cube's corner by √3).
-                od.displacement[2] *= max_scale;
-                od.displacement[2]
-            } else {
-                0.0
-            };
-            parts.push(Part {
-                object: obj.index,
-                part: pi,
-                mesh_index,
-                first_index: first,
-                index_count: count,
-                material: mi,
-                effects,
-                object_data: od,
-                patch,
-                expected_triangles: expected,
-                model: obj.transform,
-                local_bounds,
-                pad,
-                world_per_uv,
-                patch_base: if displaces { records_base } else { 0 },
-            });
         }
-        meshes.push(mesh);
+        let (patch, expected) = match (&obj.tessellation, effects.tessellation) {
+            (Some(t), Some(te)) => tessellation_data(t, te, m, max_level, &mut od, sp.count, self.warnings)?,
+            _ => (None, None),
+        };
+        let t = obj.tessellation.as_ref();
+        od.misc[ObjectData::FRUSTUM_CULL] = t.map(|t| t.frustum_cull as u32 as f32).unwrap_or(0.0);
+        od.misc[ObjectData::CULL_BACKFACES] = t.map(|t| t.cull_backfaces as u32 as f32).unwrap_or(0.0);
+        let pad = if effects.tessellation.is_some_and(|t| t.displace) {
+            // Shared directions at hard edges stretch displacement (a cube's corner by √3).
+            od.displacement[2] *= shared.map_or(1.0, |s| s.max_scale);
+            od.displacement[2]
+        } else {
+            0.0
+        };
+        Ok(Part {
+            object: obj.index,
+            part: pi,
+            mesh_index: self.out.meshes.len(),
+            first_index: sp.first,
+            index_count: sp.count,
+            material: sp.material,
+            effects,
+            object_data: od,
+            patch,
+            expected_triangles: expected,
+            model: obj.transform,
+            local_bounds: mesh.bounds(),
+            pad,
+            world_per_uv,
+            patch_base: shared.map_or(0, |s| s.base),
+        })
     }
-    Ok(Parts {
-        materials,
-        meshes,
-        parts,
-        heights,
-        watertight: compact,
-    })
+}
+
+/// What a glTF material asks for that Tessera does not do, said once per object.
+fn warn_unsupported(warnings: &mut Vec<String>, obj: &Object, m: &MatDesc) {
+    if m.displace && !m.height_uv.is_plain() {
+        warnings.push(format!(
+            "objects[{}]: the displacement texture's texCoord and KHR_texture_transform are not applied (height maps read TEXCOORD_0 as it is)",
+            obj.index
+        ));
+    }
+    if m.gltf && m.displace && obj.tessellation.is_none() {
+        warnings.push(format!(
+            "objects[{}]: the glTF material asks for displacement (KHR_materials_displacement); give the object a tessellation table to displace it",
+            obj.index
+        ));
+    }
+}
+
+/// Whether a material displaces (a scale of exactly 0 displaces nothing, so it is no
+/// displacement work).
+fn displaces(m: &MatDesc) -> bool {
+    m.displace && m.height.is_some() && m.height_scale != 0.0
+}
+
+/// The effects a part of `obj` with material `m` runs: only what its material and object ask
+/// for, and nothing a wireframe-only object cannot show.
+fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
+    let wire_only = obj.wireframe == Wireframe::Only;
+    let has_normal = !wire_only && !matches!(m.normal, NormalDesc::None);
+    let tess = obj.tessellation.as_ref().map(|t| Tessellation {
+        domain: t.domain,
+        spacing: t.spacing,
+        mode: t.mode,
+        displace: displaces(m),
+    });
+    let pbr = !wire_only
+        && obj
+            .shading
+            .unwrap_or(if m.gltf { Shading::Pbr } else { Shading::Phong })
+            == Shading::Pbr;
+    let mut effects = EffectSet {
+        albedo_texture: !wire_only && m.albedo.is_some(),
+        emissive_texture: !wire_only && m.emissive_map.is_some(),
+        pbr,
+        // Maps only where the BRDF that reads them runs.
+        metal_rough_texture: pbr && m.metal_rough_map.is_some(),
+        occlusion_texture: pbr && m.occlusion_map.is_some(),
+        uv_transform: false,
+        uv1: false,
+        alpha: match m.alpha_mode {
+            _ if wire_only => tessera_pipelines::Alpha::Opaque,
+            tessera_mesh::gltf::AlphaMode::Opaque => tessera_pipelines::Alpha::Opaque,
+            tessera_mesh::gltf::AlphaMode::Mask(_) => tessera_pipelines::Alpha::Mask,
+            tessera_mesh::gltf::AlphaMode::Blend => tessera_pipelines::Alpha::Blend,
+        },
+        // Not with parallax (parallax needs a normal map and no tessellation).
+        vertex_color: !(wire_only || mesh.colors.is_empty() || has_normal && m.parallax.is_some() && tess.is_none()),
+        normal_map: if has_normal { m.normal_space } else { NormalMap::None },
+        tessellation: tess,
+        wireframe: obj.wireframe,
+        specular: !wire_only && m.specular.max_element() > 0.0,
+        double_sided: m.double_sided,
+        parallax: m.parallax.filter(|_| has_normal && tess.is_none()).map(|p| Parallax {
+            method: p.method,
+            shadows: p.shadows,
+            depth: p.depth,
+            debug_uv: p.debug_uv,
+            precomputed_lod: p.precomputed_lod,
+        }),
+    };
+    // Per-slot UV sets and transforms, only where a slot that is read needs them.
+    let read = [
+        effects.albedo_texture,
+        effects.normal_map != NormalMap::None,
+        effects.emissive_texture,
+        effects.metal_rough_texture,
+        effects.occlusion_texture,
+    ];
+    let slots = || m.uv.iter().zip(read).filter(|(_, r)| *r).map(|(s, _)| s);
+    effects.uv_transform = slots().any(|s| !s.is_plain());
+    effects.uv1 = slots().any(|s| s.set == 1) && !mesh.uvs1.is_empty() && effects.parallax.is_none();
+    effects
 }

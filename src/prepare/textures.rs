@@ -198,11 +198,6 @@ pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> V
     out
 }
 
-/// Decodes an sRGB albedo, builds its linear-light mip chain and uploads it.
-pub fn upload_albedo(up: &mut Uploads, dec: &mut Decoded, key: &str, src: &TexSrc) -> Result<(Image, u64)> {
-    upload_color(up, dec, &format!("{key}.albedo"), src)
-}
-
 /// Uploads a data texture (linear RGBA8: metallic-roughness, occlusion) with its mip chain.
 pub fn upload_data(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
@@ -210,7 +205,7 @@ pub fn upload_data(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc
     let (w, h) = img.dimensions();
     let t = std::time::Instant::now();
     let chain = mips::linear_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
-    dec.mips_ms += t.elapsed().as_secs_f64() * 1e3;
+    dec.mips_ms += crate::ms_since(t);
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
     let image = up.texture(name, TextureFormat::Rgba8Unorm, w, h, &levels)?;
@@ -224,7 +219,7 @@ pub fn upload_color(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSr
     let (w, h) = img.dimensions();
     let t = std::time::Instant::now();
     let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
-    dec.mips_ms += t.elapsed().as_secs_f64() * 1e3;
+    dec.mips_ms += crate::ms_since(t);
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
     let image = up.texture(name, TextureFormat::Rgba8Srgb, w, h, &levels)?;

@@ -6,10 +6,10 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 
 use super::file::FileCamera;
-use super::validate::Ctx;
+use super::Validator;
 use super::{Camera, Material, MeshSpec, Object, SceneError};
 
-impl Ctx<'_> {
+impl Validator<'_> {
     pub(super) fn camera(&self, c: &FileCamera) -> Result<Camera, SceneError> {
         let mut camera = Camera {
             position: self.finite3_f64("camera.position", c.position)?,

@@ -178,6 +178,7 @@ pub(crate) struct FileMaterial {
     pub(crate) normal_bits: u8,
     pub(crate) address: Option<String>,
     pub(crate) normal_filter: Option<String>,
+    pub(crate) texture_filter: Option<String>,
     pub(crate) normal_convention: Option<String>,
     #[serde(default)]
     pub(crate) double_sided: bool,

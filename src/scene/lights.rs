@@ -2,20 +2,20 @@
 //! and cones (`KHR_lights_punctual`).
 
 use glam::Vec3;
-use tessera_mesh::gltf_lights::PunctualKind;
+use tessera_mesh::gltf::lights::PunctualKind;
 use tessera_pipelines::gpu::{Light, LightKind, MAX_LIGHTS};
 
 use super::file::FileLight;
-use super::validate::Ctx;
 use super::SceneError;
+use super::Validator;
 
-impl Ctx<'_> {
+impl Validator<'_> {
     /// The `KHR_lights_punctual` lights of a glTF object, moved by the object's transform.
     pub(super) fn gltf_lights(&self, i: usize, o: &super::Object) -> Result<Vec<Light>, SceneError> {
         let super::MeshSpec::Gltf { path } = &o.mesh else {
             return Ok(Vec::new());
         };
-        let found = tessera_mesh::gltf_lights::lights(path, tessera_mesh::gltf::Limits::default().max_file_bytes)
+        let found = tessera_mesh::gltf::lights::lights(path, tessera_mesh::gltf::Limits::default().max_file_bytes)
             .map_err(|e| self.err(format!("objects[{i}].path"), e.to_string()))?;
         let m = o.transform.as_mat4();
         Ok(found

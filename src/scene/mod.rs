@@ -40,17 +40,24 @@ pub fn map_serde_message(msg: &str) -> String {
     out
 }
 
-/// The largest coordinate a scene may give (metres): beyond it, f32 positions lose all
-/// precision and matrices overflow.
-pub const MAX_COORDINATE: f32 = 1e12;
+/// The largest coordinate a scene or a model may give (metres): beyond it, f32 positions lose
+/// all precision and matrices overflow.
+pub use tessera_mesh::MAX_COORDINATE;
 
 /// The largest image width or height, in scenes and on the command line.
 pub const MAX_IMAGE_SIZE: u32 = 8192;
+
+/// Whether `v` is a valid image width or height (1..=[`MAX_IMAGE_SIZE`]).
+pub fn valid_image_size(v: u32) -> bool {
+    (1..=MAX_IMAGE_SIZE).contains(&v)
+}
 
 mod camera;
 mod error;
 mod file;
 mod lights;
+mod material;
+mod object;
 mod parallax;
 mod unused;
 mod validate;
@@ -59,9 +66,18 @@ pub mod view;
 use error::line_col;
 pub use error::SceneError;
 use file::FileScene;
-use validate::Ctx;
 
-/// The scene-file name of a normal-map filter (`normal_filter = "…"`).
+/// Checks a parsed scene file against the format and resolves it into a [`Scene`]; its
+/// methods live beside the part of the format they check (`validate.rs`, `material.rs`,
+/// `object.rs`, `camera.rs`, `lights.rs`, `parallax.rs`, `unused.rs`), and every error names
+/// the file, line, column and key.
+pub(crate) struct Validator<'a> {
+    pub(crate) file: &'a Path,
+    pub(crate) src: &'a str,
+    pub(crate) dir: PathBuf,
+}
+
+/// The scene-file name of a texture filter (`normal_filter`, `texture_filter = "…"`).
 pub fn filter_name(f: tessera_vk::conv::Filter) -> &'static str {
     use tessera_vk::conv::Filter;
     match f {
@@ -144,6 +160,16 @@ impl Camera {
             None => tessera_pipelines::gpu::projection(self.fov_y_deg.to_radians(), aspect, self.near, self.far),
         }
     }
+    /// The projection for a reversed-Z target (depth compare `GREATER`, cleared to 0): near maps
+    /// to depth 1; a perspective camera's far plane is at infinity, an orthographic one's at
+    /// depth 0.
+    pub fn projection_reversed_z(&self, aspect: f32) -> Mat4 {
+        match self.ortho_height {
+            // Swapping the planes maps near to 1 and far to 0.
+            Some(h) => tessera_pipelines::gpu::projection_orthographic(h, aspect, self.far, self.near),
+            None => tessera_pipelines::gpu::projection_reversed_z(self.fov_y_deg.to_radians(), aspect, self.near),
+        }
+    }
 }
 
 /// Where a material's normal map comes from.
@@ -191,6 +217,8 @@ pub struct Material {
     pub address: tessera_vk::AddressMode,
     /// `normal_filter`: how the normal map is sampled (default anisotropic ×16).
     pub normal_filter: tessera_vk::conv::Filter,
+    /// `texture_filter`: how the albedo texture is sampled (default anisotropic ×16).
+    pub texture_filter: tessera_vk::conv::Filter,
     pub double_sided: bool,
     /// `back_face_color`: back faces drawn flat in this colour (implies `double_sided`).
     pub back_face_color: Option<Vec3>,
@@ -344,7 +372,7 @@ impl Scene {
             let key = if key == "." { String::new() } else { key };
             syntax(e.into_inner(), key)
         })?;
-        let ctx = Ctx {
+        let ctx = Validator {
             file: path,
             src,
             dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),

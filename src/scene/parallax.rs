@@ -4,7 +4,7 @@
 use tessera_pipelines::{NormalMap, ParallaxMethod};
 
 use super::file::FileMaterial;
-use super::validate::Ctx;
+use super::Validator;
 use super::{NormalSource, ParallaxSpec, SceneError};
 
 /// The most ray-march layers a material may ask for (the shader's loop bound).
@@ -12,7 +12,9 @@ pub const MAX_PARALLAX_LAYERS: u32 = 256;
 /// The most relief refinement steps (the shader's loop bound).
 pub const MAX_RELIEF_STEPS: u32 = 16;
 
-impl Ctx<'_> {
+impl Validator<'_> {
+    /// A material's parallax: the method and its march, or `None` (then no parallax key may
+    /// be set).
     pub(super) fn parallax(
         &self,
         name: &str,
@@ -36,53 +38,10 @@ impl Ctx<'_> {
             )?),
         };
         let Some(method) = method else {
-            for (key, set) in [
-                ("parallax_layers", m.parallax_layers.is_some()),
-                ("parallax_relief_steps", m.parallax_relief_steps.is_some()),
-                ("parallax_shadows", m.parallax_shadows.is_some()),
-                ("parallax_depth", m.parallax_depth.is_some()),
-                ("parallax_lod", m.parallax_lod.is_some()),
-                ("debug", m.debug.is_some()),
-            ] {
-                if set {
-                    return Err(self.err(
-                        k(key),
-                        "has no effect without parallax; add parallax = \"occlusion\" (or basic, steep, relief)",
-                    ));
-                }
-            }
+            self.no_parallax_keys(name, m)?;
             return Ok(None);
         };
-        if !has_height {
-            return Err(self.err(
-                k("parallax"),
-                "parallax marches in the height map; add `height = \"…png\"`",
-            ));
-        }
-        if m.displace {
-            return Err(self.err(
-                k("parallax"),
-                format!(
-                    "parallax and {} = true both build the relief from the height map; use one of them",
-                    k("displace")
-                ),
-            ));
-        }
-        if matches!(normal, NormalSource::None) || normal_space != NormalMap::Tangent {
-            return Err(self.err(
-                k("parallax"),
-                "parallax marches in tangent space and shades with a tangent-space normal map; set normal_map = \"derive\" (or a PNG) and normal_space = \"tangent\"",
-            ));
-        }
-        if m.height_scale < 0.0 {
-            return Err(self.err(
-                k("height_scale"),
-                format!(
-                    "{} is negative; parallax needs a depth of 0 or more metres",
-                    m.height_scale
-                ),
-            ));
-        }
+        self.parallax_needs(name, m, has_height, normal, normal_space)?;
         let [min_layers, max_layers] = m.parallax_layers.unwrap_or([8, 32]);
         if !(1..=MAX_PARALLAX_LAYERS).contains(&min_layers) || !(min_layers..=MAX_PARALLAX_LAYERS).contains(&max_layers)
         {
@@ -129,5 +88,70 @@ impl Ctx<'_> {
             depth: m.parallax_depth.unwrap_or(false),
             debug_uv,
         }))
+    }
+
+    /// Without parallax, none of its keys.
+    fn no_parallax_keys(&self, name: &str, m: &FileMaterial) -> Result<(), SceneError> {
+        let k = |field: &str| format!("materials.{name}.{field}");
+        for (key, set) in [
+            ("parallax_layers", m.parallax_layers.is_some()),
+            ("parallax_relief_steps", m.parallax_relief_steps.is_some()),
+            ("parallax_shadows", m.parallax_shadows.is_some()),
+            ("parallax_depth", m.parallax_depth.is_some()),
+            ("parallax_lod", m.parallax_lod.is_some()),
+            ("debug", m.debug.is_some()),
+        ] {
+            if set {
+                return Err(self.err(
+                    k(key),
+                    "has no effect without parallax; add parallax = \"occlusion\" (or basic, steep, relief)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// What parallax marches in: a height map, no displacement, a tangent-space normal map and
+    /// a depth of 0 or more.
+    fn parallax_needs(
+        &self,
+        name: &str,
+        m: &FileMaterial,
+        has_height: bool,
+        normal: &NormalSource,
+        normal_space: NormalMap,
+    ) -> Result<(), SceneError> {
+        let k = |field: &str| format!("materials.{name}.{field}");
+        if !has_height {
+            return Err(self.err(
+                k("parallax"),
+                "parallax marches in the height map; add `height = \"…png\"`",
+            ));
+        }
+        if m.displace {
+            return Err(self.err(
+                k("parallax"),
+                format!(
+                    "parallax and {} = true both build the relief from the height map; use one of them",
+                    k("displace")
+                ),
+            ));
+        }
+        if matches!(normal, NormalSource::None) || normal_space != NormalMap::Tangent {
+            return Err(self.err(
+                k("parallax"),
+                "parallax marches in tangent space and shades with a tangent-space normal map; set normal_map = \"derive\" (or a PNG) and normal_space = \"tangent\"",
+            ));
+        }
+        if m.height_scale < 0.0 {
+            return Err(self.err(
+                k("height_scale"),
+                format!(
+                    "{} is negative; parallax needs a depth of 0 or more metres",
+                    m.height_scale
+                ),
+            ));
+        }
+        Ok(())
     }
 }

@@ -2,8 +2,8 @@
 //! silently ignores what its author wrote.
 
 use super::file::{FileMaterial, FileObject};
-use super::validate::Ctx;
 use super::SceneError;
+use super::Validator;
 
 /// The shape keys each mesh reads.
 pub fn map_mesh_keys(mesh: &str) -> &'static [&'static str] {
@@ -20,7 +20,7 @@ pub fn map_mesh_keys(mesh: &str) -> &'static [&'static str] {
     }
 }
 
-impl Ctx<'_> {
+impl Validator<'_> {
     pub(super) fn unused_object_keys(&self, i: usize, o: &FileObject) -> Result<(), SceneError> {
         let takes = map_mesh_keys(&o.mesh);
         if takes.is_empty() {

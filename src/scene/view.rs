@@ -117,7 +117,7 @@ impl Scene {
         })?;
         if let Some(n) = d.camera {
             let placed =
-                tessera_mesh::gltf_cameras::cameras(&model, tessera_mesh::gltf::Limits::default().max_file_bytes)
+                tessera_mesh::gltf::cameras::cameras(&model, tessera_mesh::gltf::Limits::default().max_file_bytes)
                     .map_err(|e| plain(e.to_string()))?;
             let c = placed.get(n).ok_or_else(|| {
                 plain(match placed.len() {
@@ -133,8 +133,8 @@ impl Scene {
 
 /// The scene camera that looks through `c`; `framed` (the bounds-fitted camera) bounds an
 /// infinite far plane.
-fn through(c: &tessera_mesh::gltf_cameras::PlacedCamera, framed: &super::Camera) -> super::Camera {
-    use tessera_mesh::gltf_cameras::Projection;
+fn through(c: &tessera_mesh::gltf::cameras::PlacedCamera, framed: &super::Camera) -> super::Camera {
+    use tessera_mesh::gltf::cameras::Projection;
     let position = c.position.as_dvec3();
     // Beyond the far side of the bounds as seen from the framed camera, from wherever c is.
     let reach = (position - framed.target).length() + (framed.position - framed.target).length();

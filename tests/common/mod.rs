@@ -13,12 +13,19 @@ pub mod soak;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use tessera::offscreen::{Frame, Pixels, RenderOptions, Renderer};
+use tessera::offscreen::{Frame, Pixels, RenderOptions};
 use tessera::scene::Scene;
+use tessera::Renderer;
 use tessera_vk::{Context, ContextDesc, MessageLog, Validation};
 
+/// The repository root (the workspace's, also from `crates/tessera-cli`'s tests).
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest
+        .ancestors()
+        .find(|p| p.join("Cargo.lock").is_file())
+        .unwrap_or(manifest)
+        .to_path_buf()
 }
 
 /// `../shared/assets/<rel>`, or `None` with a printed notice when absent. With

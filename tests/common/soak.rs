@@ -1,4 +1,4 @@
-//! The soak tests' frame loop and host-memory reading (`tests/soak.rs`, `tests/soak_rss.rs`).
+//! The soak tests' frame loop and host-memory reading (`tests/gpu/soak.rs`, `tests/soak_rss.rs`).
 
 use tessera::offscreen::OffscreenTarget;
 use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};

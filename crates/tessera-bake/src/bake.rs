@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use glam::{Mat3, Vec2, Vec3, Vec4};
 use parry3d::math::Vector;
-use parry3d::query::{Ray, RayCast};
+use parry3d::query::{Ray, RayCast, RayIntersection};
 use parry3d::shape::TriMesh;
 use rayon::prelude::*;
 use tessera_mesh::tangents::{self, Method};
@@ -260,6 +260,75 @@ fn ao_dirs(n: Vec3, count: u32, seed: u32) -> impl Iterator<Item = Vec3> {
 /// Bakes `high` into `low`'s UV layout. `progress` is called with the number of rows done.
 pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usize) + Sync)) -> Result<Baked> {
     let start = Instant::now();
+    check_low(low, desc)?;
+    let mut low = low.clone();
+    let tangents_supplied = low.tangents.len() == low.positions.len();
+    if !tangents_supplied {
+        tangents::generate(&mut low, desc.tangents);
+    }
+    let (lo, hi) = low.bounds().expect("validated non-empty");
+    let diagonal = (hi - lo).length();
+    let (front, back, cage, reach) = ray_limits(high, &low, desc)?;
+    let cov = rasterize(&low, desc.size);
+    let cage_positions = match cage {
+        None => None,
+        Some(c) => Some(cage_positions_for(&low, c)?),
+    };
+    let texel_baker = TexelBaker {
+        high,
+        low: &low,
+        tris: low.triangles(),
+        frames: shading_frames(&low),
+        cage_positions,
+        front,
+        back,
+        diagonal,
+        ao_distance: desc.ao_distance.unwrap_or(diagonal * 0.1),
+        ao_rays: desc.ao_rays,
+    };
+    let size = desc.size as usize;
+    let rows_done = AtomicUsize::new(0);
+    let missed = AtomicUsize::new(0);
+    let rows: Vec<Vec<(Vec3, f32, bool)>> = (0..size)
+        .into_par_iter()
+        .map(|y| {
+            let row = (0..size)
+                .map(|x| match cov.texels[y * size + x] {
+                    None => (Vec3::Z, 1.0, false),
+                    Some(t) => {
+                        let r = texel_baker.texel(t, (y * size + x) as u32);
+                        if r.2 {
+                            missed.fetch_add(1, Ordering::Relaxed);
+                        }
+                        r
+                    }
+                })
+                .collect();
+            progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
+            row
+        })
+        .collect();
+    let report = BakeReport {
+        size: desc.size,
+        covered: cov.covered(),
+        missed: missed.into_inner(),
+        overlapping: cov.overlapping,
+        outside_triangles: cov.outside,
+        degenerate_uv_triangles: cov.degenerate,
+        front,
+        back,
+        diagonal,
+        threads: rayon::current_num_threads(),
+        elapsed: start.elapsed(),
+        tangents_supplied,
+        reach,
+    };
+    let covered: Vec<bool> = cov.texels.iter().map(Option::is_some).collect();
+    Ok(finish(rows, covered, desc, report))
+}
+
+/// Refuses a size out of range and a low mesh with no triangles or no UV layout.
+fn check_low(low: &Mesh, desc: &BakeDesc) -> Result<()> {
     if desc.size == 0 || desc.size > MAX_SIZE {
         return Err(Error::Invalid(format!(
             "--size {}: use 1..={MAX_SIZE} texels per side (e.g. 1024)",
@@ -277,22 +346,19 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
             "the low mesh has no UV layout (TEXCOORD_0 is missing or constant): unwrap it first (Blender: UV ▸ Smart UV Project) and export with UVs".into(),
         ));
     }
-    let mut low = low.clone();
-    let tangents_supplied = low.tangents.len() == low.positions.len();
-    if !tangents_supplied {
-        tangents::generate(&mut low, desc.tangents);
-    }
-    let (lo, hi) = low.bounds().expect("validated non-empty");
-    let diagonal = (hi - lo).length();
-    let mut reach = None;
-    let (front, back, cage) = match &desc.rays {
+    Ok(())
+}
+
+/// How far rays reach in front of and behind the low surface (measured where `desc.rays` is
+/// `None`), and the cage they start from instead, if any.
+fn ray_limits<'a>(high: &HighMesh, low: &Mesh, desc: &'a BakeDesc) -> Result<RayLimits<'a>> {
+    let (front, back, cage, reach) = match &desc.rays {
         None => {
-            let r = measure_reach(&high.mesh, &low)?;
-            reach = Some(r);
-            (r.front, r.back, None)
+            let r = measure_reach(&high.mesh, low)?;
+            (r.front, r.back, None, Some(r))
         }
-        Some(Rays::Distances { front, back }) => (*front, *back, None),
-        Some(Rays::Cage { cage, back }) => (0.0, *back, Some(cage)),
+        Some(Rays::Distances { front, back }) => (*front, *back, None, None),
+        Some(Rays::Cage { cage, back }) => (0.0, *back, Some(cage), None),
     };
     for (name, d) in [("front", front), ("back", back)] {
         if !(d.is_finite() && d >= 0.0) {
@@ -301,15 +367,13 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
             )));
         }
     }
-    let cov = rasterize(&low, desc.size);
-    let low_tris = low.triangles();
-    let cage_positions: Option<Vec<Vec3>> = match cage {
-        None => None,
-        Some(c) => Some(cage_positions_for(&low, c)?),
-    };
-    // Per-vertex orthonormal frames, exactly as the vertex stage builds them (varyings.glsl):
-    // T Gram–Schmidt against N, B = sign(w) · N × T.
-    let frames: Vec<Mat3> = (0..low.positions.len())
+    Ok((front, back, cage, reach))
+}
+
+/// Per-vertex orthonormal frames, exactly as the vertex stage builds them (varyings.glsl): T
+/// Gram–Schmidt against N, B = sign(w) · N × T.
+fn shading_frames(low: &Mesh) -> Vec<Mat3> {
+    (0..low.positions.len())
         .map(|i| {
             let n = low.normals[i].normalize_or(Vec3::Z);
             let t4 = low.tangents[i];
@@ -317,124 +381,134 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
             let b = n.cross(t) * if t4.w < 0.0 { -1.0 } else { 1.0 };
             Mat3::from_cols(t, b, n)
         })
-        .collect();
-    let ao_distance = desc.ao_distance.unwrap_or(diagonal * 0.1);
+        .collect()
+}
+
+/// Ray limits: front, back, the cage, and the measured reach.
+type RayLimits<'a> = (f32, f32, Option<&'a Mesh>, Option<Reach>);
+
+/// What baking one texel reads.
+struct TexelBaker<'a> {
+    high: &'a HighMesh,
+    low: &'a Mesh,
+    tris: Vec<[u32; 3]>,
+    frames: Vec<Mat3>,
+    cage_positions: Option<Vec<Vec3>>,
+    front: f32,
+    back: f32,
+    diagonal: f32,
+    ao_distance: f32,
+    ao_rays: u32,
+}
+
+impl TexelBaker<'_> {
+    /// The tangent-space normal, occlusion and whether the ray missed, for a covered texel
+    /// (`index` seeds its occlusion rays).
+    fn texel(&self, Texel { triangle, bary }: Texel, index: u32) -> (Vec3, f32, bool) {
+        let tri = self.tris[triangle as usize];
+        let w = bary.to_array();
+        let p: Vec3 = tri
+            .iter()
+            .zip(w)
+            .map(|(&i, w)| self.low.positions[i as usize] * w)
+            .sum();
+        let frame = tri
+            .iter()
+            .zip(w)
+            .fold(Mat3::ZERO, |m, (&i, w)| m + self.frames[i as usize] * w);
+        let n = frame.z_axis.normalize_or(Vec3::Z);
+        let (origin, dir, t_max) = self.ray(tri, w, p, n);
+        let Some((origin, hit)) = self.cast_nudged(origin, dir, t_max, &frame) else {
+            return (Vec3::Z, 1.0, true);
+        };
+        let t = hit.subshape as usize;
+        let h = origin + dir * hit.time_of_impact;
+        let nh = self.high.normal(t, barycentric(self.high, t, h));
+        // The renderer rotates L and V by the interpolated frame, so the map must hold
+        // `frame⁻¹ · n` (MikkTSpace's rule: bake with the frame you shade with).
+        let ts = if frame.determinant().abs() > 1e-6 {
+            frame.inverse() * nh
+        } else {
+            frame.transpose() * nh
+        };
+        let ao = match self.ao_rays {
+            0 => 1.0,
+            _ => self.occlusion(h, nh, Vec3::new(hit.normal.x, hit.normal.y, hit.normal.z), index),
+        };
+        (ts.normalize_or(Vec3::Z), ao, false)
+    }
+
+    /// The ray of a texel at `p` with normal `n`: from `front` above the surface down through
+    /// it, or from the cage through it.
+    fn ray(&self, tri: [u32; 3], w: [f32; 3], p: Vec3, n: Vec3) -> (Vec3, Vec3, f32) {
+        let Some(cp) = &self.cage_positions else {
+            return (p + n * self.front, -n, self.front + self.back);
+        };
+        let c: Vec3 = tri.iter().zip(w).map(|(&i, w)| cp[i as usize] * w).sum();
+        let d = p - c;
+        let len = d.length();
+        if len > 1e-12 {
+            (c, d / len, len + self.back)
+        } else {
+            (p + n * self.back, -n, 2.0 * self.back)
+        }
+    }
+
+    /// The first high-surface hit along the ray. A ray exactly along a shared edge of the high
+    /// mesh can slip between its two triangles (the test is not watertight): retry nudged by
+    /// 1e-5 of the diagonal across the surface before calling it a miss.
+    fn cast_nudged(&self, origin: Vec3, dir: Vec3, t_max: f32, frame: &Mat3) -> Option<(Vec3, RayIntersection)> {
+        let nudge = self.diagonal * 1e-5;
+        let cast = |o: Vec3| {
+            self.high
+                .bvh
+                .cast_local_ray_and_get_normal(&Ray::new(v(o), v(dir)), t_max, false)
+        };
+        cast(origin)
+            .map(|h| (origin, h))
+            .or_else(|| {
+                let o = origin + frame.x_axis.normalize_or(Vec3::X) * nudge;
+                cast(o).map(|h| (o, h))
+            })
+            .or_else(|| {
+                let o = origin + frame.y_axis.normalize_or(Vec3::Y) * nudge;
+                cast(o).map(|h| (o, h))
+            })
+    }
+
+    /// The fraction of `ao_rays` cosine-weighted rays from hit `h` that escape within
+    /// `ao_distance`.
+    fn occlusion(&self, h: Vec3, nh: Vec3, geo: Vec3, index: u32) -> f32 {
+        let geo = if geo.dot(nh) < 0.0 { -geo } else { geo };
+        let o = h + geo * (self.diagonal * 1e-4);
+        let blocked = ao_dirs(nh, self.ao_rays, index)
+            .filter(|d| {
+                self.high
+                    .bvh
+                    .cast_local_ray(&Ray::new(v(o), v(*d)), self.ao_distance, false)
+                    .is_some()
+            })
+            .count();
+        1.0 - blocked as f32 / self.ao_rays as f32
+    }
+}
+
+/// The baked maps: padded past the UV islands' edges, with the miss mask and occlusion.
+fn finish(rows: Vec<Vec<(Vec3, f32, bool)>>, covered: Vec<bool>, desc: &BakeDesc, report: BakeReport) -> Baked {
     let size = desc.size as usize;
-    let rows_done = AtomicUsize::new(0);
-    let missed = AtomicUsize::new(0);
-    let rows: Vec<Vec<(Vec3, f32, bool)>> = (0..size)
-        .into_par_iter()
-        .map(|y| {
-            let row = (0..size)
-                .map(|x| {
-                    let Some(Texel { triangle, bary }) = cov.texels[y * size + x] else {
-                        return (Vec3::Z, 1.0, false);
-                    };
-                    let tri = low_tris[triangle as usize];
-                    let w = bary.to_array();
-                    let p: Vec3 = tri.iter().zip(w).map(|(&i, w)| low.positions[i as usize] * w).sum();
-                    let frame = tri
-                        .iter()
-                        .zip(w)
-                        .fold(Mat3::ZERO, |m, (&i, w)| m + frames[i as usize] * w);
-                    let n = frame.z_axis.normalize_or(Vec3::Z);
-                    let (origin, dir, t_max) = match &cage_positions {
-                        None => (p + n * front, -n, front + back),
-                        Some(cp) => {
-                            let c: Vec3 = tri.iter().zip(w).map(|(&i, w)| cp[i as usize] * w).sum();
-                            let d = p - c;
-                            let len = d.length();
-                            if len > 1e-12 {
-                                (c, d / len, len + back)
-                            } else {
-                                (p + n * back, -n, 2.0 * back)
-                            }
-                        }
-                    };
-                    // A ray exactly along a shared edge of the high mesh can slip between its
-                    // two triangles (the test is not watertight); retry nudged by 1e-5 of the
-                    // diagonal across the surface before calling it a miss.
-                    let nudge = diagonal * 1e-5;
-                    let cast = |o: Vec3| {
-                        high.bvh
-                            .cast_local_ray_and_get_normal(&Ray::new(v(o), v(dir)), t_max, false)
-                    };
-                    let hit = cast(origin)
-                        .map(|h| (origin, h))
-                        .or_else(|| {
-                            let o = origin + frame.x_axis.normalize_or(Vec3::X) * nudge;
-                            cast(o).map(|h| (o, h))
-                        })
-                        .or_else(|| {
-                            let o = origin + frame.y_axis.normalize_or(Vec3::Y) * nudge;
-                            cast(o).map(|h| (o, h))
-                        });
-                    let Some((origin, hit)) = hit else {
-                        missed.fetch_add(1, Ordering::Relaxed);
-                        return (Vec3::Z, 1.0, true);
-                    };
-                    let t = hit.subshape as usize;
-                    let h = origin + dir * hit.time_of_impact;
-                    let nh = high.normal(t, barycentric(high, t, h));
-                    // The renderer rotates L and V by the interpolated frame, so the map must
-                    // hold `frame⁻¹ · n` (MikkTSpace's rule: bake with the frame you shade with).
-                    let ts = if frame.determinant().abs() > 1e-6 {
-                        frame.inverse() * nh
-                    } else {
-                        frame.transpose() * nh
-                    };
-                    let ts = ts.normalize_or(Vec3::Z);
-                    let ao = if desc.ao_rays > 0 {
-                        let geo = Vec3::new(hit.normal.x, hit.normal.y, hit.normal.z);
-                        let geo = if geo.dot(nh) < 0.0 { -geo } else { geo };
-                        let o = h + geo * (diagonal * 1e-4);
-                        let blocked = ao_dirs(nh, desc.ao_rays, (y * size + x) as u32)
-                            .filter(|d| {
-                                high.bvh
-                                    .cast_local_ray(&Ray::new(v(o), v(*d)), ao_distance, false)
-                                    .is_some()
-                            })
-                            .count();
-                        1.0 - blocked as f32 / desc.ao_rays as f32
-                    } else {
-                        1.0
-                    };
-                    (ts, ao, false)
-                })
-                .collect();
-            progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
-            row
-        })
-        .collect();
-    let covered: Vec<bool> = cov.texels.iter().map(Option::is_some).collect();
     let texels: Vec<(Vec3, f32, bool)> = rows.into_iter().flatten().collect();
     let missed_mask: Vec<bool> = texels.iter().map(|t| t.2).collect();
     let mut values: Vec<Vec4> = texels.iter().map(|(n, ao, _)| n.extend(*ao)).collect();
     let mut filled = covered.clone();
     dilate::dilate(&mut values, &mut filled, size, size, desc.padding);
-    let report = BakeReport {
-        size: desc.size,
-        covered: cov.covered(),
-        missed: missed.into_inner(),
-        overlapping: cov.overlapping,
-        outside_triangles: cov.outside,
-        degenerate_uv_triangles: cov.degenerate,
-        front,
-        back,
-        diagonal,
-        threads: rayon::current_num_threads(),
-        elapsed: start.elapsed(),
-        tangents_supplied,
-        reach,
-    };
-    Ok(Baked {
+    Baked {
         size: desc.size,
         normals: values.iter().map(|v| v.truncate()).collect(),
         covered,
         missed: missed_mask,
         occlusion: (desc.ao_rays > 0).then(|| values.iter().map(|v| v.w).collect()),
         report,
-    })
+    }
 }
 
 /// Barycentric coordinates of `p` in high triangle `t`.

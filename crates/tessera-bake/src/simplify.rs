@@ -62,6 +62,68 @@ pub struct Simplified {
 
 /// Simplifies each submesh of a triangle mesh toward the target.
 pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
+    let (before, ratio) = check(mesh, desc)?;
+    let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
+    let bytes: Vec<u8> = positions.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+    let adapter = VertexDataAdapter::new(&bytes, 12, 0).map_err(|e| Error::Invalid(format!("meshopt: {e}")))?;
+    let (attributes, weights) = weighted_attributes(mesh, desc);
+    let locks = vec![false; mesh.vertex_count()];
+    let options = simplify_options(desc);
+    let run = |src: &[u32], target: usize, err: &mut f32| {
+        meshopt::simplify_with_attributes_and_locks(
+            src,
+            &adapter,
+            &attributes,
+            &weights,
+            5 * 4,
+            &locks,
+            target,
+            desc.target_error,
+            options,
+            Some(err),
+        )
+    };
+    let submeshes = if mesh.submeshes.is_empty() {
+        vec![Submesh {
+            first_index: 0,
+            index_count: mesh.indices.len() as u32,
+            material: None,
+        }]
+    } else {
+        mesh.submeshes.clone()
+    };
+    let mut indices = Vec::new();
+    let mut out_sub = Vec::new();
+    let mut worst = 0.0f32;
+    for s in &submeshes {
+        let src = &mesh.indices[s.first_index as usize..(s.first_index + s.index_count) as usize];
+        let tris = src.len() / 3;
+        let target = ((tris as f64 * ratio).round() as usize).max(1) * 3;
+        let mut err = 0.0f32;
+        let out = run(src, target, &mut err);
+        worst = worst.max(err);
+        out_sub.push(Submesh {
+            first_index: indices.len() as u32,
+            index_count: out.len() as u32,
+            material: s.material,
+        });
+        indices.extend(out);
+    }
+    let scale = meshopt::simplify_scale(&adapter);
+    let low = compact(mesh, indices, out_sub);
+    let after = low.primitive_count();
+    log::info!("simplified {before} → {after} triangles, error {worst:.5} (relative)");
+    Ok(Simplified {
+        mesh: low,
+        triangles_before: before,
+        triangles_after: after,
+        error_relative: worst,
+        error_world: worst * scale,
+    })
+}
+
+/// Refuses what cannot be simplified; returns the triangle count and the target ratio.
+fn check(mesh: &Mesh, desc: &SimplifyDesc) -> Result<(usize, f64)> {
     if mesh.topology != Topology::Triangles {
         return Err(Error::Invalid(format!(
             "the mesh is {:?}; simplify reads triangle meshes (glTF triangles)",
@@ -91,9 +153,11 @@ pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
             desc.target_error
         )));
     }
-    let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
-    let bytes: Vec<u8> = positions.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
-    let adapter = VertexDataAdapter::new(&bytes, 12, 0).map_err(|e| Error::Invalid(format!("meshopt: {e}")))?;
+    Ok((before, ratio))
+}
+
+/// UV (2) and normal (3) per vertex, and their weights.
+fn weighted_attributes(mesh: &Mesh, desc: &SimplifyDesc) -> (Vec<f32>, [f32; 5]) {
     // UV (2) and normal (3) per vertex, weighted.
     let attributes: Vec<f32> = (0..mesh.vertex_count())
         .flat_map(|i| {
@@ -109,7 +173,10 @@ pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
         desc.normal_weight,
         desc.normal_weight,
     ];
-    let locks = vec![false; mesh.vertex_count()];
+    (attributes, weights)
+}
+
+fn simplify_options(desc: &SimplifyDesc) -> SimplifyOptions {
     let mut options = SimplifyOptions::None;
     if desc.lock_border {
         options |= SimplifyOptions::LockBorder;
@@ -117,49 +184,16 @@ pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
     if desc.permissive {
         options |= SimplifyOptions::Permissive;
     }
-    let submeshes = if mesh.submeshes.is_empty() {
-        vec![Submesh {
-            first_index: 0,
-            index_count: mesh.indices.len() as u32,
-            material: None,
-        }]
-    } else {
-        mesh.submeshes.clone()
-    };
-    let mut indices = Vec::new();
-    let mut out_sub = Vec::new();
-    let mut worst = 0.0f32;
-    for s in &submeshes {
-        let src = &mesh.indices[s.first_index as usize..(s.first_index + s.index_count) as usize];
-        let tris = src.len() / 3;
-        let target = ((tris as f64 * ratio).round() as usize).max(1) * 3;
-        let mut err = 0.0f32;
-        let out = meshopt::simplify_with_attributes_and_locks(
-            src,
-            &adapter,
-            &attributes,
-            &weights,
-            5 * 4,
-            &locks,
-            target,
-            desc.target_error,
-            options,
-            Some(&mut err),
-        );
-        worst = worst.max(err);
-        out_sub.push(Submesh {
-            first_index: indices.len() as u32,
-            index_count: out.len() as u32,
-            material: s.material,
-        });
-        indices.extend(out);
-    }
-    let scale = meshopt::simplify_scale(&adapter);
+    options
+}
+
+/// The simplified mesh with only the vertices its indices use, in first-use order.
+fn compact(mesh: &Mesh, mut indices: Vec<u32>, submeshes: Vec<Submesh>) -> Mesh {
     // Keep only referenced vertices, in first-use order.
     let mut remap = vec![u32::MAX; mesh.vertex_count()];
     let mut low = Mesh {
         topology: Topology::Triangles,
-        submeshes: out_sub,
+        submeshes,
         ..Mesh::default()
     };
     for i in &mut indices {
@@ -173,15 +207,7 @@ pub fn simplify(mesh: &Mesh, desc: &SimplifyDesc) -> Result<Simplified> {
         *i = remap[v];
     }
     low.indices = indices;
-    let after = low.primitive_count();
-    log::info!("simplified {before} → {after} triangles, error {worst:.5} (relative)");
-    Ok(Simplified {
-        mesh: low,
-        triangles_before: before,
-        triangles_after: after,
-        error_relative: worst,
-        error_world: worst * scale,
-    })
+    low
 }
 
 #[cfg(test)]

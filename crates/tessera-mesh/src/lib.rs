@@ -26,12 +26,6 @@
 mod error;
 pub mod generate;
 pub mod gltf;
-mod gltf_accessor;
-pub mod gltf_cameras;
-mod gltf_deform;
-pub mod gltf_lights;
-pub mod gltf_material;
-mod gltf_walk;
 pub mod tangents;
 pub mod watertight;
 pub mod watertight_gpu;
@@ -39,6 +33,10 @@ pub mod watertight_gpu;
 use glam::{Vec2, Vec3, Vec4};
 
 pub use error::{Error, Result};
+
+/// The largest position coordinate accepted (metres): beyond it, f32 positions lose all
+/// precision and transforms overflow. Scenes and imported models share it.
+pub const MAX_COORDINATE: f32 = 1e12;
 
 /// How `indices` are to be read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

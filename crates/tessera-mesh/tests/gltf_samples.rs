@@ -5,9 +5,9 @@
 
 use std::path::PathBuf;
 
-use tessera_mesh::gltf::{load, AlphaMode, Scene, Wrap};
+use tessera_mesh::gltf::{load, AlphaMode, Model, Wrap};
 
-fn model(rel: &str) -> Option<Scene> {
+fn model(rel: &str) -> Option<Model> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/assets/gltf")
         .join(rel);

@@ -55,73 +55,12 @@ pub fn record(
 ) -> DrawCounts {
     let d = ctx.device();
     let mut counts = DrawCounts::default();
-    let mut bound_pipeline = vk::Pipeline::null();
-    let mut bound_material = vk::DescriptorSet::null();
-    let mut bound_vb = vk::Buffer::null();
-    let mut bound_cb = vk::Buffer::null();
-    let mut bound_ub = vk::Buffer::null();
-    let mut bound_ib = vk::Buffer::null();
+    let mut bound = Bound::default();
     for draw in draws {
-        if draw.pipeline != bound_pipeline {
-            // SAFETY: cmd is recording inside dynamic rendering; the pipeline is live.
-            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, draw.pipeline) };
-            bound_pipeline = draw.pipeline;
-        }
-        if draw.material_set != bound_material {
-            // SAFETY: the set matches set 1 of the shared pipeline layout.
-            unsafe {
-                d.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    layouts.pipeline,
-                    1,
-                    &[draw.material_set],
-                    &[],
-                )
-            };
-            bound_material = draw.material_set;
-        }
-        if draw.vertex_buffer != bound_vb {
-            // SAFETY: the buffer is live and has VERTEX_BUFFER usage.
-            unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertex_buffer], &[0]) };
-            bound_vb = draw.vertex_buffer;
-        }
-        if draw.color_buffer != vk::Buffer::null() && draw.color_buffer != bound_cb {
-            // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 1 is the colour stream.
-            unsafe { d.cmd_bind_vertex_buffers(cmd, 1, &[draw.color_buffer], &[0]) };
-            bound_cb = draw.color_buffer;
-        }
-        if draw.uv1_buffer != vk::Buffer::null() && draw.uv1_buffer != bound_ub {
-            // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 2 is the second UV stream.
-            unsafe { d.cmd_bind_vertex_buffers(cmd, 2, &[draw.uv1_buffer], &[0]) };
-            bound_ub = draw.uv1_buffer;
-        }
-        if draw.index_buffer != bound_ib {
-            // SAFETY: the buffer is live and has INDEX_BUFFER usage.
-            unsafe { d.cmd_bind_index_buffer(cmd, draw.index_buffer, 0, vk::IndexType::UINT32) };
-            bound_ib = draw.index_buffer;
-        }
-        let push = |patch_base: u32| {
-            let words = crate::layouts::PushConstants {
-                object_index: draw.object_index,
-                patch_base,
-            };
-            // SAFETY: 8 bytes at offset 0, the layout's push range for these stages.
-            unsafe {
-                d.cmd_push_constants(
-                    cmd,
-                    layouts.pipeline,
-                    vk::ShaderStageFlags::VERTEX
-                        | vk::ShaderStageFlags::TESSELLATION_CONTROL
-                        | vk::ShaderStageFlags::TESSELLATION_EVALUATION,
-                    0,
-                    bytemuck::bytes_of(&words),
-                )
-            };
-        };
+        bound.bind(d, cmd, layouts, draw);
+        push_constants(d, cmd, layouts, draw);
         match draw.patch {
             None => {
-                push(draw.patch_base);
                 // SAFETY: the index range lies inside the bound index buffer.
                 unsafe { d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0) };
                 counts.draw_calls += 1;
@@ -129,9 +68,8 @@ pub fn record(
             Some(p) => {
                 let patches = draw.index_count / p.control_points;
                 let per = patches_per_draw(p.max_rounded_level, max_evaluations_per_draw);
+                // Records are found by vertex index, so every split keeps the same push constants.
                 for (first, count) in split_draws(patches, per) {
-                    // Records are found by vertex index, so every split pushes the same base.
-                    push(draw.patch_base);
                     // SAFETY: the index range lies inside the bound index buffer.
                     unsafe {
                         d.cmd_draw_indexed(
@@ -150,4 +88,80 @@ pub fn record(
         }
     }
     counts
+}
+
+/// What is bound, so that consecutive draws sharing state bind it once.
+#[derive(Default)]
+struct Bound {
+    pipeline: vk::Pipeline,
+    material: vk::DescriptorSet,
+    vertices: vk::Buffer,
+    colors: vk::Buffer,
+    uvs1: vk::Buffer,
+    indices: vk::Buffer,
+}
+
+impl Bound {
+    /// Binds what `draw` uses and is not bound yet.
+    fn bind(&mut self, d: &tessera_vk::ash::Device, cmd: vk::CommandBuffer, layouts: &Layouts, draw: &Draw) {
+        if draw.pipeline != self.pipeline {
+            // SAFETY: cmd is recording inside dynamic rendering; the pipeline is live.
+            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, draw.pipeline) };
+            self.pipeline = draw.pipeline;
+        }
+        if draw.material_set != self.material {
+            // SAFETY: the set matches set 1 of the shared pipeline layout.
+            unsafe {
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    layouts.pipeline,
+                    1,
+                    &[draw.material_set],
+                    &[],
+                )
+            };
+            self.material = draw.material_set;
+        }
+        if draw.vertex_buffer != self.vertices {
+            // SAFETY: the buffer is live and has VERTEX_BUFFER usage.
+            unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertex_buffer], &[0]) };
+            self.vertices = draw.vertex_buffer;
+        }
+        if draw.color_buffer != vk::Buffer::null() && draw.color_buffer != self.colors {
+            // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 1 is the colour stream.
+            unsafe { d.cmd_bind_vertex_buffers(cmd, 1, &[draw.color_buffer], &[0]) };
+            self.colors = draw.color_buffer;
+        }
+        if draw.uv1_buffer != vk::Buffer::null() && draw.uv1_buffer != self.uvs1 {
+            // SAFETY: the buffer is live and has VERTEX_BUFFER usage; binding 2 is the second UV stream.
+            unsafe { d.cmd_bind_vertex_buffers(cmd, 2, &[draw.uv1_buffer], &[0]) };
+            self.uvs1 = draw.uv1_buffer;
+        }
+        if draw.index_buffer != self.indices {
+            // SAFETY: the buffer is live and has INDEX_BUFFER usage.
+            unsafe { d.cmd_bind_index_buffer(cmd, draw.index_buffer, 0, vk::IndexType::UINT32) };
+            self.indices = draw.index_buffer;
+        }
+    }
+}
+
+/// The draw's object index and first vertex record (`PushBlock`).
+fn push_constants(d: &tessera_vk::ash::Device, cmd: vk::CommandBuffer, layouts: &Layouts, draw: &Draw) {
+    let words = crate::layouts::PushConstants {
+        object_index: draw.object_index,
+        patch_base: draw.patch_base,
+    };
+    // SAFETY: 8 bytes at offset 0, the layout's push range for these stages.
+    unsafe {
+        d.cmd_push_constants(
+            cmd,
+            layouts.pipeline,
+            vk::ShaderStageFlags::VERTEX
+                | vk::ShaderStageFlags::TESSELLATION_CONTROL
+                | vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+            0,
+            bytemuck::bytes_of(&words),
+        )
+    };
 }

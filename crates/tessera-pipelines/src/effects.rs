@@ -351,7 +351,7 @@ impl TargetDesc {
 
     /// Whether nearer means greater depth.
     pub fn reversed_z(&self) -> bool {
-        crate::pipeline::map_reversed(self.depth_compare)
+        crate::conv::map_reversed(self.depth_compare)
     }
 
     /// The depth value that clears this target to "nothing drawn".

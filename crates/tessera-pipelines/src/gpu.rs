@@ -274,6 +274,21 @@ pub struct ObjectData {
 }
 
 impl ObjectData {
+    /// `misc[HANDEDNESS]`: the sign of the model matrix's determinant (a mirroring transform
+    /// flips the winding, and so the front face).
+    pub const HANDEDNESS: usize = 0;
+    /// `misc[CULL_BACKFACES]`: 1 where the control stage culls back-facing patches.
+    pub const CULL_BACKFACES: usize = 1;
+    /// `misc[FRUSTUM_CULL]`: 1 where the control stage culls patches outside the view.
+    pub const FRUSTUM_CULL: usize = 2;
+    /// `misc[UV_PER_METRE]`: UV units per metre on the surface (parallax's march scale).
+    pub const UV_PER_METRE: usize = 3;
+
+    /// The handedness sign of the model matrix (±1).
+    pub fn handedness(&self) -> f32 {
+        self.misc[Self::HANDEDNESS]
+    }
+
     /// Transform part: the model matrix, its normal matrix and handedness sign.
     pub fn from_model(model: Mat4) -> Self {
         let m3 = glam::Mat3::from_mat4(model);

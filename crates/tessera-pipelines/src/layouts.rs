@@ -7,8 +7,19 @@ use tessera_vk::{vk, Context};
 use crate::error::Result;
 
 /// Texture slots in set 1: albedo, normal, height, emissive, metallic-roughness, occlusion
-/// (bindings 1..=6).
+/// (bindings 1..=6; [`TextureSlot`] names them).
 pub const MATERIAL_TEXTURES: usize = 6;
+
+/// A texture slot of set 1, in binding order: binding = slot + 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TextureSlot {
+    Albedo = 0,
+    Normal = 1,
+    Height = 2,
+    Emissive = 3,
+    MetallicRoughness = 4,
+    Occlusion = 5,
+}
 
 /// The push constants every pipeline takes (`PushBlock` in the shaders).
 #[repr(C)]

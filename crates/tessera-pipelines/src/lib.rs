@@ -23,6 +23,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod conv;
+pub mod describe;
 pub mod draw;
 mod effects;
 mod error;
@@ -30,16 +32,20 @@ pub mod gpu;
 pub mod layouts;
 pub mod levels;
 mod pipeline;
+pub mod shader_names;
+pub mod variants;
 pub mod vertex;
 
+pub use conv::{map_or_equal, map_reversed, map_stencil_format};
+pub use describe::{describe, PipelineDesc};
 pub use effects::{
     Alpha, EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PipelineKey, TargetDesc, TessKey,
     Tessellation, Wireframe,
 };
 pub use error::{Error, Result};
-pub use layouts::{Layouts, PushConstants, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
+pub use layouts::{Layouts, PushConstants, TextureSlot, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};
 pub use levels::{Domain, Spacing};
-pub use pipeline::{map_or_equal, map_reversed, map_stencil_format, shader_names, viewport, Pipelines};
+pub use pipeline::{viewport, Pipelines};
 pub use vertex::{
     pack_colors, pack_uvs1, pack_vertices, COLOR_LOCATION, COLOR_STRIDE, UV1_LOCATION, UV1_STRIDE, VERTEX_STRIDE,
 };

@@ -114,6 +114,59 @@ pub struct ExternalContext {
     pub message_log: Option<Arc<MessageLog>>,
 }
 
+impl ExternalContext {
+    /// The engine's handles, with [`EnabledFeatures::BASE`] as what it enabled, no debug
+    /// utils, no queue lock and a fresh message log; the `with_*` methods set the rest.
+    pub fn new(
+        entry: ash::Entry,
+        instance: ash::Instance,
+        physical_device: vk::PhysicalDevice,
+        device: ash::Device,
+        queue_family_index: u32,
+        queue: vk::Queue,
+        allocator: Arc<Mutex<Allocator>>,
+    ) -> Self {
+        ExternalContext {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue_family_index,
+            queue,
+            enabled: EnabledFeatures::BASE,
+            debug_utils: false,
+            allocator,
+            queue_lock: None,
+            message_log: None,
+        }
+    }
+
+    /// The features the engine enabled on its device ([`EnabledFeatures::from_vk`] reads them
+    /// from the structs it passed to `vkCreateDevice`).
+    pub fn with_features(mut self, enabled: EnabledFeatures) -> Self {
+        self.enabled = enabled;
+        self
+    }
+
+    /// `VK_EXT_debug_utils` is enabled on the instance: Tessera names its objects.
+    pub fn with_debug_utils(mut self) -> Self {
+        self.debug_utils = true;
+        self
+    }
+
+    /// The engine's lock around its queue, taken around every submit Tessera makes.
+    pub fn with_queue_lock(mut self, lock: Arc<Mutex<()>>) -> Self {
+        self.queue_lock = Some(lock);
+        self
+    }
+
+    /// The log validation messages go to (the engine's messenger can push into it).
+    pub fn with_message_log(mut self, log: Arc<MessageLog>) -> Self {
+        self.message_log = Some(log);
+        self
+    }
+}
+
 /// What a context has created, counted as it happens (for tests that prove a frame creates
 /// nothing). Read with [`Context::counters`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -188,101 +241,66 @@ struct Candidate {
     queue_family: Option<u32>,
 }
 
+/// What the device is and can do, with the features enabled on it.
+fn device_caps(
+    instance: &ash::Instance,
+    physical_device: vk::PhysicalDevice,
+    queue_family_index: u32,
+    enabled: EnabledFeatures,
+) -> DeviceCaps {
+    // SAFETY: physical_device is valid for the instance.
+    let props = unsafe { instance.get_physical_device_properties(physical_device) };
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+    // SAFETY: props2's chain points to a live local.
+    unsafe { instance.get_physical_device_properties2(physical_device, &mut props2) };
+    // SAFETY: physical_device is valid for the instance.
+    let families = unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
+    let timestamp_valid_bits = families
+        .get(queue_family_index as usize)
+        .map(|f| f.timestamp_valid_bits)
+        .unwrap_or(0);
+    DeviceCaps {
+        device_name: device_name(&props),
+        device_type: props.device_type,
+        vendor_id: props.vendor_id,
+        driver_name: driver
+            .driver_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        driver_info: driver
+            .driver_info_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        api_version: props.api_version,
+        enabled,
+        max_tessellation_generation_level: props.limits.max_tessellation_generation_level,
+        max_tessellation_patch_size: props.limits.max_tessellation_patch_size,
+        max_sampler_anisotropy: props.limits.max_sampler_anisotropy,
+        max_push_constants_size: props.limits.max_push_constants_size,
+        max_image_dimension_2d: props.limits.max_image_dimension2_d,
+        framebuffer_sample_counts: props.limits.framebuffer_color_sample_counts
+            & props.limits.framebuffer_depth_sample_counts,
+        timestamp_period_ns: props.limits.timestamp_period,
+        timestamp_valid_bits,
+    }
+}
+
 impl Context {
     /// Creates an instance and a device of our own.
     pub fn new(desc: &ContextDesc) -> Result<Self> {
         // SAFETY: loading the system Vulkan loader; no Vulkan calls are in flight.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
         let validation = desc.validation == Validation::On;
-
-        // SAFETY: plain enumeration query on a loaded entry.
-        let layers =
-            unsafe { entry.enumerate_instance_layer_properties() }.call("vkEnumerateInstanceLayerProperties")?;
-        let has_validation = layers
-            .iter()
-            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
-        if validation && !has_validation {
-            return Err(Error::ValidationLayerMissing);
-        }
-        // SAFETY: plain enumeration query on a loaded entry.
-        let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
-            .call("vkEnumerateInstanceExtensionProperties")?;
-        let has_debug_utils = exts
-            .iter()
-            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
-
-        let app_name = CString::new(desc.app_name.clone()).unwrap_or_else(|_| c"tessera".into());
-        let app = vk::ApplicationInfo::default()
-            .application_name(&app_name)
-            .application_version(1)
-            .engine_name(c"tessera")
-            .api_version(vk::API_VERSION_1_3);
-        let layer_ptrs: Vec<*const i8> = if validation {
-            vec![VALIDATION_LAYER.as_ptr()]
-        } else {
-            vec![]
-        };
-        let ext_ptrs: Vec<*const i8> = if has_debug_utils {
-            vec![ash::ext::debug_utils::NAME.as_ptr()]
-        } else {
-            vec![]
-        };
+        let has_debug_utils = Self::instance_support(&entry, validation)?;
         let log = Arc::new(MessageLog::default());
-        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-            )
-            .message_type(
-                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-            )
-            .pfn_user_callback(Some(debug_callback))
-            .user_data(Arc::as_ptr(&log) as *mut c_void);
-        let mut instance_info = vk::InstanceCreateInfo::default()
-            .application_info(&app)
-            .enabled_layer_names(&layer_ptrs)
-            .enabled_extension_names(&ext_ptrs);
-        if has_debug_utils && validation {
-            // Chained so that messages from vkCreateInstance/vkDestroyInstance are caught too.
-            instance_info = instance_info.push_next(&mut messenger_info);
-        }
-        // Synchronization validation (hazards between commands and submissions) on top of the
-        // layer's default checks, through VK_EXT_validation_features, which the layer provides.
-        let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
-        if validation {
-            instance_info = instance_info.push_next(&mut features);
-        }
-        // SAFETY: every pointer in instance_info refers to locals that outlive this call.
-        let instance = unsafe { entry.create_instance(&instance_info, None) }.call("vkCreateInstance")?;
-
-        let mut ctx_debug_instance = None;
-        let mut messenger = vk::DebugUtilsMessengerEXT::null();
-        if has_debug_utils {
-            let f = ash::ext::debug_utils::Instance::new(&entry, &instance);
-            if validation {
-                // SAFETY: the instance is live and the callback's user data (the log) outlives the messenger.
-                match unsafe { f.create_debug_utils_messenger(&messenger_info, None) } {
-                    Ok(m) => messenger = m,
-                    Err(e) => {
-                        // SAFETY: nothing else was created from this instance yet.
-                        unsafe { instance.destroy_instance(None) };
-                        return Err(Error::Vk {
-                            call: "vkCreateDebugUtilsMessengerEXT",
-                            result: e,
-                        });
-                    }
-                }
-            }
-            ctx_debug_instance = Some(f);
-        }
-
-        let result = Self::create_device(&entry, &instance, desc);
-        let (physical_device, device, queue_family_index, enabled) = match result {
+        let instance = Self::create_instance(&entry, desc, validation, has_debug_utils, &log)?;
+        let (debug_instance, messenger) = Self::create_messenger(&entry, &instance, has_debug_utils, validation, &log)?;
+        let (physical_device, device, queue_family_index, enabled) = match Self::create_device(&entry, &instance, desc)
+        {
             Ok(v) => v,
             Err(e) => {
-                if let Some(f) = &ctx_debug_instance {
+                if let Some(f) = &debug_instance {
                     if messenger != vk::DebugUtilsMessengerEXT::null() {
                         // SAFETY: the messenger was created from this instance and is unused now.
                         unsafe { f.destroy_debug_utils_messenger(messenger, None) };
@@ -293,7 +311,7 @@ impl Context {
                 return Err(e);
             }
         };
-        let debug = ctx_debug_instance.map(|instance_fn| DebugUtils {
+        let debug = debug_instance.map(|instance_fn| DebugUtils {
             device_fn: ash::ext::debug_utils::Device::new(&instance, &device),
             instance_fn,
             messenger,
@@ -315,12 +333,150 @@ impl Context {
         )
     }
 
+    /// Whether the validation layer is there when asked for, and whether `VK_EXT_debug_utils` is.
+    fn instance_support(entry: &ash::Entry, validation: bool) -> Result<bool> {
+        // SAFETY: plain enumeration query on a loaded entry.
+        let layers =
+            unsafe { entry.enumerate_instance_layer_properties() }.call("vkEnumerateInstanceLayerProperties")?;
+        let has_validation = layers
+            .iter()
+            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+        if validation && !has_validation {
+            return Err(Error::ValidationLayerMissing);
+        }
+        // SAFETY: plain enumeration query on a loaded entry.
+        let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .call("vkEnumerateInstanceExtensionProperties")?;
+        Ok(exts
+            .iter()
+            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME)))
+    }
+
+    /// Warnings and errors of every kind, into `log`.
+    fn messenger_info(log: &Arc<MessageLog>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+        vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            )
+            .message_type(
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            )
+            .pfn_user_callback(Some(debug_callback))
+            .user_data(Arc::as_ptr(log) as *mut c_void)
+    }
+
+    /// A Vulkan 1.3 instance, with the validation layer (and synchronization validation) when
+    /// asked for and debug utils where present.
+    fn create_instance(
+        entry: &ash::Entry,
+        desc: &ContextDesc,
+        validation: bool,
+        has_debug_utils: bool,
+        log: &Arc<MessageLog>,
+    ) -> Result<ash::Instance> {
+        let app_name = CString::new(desc.app_name.clone()).unwrap_or_else(|_| c"tessera".into());
+        let app = vk::ApplicationInfo::default()
+            .application_name(&app_name)
+            .application_version(1)
+            .engine_name(c"tessera")
+            .api_version(vk::API_VERSION_1_3);
+        let layer_ptrs: Vec<*const i8> = if validation {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            vec![]
+        };
+        let ext_ptrs: Vec<*const i8> = if has_debug_utils {
+            vec![ash::ext::debug_utils::NAME.as_ptr()]
+        } else {
+            vec![]
+        };
+        let mut messenger_info = Self::messenger_info(log);
+        let mut instance_info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layer_ptrs)
+            .enabled_extension_names(&ext_ptrs);
+        if has_debug_utils && validation {
+            // Chained so that messages from vkCreateInstance/vkDestroyInstance are caught too.
+            instance_info = instance_info.push_next(&mut messenger_info);
+        }
+        // Synchronization validation (hazards between commands and submissions) on top of the
+        // layer's default checks, through VK_EXT_validation_features, which the layer provides.
+        let sync = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&sync);
+        if validation {
+            instance_info = instance_info.push_next(&mut features);
+        }
+        // SAFETY: every pointer in instance_info refers to locals that outlive this call.
+        unsafe { entry.create_instance(&instance_info, None) }.call("vkCreateInstance")
+    }
+
+    /// Debug utils' instance functions where present, and a messenger into `log` when
+    /// validating; on failure the instance is destroyed.
+    fn create_messenger(
+        entry: &ash::Entry,
+        instance: &ash::Instance,
+        has_debug_utils: bool,
+        validation: bool,
+        log: &Arc<MessageLog>,
+    ) -> Result<(Option<ash::ext::debug_utils::Instance>, vk::DebugUtilsMessengerEXT)> {
+        if !has_debug_utils {
+            return Ok((None, vk::DebugUtilsMessengerEXT::null()));
+        }
+        let f = ash::ext::debug_utils::Instance::new(entry, instance);
+        if !validation {
+            return Ok((Some(f), vk::DebugUtilsMessengerEXT::null()));
+        }
+        // SAFETY: the instance is live and the callback's user data (the log) outlives the messenger.
+        match unsafe { f.create_debug_utils_messenger(&Self::messenger_info(log), None) } {
+            Ok(m) => Ok((Some(f), m)),
+            Err(e) => {
+                // SAFETY: nothing else was created from this instance yet.
+                unsafe { instance.destroy_instance(None) };
+                Err(Error::Vk {
+                    call: "vkCreateDebugUtilsMessengerEXT",
+                    result: e,
+                })
+            }
+        }
+    }
+
+    /// Picks a device (see [`Context::pick_device`]) and creates it with what Tessera can use.
     fn create_device(
         entry: &ash::Entry,
         instance: &ash::Instance,
         desc: &ContextDesc,
     ) -> Result<(vk::PhysicalDevice, ash::Device, u32, EnabledFeatures)> {
         let _ = entry;
+        let chosen = Self::pick_device(instance, desc)?;
+        let pd = chosen.pd;
+        let qf = chosen.queue_family.unwrap_or(0);
+        let available = Self::features_to_enable(instance, &chosen, desc)?;
+        let enable_core = vk::PhysicalDeviceFeatures::default()
+            .tessellation_shader(available.tessellation_shader)
+            .fill_mode_non_solid(available.fill_mode_non_solid)
+            .pipeline_statistics_query(available.pipeline_statistics_query)
+            .sampler_anisotropy(available.sampler_anisotropy);
+        let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true);
+        let priorities = [1.0f32];
+        let queue_infos = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(qf)
+            .queue_priorities(&priorities)];
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_infos)
+            .enabled_features(&enable_core)
+            .push_next(&mut enable13);
+        // SAFETY: pd is valid; device_info's pointers refer to live locals.
+        let device = unsafe { instance.create_device(pd, &device_info, None) }.call("vkCreateDevice")?;
+        Ok((pd, device, qf, available))
+    }
+
+    /// The device `desc.device_filter` names, else the best by type (discrete first), among
+    /// Vulkan 1.3 devices with a graphics queue.
+    fn pick_device(instance: &ash::Instance, desc: &ContextDesc) -> Result<Candidate> {
         // SAFETY: the instance is live.
         let pds = unsafe { instance.enumerate_physical_devices() }.call("vkEnumeratePhysicalDevices")?;
         let mut candidates: Vec<Candidate> = pds
@@ -370,54 +526,35 @@ impl Context {
         }
         candidates.retain(|c| c.props.api_version >= vk::API_VERSION_1_3 && c.queue_family.is_some());
         candidates.sort_by_key(|c| conv::map_device_type_rank(c.props.device_type));
-        let chosen = candidates
-            .into_iter()
-            .next()
-            .ok_or(Error::NoSuitableDevice { present })?;
-        let pd = chosen.pd;
-        let qf = chosen.queue_family.unwrap_or(0);
+        candidates.into_iter().next().ok_or(Error::NoSuitableDevice { present })
+    }
 
+    /// Everything Tessera can use that the device has (or what `desc.features` asks for); each
+    /// scene checks what it needs when it is prepared.
+    fn features_to_enable(instance: &ash::Instance, chosen: &Candidate, desc: &ContextDesc) -> Result<EnabledFeatures> {
+        let pd = chosen.pd;
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
         // SAFETY: pd is valid and f2's chain points to live locals.
         unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-        let supported = EnabledFeatures::map_supported(&f2.features, &f13);
+        let supported = EnabledFeatures::from_vk(&f2.features, &f13);
         let missing = EnabledFeatures::BASE.missing_from(&supported);
         if !missing.is_empty() {
             return Err(Error::MissingFeatures {
-                device: chosen.name,
+                device: chosen.name.clone(),
                 missing,
             });
         }
         // Everything Tessera can use that the device has (or what was asked for); each scene
         // checks what it needs when it is prepared.
         let wanted = desc.features.unwrap_or(supported).union(&EnabledFeatures::BASE);
-        let available = EnabledFeatures {
+        Ok(EnabledFeatures {
             tessellation_shader: supported.tessellation_shader && wanted.tessellation_shader,
             fill_mode_non_solid: supported.fill_mode_non_solid && wanted.fill_mode_non_solid,
             pipeline_statistics_query: supported.pipeline_statistics_query && wanted.pipeline_statistics_query,
             sampler_anisotropy: supported.sampler_anisotropy && wanted.sampler_anisotropy,
             ..supported
-        };
-        let enable_core = vk::PhysicalDeviceFeatures::default()
-            .tessellation_shader(available.tessellation_shader)
-            .fill_mode_non_solid(available.fill_mode_non_solid)
-            .pipeline_statistics_query(available.pipeline_statistics_query)
-            .sampler_anisotropy(available.sampler_anisotropy);
-        let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
-            .dynamic_rendering(true)
-            .synchronization2(true);
-        let priorities = [1.0f32];
-        let queue_infos = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(qf)
-            .queue_priorities(&priorities)];
-        let device_info = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_infos)
-            .enabled_features(&enable_core)
-            .push_next(&mut enable13);
-        // SAFETY: pd is valid; device_info's pointers refer to live locals.
-        let device = unsafe { instance.create_device(pd, &device_info, None) }.call("vkCreateDevice")?;
-        Ok((pd, device, qf, available))
+        })
     }
 
     /// Wraps an instance, device, queue and allocator that someone else created. Nothing the
@@ -433,7 +570,7 @@ impl Context {
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
         // SAFETY: the physical device is valid and f2's chain points to live locals.
         unsafe { ext.instance.get_physical_device_features2(ext.physical_device, &mut f2) };
-        let supported = EnabledFeatures::map_supported(&f2.features, &f13);
+        let supported = EnabledFeatures::from_vk(&f2.features, &f13);
         let unsupported = ext.enabled.missing_from(&supported);
         if !unsupported.is_empty() {
             return Err(Error::Invalid {
@@ -495,42 +632,7 @@ impl Context {
             // SAFETY: the device was created with one queue in this family.
             unsafe { device.get_device_queue(queue_family_index, 0) }
         });
-        // SAFETY: physical_device is valid for the instance.
-        let props = unsafe { instance.get_physical_device_properties(physical_device) };
-        let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-        // SAFETY: props2's chain points to a live local.
-        unsafe { instance.get_physical_device_properties2(physical_device, &mut props2) };
-        // SAFETY: physical_device is valid for the instance.
-        let families = unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
-        let timestamp_valid_bits = families
-            .get(queue_family_index as usize)
-            .map(|f| f.timestamp_valid_bits)
-            .unwrap_or(0);
-        let caps = DeviceCaps {
-            device_name: device_name(&props),
-            device_type: props.device_type,
-            vendor_id: props.vendor_id,
-            driver_name: driver
-                .driver_name_as_c_str()
-                .map(|c| c.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            driver_info: driver
-                .driver_info_as_c_str()
-                .map(|c| c.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            api_version: props.api_version,
-            enabled,
-            max_tessellation_generation_level: props.limits.max_tessellation_generation_level,
-            max_tessellation_patch_size: props.limits.max_tessellation_patch_size,
-            max_sampler_anisotropy: props.limits.max_sampler_anisotropy,
-            max_push_constants_size: props.limits.max_push_constants_size,
-            max_image_dimension_2d: props.limits.max_image_dimension2_d,
-            framebuffer_sample_counts: props.limits.framebuffer_color_sample_counts
-                & props.limits.framebuffer_depth_sample_counts,
-            timestamp_period_ns: props.limits.timestamp_period,
-            timestamp_valid_bits,
-        };
+        let caps = device_caps(&instance, physical_device, queue_family_index, enabled);
 
         let allocator = match allocator {
             Some(a) => a,

@@ -72,8 +72,10 @@ impl EnabledFeatures {
         }
     }
 
-    /// Reads what `core` and `v13` report (as returned by `vkGetPhysicalDeviceFeatures2`).
-    pub fn map_supported(core: &vk::PhysicalDeviceFeatures, v13: &vk::PhysicalDeviceVulkan13Features<'_>) -> Self {
+    /// The features set in Vulkan's structs: what a device supports (as
+    /// `vkGetPhysicalDeviceFeatures2` fills them), or what an engine enabled (as it passed them to
+    /// `vkCreateDevice`).
+    pub fn from_vk(core: &vk::PhysicalDeviceFeatures, v13: &vk::PhysicalDeviceVulkan13Features<'_>) -> Self {
         EnabledFeatures {
             tessellation_shader: core.tessellation_shader == vk::TRUE,
             fill_mode_non_solid: core.fill_mode_non_solid == vk::TRUE,
@@ -110,7 +112,7 @@ mod tests {
     fn supported_features_map_from_vulkan_structs() {
         let core = vk::PhysicalDeviceFeatures::default().tessellation_shader(true);
         let v13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true);
-        let f = EnabledFeatures::map_supported(&core, &v13);
+        let f = EnabledFeatures::from_vk(&core, &v13);
         assert_eq!(f.names(), vec!["tessellationShader", "dynamicRendering"]);
     }
 }

@@ -1,0 +1,104 @@
+//! `tessera bench accuracy`: every accuracy knob against GPU time, on the built-in scenes or on
+//! the user's, with references that are not rows. Writes `results.csv`, `report.md` and one plot
+//! per sweep (`plot.rs`).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use tessera::accuracy::{GeometricError, Timing};
+use tessera::scene::Scene;
+
+mod out;
+mod plot;
+mod run;
+mod scenes;
+mod sweeps;
+
+pub use run::bench_accuracy;
+
+/// The sweeps, in report order.
+pub const SWEEPS: &[&str] = &[
+    "level",
+    "spacing",
+    "adaptive",
+    "aa",
+    "kernel",
+    "resolution",
+    "filter",
+    "normalmap-vs-geometry",
+    "parallax",
+    "bake",
+    "terrain",
+];
+
+#[derive(Args)]
+pub struct AccuracyArgs {
+    /// Sweep the knobs this scene uses (default: the built-in scenes).
+    pub scene: Option<PathBuf>,
+    /// Fewer settings, smaller images (about a minute on 2 CPU cores with lavapipe).
+    #[arg(long)]
+    pub quick: bool,
+    /// Folder for results.csv, report.md and the plots (created if missing).
+    #[arg(long, default_value = "accuracy")]
+    pub out: PathBuf,
+    /// Comma-separated subset of: level, spacing, adaptive, aa, kernel, resolution, filter,
+    /// normalmap-vs-geometry, parallax, bake, terrain ("kernel" and "resolution" are one sweep,
+    /// kernel × map size).
+    #[arg(long, value_delimiter = ',')]
+    pub sweeps: Option<Vec<String>>,
+    /// Timed frames per configuration (after one warm-up frame), at least 10.
+    #[arg(long, default_value_t = 10)]
+    pub frames: u32,
+}
+
+/// One measured configuration.
+pub struct Row {
+    pub sweep: String,
+    pub scene: String,
+    pub setting: String,
+    pub flip: f64,
+    pub geometric: Option<GeometricError>,
+    /// `height_scale` of the displaced surface, for the relative geometric error.
+    pub height_scale: Option<f32>,
+    pub timing: Timing,
+    pub triangles: u64,
+    pub bytes: u64,
+    pub pareto: bool,
+    pub knee: bool,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// A sweep: a reference scene (rendered at 2× with MSAA, downsampled) and its settings.
+pub struct Sweep {
+    pub name: &'static str,
+    pub scene_name: String,
+    pub reference: Scene,
+    pub configs: Vec<(String, Scene)>,
+}
+
+/// The CSV's columns, in order (documented in the README).
+pub const COLUMNS: &[&str] = &[
+    "sweep",
+    "scene",
+    "setting",
+    "flip_mean",
+    "geo_rms_m",
+    "geo_rms_rel",
+    "geo_p99_m",
+    "geo_max_m",
+    "gpu_ms_median",
+    "gpu_ms_min",
+    "gpu_ms_max",
+    "spread",
+    "noisy",
+    "triangles",
+    "bytes",
+    "pareto",
+    "knee",
+    "width",
+    "height",
+    "frames",
+    "device",
+    "driver",
+];

@@ -1,0 +1,154 @@
+//! What `tessera bench accuracy` writes: the CSV, the markdown report and the terrain headline.
+
+use std::fmt::Write as _;
+
+use super::{AccuracyArgs, Row, COLUMNS, SWEEPS};
+
+fn quote(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+pub fn csv(rows: &[Row], device: &str, driver: &str, frames: u32) -> String {
+    let mut out = COLUMNS.join(",");
+    out.push('\n');
+    for r in rows {
+        let g = r.geometric;
+        let opt = |v: Option<f64>| v.map(|v| format!("{v:.6}")).unwrap_or_default();
+        let fields = [
+            quote(&r.sweep),
+            quote(&r.scene),
+            quote(&r.setting),
+            format!("{:.6}", r.flip),
+            opt(g.map(|g| g.rms)),
+            opt(g
+                .zip(r.height_scale)
+                .map(|(g, s)| g.rms / s.abs().max(f32::MIN_POSITIVE) as f64)),
+            opt(g.map(|g| g.p99)),
+            opt(g.map(|g| g.max)),
+            format!("{:.4}", r.timing.median_ms),
+            format!("{:.4}", r.timing.min_ms),
+            format!("{:.4}", r.timing.max_ms),
+            format!("{:.4}", r.timing.spread()),
+            r.timing.noisy().to_string(),
+            r.triangles.to_string(),
+            r.bytes.to_string(),
+            r.pareto.to_string(),
+            r.knee.to_string(),
+            r.width.to_string(),
+            r.height.to_string(),
+            frames.to_string(),
+            quote(device),
+            quote(driver),
+        ];
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// "The cheapest adaptive configuration whose error is at most that of the finest uniform one."
+pub fn terrain_headline(rows: &[Row]) -> Option<String> {
+    let t: Vec<&Row> = rows.iter().filter(|r| r.sweep == "terrain").collect();
+    let finest = t
+        .iter()
+        .filter(|r| r.setting.starts_with("uniform"))
+        .max_by(|a, b| a.triangles.cmp(&b.triangles))?;
+    let best = t
+        .iter()
+        .filter(|r| r.setting.starts_with("adaptive") && r.flip <= finest.flip)
+        .min_by(|a, b| a.timing.median_ms.total_cmp(&b.timing.median_ms));
+    Some(match best {
+        Some(b) => format!(
+            "terrain: {} (FLIP {:.4}, {:.1} ms, {} triangles) matches {} (FLIP {:.4}, {:.1} ms, {} triangles): {:.2}× faster",
+            b.setting,
+            b.flip,
+            b.timing.median_ms,
+            b.triangles,
+            finest.setting,
+            finest.flip,
+            finest.timing.median_ms,
+            finest.triangles,
+            finest.timing.median_ms / b.timing.median_ms
+        ),
+        None => format!(
+            "terrain: no adaptive setting reached the error of {} (FLIP {:.4}) in this run",
+            finest.setting, finest.flip
+        ),
+    })
+}
+
+pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_samples: u32) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# What accuracy costs\n");
+    let _ =
+        writeln!(
+        md,
+        "Device: {device} ({driver}). Command: `tessera bench accuracy{}{}`. GPU time: median of {} frames after one \
+         warm-up frame (min–max in brackets; ⚠ marks a spread over 20%). Error: FLIP mean against the sweep's \
+         reference, the highest setting rendered at 2× the size with {max_samples}× MSAA and box-filtered down \
+         (never a row). Geometric error: distance along each pixel's ray from the depth buffer to a CPU ray cast of \
+         the exact displaced height field (bilinear in the GPU's texels). ★: on the Pareto front (no row is both \
+         cheaper and more accurate); **knee**: the front's point farthest from the line between its ends on the \
+         log–log plot.\n",
+        a.scene.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default(),
+        if a.quick { " --quick" } else { "" },
+        a.frames
+    );
+    if let Some(h) = terrain_headline(rows) {
+        let _ = writeln!(md, "**Headline** — {h}.\n");
+    }
+    for name in SWEEPS {
+        let s: Vec<&Row> = rows.iter().filter(|r| r.sweep == *name).collect();
+        let Some(first) = s.first() else { continue };
+        let geo = s.iter().any(|r| r.geometric.is_some());
+        let _ = writeln!(
+            md,
+            "## {name} ({}, {}×{})\n\n![]({name}.png)\n",
+            first.scene, first.width, first.height
+        );
+        let _ = write!(md, "| setting | FLIP mean |");
+        if geo {
+            let _ = write!(md, " geometric RMS (m) | RMS / height_scale | p99 (m) |");
+        }
+        let _ = writeln!(md, " GPU ms | triangles | MiB | |");
+        let _ = write!(md, "|---|---:|");
+        if geo {
+            let _ = write!(md, "---:|---:|---:|");
+        }
+        let _ = writeln!(md, "---:|---:|---:|---|");
+        for r in &s {
+            let _ = write!(md, "| {} | {:.4} |", r.setting, r.flip);
+            if geo {
+                match (r.geometric, r.height_scale) {
+                    (Some(g), Some(hs)) => {
+                        let _ = write!(md, " {:.4} | {:.1}% | {:.4} |", g.rms, 100.0 * g.rms / hs as f64, g.p99);
+                    }
+                    _ => {
+                        let _ = write!(md, " – | – | – |");
+                    }
+                }
+            }
+            let mark = match (r.pareto, r.knee) {
+                (_, true) => "★ **knee**",
+                (true, false) => "★",
+                _ => "",
+            };
+            let _ = writeln!(
+                md,
+                " {:.2} ({:.2}–{:.2}){} | {} | {:.1} | {mark} |",
+                r.timing.median_ms,
+                r.timing.min_ms,
+                r.timing.max_ms,
+                if r.timing.noisy() { " ⚠" } else { "" },
+                r.triangles,
+                r.bytes as f64 / (1 << 20) as f64
+            );
+        }
+        let _ = writeln!(md);
+    }
+    md
+}

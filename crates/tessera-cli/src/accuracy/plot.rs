@@ -1,0 +1,104 @@
+//! One plot per sweep (plotters, PNG): FLIP error against GPU time on log axes, the Pareto
+//! front drawn through its points, the knee labelled. The font is DejaVu Sans, embedded.
+
+use plotters::prelude::*;
+
+use super::Row;
+use crate::Failure;
+
+const W: u32 = 800;
+const H: u32 = 500;
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The embedded font cannot fail to parse; if it ever did, labels would be missing.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    });
+}
+
+fn plot_err(e: impl std::fmt::Display) -> Failure {
+    Failure {
+        user: false,
+        err: anyhow::anyhow!("cannot draw the plot: {e}"),
+    }
+}
+
+/// The PNG bytes of `name`'s plot.
+pub fn plot(name: &str, rows: &[&Row]) -> Result<Vec<u8>, Failure> {
+    register_font();
+    let mut buf = vec![0u8; (W * H * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        // Log axes drawn as log10 values on linear axes, labelled with the values themselves, so
+        // that narrow ranges (less than a decade) still get ticks.
+        let ms: Vec<f64> = rows.iter().map(|r| r.timing.median_ms.max(1e-3).log10()).collect();
+        let err: Vec<f64> = rows.iter().map(|r| r.flip.max(1e-4).log10()).collect();
+        let span = |v: &[f64]| {
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let pad = ((hi - lo) * 0.12).max(0.05);
+            (lo - pad)..(hi + pad)
+        };
+        let fmt = |v: &f64| {
+            let x = 10f64.powf(*v);
+            if x >= 10.0 {
+                format!("{x:.0}")
+            } else if x >= 1.0 {
+                format!("{x:.1}")
+            } else {
+                format!("{x:.3}")
+            }
+        };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{name}: error against GPU time"), ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(span(&ms), span(&err))
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("GPU ms (median, log scale)")
+            .y_desc("FLIP mean vs reference (log scale)")
+            .x_label_formatter(&fmt)
+            .y_label_formatter(&fmt)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(plot_err)?;
+        chart
+            .draw_series(rows.iter().zip(ms.iter().zip(&err)).map(|(r, (&x, &y))| {
+                Circle::new((x, y), 4, if r.pareto { RED.filled() } else { BLUE.mix(0.6).filled() })
+            }))
+            .map_err(plot_err)?;
+        let mut front: Vec<(f64, f64)> = rows
+            .iter()
+            .zip(ms.iter().zip(&err))
+            .filter(|(r, _)| r.pareto)
+            .map(|(_, (&x, &y))| (x, y))
+            .collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(front, RED.stroke_width(2)))
+            .map_err(plot_err)?;
+        for (r, (&x, &y)) in rows.iter().zip(ms.iter().zip(&err)) {
+            let label = if r.knee {
+                format!("knee: {}", r.setting)
+            } else {
+                r.setting.clone()
+            };
+            let style = if r.knee {
+                ("sans-serif", 15).into_font().color(&BLACK)
+            } else {
+                ("sans-serif", 11).into_font().color(&BLACK.mix(0.7))
+            };
+            chart
+                .draw_series(std::iter::once(Text::new(label, (x, y), style)))
+                .map_err(plot_err)?;
+        }
+        root.present().map_err(plot_err)?;
+    }
+    let img = image::RgbImage::from_raw(W, H, buf).expect("sized");
+    crate::output::encode_png(&image::DynamicImage::ImageRgb8(img)).map_err(Failure::from)
+}

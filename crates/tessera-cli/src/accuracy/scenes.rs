@@ -1,0 +1,128 @@
+//! The built-in sweeps that need scenes of their own: parallax against tessellated displacement,
+//! and baked normal maps against the mesh they were baked from.
+
+use std::path::Path;
+
+use tessera::scene::Scene;
+use tessera_bake::{BakeDesc, HighMesh};
+
+use super::Sweep;
+use crate::{user, Failure};
+
+/// A built-in asset (embedded in the binary; see `builtin`).
+fn repo(rel: &str) -> std::path::PathBuf {
+    crate::builtin::path(rel)
+}
+
+fn parse(path: &Path, text: &str) -> Result<Scene, Failure> {
+    Scene::parse(path, text).map_err(|e| Failure::from(tessera::Error::from(e)))
+}
+
+/// The paved ground with parallax mapping (`midlevel = 1`, so it describes the displaced
+/// surface): methods and layers, against tessellated displacement at level 64.
+pub fn parallax(quick: bool) -> Result<Sweep, Failure> {
+    let path = repo("assets/scenes/paved_ground_parallax.toml");
+    let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
+    let variant = |material: &str, object: &str| {
+        base.replace("parallax = \"occlusion\"\nparallax_layers = [8, 32]", material)
+            .replace("material = \"paving\"", &format!("material = \"paving\"\n{object}"))
+    };
+    let mut rows: Vec<(&str, String)> = vec![
+        ("normal mapping only", variant("", "")),
+        ("parallax basic", variant("parallax = \"basic\"", "")),
+        ("parallax steep, 8–32 layers", variant("parallax = \"steep\"", "")),
+        (
+            "parallax occlusion, 8 layers",
+            variant("parallax = \"occlusion\"\nparallax_layers = [8, 8]", ""),
+        ),
+        (
+            "parallax occlusion, 32 layers",
+            variant("parallax = \"occlusion\"\nparallax_layers = [32, 32]", ""),
+        ),
+        (
+            "parallax relief, 8–32 layers + 5 steps",
+            variant("parallax = \"relief\"", ""),
+        ),
+    ];
+    if !quick {
+        rows.insert(
+            5,
+            (
+                "parallax occlusion, 64 layers",
+                variant("parallax = \"occlusion\"\nparallax_layers = [64, 64]", ""),
+            ),
+        );
+        rows.push((
+            "tessellated, level 19",
+            variant("displace = true", "tessellation = { mode = \"fixed\", level = 19 }"),
+        ));
+    }
+    rows.push((
+        "tessellated, adaptive 8 px",
+        variant(
+            "displace = true",
+            "tessellation = { mode = \"adaptive\", target_px = 8, spacing = \"fractional_odd\" }",
+        ),
+    ));
+    let mut configs = Vec::new();
+    for (label, text) in rows {
+        configs.push((label.to_string(), parse(&path, &text)?));
+    }
+    Ok(Sweep {
+        name: "parallax",
+        scene_name: "paved_ground_parallax".into(),
+        reference: parse(
+            &path,
+            &variant("displace = true", "tessellation = { mode = \"fixed\", level = 64 }"),
+        )?,
+        configs,
+    })
+}
+
+/// The bake figure's torus: the 690-triangle mesh without a map and with maps baked at
+/// 256…2048 (into `dir`), against the 6,912-triangle original.
+pub fn bake(quick: bool, dir: &Path) -> Result<Sweep, Failure> {
+    let err = |e: tessera_bake::Error| user(e.to_string());
+    let high = tessera_mesh::gltf::load(&repo("assets/models/bumpy_torus.glb"), Default::default())
+        .map_err(|e| Failure::from(tessera::Error::from(e)))?;
+    let low = tessera_mesh::gltf::load(&repo("assets/models/bumpy_torus_low.glb"), Default::default())
+        .map_err(|e| Failure::from(tessera::Error::from(e)))?;
+    let high = HighMesh::new(high.mesh, Vec::new()).map_err(err)?;
+    let low_path = repo("assets/scenes/bake_low.toml");
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| user(format!("{}: {e}", p.display())));
+    let low_text = read(&low_path)?;
+    let baked_text = read(&repo("assets/scenes/bake_low_baked.toml"))?;
+    let mut configs = vec![("low mesh, no map".to_string(), parse(&low_path, &low_text)?)];
+    let sizes: &[u32] = if quick { &[256, 1024] } else { &[256, 512, 1024, 2048] };
+    for &size in sizes {
+        let b = tessera_bake::bake(
+            &high,
+            &low.mesh,
+            &BakeDesc {
+                size,
+                ..Default::default()
+            },
+            &|_| {},
+        )
+        .map_err(err)?;
+        let p = dir.join(format!("bumpy_torus_normal_{size}.png"));
+        crate::output::write_png(&p, &tessera_bake::encode_normals(&b, 8))?;
+        // The scene names the map by an absolute path: a relative `--out` is relative to the
+        // working folder, the scene's paths to the scene's.
+        let p = std::path::absolute(&p).map_err(|e| user(format!("{}: {e}", p.display())))?;
+        let text = baked_text.replace(
+            "\"../textures/bumpy_torus_normal.png\"",
+            &format!("{:?}", p.to_string_lossy()),
+        );
+        configs.push((format!("low mesh + baked {size}²"), parse(&low_path, &text)?));
+    }
+    let high_path = repo("assets/scenes/bake_high.toml");
+    let high_scene = parse(&high_path, &read(&high_path)?)?;
+    configs.push(("high mesh, 6,912 triangles".into(), high_scene.clone()));
+    Ok(Sweep {
+        name: "bake",
+        scene_name: "bake_*".into(),
+        reference: high_scene,
+        configs,
+    })
+}

@@ -1,0 +1,225 @@
+//! The image commands: `tessera height` (image → height map), `tessera normalmap` (height map →
+//! normal map) and `tessera compare` (NVIDIA FLIP between two images). CPU only.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use tessera_normalmap::{Channel, Edge, HeightMap, Kernel, Limits, LoadedImage, NormalOptions};
+
+use crate::{ms_since, user, Failure};
+
+// `tessera height IMAGE -o OUT.png`.
+#[derive(Args)]
+pub struct HeightArgs {
+    pub image: PathBuf,
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[arg(long, default_value = "luma")]
+    pub channel: String,
+    #[arg(long)]
+    pub invert: bool,
+    /// Output bit depth: 8 or 16 (default: the source's, so an 8-bit PNG or JPEG gives 8 bits).
+    #[arg(long)]
+    pub bits: Option<u8>,
+    /// Largest accepted width/height.
+    #[arg(long, default_value_t = 16384)]
+    pub max_size: u32,
+}
+
+// `tessera normalmap HEIGHT -o OUT.png`.
+#[derive(Args)]
+pub struct NormalmapArgs {
+    pub height: PathBuf,
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[arg(long, default_value = "sobel")]
+    pub kernel: String,
+    /// A number (typical: 1 to 30 for 8-bit maps of bricks or paving), or "auto" with
+    /// --texel-size: height_scale / texel size, exactly as scenes' normal_strength = "auto".
+    #[arg(long, default_value = "1", allow_negative_numbers = true)]
+    pub strength: String,
+    /// With --strength auto: the surface size of one height texel, in metres (e.g. a 512²
+    /// map on 2 m: 0.0039).
+    #[arg(long)]
+    pub texel_size: Option<f32>,
+    /// With --strength auto: the metres that heights 0..1 span (the scenes' height_scale).
+    #[arg(long, default_value_t = 1.0)]
+    pub height_scale: f32,
+    /// Tile across the edges (default).
+    #[arg(long, conflicts_with = "clamp")]
+    pub wrap: bool,
+    /// Repeat the border texels.
+    #[arg(long)]
+    pub clamp: bool,
+    /// DirectX convention: green points down.
+    #[arg(long)]
+    pub y_down: bool,
+    #[arg(long, default_value_t = 8)]
+    pub bits: u8,
+    #[arg(long, default_value_t = 16384)]
+    pub max_size: u32,
+}
+
+// `tessera compare A B`.
+#[derive(Args)]
+pub struct CompareArgs {
+    pub a: PathBuf,
+    pub b: PathBuf,
+    /// Largest accepted FLIP mean.
+    #[arg(long)]
+    pub max_mean: Option<f32>,
+    /// Largest accepted FLIP 99th percentile.
+    #[arg(long)]
+    pub max_p99: Option<f32>,
+    /// Write the FLIP error map (magma colours) here.
+    #[arg(long)]
+    pub diff: Option<PathBuf>,
+}
+
+/// Refuses an output path that is not a `.png`.
+pub fn check_png(p: &Path) -> Result<(), Failure> {
+    if p.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .as_deref()
+        != Some("png")
+    {
+        return Err(user(format!("-o {}: output must be a .png file", p.display())));
+    }
+    Ok(())
+}
+
+pub fn height(a: HeightArgs) -> Result<(), Failure> {
+    let channel: Channel = a.channel.parse().map_err(tessera::Error::from)?;
+    if let Some(b) = a.bits {
+        if b != 8 && b != 16 {
+            return Err(user(format!("--bits {b}: use 8 or 16")));
+        }
+    }
+    check_png(&a.output)?;
+    let limits = Limits {
+        max_dimension: a.max_size,
+    };
+    let h = HeightMap::load(&a.image, channel, a.invert, limits).map_err(tessera::Error::from)?;
+    // The default is the source's depth (luma of an 8-bit colour image is computed in more
+    // precision, but stays 8-bit unless --bits 16 asks).
+    let source_bits = LoadedImage::open(&a.image, limits)
+        .map(|l| {
+            if l.image.color().bytes_per_pixel() / l.image.color().channel_count() >= 2 {
+                16
+            } else {
+                8
+            }
+        })
+        .unwrap_or(h.bits());
+    let h = h.to_bits(a.bits.unwrap_or(source_bits));
+    crate::output::write_png(&a.output, &h.to_image())?;
+    println!(
+        "wrote {} ({}x{}, {}-bit)",
+        a.output.display(),
+        h.width(),
+        h.height(),
+        h.bits()
+    );
+    Ok(())
+}
+
+/// `--strength`: a number, or `auto` with `--texel-size` (height_scale / texel size).
+fn strength(a: &NormalmapArgs) -> Result<f32, Failure> {
+    match (a.strength.as_str(), a.texel_size) {
+        ("auto", Some(t)) if t.is_finite() && t > 0.0 && a.height_scale.is_finite() => Ok(a.height_scale / t),
+        ("auto", Some(t)) => Err(user(format!("--texel-size {t}: use a positive size in metres"))),
+        ("auto", None) => Err(user(
+            "--strength auto needs --texel-size METRES (the surface size of one height texel)",
+        )),
+        (_, Some(_)) => Err(user("--texel-size has no effect without --strength auto; drop it")),
+        (s, None) => s.parse::<f32>().map_err(|_| {
+            user(format!(
+                "--strength {s:?}: use a number (e.g. 4) or \"auto\" with --texel-size"
+            ))
+        }),
+    }
+}
+
+pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
+    let kernel: Kernel = a.kernel.parse().map_err(tessera::Error::from)?;
+    let strength = strength(&a)?;
+    if a.bits != 8 && a.bits != 16 {
+        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
+    }
+    check_png(&a.output)?;
+    let opts = NormalOptions {
+        kernel,
+        strength: [strength, strength],
+        edge: if a.clamp { Edge::Clamp } else { Edge::Wrap },
+        y_down: a.y_down,
+    };
+    // Strength is checked before the (possibly large) input is decoded.
+    opts.validate().map_err(tessera::Error::from)?;
+    let start = Instant::now();
+    let limits = Limits {
+        max_dimension: a.max_size,
+    };
+    let h = HeightMap::load(&a.height, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
+    let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, a.bits).map_err(tessera::Error::from)?;
+    let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");
+    crate::output::write_png(&a.output, &img)?;
+    println!(
+        "wrote {} ({}x{}, {}, strength {strength}, {:.1} ms)",
+        a.output.display(),
+        h.width(),
+        h.height(),
+        kernel.name(),
+        ms_since(start)
+    );
+    Ok(())
+}
+
+pub fn compare(a: CompareArgs) -> Result<(), Failure> {
+    let open = |p: &Path| -> Result<image::RgbaImage, Failure> {
+        LoadedImage::open(p, Limits::default())
+            .map(|l| l.image.to_rgba8())
+            .map_err(|e| Failure::from(tessera::Error::from(e)))
+    };
+    let (ia, ib) = (open(&a.a)?, open(&a.b)?);
+    if ia.dimensions() != ib.dimensions() {
+        return Err(user(format!(
+            "{} is {}×{} but {} is {}×{}: compare images of the same size",
+            a.a.display(),
+            ia.width(),
+            ia.height(),
+            a.b.display(),
+            ib.width(),
+            ib.height()
+        )));
+    }
+    for (flag, v) in [("--max-mean", a.max_mean), ("--max-p99", a.max_p99)] {
+        if v.is_some_and(|v| v.is_nan() || v < 0.0) {
+            return Err(user(format!("{flag}: use a FLIP value ≥ 0")));
+        }
+    }
+    let tol = tessera::testing::Tolerance {
+        mean: a.max_mean.unwrap_or(f32::INFINITY),
+        percentile: 0.99,
+        percentile_max: a.max_p99.unwrap_or(f32::INFINITY),
+        max_bad_fraction: 1.0,
+        max_channel_delta: None,
+    };
+    let r = tessera::testing::compare(&ib, &ia, tol)?;
+    if let Some(d) = &a.diff {
+        tessera::testing::write_difference(d, &ia, &ib)?;
+    }
+    println!("FLIP mean {:.5}  p99 {:.5}  max {:.5}", r.mean, r.p99, r.max);
+    if !r.passed {
+        let limit = |v: Option<f32>| v.map(|v| v.to_string()).unwrap_or("-".into());
+        return Err(Failure {
+            user: false,
+            err: anyhow::anyhow!(
+                "over the limit (--max-mean {}, --max-p99 {})",
+                limit(a.max_mean),
+                limit(a.max_p99)
+            ),
+        });
+    }
+    Ok(())
+}

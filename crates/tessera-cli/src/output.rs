@@ -1,0 +1,73 @@
+//! Atomic output: every file is written to a temporary file in the same folder (`tempfile`) and
+//! renamed into place, so a failed run never leaves a half-written file or clobbers an existing
+//! one. PNG is the only image format.
+
+use std::io::Write;
+use std::path::Path;
+
+use tessera::{Error, Result};
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let err = |source| Error::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(err(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("folder {} does not exist; create it first", dir.display()),
+        )));
+    }
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".tessera-")
+        .tempfile_in(dir)
+        .map_err(err)?;
+    tmp.write_all(bytes)
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(err)?;
+    tmp.persist(path).map_err(|e| err(e.error))?;
+    Ok(())
+}
+
+/// Encodes an image as PNG (format from the buffer) in memory.
+pub fn encode_png(img: &image::DynamicImage) -> Result<Vec<u8>> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut buf, image::ImageFormat::Png)
+        .map_err(|e| Error::Input(format!("cannot encode PNG: {e}")))?;
+    Ok(buf.into_inner())
+}
+
+/// Writes an image as PNG atomically; other extensions are refused.
+pub fn write_png(path: &Path, img: &image::DynamicImage) -> Result<()> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if ext.as_deref() != Some("png") {
+        return Err(Error::Input(format!("{}: output must be a .png file", path.display())));
+    }
+    write_atomic(path, &encode_png(img)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_writes_leave_nothing_behind() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.png");
+        std::fs::write(&p, b"old").unwrap();
+        assert!(write_atomic(&d.path().join("missing/dir.png"), b"x").is_err());
+        write_atomic(&p, b"new").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        let names: Vec<_> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "no temp files left: {names:?}");
+        assert!(write_png(&d.path().join("a.jpg"), &image::DynamicImage::new_rgb8(1, 1)).is_err());
+    }
+}

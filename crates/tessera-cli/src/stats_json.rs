@@ -1,0 +1,73 @@
+//! `--stats` JSON. Keys are snake_case; Vulkan's pipeline-statistics counters keep their
+//! Vulkan names under `pipeline_statistics`.
+
+use serde_json::{json, Map, Value};
+
+use tessera::offscreen::Stats;
+
+/// The `--stats` JSON of a render.
+pub fn to_json(s: &Stats) -> Value {
+    let mut ps = Map::new();
+    if let Some(p) = &s.pipeline_statistics {
+        for (k, v) in p.fields() {
+            if !k.starts_with("geometry_") {
+                ps.insert(k.to_string(), json!(v));
+            }
+        }
+    }
+    let mut effects: Vec<String> = s.objects.iter().flat_map(|o| o.effects.clone()).collect();
+    effects.sort();
+    effects.dedup();
+    let mut sorted = s.gpu_ms.clone();
+    sorted.sort_by(f64::total_cmp);
+    json!({
+        "width": s.width,
+        "height": s.height,
+        "device": s.device,
+        "driver": s.driver,
+        "frames": s.frames,
+        "gpu_ms": {
+            "median": s.median_gpu_ms(),
+            "min": sorted.first(),
+            "max": sorted.last(),
+            "frames": s.gpu_ms,
+        },
+        "prepare_ms": s.prepare_ms,
+        "phases_ms": {
+            "parse": s.phases_ms.parse,
+            "load": s.prepared.phases.load_ms,
+            "derive": s.prepared.phases.derive_ms,
+            "upload": s.prepared.phases.upload_ms,
+            "pipelines": s.prepared.phases.pipelines_ms,
+            "record": s.phases_ms.record,
+            "gpu": s.phases_ms.gpu,
+            "readback": s.phases_ms.readback,
+            "total": s.phases_ms.total,
+        },
+        // Parts of phases_ms.load, for the prepare-time table.
+        "load_breakdown_ms": {
+            "decode": s.prepared.phases.decode_ms,
+            "mips": s.prepared.phases.mips_ms,
+        },
+        "pipeline_statistics": if s.pipeline_statistics.is_some() { Value::Object(ps) } else { Value::Null },
+        "effects": effects,
+        "objects": s.objects.iter().map(|o| json!({
+            "object": o.object,
+            "part": o.part,
+            "effects": o.effects,
+            "pipelines": o.pipelines,
+            "culled_on_cpu": o.culled_on_cpu,
+        })).collect::<Vec<_>>(),
+        "pipelines_built": s.prepared.pipelines_built,
+        "draw_calls": s.draw_calls,
+        "patches": s.patches,
+        "expected_tessellated_triangles": s.expected_tessellated_triangles,
+        "static_triangles": s.static_triangles,
+        "vertex_bytes": s.prepared.vertex_bytes,
+        "index_bytes": s.prepared.index_bytes,
+        "texture_bytes": s.prepared.texture_bytes,
+        "watertight_bytes": s.prepared.watertight_bytes,
+        "textures": s.prepared.textures,
+        "warnings": s.prepared.warnings,
+    })
+}

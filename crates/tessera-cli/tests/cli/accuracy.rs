@@ -1,0 +1,221 @@
+//! `tessera bench accuracy`: a quick run's error falls with the tessellation level and with
+//! MSAA, its CSV has the documented columns with finite numbers, and the plots are real images;
+//! MSAA itself renders, resolves and is refused where the device lacks the count.
+
+use crate::common;
+use crate::OutputLocked;
+
+use std::process::Command;
+
+use common::{parse, srgb, Gpu};
+use tessera::offscreen::RenderOptions;
+
+const COLUMNS: &str = "sweep,scene,setting,flip_mean,geo_rms_m,geo_rms_rel,geo_p99_m,geo_max_m,gpu_ms_median,gpu_ms_min,gpu_ms_max,spread,noisy,triangles,bytes,pareto,knee,width,height,frames,device,driver";
+
+/// Splits a CSV line (fields may be quoted).
+fn fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut q) = (Vec::new(), String::new(), false);
+    for c in line.chars() {
+        match c {
+            '"' => q = !q,
+            ',' if !q => out.push(std::mem::take(&mut cur)),
+            c => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+#[test]
+fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["bench", "accuracy", "--quick", "--sweeps", "level,aa", "--out"])
+        .arg(dir.path())
+        .env("TESSERA_VALIDATION", "1")
+        .env("TESSERA_PIPELINE_CACHE", "off")
+        .current_dir(common::repo())
+        .output_locked()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("vulkan:"), "validation messages: {err}");
+    let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(COLUMNS));
+    let rows: Vec<Vec<String>> = lines.map(fields).collect();
+    let col = |name: &str| COLUMNS.split(',').position(|c| c == name).unwrap();
+    for r in &rows {
+        assert_eq!(r.len(), COLUMNS.split(',').count(), "{r:?}");
+        for c in ["flip_mean", "gpu_ms_median", "gpu_ms_min", "gpu_ms_max"] {
+            let v: f64 = r[col(c)].parse().unwrap();
+            assert!(v.is_finite() && v >= 0.0, "{c} = {v} in {r:?}");
+        }
+        assert!(!r[col("device")].is_empty());
+    }
+    let series = |sweep: &str| -> Vec<(String, f64, f64)> {
+        rows.iter()
+            .filter(|r| r[col("sweep")] == sweep)
+            .map(|r| {
+                let geo = r[col("geo_rms_m")].parse().unwrap_or(f64::NAN);
+                (r[col("setting")].clone(), r[col("flip_mean")].parse().unwrap(), geo)
+            })
+            .collect()
+    };
+    // Error never rises with the level (equal spacing): FLIP and the geometric RMS.
+    let level = series("level");
+    assert_eq!(level.len(), 4, "{level:?}");
+    for w in level.windows(2) {
+        assert!(
+            w[1].1 <= w[0].1 + 1e-4,
+            "FLIP rose from {} to {}: {level:?}",
+            w[0].0,
+            w[1].0
+        );
+        assert!(
+            w[1].2 <= w[0].2 + 1e-4,
+            "geometric RMS rose from {} to {}: {level:?}",
+            w[0].0,
+            w[1].0
+        );
+    }
+    assert!(
+        level[3].2 < 0.25 * level[0].2,
+        "level 64 is not much closer to the surface: {level:?}"
+    );
+    // Nor with the MSAA sample count (the device's counts only).
+    let aa = series("aa");
+    assert!(aa.len() >= 2, "{aa:?}");
+    for w in aa.windows(2) {
+        assert!(
+            w[1].1 <= w[0].1 + 1e-4,
+            "FLIP rose from {} to {}: {aa:?}",
+            w[0].0,
+            w[1].0
+        );
+    }
+    // Plots are real, non-blank images; the report names each sweep.
+    for name in ["level", "aa"] {
+        let img = image::open(dir.path().join(format!("{name}.png"))).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (800, 500));
+        let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        assert!(
+            distinct.len() > 20,
+            "{name}.png looks blank ({} colours)",
+            distinct.len()
+        );
+    }
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("## level") && report.contains("## aa") && report.contains("★"));
+}
+
+#[test]
+fn bad_accuracy_flags_are_one_line() {
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_tessera"))
+            .args(args)
+            .current_dir(common::repo())
+            .output_locked()
+            .unwrap()
+    };
+    let o = run(&["bench", "accuracy", "--sweeps", "levels"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("--sweeps levels: not a sweep; use some of level,spacing"),
+        "{e}"
+    );
+    let o = run(&["bench", "accuracy", "--frames", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at least 10 frames"));
+}
+
+fn scene(samples: u32) -> tessera::Scene {
+    parse(&format!(
+        r#"
+[render]
+width = 64
+height = 64
+samples = {samples}
+background = [0.0, 0.0, 0.0]
+ambient = [0.0, 0.0, 0.0]
+[camera]
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+[[lights]]
+position = [0.0, 0.0, 3.0]
+[materials.m]
+diffuse = [0.0, 0.0, 0.0]
+specular = [0.0, 0.0, 0.0]
+emissive = [1.0, 1.0, 1.0]
+[[objects]]
+mesh = "quad"
+size = [1.5, 1.5]
+rotation_deg = [90.0, 0.0, 37.0]
+material = "m"
+"#
+    ))
+}
+
+#[test]
+fn msaa_resolves_edges_and_unsupported_counts_are_refused() {
+    let mut gpu = Gpu::new();
+    let supported = tessera_vk::conv::map_sample_counts_list(gpu.renderer.context().caps().framebuffer_sample_counts);
+    let one = gpu.render(&scene(1), &RenderOptions::default());
+    let grey = |img: &image::RgbaImage| img.pixels().filter(|p| p.0[0] > 10 && p.0[0] < 245).count();
+    let hard = grey(srgb(&one));
+    let best = supported.iter().copied().filter(|&n| n > 1 && n <= 8).max();
+    if let Some(n) = best {
+        let aa = gpu.render(&scene(n), &RenderOptions::default());
+        // The rotated square's edges get intermediate coverage values; without MSAA they are
+        // (almost) all black or white.
+        let soft = grey(srgb(&aa));
+        println!("{n}× MSAA: {soft} edge pixels between black and white, against {hard} without");
+        assert!(soft > 4 * hard.max(1) && soft > 50, "{soft} vs {hard}");
+        // The interior is unchanged.
+        assert_eq!(srgb(&aa).get_pixel(32, 32), srgb(&one).get_pixel(32, 32));
+    }
+    if let Some(&missing) = [2u32, 8].iter().find(|n| !supported.contains(n)) {
+        let e = gpu
+            .renderer
+            .render(&scene(missing), &RenderOptions::default())
+            .err()
+            .expect("refused");
+        let msg = e.to_string();
+        assert!(
+            msg.contains(&format!("render.samples = {missing}")) && msg.contains("use one of those"),
+            "{msg}"
+        );
+        assert!(matches!(e, tessera::Error::UnsupportedSamples { .. }), "{e:?}");
+    }
+    gpu.finish();
+}
+
+#[test]
+fn samples_and_normal_filter_are_checked_keys() {
+    let base = |render: &str, material: &str| {
+        format!(
+            "[render]\n{render}\n[camera]\nposition = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\n[[lights]]\nposition = [0.0, 2.0, 0.0]\n\
+             [materials.m]\nheight = \"../textures/paving_height.png\"\n{material}\n[[objects]]\nmesh = \"quad\"\nmaterial = \"m\"\n"
+        )
+    };
+    let p = common::repo().join("assets/scenes/inline.toml");
+    let err = |t: String| {
+        tessera::Scene::parse(&p, &t)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    assert!(
+        err(base("samples = 3", "normal_map = \"derive\"")).contains("render.samples: 3 is not an MSAA sample count")
+    );
+    assert!(err(base("", "normal_map = \"derive\"\nnormal_filter = \"cubic\"")).contains("materials.m.normal_filter"));
+    assert!(err(base("", "normal_filter = \"nearest\"")).contains("has no effect without a normal map"));
+    let ok = tessera::Scene::parse(
+        &p,
+        &base("samples = 4", "normal_map = \"derive\"\nnormal_filter = \"nearest\""),
+    )
+    .unwrap();
+    assert_eq!(ok.samples, 4);
+    assert_eq!(ok.materials["m"].normal_filter, tessera_vk::conv::Filter::Nearest);
+}

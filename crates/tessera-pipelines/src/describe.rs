@@ -1,0 +1,387 @@
+//! Key → description: everything a graphics pipeline's creation needs, computed from its
+//! [`PipelineKey`] alone as a pure function (shader variants, specialization constants, vertex
+//! input, fixed-function state), so it is unit-tested without a device. [`crate::Pipelines`]
+//! creates and caches pipelines from these descriptions.
+
+use tessera_vk::vk;
+
+use crate::conv::{map_or_equal, map_reversed, map_stencil_format};
+use crate::effects::{Alpha, NormalMap, Pass, PipelineKey};
+use crate::error::{Error, Result};
+use crate::shader_names as n;
+use crate::vertex::{ATTRIBUTES, COLOR_LOCATION, COLOR_STRIDE, UV1_LOCATION, UV1_STRIDE, VERTEX_STRIDE};
+
+/// The `Location`s of a vertex shader's input variables, read from its SPIR-V, so the vertex
+/// input state offers exactly the attributes the stage reads (an unread attribute is a
+/// validation warning, a missing one an error).
+pub fn spirv_input_locations(words: &[u32]) -> Vec<u32> {
+    const OP_DECORATE: u32 = 71;
+    const OP_VARIABLE: u32 = 59;
+    const DECORATION_LOCATION: u32 = 30;
+    const DECORATION_BUILTIN: u32 = 11;
+    const STORAGE_INPUT: u32 = 1;
+    let mut locations = std::collections::HashMap::new();
+    let mut builtins = std::collections::HashSet::new();
+    let mut inputs = Vec::new();
+    let mut i = 5; // past the header
+    while i < words.len() {
+        let (count, op) = ((words[i] >> 16) as usize, words[i] & 0xffff);
+        if count == 0 || i + count > words.len() {
+            break;
+        }
+        let args = &words[i + 1..i + count];
+        match op {
+            OP_DECORATE if args.len() >= 3 && args[1] == DECORATION_LOCATION => {
+                locations.insert(args[0], args[2]);
+            }
+            OP_DECORATE if args.len() >= 2 && args[1] == DECORATION_BUILTIN => {
+                builtins.insert(args[0]);
+            }
+            OP_VARIABLE if args.len() >= 3 && args[2] == STORAGE_INPUT => inputs.push(args[1]),
+            _ => {}
+        }
+        i += count;
+    }
+    let mut locs: Vec<u32> = inputs
+        .iter()
+        .filter(|id| !builtins.contains(id))
+        .filter_map(|id| locations.get(id).copied())
+        .collect();
+    locs.sort_unstable();
+    locs.dedup();
+    locs
+}
+
+/// Specialization constants shared by all stages (IDs as in the GLSL).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SpecData {
+    pub albedo: vk::Bool32,
+    pub specular: vk::Bool32,
+    pub adaptive: vk::Bool32,
+    pub displace: vk::Bool32,
+    pub parallax_method: u32,
+    pub parallax_shadows: vk::Bool32,
+    pub debug_uv: vk::Bool32,
+    pub parallax_lod: vk::Bool32,
+    pub emissive: vk::Bool32,
+    pub double_sided: vk::Bool32,
+    pub alpha_mode: u32,
+    pub pbr: vk::Bool32,
+    pub metal_rough: vk::Bool32,
+    pub occlusion: vk::Bool32,
+    pub texture_transform: vk::Bool32,
+    pub alpha_to_coverage: vk::Bool32,
+}
+
+/// The `constant_id` of each [`SpecData`] field, in field order (3 is unused).
+pub const SPEC_IDS: [u32; 16] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+
+impl SpecData {
+    pub fn values(&self) -> [u32; 16] {
+        [
+            self.albedo,
+            self.specular,
+            self.adaptive,
+            self.displace,
+            self.parallax_method,
+            self.parallax_shadows,
+            self.debug_uv,
+            self.parallax_lod,
+            self.emissive,
+            self.double_sided,
+            self.alpha_mode,
+            self.pbr,
+            self.metal_rough,
+            self.occlusion,
+            self.texture_transform,
+            self.alpha_to_coverage,
+        ]
+    }
+}
+
+/// A graphics pipeline, described: every value its creation passes to Vulkan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PipelineDesc {
+    /// Shader variants by stage, vertex first, fragment last.
+    pub stages: Vec<(vk::ShaderStageFlags, String)>,
+    pub spec: SpecData,
+    /// Control points per patch (0 without tessellation).
+    pub patch_control_points: u32,
+    pub polygon_mode: vk::PolygonMode,
+    pub cull_mode: vk::CullModeFlags,
+    /// Constant and slope depth bias (0 for none): overlay lines pulled toward the eye.
+    pub depth_bias: f32,
+    pub samples: vk::SampleCountFlags,
+    pub alpha_to_coverage: bool,
+    pub depth_write: bool,
+    pub depth_compare: vk::CompareOp,
+    pub color_write_mask: vk::ColorComponentFlags,
+    /// Source-over blending (glTF BLEND).
+    pub blend: bool,
+    pub color_format: vk::Format,
+    pub depth_format: vk::Format,
+    pub stencil_format: vk::Format,
+}
+
+impl PipelineDesc {
+    /// The vertex stage's shader variant.
+    pub fn vertex_shader(&self) -> &str {
+        &self.stages[0].1
+    }
+
+    pub fn topology(&self) -> vk::PrimitiveTopology {
+        if self.patch_control_points > 0 {
+            vk::PrimitiveTopology::PATCH_LIST
+        } else {
+            vk::PrimitiveTopology::TRIANGLE_LIST
+        }
+    }
+}
+
+/// The shader variants of `key`'s stages, vertex first.
+fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
+    let wire = key.pass != Pass::Shaded;
+    let nm = if wire { None } else { Some(key.normal_map) };
+    // Vertex colours and the second UV set: static, shaded, non-parallax meshes only.
+    let plain_static = !wire && key.tessellation.is_none() && key.parallax.is_none();
+    let (color, uv1) = (key.vertex_color && plain_static, key.uv1 && plain_static);
+    let extra = color || uv1;
+    // Tessellated: one set of patch stages carries both; the absent one reads a constant.
+    let patch_extra = key.patch_extras();
+    let parallax = key.parallax.filter(|_| !wire);
+    if parallax.is_some() && (key.tessellation.is_some() || key.normal_map != NormalMap::Tangent) {
+        return Err(Error::Unsupported(
+            "parallax needs a static mesh with a tangent-space normal map".into(),
+        ));
+    }
+    let mut v = Vec::with_capacity(4);
+    if let Some(t) = key.tessellation {
+        v.push((vk::ShaderStageFlags::VERTEX, n::patch_vert(nm, patch_extra)));
+        v.push((
+            vk::ShaderStageFlags::TESSELLATION_CONTROL,
+            n::patch_tesc(t.domain, nm, patch_extra),
+        ));
+        v.push((
+            vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+            n::patch_tese(t.domain, t.spacing, nm, patch_extra),
+        ));
+    } else if parallax.is_some() {
+        v.push((vk::ShaderStageFlags::VERTEX, n::MESH_PARALLAX_VERT.to_string()));
+    } else if let (true, Some(m)) = (extra, nm) {
+        v.push((vk::ShaderStageFlags::VERTEX, n::mesh_extra_vert(m, color, uv1)));
+    } else {
+        v.push((vk::ShaderStageFlags::VERTEX, n::mesh_vert(nm)));
+    }
+    let frag = match (nm, parallax) {
+        (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
+        (Some(nm), None) if extra => n::shade_extra_frag(nm, color, uv1),
+        (Some(nm), None) if patch_extra => n::shade_extra_frag(nm, true, true),
+        (Some(nm), None) => n::shade_frag(nm),
+        (None, _) => n::WIRE_FRAG.to_string(),
+    };
+    v.push((vk::ShaderStageFlags::FRAGMENT, frag));
+    Ok(v)
+}
+
+/// The specialization constants of `key` (wireframes turn every shading constant off).
+fn spec(key: &PipelineKey) -> SpecData {
+    let wire = key.pass != Pass::Shaded;
+    let on = |b: bool| (b && !wire) as u32;
+    let parallax = key.parallax.filter(|_| !wire);
+    SpecData {
+        albedo: on(key.albedo_texture),
+        specular: on(key.specular),
+        adaptive: key.tessellation.is_some_and(|t| t.adaptive) as u32,
+        displace: key.tessellation.is_some_and(|t| t.displace) as u32,
+        parallax_method: parallax.map(|p| p.method.index()).unwrap_or(0),
+        parallax_shadows: parallax.is_some_and(|p| p.shadows) as u32,
+        debug_uv: parallax.is_some_and(|p| p.debug_uv) as u32,
+        parallax_lod: parallax.is_some_and(|p| p.precomputed_lod) as u32,
+        emissive: on(key.emissive_texture),
+        double_sided: on(key.double_sided),
+        alpha_mode: if wire { 0 } else { key.alpha.index() },
+        pbr: on(key.pbr),
+        metal_rough: on(key.metal_rough_texture),
+        occlusion: on(key.occlusion_texture),
+        texture_transform: on(key.uv_transform),
+        alpha_to_coverage: key.alpha_to_coverage() as u32,
+    }
+}
+
+/// Describes the pipeline for `key`. Pure: no device, no shader bytes.
+pub fn describe(key: &PipelineKey) -> Result<PipelineDesc> {
+    let wire = key.pass != Pass::Shaded;
+    let overlay = key.pass == Pass::WireOverlay;
+    let blend = key.alpha == Alpha::Blend && !wire;
+    // Alpha-to-coverage where there are samples to cover (glTF MASK).
+    let a2c = key.alpha_to_coverage();
+    let t = &key.target;
+    // Depth bias that moves a fragment toward the eye: down for LESS, up for reversed-Z.
+    let toward_eye = if map_reversed(t.depth_compare) { 1.0 } else { -1.0 };
+    Ok(PipelineDesc {
+        stages: stages(key)?,
+        spec: spec(key),
+        patch_control_points: key.tessellation.map(|t| t.domain.control_points()).unwrap_or(0),
+        polygon_mode: if wire {
+            vk::PolygonMode::LINE
+        } else {
+            vk::PolygonMode::FILL
+        },
+        cull_mode: if key.double_sided {
+            vk::CullModeFlags::NONE
+        } else {
+            vk::CullModeFlags::BACK
+        },
+        // Pull overlay lines toward the eye so they win the depth test against their own surface.
+        depth_bias: if overlay { toward_eye } else { 0.0 },
+        samples: t.samples,
+        alpha_to_coverage: a2c,
+        // Blended surfaces test depth against the opaque ones but write none (glTF BLEND).
+        depth_write: !overlay && !blend,
+        depth_compare: if overlay {
+            map_or_equal(t.depth_compare)
+        } else {
+            t.depth_compare
+        },
+        // Alpha-to-coverage's alpha only chooses samples: the covered ones keep the target's
+        // alpha (opaque), as a discard would.
+        color_write_mask: if a2c {
+            vk::ColorComponentFlags::R | vk::ColorComponentFlags::G | vk::ColorComponentFlags::B
+        } else {
+            vk::ColorComponentFlags::RGBA
+        },
+        blend,
+        color_format: t.color_format,
+        depth_format: t.depth_format,
+        stencil_format: map_stencil_format(t.depth_format),
+    })
+}
+
+/// Vertex bindings and attributes for a vertex stage that reads the input locations `read`:
+/// exactly those attributes. Binding 0 is the interleaved vertex, 1 the colours, 2 the second
+/// UVs; stride 0 repeats one element for every vertex (the constant colour or UV a tessellated
+/// mesh without that stream reads).
+pub fn vertex_input(
+    key: &PipelineKey,
+    read: &[u32],
+) -> (
+    Vec<vk::VertexInputBindingDescription>,
+    Vec<vk::VertexInputAttributeDescription>,
+) {
+    let mut attributes: Vec<vk::VertexInputAttributeDescription> = ATTRIBUTES
+        .iter()
+        .filter(|(loc, _, _)| read.contains(loc))
+        .map(|&(location, format, offset)| vk::VertexInputAttributeDescription {
+            location,
+            binding: 0,
+            format,
+            offset,
+        })
+        .collect();
+    let mut bindings = vec![vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: VERTEX_STRIDE,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let streams = [
+        (
+            COLOR_LOCATION,
+            1,
+            vk::Format::R32G32B32A32_SFLOAT,
+            key.vertex_color,
+            COLOR_STRIDE,
+        ),
+        (UV1_LOCATION, 2, vk::Format::R32G32_SFLOAT, key.uv1, UV1_STRIDE),
+    ];
+    for (location, binding, format, own, stride) in streams {
+        if read.contains(&location) {
+            attributes.push(vk::VertexInputAttributeDescription {
+                location,
+                binding,
+                format,
+                offset: 0,
+            });
+            bindings.push(vk::VertexInputBindingDescription {
+                binding,
+                stride: if own { stride } else { 0 },
+                input_rate: vk::VertexInputRate::VERTEX,
+            });
+        }
+    }
+    (bindings, attributes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::effects::LevelMode;
+    use crate::effects::{EffectSet, Tessellation};
+    use crate::levels::{Domain, Spacing};
+    use crate::TargetDesc;
+
+    fn target() -> TargetDesc {
+        TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT)
+    }
+
+    fn keys(e: &EffectSet) -> Vec<PipelineKey> {
+        e.pipeline_keys(&target())
+    }
+
+    #[test]
+    fn a_static_mesh_has_two_stages_and_no_patches() {
+        let d = describe(&keys(&EffectSet::default())[0]).unwrap();
+        assert_eq!(d.stages.len(), 2);
+        assert_eq!(d.vertex_shader(), "mesh.nm0.vert");
+        assert_eq!(d.topology(), vk::PrimitiveTopology::TRIANGLE_LIST);
+        assert_eq!(d.patch_control_points, 0);
+        assert_eq!(d.depth_bias, 0.0);
+        assert!(d.depth_write);
+    }
+
+    #[test]
+    fn a_tessellated_mesh_has_patch_stages_and_a_patch_list() {
+        let e = EffectSet {
+            tessellation: Some(Tessellation {
+                domain: Domain::Quads,
+                spacing: Spacing::FractionalOdd,
+                mode: LevelMode::Fixed,
+                displace: true,
+            }),
+            ..EffectSet::default()
+        };
+        let d = describe(&keys(&e)[0]).unwrap();
+        let names: Vec<&str> = d.stages.iter().map(|(_, n)| n.as_str()).collect();
+        assert_eq!(names.len(), 4, "{names:?}");
+        assert!(names[1].ends_with(".tesc") && names[2].ends_with(".tese"), "{names:?}");
+        assert_eq!(d.patch_control_points, 4);
+        assert_eq!(d.topology(), vk::PrimitiveTopology::PATCH_LIST);
+        assert_eq!(d.spec.displace, 1);
+    }
+
+    #[test]
+    fn an_overlay_is_biased_toward_the_eye_and_writes_no_depth() {
+        let e = EffectSet {
+            wireframe: crate::Wireframe::Overlay,
+            ..EffectSet::default()
+        };
+        let overlay = keys(&e).into_iter().find(|k| k.pass == Pass::WireOverlay).unwrap();
+        let d = describe(&overlay).unwrap();
+        assert_eq!(d.polygon_mode, vk::PolygonMode::LINE);
+        assert_eq!(d.depth_bias, -1.0, "LESS: toward the eye is down");
+        assert!(!d.depth_write);
+        assert_eq!(d.depth_compare, vk::CompareOp::LESS_OR_EQUAL);
+        assert_eq!(d.spec.albedo, 0, "wireframes shade nothing");
+    }
+
+    #[test]
+    fn vertex_input_offers_exactly_what_the_stage_reads() {
+        let k = &keys(&EffectSet::default())[0];
+        let (b, a) = vertex_input(k, &[0]);
+        assert_eq!((b.len(), a.len()), (1, 1));
+        // A stream the mesh lacks is read with stride 0.
+        let (b, a) = vertex_input(k, &[0, COLOR_LOCATION]);
+        assert_eq!(a.len(), 2);
+        assert_eq!(b[1].stride, 0);
+    }
+}

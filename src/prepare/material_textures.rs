@@ -1,0 +1,284 @@
+//! The texture phase of preparation: which textures each material's effects read, every image
+//! among them decoded at once in parallel, then uploaded in material order, each with the view
+//! and sampler of its slot in the material's descriptor set.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use tessera_pipelines::{NormalMap, TextureSlot, MATERIAL_TEXTURES};
+use tessera_vk::conv::Filter;
+use tessera_vk::{vk, AddressMode, Image, Uploads};
+
+use super::materials::{MatDesc, NormalDesc, TexSrc};
+use super::parts::Parts;
+use super::textures::{
+    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_color, upload_data,
+    upload_normal_map, Decoded,
+};
+use super::PhaseTimes;
+use crate::renderer::Shared;
+use crate::{ms_since, Result};
+
+/// What one material must provide, given the effects of the parts that use it.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct MaterialNeeds {
+    pub albedo: bool,
+    pub normal: bool,
+    pub height: bool,
+    /// Height mips, only where a parallax march samples at the pixel's LOD.
+    pub height_mips: bool,
+    pub emissive: bool,
+    pub metal_rough: bool,
+    pub occlusion: bool,
+    /// World metres per UV unit of the first part using it (for derived normal strength).
+    pub texel_world: Option<f32>,
+}
+
+/// Every material's needs, in material order.
+pub(crate) fn material_needs(p: &Parts) -> Vec<MaterialNeeds> {
+    let mut needs = vec![MaterialNeeds::default(); p.materials.len()];
+    for part in &p.parts {
+        let (e, n) = (&part.effects, &mut needs[part.material]);
+        n.albedo |= e.albedo_texture;
+        n.emissive |= e.emissive_texture;
+        n.metal_rough |= e.metal_rough_texture;
+        n.occlusion |= e.occlusion_texture;
+        n.normal |= e.normal_map != NormalMap::None;
+        n.height |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
+        n.height_mips |= e.parallax.is_some_and(|p| p.precomputed_lod);
+        if n.texel_world.is_none() {
+            n.texel_world = part.world_per_uv;
+        }
+    }
+    needs
+}
+
+/// The view and sampler bound at each texture slot of one material's set.
+pub(crate) type SlotViews = [(vk::ImageView, vk::Sampler); MATERIAL_TEXTURES];
+
+/// The textures preparation made.
+pub(crate) struct Textures {
+    pub images: Vec<Image>,
+    /// Per material, in material order.
+    pub views: Vec<SlotViews>,
+    pub bytes: u64,
+}
+
+/// Indices into [`MatDesc::samplers`] (a glTF texture's own sampler).
+const OWN_ALBEDO: usize = 0;
+const OWN_NORMAL: usize = 1;
+const OWN_EMISSIVE: usize = 2;
+const OWN_METAL_ROUGH: usize = 3;
+const OWN_OCCLUSION: usize = 4;
+
+/// Decodes and uploads every texture the materials need; unused slots get the dummy texture.
+/// `anisotropic_height` is the crack tests' positive control (see [`super::PrepareOptions`]).
+pub(crate) fn upload_textures(
+    shared: &Shared,
+    anisotropic_height: bool,
+    p: &mut Parts,
+    needs: &[MaterialNeeds],
+    up: &mut Uploads,
+    warnings: &mut Vec<String>,
+    phases: &mut PhaseTimes,
+) -> Result<Textures> {
+    let t = Instant::now();
+    let decoded = Decoded::all(&wanted_images(&p.materials, needs));
+    phases.decode_ms = ms_since(t);
+    phases.load_ms += phases.decode_ms;
+    let mut u = Uploader {
+        shared,
+        up,
+        decoded,
+        images: Vec::new(),
+        bytes: 0,
+        albedo_cache: HashMap::new(),
+        phases,
+    };
+    let height_filter = if anisotropic_height {
+        Filter::Anisotropic(16)
+    } else {
+        Filter::Trilinear
+    };
+    let mut views = Vec::with_capacity(needs.len());
+    for (mi, n) in needs.iter().enumerate() {
+        views.push(u.material(p, mi, n, height_filter, warnings)?);
+    }
+    u.phases.mips_ms = u.decoded.mips_ms;
+    Ok(Textures {
+        images: u.images,
+        views,
+        bytes: u.bytes,
+    })
+}
+
+/// `(owner, source)` of every image file the needed textures read.
+fn wanted_images(materials: &[MatDesc], needs: &[MaterialNeeds]) -> Vec<(String, TexSrc)> {
+    let mut wanted = Vec::new();
+    for (m, n) in materials.iter().zip(needs) {
+        let normal_file = match &m.normal {
+            NormalDesc::Map(s) => Some(s.clone()),
+            _ => None,
+        };
+        for (need, src) in [
+            (n.albedo, &m.albedo),
+            (n.emissive, &m.emissive_map),
+            (n.metal_rough, &m.metal_rough_map),
+            (n.occlusion, &m.occlusion_map),
+            (n.normal, &normal_file),
+        ] {
+            if let (true, Some(s)) = (need, src) {
+                wanted.push((m.key.clone(), s.clone()));
+            }
+        }
+    }
+    wanted
+}
+
+/// Uploads textures and keeps what they cost.
+struct Uploader<'a> {
+    shared: &'a Shared,
+    up: &'a mut Uploads,
+    decoded: Decoded,
+    images: Vec<Image>,
+    bytes: u64,
+    /// Materials sharing an albedo file share its texture.
+    albedo_cache: HashMap<TexSrc, usize>,
+    phases: &'a mut PhaseTimes,
+}
+
+impl Uploader<'_> {
+    /// Keeps an uploaded image and returns its view.
+    fn keep(&mut self, (img, bytes): (Image, u64)) -> vk::ImageView {
+        self.bytes += bytes;
+        self.images.push(img);
+        self.images.last().expect("pushed").view()
+    }
+
+    /// A material's own sampler for a glTF slot, else the shared one for its address mode.
+    fn sampler(&self, m: &MatDesc, own: usize, filter: Filter) -> Result<vk::Sampler> {
+        match m.samplers[own] {
+            Some((address, filter)) => self.shared.sampler_for(address, filter),
+            None => Ok(self.shared.sampler(m.address, filter)),
+        }
+    }
+
+    /// One material's slots, uploading in a fixed order: emissive, metallic-roughness,
+    /// occlusion, albedo, normal, height.
+    fn material(
+        &mut self,
+        p: &mut Parts,
+        mi: usize,
+        n: &MaterialNeeds,
+        height_filter: Filter,
+        warnings: &mut Vec<String>,
+    ) -> Result<SlotViews> {
+        let m = p.materials[mi].clone();
+        let dummy = (
+            self.shared.dummy.view(),
+            self.shared.sampler(AddressMode::Repeat, Filter::Trilinear),
+        );
+        let mut slots = [dummy; MATERIAL_TEXTURES];
+        let filter = m.texture_filter;
+        for (need, src, what, slot, own) in [
+            (
+                n.emissive,
+                &m.emissive_map,
+                "emissive",
+                TextureSlot::Emissive,
+                OWN_EMISSIVE,
+            ),
+            (
+                n.metal_rough,
+                &m.metal_rough_map,
+                "metallic_roughness",
+                TextureSlot::MetallicRoughness,
+                OWN_METAL_ROUGH,
+            ),
+            (
+                n.occlusion,
+                &m.occlusion_map,
+                "occlusion",
+                TextureSlot::Occlusion,
+                OWN_OCCLUSION,
+            ),
+        ] {
+            if need {
+                let src = src.as_ref().expect("the effect implies a texture");
+                let t = Instant::now();
+                let name = format!("{}.{what}", m.key);
+                let uploaded = match slot {
+                    TextureSlot::Emissive => upload_color(self.up, &mut self.decoded, &name, src)?,
+                    _ => upload_data(self.up, &mut self.decoded, &name, src)?,
+                };
+                self.phases.load_ms += ms_since(t);
+                slots[slot as usize] = (self.keep(uploaded), self.sampler(&m, own, filter)?);
+            }
+        }
+        if n.albedo {
+            let src = m.albedo.as_ref().expect("albedo effect implies a texture");
+            let view = self.albedo(&m.key, src)?;
+            slots[TextureSlot::Albedo as usize] = (view, self.sampler(&m, OWN_ALBEDO, filter)?);
+        }
+        if n.normal {
+            let t = Instant::now();
+            let view = self.normal_map(p, mi, n.texel_world, warnings)?;
+            self.phases.derive_ms += ms_since(t);
+            slots[TextureSlot::Normal as usize] = (view, self.sampler(&m, OWN_NORMAL, m.normal_filter)?);
+        }
+        if n.height {
+            let t = Instant::now();
+            let view = self.height_map(p, &m, n.height_mips)?;
+            self.phases.load_ms += ms_since(t);
+            slots[TextureSlot::Height as usize] = (view, self.shared.sampler(m.address, height_filter));
+        }
+        Ok(slots)
+    }
+
+    /// The albedo texture of `src`, uploaded once however many materials use it.
+    fn albedo(&mut self, key: &str, src: &TexSrc) -> Result<vk::ImageView> {
+        if let Some(&i) = self.albedo_cache.get(src) {
+            return Ok(self.images[i].view());
+        }
+        let t = Instant::now();
+        let uploaded = upload_color(self.up, &mut self.decoded, &format!("{key}.albedo"), src)?;
+        self.phases.load_ms += ms_since(t);
+        let view = self.keep(uploaded);
+        self.albedo_cache.insert(src.clone(), self.images.len() - 1);
+        Ok(view)
+    }
+
+    /// The material's normal map: decoded or derived, baked to object space where it asks.
+    fn normal_map(
+        &mut self,
+        p: &mut Parts,
+        mi: usize,
+        texel_world: Option<f32>,
+        warnings: &mut Vec<String>,
+    ) -> Result<vk::ImageView> {
+        let m = &p.materials[mi];
+        let (w, h, normals) = normal_vectors(m, texel_world, &mut p.heights, &mut self.decoded, warnings)?;
+        let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
+            // A derived map is tangent-space; bake it onto the first mesh using the material.
+            let part = p.parts.iter().find(|q| q.material == mi).expect("a part uses it");
+            bake_object_space(&p.meshes[part.mesh_index], w, h, &normals)
+        } else {
+            normals
+        };
+        let uploaded = upload_normal_map(self.up, m, w, h, normals)?;
+        Ok(self.keep(uploaded))
+    }
+
+    /// The material's height map, with a mip chain where parallax samples at the pixel's LOD.
+    fn height_map(&mut self, p: &mut Parts, m: &MatDesc, mips: bool) -> Result<vk::ImageView> {
+        let src = m.height.as_ref().expect("displacement implies a height map");
+        let hm = cached_height(&mut p.heights, src)?;
+        let (fmt, levels) = height_texture_levels(&hm, mips);
+        let bytes = levels.iter().map(|l| l.len() as u64).sum::<u64>();
+        let level_refs: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
+        let img = self
+            .up
+            .texture(&format!("{}.height", m.key), fmt, hm.width(), hm.height(), &level_refs)?;
+        Ok(self.keep((img, bytes)))
+    }
+}

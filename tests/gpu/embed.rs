@@ -1,0 +1,168 @@
+//! The example engine (`examples/embed.rs`) embeds Tessera in its own device, allocator,
+//! messenger, command buffers and dynamic-rendering pass. These tests run it and check that what
+//! it draws is what `tessera render` draws, that its own object is depth-tested against the
+//! displaced ground, that its messenger sees nothing, and that frames after the first create nothing.
+
+#[path = "../../examples/embed.rs"]
+mod example;
+
+use crate::common;
+
+use std::sync::Arc;
+
+use example::{EngineOptions, EngineReport};
+use tessera::offscreen::RenderOptions;
+use tessera_vk::{Context, ContextDesc, Validation};
+
+const SCENE: &str = "assets/scenes/paved_ground.toml";
+
+fn run(o: EngineOptions) -> EngineReport {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let r = example::run(&common::repo().join(SCENE), &o).unwrap_or_else(|e| panic!("engine: {e}"));
+    assert!(
+        r.messages.is_empty(),
+        "the engine's messenger saw {} message(s):\n{}",
+        r.messages.len(),
+        r.messages.join("\n")
+    );
+    r
+}
+
+/// `tessera render` of the scene from each of the engine's cameras, at the engine's size.
+fn offscreen(r: &EngineReport, o: &EngineOptions) -> Vec<image::RgbaImage> {
+    let ctx = Arc::new(
+        Context::new(&ContextDesc {
+            validation: Validation::On,
+            ..ContextDesc::from_env()
+        })
+        .unwrap(),
+    );
+    let log = ctx.message_log();
+    let mut renderer = tessera::Renderer::new(&ctx).unwrap();
+    let base = common::load(SCENE);
+    let frames = r
+        .cameras
+        .iter()
+        .map(|&c| {
+            let mut s = base.clone();
+            s.camera.position = c.as_dvec3();
+            let f = renderer
+                .render(
+                    &s,
+                    &RenderOptions {
+                        width: Some(o.width),
+                        height: Some(o.height),
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+            f.pixels.as_srgb8().unwrap().clone()
+        })
+        .collect();
+    drop(renderer);
+    drop(ctx);
+    assert!(log.take().is_empty());
+    frames
+}
+
+fn red(p: &image::Rgba<u8>) -> bool {
+    p.0[0] == 255 && p.0[1] == 0 && p.0[2] == 0
+}
+
+#[test]
+fn engine_frames_equal_tessera_render_and_later_frames_create_nothing() {
+    let o = EngineOptions {
+        own_object: false,
+        ..Default::default()
+    };
+    let r = run(o);
+    assert_eq!(r.frames.len(), 3);
+    assert_ne!(r.cameras[0], r.cameras[2], "the camera moves");
+    assert_ne!(r.frames[0].as_raw(), r.frames[2].as_raw(), "and the image with it");
+    for (i, (engine, reference)) in r.frames.iter().zip(offscreen(&r, &o)).enumerate() {
+        assert!(
+            engine.as_raw() == reference.as_raw(),
+            "frame {i}: the engine's image differs from tessera render's ({:?})",
+            tessera::testing::flip_stats(&reference, engine, 0.99)
+        );
+    }
+    // Counted, not assumed: frames 2 and 3 allocate, upload, create and submit nothing.
+    let (first, first_allocs) = r.counters_after_first;
+    let (last, last_allocs) = r.counters_after_last;
+    assert_eq!(first, last, "Tessera's counters moved after frame 1");
+    assert_eq!(
+        first_allocs, last_allocs,
+        "the engine allocator's live allocations changed"
+    );
+    assert!(
+        first.allocations > 0 && first.objects > 0 && first.upload_bytes > 0,
+        "{first:?}"
+    );
+}
+
+#[test]
+fn the_engines_own_object_is_hidden_where_the_ground_is_in_front() {
+    let one = EngineOptions {
+        frames: 1,
+        ..Default::default()
+    };
+    let both = run(one);
+    let alone = run(EngineOptions { tessera: false, ..one });
+    let ground = run(EngineOptions {
+        own_object: false,
+        ..one
+    });
+    let (both, alone, ground) = (&both.frames[0], &alone.frames[0], &ground.frames[0]);
+    let mut silhouette = 0;
+    let mut visible = 0;
+    let mut hidden = 0;
+    for ((b, a), g) in both.pixels().zip(alone.pixels()).zip(ground.pixels()) {
+        if red(a) {
+            silhouette += 1;
+            if red(b) {
+                visible += 1;
+            } else {
+                hidden += 1;
+                assert_eq!(b, g, "where the box is hidden, the ground is drawn");
+            }
+        } else {
+            assert_eq!(b, g, "outside the box, the ground alone");
+        }
+    }
+    println!("box silhouette {silhouette} px: {visible} visible, {hidden} behind the displaced ground");
+    assert!(visible > 200, "the box shows above the ground ({visible} px)");
+    assert!(hidden > 50, "the ground in front hides part of the box ({hidden} px)");
+}
+
+#[test]
+fn reversed_z_and_4x_msaa_targets_work() {
+    let base = run(EngineOptions {
+        own_object: false,
+        frames: 1,
+        ..Default::default()
+    });
+    let reversed = run(EngineOptions {
+        own_object: false,
+        frames: 1,
+        reversed_z: true,
+        ..Default::default()
+    });
+    let msaa = run(EngineOptions {
+        own_object: false,
+        frames: 1,
+        samples: 4,
+        reversed_z: true,
+        ..Default::default()
+    });
+    let (m, _) = tessera::testing::flip_stats(&base.frames[0], &reversed.frames[0], 0.99);
+    println!("reversed-Z against LESS depth: FLIP mean {m:.5}");
+    assert!(m < 0.01, "reversed-Z draws the same scene (FLIP mean {m})");
+    let (m, _) = tessera::testing::flip_stats(&base.frames[0], &msaa.frames[0], 0.99);
+    println!("4x MSAA + reversed-Z against 1 sample: FLIP mean {m:.5}");
+    assert!(m < 0.05, "4x MSAA draws the same scene (FLIP mean {m})");
+    assert_ne!(
+        base.frames[0].as_raw(),
+        msaa.frames[0].as_raw(),
+        "4 samples resolve to different edge pixels than 1"
+    );
+}

@@ -1,0 +1,213 @@
+//! Watertight displacement: an unlit green plane under the displaced ground makes any hole
+//! visible, however wide, while the framed ground keeps the background in view; a full-range
+//! block's cliffs run along shared patch edges. Positive controls: the anisotropic height sampler
+//! that cracked edges on lavapipe must make both checks fail.
+
+use crate::common;
+
+use common::{parse, Gpu};
+use tessera::offscreen::{all_finite, Pixels, RenderOptions};
+use tessera_vk::ColorFormat;
+
+/// An unlit, pure-green plane just under a ground of `size` (and a little smaller, so that it
+/// never peeks out at the ground's own edges): any green pixel is a hole through the ground,
+/// however wide, while the background around the ground stays magenta.
+fn under_plane(size: f32, depth: f32) -> String {
+    format!(
+        r#"
+[materials.hole_marker]
+diffuse = [0.0, 0.0, 0.0]
+ambient = [0.0, 0.0, 0.0]
+specular = [0.0, 0.0, 0.0]
+emissive = [0.0, 1.0, 0.0]
+[[objects]]
+mesh = "grid"
+size = [{s}, {s}]
+material = "hole_marker"
+translation = [0.0, {y}, 0.0]
+"#,
+        s = size * 0.95,
+        y = -depth
+    )
+}
+
+fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
+    img.pixels().filter(|p| p.0[..3] == rgb).count()
+}
+
+/// Holes through the ground: the green plane under it shows.
+fn holes(img: &image::RgbaImage) -> usize {
+    count(img, [0, 255, 0])
+}
+
+/// Background (magenta) pixels.
+fn background(img: &image::RgbaImage) -> usize {
+    count(img, [255, 0, 255])
+}
+
+const WATERTIGHT_GROUND: &str = r#"
+[render]
+width = 400
+height = 300
+background = [1.0, 0.0, 1.0]
+[camera]
+position = [3.0, 6.0, 9.5]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 45
+[[lights]]
+position = [-3.0, 3.0, 3.5]
+[materials.paving]
+albedo = "../textures/paving_albedo.png"
+height = "../textures/paving_height.png"
+height_scale = 0.14
+displace = true
+[[objects]]
+mesh = "grid"
+size = [8.0, 8.0]
+cells = [4, 4]
+uv_repeat = [2.0, 2.0]
+material = "paving"
+"#;
+
+#[test]
+fn displaced_patch_edges_are_watertight() {
+    let mut gpu = Gpu::new();
+    let scene = |tess: &str| {
+        parse(&format!(
+            "{WATERTIGHT_GROUND}tessellation = {tess}\n{}",
+            under_plane(8.0, 0.01)
+        ))
+    };
+    let variants = [
+        "{ mode = \"fixed\", level = 7, spacing = \"equal\" }",
+        "{ mode = \"fixed\", level = 19, spacing = \"equal\" }",
+        "{ mode = \"fixed\", level = 6.3, spacing = \"fractional_odd\" }",
+        "{ mode = \"fixed\", level = 6.3, spacing = \"fractional_even\" }",
+        // Adaptive levels differ from patch to patch (near patches are finer), so neighbours
+        // with different inner levels must still agree on every shared edge.
+        "{ mode = \"adaptive\", target_px = 6, spacing = \"fractional_odd\" }",
+        "{ mode = \"adaptive\", target_px = 3, spacing = \"equal\" }",
+        "{ mode = \"adaptive\", target_px = 10, spacing = \"fractional_even\" }",
+        "{ mode = \"fixed\", level = 5, domain = \"triangles\" }",
+    ];
+    for v in variants {
+        let f = gpu.render(&scene(v), &RenderOptions::default());
+        let img = common::srgb(&f);
+        let px = (img.width() * img.height()) as usize;
+        assert!(
+            background(img) > px / 20,
+            "the background shows around the ground ({v})"
+        );
+        assert!(
+            background(img) + holes(img) < px * 3 / 4,
+            "the ground fills the middle ({v})"
+        );
+        assert_eq!(holes(img), 0, "cracks between patches with {v}");
+        if v.contains("adaptive") {
+            // Mixed levels: the triangle count is not that of any one uniform level.
+            let tris = f.stats.pipeline_statistics.unwrap().clipping_invocations;
+            let uniform: Vec<u64> = (1..=64u64).map(|l| 16 * 2 * l * l).collect();
+            assert!(!uniform.contains(&tris), "{v}: {tris} triangles look uniform");
+        }
+    }
+    // Positive control: the anisotropic height sampler that cracked edges on lavapipe must make
+    // this check fail, at the levels and views above.
+    let mut cracked = 0;
+    for v in variants {
+        let f = gpu.render(
+            &scene(v),
+            &RenderOptions {
+                testing: tessera::prepare::TestKnobs {
+                    anisotropic_height_sampler: true,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+        );
+        cracked += holes(common::srgb(&f));
+    }
+    println!(
+        "anisotropic height sampling: {cracked} hole pixels over {} variants",
+        variants.len()
+    );
+    assert!(
+        cracked > 0,
+        "the hole check must see the cracks anisotropic height sampling opens"
+    );
+    gpu.finish();
+}
+
+#[test]
+fn a_full_range_cliff_stays_finite_and_closed() {
+    // A block at 65535 on a ground at 0: the steepest displacement a map can ask for, with the
+    // derived normal map at its steepest too. Its four cliffs run along u, v = 0.5 and 0.75,
+    // shared edges of the 4×4 patches, so the walls of neighbouring patches meet on them.
+    let mut gpu = Gpu::new();
+    let dir = tempfile::tempdir().unwrap();
+    let cliff: image::ImageBuffer<image::Luma<u16>, Vec<u16>> = image::ImageBuffer::from_fn(64, 64, |x, y| {
+        let up = (32..48).contains(&x) && (32..48).contains(&y);
+        image::Luma([if up { 65535 } else { 0 }])
+    });
+    cliff.save(dir.path().join("cliff.png")).unwrap();
+    let text = r#"
+[render]
+width = 256
+height = 192
+background = [1.0, 0.0, 1.0]
+[camera]
+position = [1.9, 2.2, 2.6]
+target = [0.0, 0.1, 0.0]
+[[lights]]
+position = [-1.0, 2.0, 1.0]
+[materials.m]
+diffuse = [0.6, 0.6, 0.6]
+height = "cliff.png"
+height_scale = 0.5
+displace = true
+normal_map = "derive"
+normal_kernel = "central"
+address = "clamp"
+[[objects]]
+mesh = "grid"
+size = [2.0, 2.0]
+cells = [4, 4]
+material = "m"
+tessellation = { mode = "fixed", level = 13 }
+"#;
+    let text = format!("{text}{}", under_plane(2.0, 0.01));
+    let scene = tessera::scene::Scene::parse(&dir.path().join("cliff.toml"), &text).unwrap();
+    let f = gpu.render(
+        &scene,
+        &RenderOptions {
+            format: ColorFormat::Rgba32Float,
+            ..Default::default()
+        },
+    );
+    let Pixels::Float(img) = &f.pixels else { panic!() };
+    assert!(all_finite(img));
+    let srgb = gpu.render(&scene, &RenderOptions::default());
+    // Background shows around the ground, never through it: the green plane under the ground
+    // shows through any gap, however wide.
+    let img = common::srgb(&srgb);
+    let px = (img.width() * img.height()) as usize;
+    assert!(
+        background(img) > px / 20 && background(img) < px * 9 / 10,
+        "the ground is in view, framed"
+    );
+    assert_eq!(holes(img), 0, "the cliff's walls must close the surface");
+    // Positive control: with the crack-prone anisotropic height sampler, the walls open.
+    let cracked = gpu.render(
+        &scene,
+        &RenderOptions {
+            testing: tessera::prepare::TestKnobs {
+                anisotropic_height_sampler: true,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+    );
+    let n = holes(common::srgb(&cracked));
+    println!("cliff with anisotropic height sampling: {n} hole pixels");
+    assert!(n > 0, "the hole check must see cracks along the cliff");
+    gpu.finish();
+}
