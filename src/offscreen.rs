@@ -24,7 +24,7 @@ pub struct RenderOptions {
     pub frames: u32,
     /// Upper bound on tessellation-evaluation invocations in one draw.
     pub max_evaluations_per_draw: u64,
-    /// See [`PrepareOptions::testing`]: for positive-control tests only.
+    /// See [`crate::PrepareOptions::testing`]: for positive-control tests only.
     #[doc(hidden)]
     pub testing: TestKnobs,
     /// Overrides the scene's `[render] samples` (MSAA).
@@ -128,7 +128,7 @@ pub struct Frame {
 }
 
 /// Tessera's own colour and depth targets and queries: draws a [`GpuScene`] with any
-/// [`FrameParams`] and reads the image back. [`Renderer::render`] uses one; tests and tools that
+/// [`FrameParams`] and reads the image back. [`crate::Renderer::render`] uses one; tests and tools that
 /// move the camera or objects between frames use it directly.
 pub struct OffscreenTarget {
     /// Single-sampled: what is read back (the resolve target under MSAA).
