@@ -8,7 +8,8 @@
 //! qualifiers, which specialization constants cannot). `*.glsl` files are
 //! `#include`d. A GLSL error fails the build with glslang's `file:line: error` message. The
 //! result is `$OUT_DIR/<variant>.spv` plus `$OUT_DIR/shaders.rs`, a table the crate embeds; the
-//! variant names are the table's.
+//! variant names are the table's. The embedding example's own shaders (`examples/embed/`) go
+//! into a table of their own, `$OUT_DIR/example_shaders.rs`, which only the example includes.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -39,18 +40,58 @@ fn table_entry(table: &mut String, variant: &str, path: &str) {
     writeln!(table, "    ({variant:?}, include_bytes!({path:?})),").unwrap();
 }
 
-/// Embeds `shaders/spirv/*.spv` as they are.
-#[cfg(not(feature = "compile-shaders"))]
+/// Where a table's shaders come from and where it goes.
+struct Table {
+    /// GLSL folder, relative to the crate root (compiled with `compile-shaders`).
+    #[cfg_attr(not(feature = "compile-shaders"), allow(dead_code))]
+    glsl: &'static str,
+    /// The committed SPIR-V of that folder (embedded without `compile-shaders`).
+    #[cfg_attr(feature = "compile-shaders", allow(dead_code))]
+    spirv: &'static str,
+    /// `$OUT_DIR/<file>` and the Rust static it defines.
+    file: &'static str,
+    name: &'static str,
+}
+
+/// The library's shaders, and the embedding example's own.
+const TABLES: [Table; 2] = [
+    Table {
+        glsl: "shaders",
+        spirv: "shaders/spirv",
+        file: "shaders.rs",
+        name: "SHADERS",
+    },
+    Table {
+        glsl: "examples/embed",
+        spirv: "examples/embed/spirv",
+        file: "example_shaders.rs",
+        name: "EXAMPLE_SHADERS",
+    },
+];
+
+fn table_header(name: &str) -> String {
+    format!("/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static {name}: &[(&str, &[u8])] = &[\n")
+}
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    let dir = root.join("shaders/spirv");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
-    println!("cargo:rerun-if-changed=shaders/spirv");
     println!("cargo:rerun-if-changed=crates/tessera-pipelines/src/variants.rs");
+    for t in &TABLES {
+        let table = build_table(&root, &out, t);
+        std::fs::write(out.join(t.file), table).expect("write shader table");
+    }
+}
+
+/// Embeds the committed `*.spv` of `t` as they are.
+#[cfg(not(feature = "compile-shaders"))]
+fn build_table(root: &std::path::Path, _out: &std::path::Path, t: &Table) -> String {
+    let dir = root.join(t.spirv);
+    println!("cargo:rerun-if-changed={}", t.spirv);
     let mut names: Vec<String> = std::fs::read_dir(&dir)
-        .expect("shaders/spirv/ exists (committed SPIR-V)")
+        .unwrap_or_else(|e| panic!("{} exists (committed SPIR-V): {e}", t.spirv))
         .map(|e| {
-            e.expect("readable shaders/spirv/")
+            e.expect("readable SPIR-V folder")
                 .file_name()
                 .to_string_lossy()
                 .to_string()
@@ -58,36 +99,32 @@ fn main() {
         .filter(|n| n.ends_with(".spv"))
         .collect();
     names.sort();
-    // Every permutation build.rs would compile must be there.
+    // The names are the variant table's (see tests/gpu/spirv.rs, which compares the two builds).
     let _ = permutations;
-    let mut table = String::from(
-        "/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static SHADERS: &[(&str, &[u8])] = &[\n",
-    );
+    let mut table = table_header(t.name);
     for n in &names {
-        let variant = n.trim_end_matches(".spv");
-        table_entry(&mut table, variant, &dir.join(n).display().to_string());
+        table_entry(
+            &mut table,
+            n.trim_end_matches(".spv"),
+            &dir.join(n).display().to_string(),
+        );
     }
     table.push_str("];\n");
-    std::fs::write(out.join("shaders.rs"), table).expect("write shader table");
+    table
 }
 
+/// Compiles every stage file of `t` once per permutation; a GLSL error fails the build.
 #[cfg(feature = "compile-shaders")]
-fn main() {
-    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    let dir = root.join("shaders");
-    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
-    println!("cargo:rerun-if-changed=shaders");
-    println!("cargo:rerun-if-changed=crates/tessera-pipelines/src/variants.rs");
-
+fn build_table(root: &std::path::Path, out: &std::path::Path, t: &Table) -> String {
+    let dir = root.join(t.glsl);
+    println!("cargo:rerun-if-changed={}", t.glsl);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("shaders/ exists")
-        .map(|e| e.expect("readable shaders/").path())
+        .unwrap_or_else(|e| panic!("{} exists: {e}", t.glsl))
+        .map(|e| e.expect("readable shader folder").path())
         .collect();
     files.sort();
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
-    let mut table = String::from(
-        "/// Every compiled shader variant: `(name, SPIR-V bytes)`.\npub static SHADERS: &[(&str, &[u8])] = &[\n",
-    );
+    let mut table = table_header(t.name);
     let mut errors = Vec::new();
     for path in &files {
         println!("cargo:rerun-if-changed={}", path.display());
@@ -99,28 +136,11 @@ fn main() {
         let Some(k) = kind(&ext) else { continue };
         let src = std::fs::read_to_string(path).expect("readable shader");
         for (variant, macros) in permutations(&name) {
-            let mut opts = shaderc::CompileOptions::new().expect("shaderc options");
-            opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
-            opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
-            opts.set_warnings_as_errors();
-            for (m, v) in &macros {
-                opts.add_macro_definition(m, Some(v));
-            }
-            let include_dir = dir.clone();
-            opts.set_include_callback(move |requested, _ty, _from, _depth| {
-                let p = include_dir.join(requested);
-                std::fs::read_to_string(&p)
-                    .map(|content| shaderc::ResolvedInclude {
-                        resolved_name: format!("shaders/{requested}"),
-                        content,
-                    })
-                    .map_err(|e| format!("cannot include {}: {e}", p.display()))
-            });
-            let display = format!("shaders/{name}");
-            match compiler.compile_into_spirv(&src, k, &display, "main", Some(&opts)) {
-                Ok(art) => {
+            let display = format!("{}/{name}", t.glsl);
+            match compile(&compiler, &dir, t.glsl, (&src, k, &display), &macros) {
+                Ok(bytes) => {
                     let spv = out.join(format!("{variant}.spv"));
-                    std::fs::write(&spv, art.as_binary_u8()).expect("write SPIR-V");
+                    std::fs::write(&spv, bytes).expect("write SPIR-V");
                     table_entry(&mut table, &variant, &spv.display().to_string());
                 }
                 Err(e) => errors.push(format!("{display} (variant {variant}, macros {macros:?}):\n{e}")),
@@ -137,5 +157,37 @@ fn main() {
         std::process::exit(1);
     }
     table.push_str("];\n");
-    std::fs::write(out.join("shaders.rs"), table).expect("write shader table");
+    table
+}
+
+/// One permutation of one stage file, `#include`s resolved in its folder.
+#[cfg(feature = "compile-shaders")]
+fn compile(
+    compiler: &shaderc::Compiler,
+    dir: &std::path::Path,
+    shown_dir: &'static str,
+    (src, kind, display): (&str, shaderc::ShaderKind, &str),
+    macros: &[(&str, &str)],
+) -> Result<Vec<u8>, String> {
+    let mut opts = shaderc::CompileOptions::new().expect("shaderc options");
+    opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+    opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    opts.set_warnings_as_errors();
+    for (m, v) in macros {
+        opts.add_macro_definition(m, Some(v));
+    }
+    let include_dir = dir.to_path_buf();
+    opts.set_include_callback(move |requested, _ty, _from, _depth| {
+        let p = include_dir.join(requested);
+        std::fs::read_to_string(&p)
+            .map(|content| shaderc::ResolvedInclude {
+                resolved_name: format!("{shown_dir}/{requested}"),
+                content,
+            })
+            .map_err(|e| format!("cannot include {}: {e}", p.display()))
+    });
+    compiler
+        .compile_into_spirv(src, kind, display, "main", Some(&opts))
+        .map(|art| art.as_binary_u8().to_vec())
+        .map_err(|e| e.to_string())
 }

@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use tessera::offscreen::RenderOptions;
 use tessera::scene::Scene;
+use tessera::RenderOptions;
 use tessera::Renderer;
 use tessera_bake::{BakeDesc, HighMesh, Rays, SimplifyDesc, Target};
 use tessera_vk::{Context, ContextDesc};

@@ -13,8 +13,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use tessera::offscreen::RenderOptions;
 use tessera::scene::Scene;
+use tessera::RenderOptions;
 use tessera::Renderer;
 use tessera_vk::{Context, ContextDesc};
 

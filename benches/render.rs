@@ -12,9 +12,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use tessera::offscreen::{Frame, RenderOptions};
 use tessera::scene::Scene;
 use tessera::Renderer;
+use tessera::{Frame, RenderOptions};
 use tessera_normalmap::HeightMap;
 use tessera_vk::{Context, ContextDesc};
 
@@ -77,7 +77,7 @@ fn read(rel: &str) -> String {
 /// compared with the height field at the same x, z (bilinear in the same texels the domain stage
 /// samples, over the whole map). Returns (RMS, p99, max) over every ground pixel.
 fn gpu_height_error(r: &Renderer, text: &str, h: &HeightMap) -> (f64, f64, f64) {
-    use tessera::offscreen::OffscreenTarget;
+    use tessera::OffscreenTarget;
     use tessera::{FrameParams, GpuScene, PrepareOptions};
     let top = text
         .replace("position = [0.0, 6.2, 8.6]", "position = [0.0, 20.0, 0.0001]")

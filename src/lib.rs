@@ -6,13 +6,13 @@
 //! # Three phases
 //! 1. [`Scene`] — parsed and validated, CPU only ([`scene`]).
 //! 2. [`GpuScene::prepare`] — loads and derives only what the scene's effects need, uploads it
-//!    and gets pipelines from the [`Renderer`]'s shared cache ([`prepare`]).
+//!    and gets pipelines from the [`Renderer`]'s shared cache.
 //!    [`GpuScene::prepare_async`] records the uploads into the caller's command buffer instead.
 //! 3. [`GpuScene::record`] — records a frame into the caller's command buffer, inside the
-//!    caller's rendering pass, allocating and creating nothing ([`record`]).
+//!    caller's rendering pass, allocating and creating nothing.
 //!
 //! [`Renderer::render`] is those three plus Tessera's own targets, submit and readback
-//! ([`offscreen`]); [`testing`] wraps it for golden-image tests.
+//! ([`OffscreenTarget`]); [`testing`] wraps it for golden-image tests.
 //!
 //! # Embedding
 //! An engine wraps its own device with [`tessera_vk::Context::from_external`] (its allocator is
@@ -46,25 +46,27 @@
 //! ```
 //!
 //! Everything an engine needs is re-exported here, so `tessera` is its one dependency.
-//! `examples/embed.rs` is a whole engine doing this; `docs/embedding.md` has the lifetime rules.
+//! `examples/embed/main.rs` is a whole engine doing this; `docs/embedding.md` has the lifetime rules.
 
 #[cfg(feature = "testing")]
 pub mod accuracy;
 pub mod assets;
 mod atomic;
 pub mod brdf;
-pub mod offscreen;
+mod offscreen;
 pub mod pipeline_cache;
-pub mod prepare;
-pub mod record;
+mod prepare;
+mod record;
 mod renderer;
 pub mod scene;
 #[cfg(feature = "testing")]
 pub mod testing;
 
-pub use offscreen::{Frame, Pixels, RenderOptions, Stats};
-pub use prepare::{GpuScene, ObjectEffects, PhaseTimes, PrepareOptions, PreparedStats};
-pub use record::FrameParams;
+pub use offscreen::{all_finite, Frame, OffscreenTarget, Phases, Pixels, RenderOptions, Stats};
+#[doc(hidden)]
+pub use prepare::TestKnobs;
+pub use prepare::{required_features, GpuScene, ObjectEffects, PhaseTimes, PrepareOptions, PreparedStats};
+pub use record::{map_viewport, FrameParams};
 pub use renderer::Renderer;
 pub use scene::{Camera, Scene};
 // What an engine meets on the way, so that it needs no other Tessera crate.

@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use tessera_pipelines::Pipelines;
 use tessera_vk::conv::Filter;
-use tessera_vk::{vk, AddressMode, Context, Image, Sampler, SamplerDesc, TextureFormat};
+use tessera_vk::{vk, AddressMode, Context, Image, Sampler, SamplerDesc, TextureFormat, Uploads};
 
 use std::time::Instant;
 
@@ -85,23 +85,41 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Creates the shared state on `ctx`.
+    /// Creates the shared state on `ctx`. Its 1×1 dummy texture is uploaded with one
+    /// submission, waited for; [`Renderer::new_async`] records it into the caller's command
+    /// buffer instead.
     pub fn new(ctx: &Arc<Context>) -> Result<Self> {
-        Self::with_pipelines(ctx, Pipelines::new(ctx, crate::shaders::SHADERS)?)
+        let mut up = Uploads::new(ctx);
+        let r = Self::with_pipelines(ctx, Pipelines::new(ctx, crate::shaders::SHADERS)?, &mut up)?;
+        up.submit_and_wait("tessera.dummy_texture.upload")?;
+        Ok(r)
+    }
+
+    /// As [`Renderer::new`], recording the dummy texture's upload into `cmd` (recording,
+    /// outside a rendering pass) instead of submitting: nothing touches the engine's queue. The
+    /// returned [`Uploads`] holds the staging memory: drop it after `cmd` has completed, and
+    /// submit `cmd` before any frame that draws with this renderer.
+    pub fn new_async(ctx: &Arc<Context>, cmd: vk::CommandBuffer) -> Result<(Self, Uploads)> {
+        let mut up = Uploads::new(ctx);
+        let r = Self::with_pipelines(ctx, Pipelines::new(ctx, crate::shaders::SHADERS)?, &mut up)?;
+        up.record(cmd);
+        Ok((r, up))
     }
 
     /// As [`Renderer::new`], with a `VkPipelineCache` seeded from `cache_data` (see
     /// [`Renderer::pipeline_cache_data`]).
     pub fn with_pipeline_cache(ctx: &Arc<Context>, cache_data: &[u8]) -> Result<Self> {
-        Self::with_pipelines(
-            ctx,
-            Pipelines::with_pipeline_cache(ctx, crate::shaders::SHADERS, cache_data)?,
-        )
+        let mut up = Uploads::new(ctx);
+        let pipelines = Pipelines::with_pipeline_cache(ctx, crate::shaders::SHADERS, cache_data)?;
+        let r = Self::with_pipelines(ctx, pipelines, &mut up)?;
+        up.submit_and_wait("tessera.dummy_texture.upload")?;
+        Ok(r)
     }
 
-    fn with_pipelines(ctx: &Arc<Context>, pipelines: Pipelines) -> Result<Self> {
+    /// The shared state, its dummy texture's upload batched into `up`.
+    fn with_pipelines(ctx: &Arc<Context>, pipelines: Pipelines, up: &mut Uploads) -> Result<Self> {
         let white = [255u8; 4];
-        let dummy = Image::texture(ctx, "tessera.dummy_texture", TextureFormat::Rgba8Unorm, 1, 1, &[&white])?;
+        let dummy = up.texture("tessera.dummy_texture", TextureFormat::Rgba8Unorm, 1, 1, &[&white])?;
         // Height maps are read by the domain stage, which has no derivatives: an anisotropic
         // sampler there filters with whatever neighbouring invocations share its SIMD group, so
         // the two patches on a shared edge displace it differently and cracks open. Plain

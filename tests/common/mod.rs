@@ -13,9 +13,9 @@ pub mod soak;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use tessera::offscreen::{Frame, Pixels, RenderOptions};
 use tessera::scene::Scene;
 use tessera::Renderer;
+use tessera::{Frame, Pixels, RenderOptions};
 use tessera_vk::{Context, ContextDesc, MessageLog, Validation};
 
 /// The repository root (the workspace's, also from `crates/tessera-cli`'s tests).

@@ -1,6 +1,6 @@
 //! The soak tests' frame loop and host-memory reading (`tests/gpu/soak.rs`, `tests/soak_rss.rs`).
 
-use tessera::offscreen::OffscreenTarget;
+use tessera::OffscreenTarget;
 use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
 
 /// Resident set size in KiB (Linux `/proc/self/statm`, pages of 4 KiB).

@@ -7,7 +7,7 @@ use crate::common;
 
 use common::{parse, Gpu};
 use glam::Vec3;
-use tessera::offscreen::{Pixels, RenderOptions};
+use tessera::{Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 #[test]

@@ -4,7 +4,7 @@
 use crate::common;
 
 use common::{parse, Gpu};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 /// Pixels that are not the magenta background.
 fn covered(img: &image::RgbaImage) -> usize {

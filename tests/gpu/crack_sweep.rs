@@ -27,7 +27,7 @@ use std::path::Path;
 
 use common::Gpu;
 use glam::{Vec2, Vec3};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 use tessera_mesh::{generate, Mesh, Topology};
 
 const GREEN: [u8; 3] = [0, 255, 0];
@@ -595,7 +595,7 @@ fn the_detector_sees_holes_and_per_patch_data() {
         for view in VIEWS {
             let tess = "{ mode = \"fixed\", level = 8, spacing = \"equal\" }";
             let own = RenderOptions {
-                testing: tessera::prepare::TestKnobs {
+                testing: tessera::TestKnobs {
                     own_patch_records: true,
                     ..Default::default()
                 },

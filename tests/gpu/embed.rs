@@ -1,9 +1,9 @@
-//! The example engine (`examples/embed.rs`) embeds Tessera in its own device, allocator,
+//! The example engine (`examples/embed/main.rs`) embeds Tessera in its own device, allocator,
 //! messenger, command buffers and dynamic-rendering pass. These tests run it and check that what
 //! it draws is what `tessera render` draws, that its own object is depth-tested against the
 //! displaced ground, that its messenger sees nothing, and that frames after the first create nothing.
 
-#[path = "../../examples/embed.rs"]
+#[path = "../../examples/embed/main.rs"]
 mod example;
 
 use crate::common;
@@ -11,7 +11,7 @@ use crate::common;
 use std::sync::Arc;
 
 use example::{EngineOptions, EngineReport};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 use tessera_vk::{Context, ContextDesc, Validation};
 
 const SCENE: &str = "assets/scenes/paved_ground.toml";

@@ -6,7 +6,7 @@ use crate::common;
 
 use common::gltf_build::{bytes, gltf, F32, U16};
 use common::Gpu;
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 /// A 40 m quad whose texture is red with alpha rising from 0 to 1 across u, cut at 0.5: the
 /// cut runs down the middle of the view, far from any geometric edge.

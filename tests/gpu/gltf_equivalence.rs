@@ -6,7 +6,7 @@ use crate::common;
 
 use common::gltf_build::{bytes, gltf, F32, U16};
 use common::Gpu;
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 /// A 2 m quad in the XZ plane as floats, facing +Y.
 fn float_quad(extra_material: &str, extra_attribute: &str, views: Vec<(Vec<u8>, Option<usize>)>) -> String {

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use common::gltf_build::{bytes, gltf, F32, U16};
 use common::Gpu;
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 /// The quad's corners and its two UV sets (not related by any one affine map).
 const POS: [f32; 12] = [-1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.0, -1.0, -1.0, 0.0, -1.0];

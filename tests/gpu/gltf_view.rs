@@ -5,8 +5,8 @@
 use crate::common;
 
 use common::{golden, parse, shared_asset, Gpu, GOLDEN};
-use tessera::offscreen::{Pixels, RenderOptions};
 use tessera::scene::view::ViewDesc;
+use tessera::{Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 /// Red marks (the ✗ that TextureSettingsTest draws where a sampler is wrong).

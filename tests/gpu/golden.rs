@@ -4,7 +4,7 @@ use crate::common;
 
 use common::{golden, Gpu, GOLDEN};
 
-fn check(gpu: &mut Gpu, scene: &str, name: &str) -> tessera::offscreen::Frame {
+fn check(gpu: &mut Gpu, scene: &str, name: &str) -> tessera::Frame {
     let frame = gpu.render_file(&format!("assets/scenes/{scene}.toml"));
     golden(name, common::srgb(&frame), GOLDEN);
     frame
@@ -126,13 +126,13 @@ fn one_unsplit_draw_over_65536_evaluations_is_what_the_split_avoids() {
     let split = gpu.render(&s, &Default::default());
     let one = gpu.render(
         &s,
-        &tessera::offscreen::RenderOptions {
+        &tessera::RenderOptions {
             max_evaluations_per_draw: u64::MAX,
             ..Default::default()
         },
     );
     assert_eq!((one.stats.draw_calls, split.stats.draw_calls), (1, 2));
-    let tes = |f: &tessera::offscreen::Frame| {
+    let tes = |f: &tessera::Frame| {
         f.stats
             .pipeline_statistics
             .map(|p| p.tessellation_evaluation_shader_invocations)

@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 use common::Gpu;
-use tessera::offscreen::{all_finite, Frame, Pixels, RenderOptions};
+use tessera::{all_finite, Frame, Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 #[derive(serde::Deserialize)]

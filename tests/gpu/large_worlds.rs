@@ -8,7 +8,7 @@ use crate::common;
 
 use common::Gpu;
 use glam::DVec3;
-use tessera::offscreen::{all_finite, OffscreenTarget, Pixels, RenderOptions};
+use tessera::{all_finite, OffscreenTarget, Pixels, RenderOptions};
 use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
 use tessera_vk::ColorFormat;
 
@@ -131,7 +131,7 @@ fn hard_camera_placements_stay_finite_and_drawn() {
         format: ColorFormat::Rgba32Float,
         ..Default::default()
     };
-    let drawn = |f: &tessera::offscreen::Frame, what: &str| {
+    let drawn = |f: &tessera::Frame, what: &str| {
         let Pixels::Float(img) = &f.pixels else { panic!() };
         assert!(all_finite(img), "{what}: every pixel finite");
         // Not background: something of the scene covers at least a tenth of the view.

@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{parse, Gpu};
-use tessera::offscreen::{Pixels, RenderOptions};
+use tessera::{Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 /// A white, unlit-by-ambient, non-specular 4 m quad seen from straight above on a 65² float
@@ -41,7 +41,7 @@ fn center_and_corner(gpu: &mut Gpu, scene: &tessera::Scene) -> (f32, f32) {
         },
     );
     let Pixels::Float(img) = &f.pixels else { panic!() };
-    assert!(tessera::offscreen::all_finite(img));
+    assert!(tessera::all_finite(img));
     (img.get_pixel(32, 32).0[0], img.get_pixel(2, 2).0[0])
 }
 

@@ -6,7 +6,7 @@
 use crate::common;
 
 use glam::{Vec3, Vec4};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 /// Cell columns (x ranges, metres) of the left and right sets, in the order Geometry, Normal,
 /// V Mirror, U Mirror; rows are 0.3 m tall, centred at y = −0.8 … 0.8 (read off the asset).

@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{parse, Gpu};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 fn scene_error(text: &str) -> tessera::scene::SceneError {
     tessera::scene::Scene::parse(&common::repo().join("assets/scenes/x.toml"), text).unwrap_err()

@@ -6,7 +6,7 @@ use crate::common;
 
 use common::{parse, Gpu};
 use glam::{Vec3, Vec4};
-use tessera::offscreen::{all_finite, Pixels, RenderOptions};
+use tessera::{all_finite, Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 /// A 64² 16-bit height map from `f(x, y) -> 0..=1`, written into `dir`.
@@ -242,7 +242,7 @@ translation = [0.4, -0.54, 1.2]
         )
         .unwrap()
     };
-    let green = |f: &tessera::offscreen::Frame| common::srgb(f).pixels().filter(|p| p.0[..3] == [0, 255, 0]).count();
+    let green = |f: &tessera::Frame| common::srgb(f).pixels().filter(|p| p.0[..3] == [0, 255, 0]).count();
     let flat = gpu.render(&scene(false), &RenderOptions::default());
     let deep = gpu.render(&scene(true), &RenderOptions::default());
     assert!(deep.stats.objects[0].effects.contains(&"parallax_depth".to_string()));

@@ -7,7 +7,7 @@ use crate::common;
 
 use common::gltf_build::{bytes, gltf, F32, U16};
 use common::Gpu;
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 const N: usize = 8; // 8 × 8 quads, one material each
 

@@ -4,7 +4,7 @@
 use crate::common;
 
 use common::{parse, Gpu};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 #[test]
 fn the_same_scene_renders_bit_identically() {
@@ -236,7 +236,7 @@ translation = [TX, 0.4, 0.0]
 /// frame equals a fresh render of the scene as moved.
 #[test]
 fn a_prepared_scene_follows_moved_objects_and_cameras() {
-    use tessera::offscreen::OffscreenTarget;
+    use tessera::OffscreenTarget;
     use tessera::{FrameParams, GpuScene, PrepareOptions};
     let mut gpu = Gpu::new();
     let at = |x: f32| parse(&TWO_OBJECTS.replace("TX", &x.to_string()));
@@ -315,7 +315,7 @@ fn required_features_follow_the_scene() {
     assert!(!ctx.caps().enabled.tessellation_shader && !ctx.caps().enabled.fill_mode_non_solid);
     let mut r = tessera::Renderer::new(&ctx).unwrap();
     let plain = common::load("assets/scenes/quad_paving_normalmap.toml");
-    assert_eq!(tessera::prepare::required_features(&plain), EnabledFeatures::BASE);
+    assert_eq!(tessera::required_features(&plain), EnabledFeatures::BASE);
     r.render(&plain, &RenderOptions::default())
         .expect("a static scene needs no tessellation");
     let paved = common::load("assets/scenes/paved_ground.toml");

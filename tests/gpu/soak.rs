@@ -11,7 +11,7 @@ use crate::common;
 
 use common::soak::{rss_kib, soak_frames};
 use common::{load, Gpu};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 use tessera::Scene;
 
 struct Soak {

@@ -6,7 +6,7 @@ use crate::common;
 
 use common::{parse, Gpu};
 use glam::Vec3;
-use tessera::offscreen::{all_finite, Pixels, RenderOptions};
+use tessera::{all_finite, Pixels, RenderOptions};
 use tessera_pipelines::levels::{effective_level, Spacing};
 use tessera_vk::ColorFormat;
 

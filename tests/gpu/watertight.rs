@@ -6,7 +6,7 @@
 use crate::common;
 
 use common::{parse, Gpu};
-use tessera::offscreen::{all_finite, Pixels, RenderOptions};
+use tessera::{all_finite, Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 /// An unlit, pure-green plane just under a ground of `size` (and a little smaller, so that it
@@ -117,7 +117,7 @@ fn displaced_patch_edges_are_watertight() {
         let f = gpu.render(
             &scene(v),
             &RenderOptions {
-                testing: tessera::prepare::TestKnobs {
+                testing: tessera::TestKnobs {
                     anisotropic_height_sampler: true,
                     ..Default::default()
                 },
@@ -199,7 +199,7 @@ tessellation = { mode = "fixed", level = 13 }
     let cracked = gpu.render(
         &scene,
         &RenderOptions {
-            testing: tessera::prepare::TestKnobs {
+            testing: tessera::TestKnobs {
                 anisotropic_height_sampler: true,
                 ..Default::default()
             },

@@ -10,7 +10,7 @@ use crate::common;
 use std::path::Path;
 
 use common::Gpu;
-use tessera::offscreen::{all_finite, Pixels, RenderOptions};
+use tessera::{all_finite, Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
 /// A non-tileable 16-bit height map of random 8×8-texel cells, so that the two sides of any UV
@@ -149,7 +149,7 @@ fn displacement_is_watertight_across_hard_edges_and_uv_seams() {
                 let before = gpu.render(
                     &s,
                     &RenderOptions {
-                        testing: tessera::prepare::TestKnobs {
+                        testing: tessera::TestKnobs {
                             own_patch_records: true,
                             ..Default::default()
                         },

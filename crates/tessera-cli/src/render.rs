@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
-use tessera::offscreen::{Frame, Pixels, RenderOptions};
 use tessera::pipeline_cache::PipelineCacheFile;
 use tessera::scene::{valid_image_size, Scene, MAX_IMAGE_SIZE};
 use tessera::Renderer;
+use tessera::{Frame, Pixels, RenderOptions};
 
 use crate::{context, ms_since, user, Failure};
 

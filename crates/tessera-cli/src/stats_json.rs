@@ -3,7 +3,7 @@
 
 use serde_json::{json, Map, Value};
 
-use tessera::offscreen::Stats;
+use tessera::Stats;
 
 /// The `--stats` JSON of a render.
 pub fn to_json(s: &Stats) -> Value {

@@ -10,7 +10,6 @@ use crate::commands::{image_barrier, ImageBarrier};
 use crate::context::Context;
 use crate::conv;
 use crate::error::{Error, Result, VkResultExt};
-use crate::upload::Uploads;
 
 /// A buffer to create.
 #[derive(Debug, Clone, Copy)]
@@ -79,15 +78,6 @@ impl Buffer {
         ctx.note_objects(1);
         ctx.note_allocation();
         Ok(buffer)
-    }
-
-    /// Creates a device-local buffer holding `data`, uploaded through a staging buffer and
-    /// waited for. [`Uploads::buffer`] batches instead.
-    pub fn with_data(ctx: &Arc<Context>, desc: &BufferDesc<'_>, data: &[u8]) -> Result<Self> {
-        let mut uploads = Uploads::new(ctx);
-        let b = uploads.buffer(desc, data)?;
-        uploads.submit_and_wait(&format!("{}.upload", desc.name))?;
-        Ok(b)
     }
 
     pub fn raw(&self) -> vk::Buffer {
@@ -351,23 +341,6 @@ impl Image {
                 samples,
             },
         )
-    }
-
-    /// A sampled texture with every mip level supplied by the caller (level 0 first, each level
-    /// tightly packed), uploaded and waited for. It is left in `SHADER_READ_ONLY_OPTIMAL`.
-    /// [`Uploads::texture`] batches instead.
-    pub fn texture(
-        ctx: &Arc<Context>,
-        name: &str,
-        format: conv::TextureFormat,
-        width: u32,
-        height: u32,
-        levels: &[&[u8]],
-    ) -> Result<Self> {
-        let mut uploads = Uploads::new(ctx);
-        let image = uploads.texture(name, format, width, height, levels)?;
-        uploads.submit_and_wait(&format!("{name}.upload"))?;
-        Ok(image)
     }
 
     pub fn raw(&self) -> vk::Image {

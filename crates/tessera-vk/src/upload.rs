@@ -265,3 +265,34 @@ impl Uploads {
         })
     }
 }
+
+// The synchronous helpers of the resource types: one upload, submitted and waited for.
+impl Buffer {
+    /// Creates a device-local buffer holding `data`, uploaded through a staging buffer and
+    /// waited for. [`Uploads::buffer`] batches instead.
+    pub fn with_data(ctx: &Arc<Context>, desc: &BufferDesc<'_>, data: &[u8]) -> Result<Self> {
+        let mut uploads = Uploads::new(ctx);
+        let b = uploads.buffer(desc, data)?;
+        uploads.submit_and_wait(&format!("{}.upload", desc.name))?;
+        Ok(b)
+    }
+}
+
+impl Image {
+    /// A sampled texture with every mip level supplied by the caller (level 0 first, each level
+    /// tightly packed), uploaded and waited for. It is left in `SHADER_READ_ONLY_OPTIMAL`.
+    /// [`Uploads::texture`] batches instead.
+    pub fn texture(
+        ctx: &Arc<Context>,
+        name: &str,
+        format: conv::TextureFormat,
+        width: u32,
+        height: u32,
+        levels: &[&[u8]],
+    ) -> Result<Self> {
+        let mut uploads = Uploads::new(ctx);
+        let image = uploads.texture(name, format, width, height, levels)?;
+        uploads.submit_and_wait(&format!("{name}.upload"))?;
+        Ok(image)
+    }
+}

@@ -3,10 +3,10 @@
 use std::sync::Arc;
 
 use tessera::accuracy::{self, GeometricError, HeightField, Timing};
-use tessera::offscreen::{OffscreenTarget, RenderOptions};
 use tessera::scene::{MeshSpec, Scene};
 use tessera::Renderer;
 use tessera::{FrameParams, GpuScene, PrepareOptions};
+use tessera::{OffscreenTarget, RenderOptions};
 
 use super::sweeps::sweeps;
 use super::{AccuracyArgs, Row, Sweep, SWEEPS};

@@ -8,7 +8,7 @@ use crate::OutputLocked;
 use std::process::Command;
 
 use common::{parse, srgb, Gpu};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 const COLUMNS: &str = "sweep,scene,setting,flip_mean,geo_rms_m,geo_rms_rel,geo_p99_m,geo_max_m,gpu_ms_median,gpu_ms_min,gpu_ms_max,spread,noisy,triangles,bytes,pareto,knee,width,height,frames,device,driver";
 

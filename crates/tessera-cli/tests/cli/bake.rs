@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 
 use common::{golden, srgb, Gpu, GOLDEN};
 use glam::{Vec2, Vec3};
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 use tessera_mesh::{generate, Mesh};
 
 fn tessera(args: &[&str]) -> Output {

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::Gpu;
-use tessera::offscreen::RenderOptions;
+use tessera::RenderOptions;
 
 fn render_in_a_new_process(scene: &Path, out: &Path) -> Vec<u8> {
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))

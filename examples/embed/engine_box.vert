@@ -1,5 +1,5 @@
 #version 450
-// The example engine's own object (examples/embed.rs): a box from 36 indexed corners, no vertex
+// The example engine's own object (examples/embed/main.rs): a box from 36 indexed corners, no vertex
 // buffer. Compiled with Tessera's shaders only because the example has no compiler of its own.
 
 layout(push_constant) uniform Push {

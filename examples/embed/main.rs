@@ -21,6 +21,10 @@ use tessera::{ash, gpu_allocator, vk};
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
+// The engine's own shaders (`engine_box.vert`, `engine_box.frag` beside this file), compiled by
+// the crate's build script into a table of their own: the library's table does not carry them.
+include!(concat!(env!("OUT_DIR"), "/example_shaders.rs"));
+
 /// How the engine draws.
 #[derive(Debug, Clone, Copy)]
 pub struct EngineOptions {
@@ -202,7 +206,7 @@ fn box_pipeline(
     compare: vk::CompareOp,
 ) -> AnyResult<(vk::Pipeline, [vk::ShaderModule; 2])> {
     let module = |name: &str| -> AnyResult<vk::ShaderModule> {
-        let bytes = tessera::shaders::SHADERS
+        let bytes = EXAMPLE_SHADERS
             .iter()
             .find(|(n, _)| *n == name)
             .ok_or("engine shader")?
@@ -588,6 +592,7 @@ struct Tessera {
     gpu_scene: tessera::GpuScene,
     uploads: tessera::Uploads,
     renderer: tessera::Renderer,
+    renderer_uploads: tessera::Uploads,
     ctx: Arc<tessera::Context>,
     reversed_z: bool,
 }
@@ -618,7 +623,8 @@ impl Tessera {
         .with_debug_utils()
         .with_message_log(e.tessera_log.clone());
         let ctx = Arc::new(tessera::Context::from_external(external)?);
-        let renderer = tessera::Renderer::new(&ctx)?;
+        // Both record into the engine's first command buffer: Tessera never submits on its own.
+        let (renderer, renderer_uploads) = tessera::Renderer::new_async(&ctx, cmd)?;
         let target = tessera::TargetDesc {
             samples: f.samples,
             depth_compare: if reversed_z {
@@ -634,6 +640,7 @@ impl Tessera {
             gpu_scene,
             uploads,
             renderer,
+            renderer_uploads,
             ctx,
             reversed_z,
         })
