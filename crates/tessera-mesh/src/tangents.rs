@@ -313,6 +313,32 @@ impl mikktspace::Geometry for MikkGeometry<'_> {
 fn mikktspace(m: &mut Mesh) -> Report {
     let tris = m.triangles();
     let slots = corner_slots(m);
+    let corners = mikktspace_corners(m, &tris);
+    let degenerate = tris
+        .iter()
+        .filter(|t| triangle_frame(t.map(|i| m.positions[i as usize]), t.map(|i| m.uvs[i as usize])).is_none())
+        .count();
+    let welded = weld_corners(m, &tris, &slots, &corners);
+    let mut new_tangents = welded.tangents;
+    // Vertices no triangle uses still need a frame.
+    for (v, a) in welded.assigned.iter().enumerate() {
+        if !a {
+            new_tangents[v] = finish_frame(m.normals[v], Vec3::ZERO, Vec3::ZERO).0;
+        }
+    }
+    m.tangents = new_tangents;
+    Report {
+        triangles: tris.len(),
+        split_vertices: welded.split,
+        degenerate_triangles: degenerate,
+        fallback_frames: welded.fallback,
+        source_vertex: welded.source,
+        ..Report::default()
+    }
+}
+
+/// MikkTSpace's tangent (xyz, sign) at every triangle corner; NaN where it was not run.
+fn mikktspace_corners(m: &Mesh, tris: &[[u32; 3]]) -> Vec<[f32; 4]> {
     // The mikktspace crate (a C translation) underflows an index when every triangle it sees is
     // degenerate, so it only gets triangles with three distinct finite positions and finite UVs;
     // the rest keep NaN corners and receive fallback frames below.
@@ -344,12 +370,23 @@ fn mikktspace(m: &mut Mesh) -> Report {
             corners[i * 3..i * 3 + 3].copy_from_slice(&g.out[k * 3..k * 3 + 3]);
         }
     }
-    let degenerate = tris
-        .iter()
-        .filter(|t| triangle_frame(t.map(|i| m.positions[i as usize]), t.map(|i| m.uvs[i as usize])).is_none())
-        .count();
+    corners
+}
+
+/// Corners welded into vertices: the tangents, which vertices got one, and what was split.
+struct Welded {
+    tangents: Vec<Vec4>,
+    assigned: Vec<bool>,
+    /// The original vertex of every vertex, split ones included.
+    source: Vec<u32>,
+    split: usize,
+    fallback: usize,
+}
+
+/// Finishes each corner's frame, then welds the corners of one vertex that agree bit for bit;
+/// a vertex whose corners disagree is split, its triangles' indices moved to the copies.
+fn weld_corners(m: &mut Mesh, tris: &[[u32; 3]], slots: &[[usize; 3]], corners: &[[f32; 4]]) -> Welded {
     let mut source: Vec<u32> = (0..m.positions.len() as u32).collect();
-    // Finish each corner, then weld corners of one vertex that agree bit for bit.
     let mut fallback = 0;
     let mut assigned: Vec<Option<Vec4>> = vec![None; m.positions.len()];
     let mut variants: std::collections::HashMap<(u32, [u32; 4]), u32> = std::collections::HashMap::new();
@@ -390,20 +427,12 @@ fn mikktspace(m: &mut Mesh) -> Report {
             m.indices[slots[ti][k]] = target;
         }
     }
-    // Vertices no triangle uses still need a frame.
-    for (v, a) in assigned.iter().enumerate() {
-        if a.is_none() {
-            new_tangents[v] = finish_frame(m.normals[v], Vec3::ZERO, Vec3::ZERO).0;
-        }
-    }
-    m.tangents = new_tangents;
-    Report {
-        triangles: tris.len(),
-        split_vertices: split.len(),
-        degenerate_triangles: degenerate,
-        fallback_frames: fallback,
-        source_vertex: source,
-        ..Report::default()
+    Welded {
+        tangents: new_tangents,
+        assigned: assigned.iter().map(Option::is_some).collect(),
+        source,
+        split: split.len(),
+        fallback,
     }
 }
 

@@ -290,79 +290,15 @@ impl HeightMap {
             img,
             D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageLuma16(_) | D::ImageLumaA16(_)
         );
-        let has_alpha = img.color().has_alpha();
-        if !matches!(
-            img,
-            D::ImageLuma8(_)
-                | D::ImageLumaA8(_)
-                | D::ImageRgb8(_)
-                | D::ImageRgba8(_)
-                | D::ImageLuma16(_)
-                | D::ImageLumaA16(_)
-                | D::ImageRgb16(_)
-                | D::ImageRgba16(_)
-        ) {
-            return Err(Error::UnsupportedFormat {
-                path: path.to_path_buf(),
-                format: format!("{:?}", img.color()),
-            });
-        }
-        if channel == Channel::A && !has_alpha {
-            return Err(Error::UnsupportedFormat {
-                path: path.to_path_buf(),
-                format: format!("{:?} has no alpha channel for --channel a", img.color()),
-            });
-        }
-        let pick = |c: usize| -> Result<HeightMap> {
-            // Direct channel picks keep the source's exact integer values.
-            if sixteen {
-                let buf = img.to_rgba16();
-                let mut v: Vec<u16> = buf.pixels().map(|p| p.0[c]).collect();
-                if invert {
-                    v.iter_mut().for_each(|x| *x = u16::MAX - *x);
-                }
-                HeightMap::from_u16(w, h, v)
-            } else {
-                let buf = img.to_rgba8();
-                let mut v: Vec<u8> = buf.pixels().map(|p| p.0[c]).collect();
-                if invert {
-                    v.iter_mut().for_each(|x| *x = u8::MAX - *x);
-                }
-                HeightMap::from_u8(w, h, v)
-            }
-        };
+        check_channels(img, channel, path)?;
+        let pick = |c: usize| pick_channel(img, c, sixteen, invert);
         match channel {
             Channel::R => pick(0),
             Channel::G => pick(1),
             Channel::B => pick(2),
             Channel::A => pick(3),
             Channel::Luma if grey => pick(0),
-            Channel::Luma => {
-                let lum = |r: f32, g: f32, b: f32| {
-                    0.2126 * srgb_to_linear(r) + 0.7152 * srgb_to_linear(g) + 0.0722 * srgb_to_linear(b)
-                };
-                let v: Vec<u16> = if sixteen {
-                    img.to_rgb16()
-                        .pixels()
-                        .map(|p| {
-                            let [r, g, b] = p.0.map(|c| c as f32 / 65535.0);
-                            lum(r, g, b)
-                        })
-                        .map(|y| quantize16(if invert { 1.0 - y } else { y }))
-                        .collect()
-                } else {
-                    let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
-                    img.to_rgb8()
-                        .pixels()
-                        .map(|p| {
-                            let [r, g, b] = p.0.map(|c| lut[c as usize]);
-                            0.2126 * r + 0.7152 * g + 0.0722 * b
-                        })
-                        .map(|y| quantize16(if invert { 1.0 - y } else { y }))
-                        .collect()
-                };
-                HeightMap::from_u16(w, h, v)
-            }
+            Channel::Luma => HeightMap::from_u16(w, h, luma(img, sixteen, invert)),
         }
     }
 
@@ -370,6 +306,81 @@ impl HeightMap {
     pub fn load(path: &Path, channel: Channel, invert: bool, limits: Limits) -> Result<Self> {
         let img = LoadedImage::open(path, limits)?;
         Self::from_image(&img.image, channel, invert, path)
+    }
+}
+
+/// Refuses pixel formats heights are not read from, and `--channel a` without alpha.
+fn check_channels(img: &DynamicImage, channel: Channel, path: &Path) -> Result<()> {
+    use DynamicImage as D;
+    let has_alpha = img.color().has_alpha();
+    if !matches!(
+        img,
+        D::ImageLuma8(_)
+            | D::ImageLumaA8(_)
+            | D::ImageRgb8(_)
+            | D::ImageRgba8(_)
+            | D::ImageLuma16(_)
+            | D::ImageLumaA16(_)
+            | D::ImageRgb16(_)
+            | D::ImageRgba16(_)
+    ) {
+        return Err(Error::UnsupportedFormat {
+            path: path.to_path_buf(),
+            format: format!("{:?}", img.color()),
+        });
+    }
+    if channel == Channel::A && !has_alpha {
+        return Err(Error::UnsupportedFormat {
+            path: path.to_path_buf(),
+            format: format!("{:?} has no alpha channel for --channel a", img.color()),
+        });
+    }
+    Ok(())
+}
+
+/// One channel as heights, keeping the source's exact integer values.
+fn pick_channel(img: &DynamicImage, c: usize, sixteen: bool, invert: bool) -> Result<HeightMap> {
+    let (w, h) = (img.width(), img.height());
+    if sixteen {
+        let buf = img.to_rgba16();
+        let mut v: Vec<u16> = buf.pixels().map(|p| p.0[c]).collect();
+        if invert {
+            v.iter_mut().for_each(|x| *x = u16::MAX - *x);
+        }
+        HeightMap::from_u16(w, h, v)
+    } else {
+        let buf = img.to_rgba8();
+        let mut v: Vec<u8> = buf.pixels().map(|p| p.0[c]).collect();
+        if invert {
+            v.iter_mut().for_each(|x| *x = u8::MAX - *x);
+        }
+        HeightMap::from_u8(w, h, v)
+    }
+}
+
+/// Rec. 709 luma of the linearised colour, quantised to 16 bits.
+fn luma(img: &DynamicImage, sixteen: bool, invert: bool) -> Vec<u16> {
+    let lum =
+        |r: f32, g: f32, b: f32| 0.2126 * srgb_to_linear(r) + 0.7152 * srgb_to_linear(g) + 0.0722 * srgb_to_linear(b);
+    if sixteen {
+        img.to_rgb16()
+            .pixels()
+            .map(|p| {
+                let [r, g, b] = p.0.map(|c| c as f32 / 65535.0);
+                lum(r, g, b)
+            })
+            .map(|y| quantize16(if invert { 1.0 - y } else { y }))
+            .collect()
+    } else {
+        let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
+        img.to_rgb8()
+            .pixels()
+            .map(|p| {
+                let [r, g, b] = p.0.map(|c| lut[c as usize]);
+                0.2126 * r + 0.7152 * g + 0.0722 * b
+            })
+            .map(|y| quantize16(if invert { 1.0 - y } else { y }))
+            .collect()
     }
 }
 

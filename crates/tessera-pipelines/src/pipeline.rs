@@ -146,6 +146,10 @@ impl Pipelines {
     }
 
     /// Creates the pipeline [`describe`] gives for `key`.
+    ///
+    /// Longer than the rest on purpose: it is one `VkGraphicsPipelineCreateInfo` chain whose
+    /// builders borrow each other's locals, so the states share one scope. It decides nothing:
+    /// every value comes from the [`PipelineDesc`](crate::PipelineDesc).
     fn build(&mut self, key: &PipelineKey) -> Result<vk::Pipeline> {
         let d = describe(key)?;
         let max = self.ctx.caps().max_tessellation_patch_size;

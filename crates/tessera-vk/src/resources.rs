@@ -165,6 +165,8 @@ pub struct Image {
 }
 
 impl Image {
+    /// Creates an image with its memory (from the context's allocator) and, for usages that
+    /// can have one, a view of every mip level.
     pub fn new(ctx: &Arc<Context>, desc: &ImageDesc<'_>) -> Result<Self> {
         let max = ctx.caps().max_image_dimension_2d;
         if desc.width == 0 || desc.height == 0 || desc.width > max || desc.height > max {
@@ -178,46 +180,10 @@ impl Image {
         }
         let device = ctx.device();
         let mip_levels = desc.mip_levels.max(1);
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(desc.format)
-            .extent(vk::Extent3D {
-                width: desc.width,
-                height: desc.height,
-                depth: 1,
-            })
-            .mip_levels(mip_levels)
-            .array_layers(1)
-            .samples(if desc.samples.is_empty() {
-                vk::SampleCountFlags::TYPE_1
-            } else {
-                desc.samples
-            })
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(desc.usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let info = map_image_info(desc, mip_levels);
         // SAFETY: valid create info on a live device.
         let raw = unsafe { device.create_image(&info, None) }.call("vkCreateImage")?;
-        // SAFETY: raw was just created on this device.
-        let requirements = unsafe { device.get_image_memory_requirements(raw) };
-        let allocation = match ctx.allocator().allocate(&AllocationCreateDesc {
-            name: desc.name,
-            requirements,
-            location: MemoryLocation::GpuOnly,
-            linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        }) {
-            Ok(a) => a,
-            Err(source) => {
-                // SAFETY: raw has no memory and is unused.
-                unsafe { device.destroy_image(raw, None) };
-                return Err(Error::Allocation {
-                    name: desc.name.into(),
-                    source,
-                });
-            }
-        };
+        let allocation = Self::allocate(ctx, raw, desc.name)?;
         let mut image = Image {
             ctx: ctx.clone(),
             raw,
@@ -261,6 +227,30 @@ impl Image {
         ctx.set_name(image.view, &format!("{}.view", desc.name));
         ctx.note_objects(1);
         Ok(image)
+    }
+
+    /// Device-local memory for `raw`; on failure `raw` is destroyed.
+    fn allocate(ctx: &Arc<Context>, raw: vk::Image, name: &str) -> Result<Allocation> {
+        let device = ctx.device();
+        // SAFETY: raw was just created on this device.
+        let requirements = unsafe { device.get_image_memory_requirements(raw) };
+        match ctx.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        }) {
+            Ok(a) => Ok(a),
+            Err(source) => {
+                // SAFETY: raw has no memory and is unused.
+                unsafe { device.destroy_image(raw, None) };
+                Err(Error::Allocation {
+                    name: name.into(),
+                    source,
+                })
+            }
+        }
     }
 
     /// A colour render target that can be read back.
@@ -614,4 +604,27 @@ impl Drop for DescriptorPool {
         // pool frees them.
         unsafe { self.ctx.device().destroy_descriptor_pool(self.raw, None) };
     }
+}
+
+/// The create info of a 2D, optimally tiled, exclusive image of `desc` with `mip_levels`.
+fn map_image_info(desc: &ImageDesc<'_>, mip_levels: u32) -> vk::ImageCreateInfo<'static> {
+    vk::ImageCreateInfo::default()
+        .image_type(vk::ImageType::TYPE_2D)
+        .format(desc.format)
+        .extent(vk::Extent3D {
+            width: desc.width,
+            height: desc.height,
+            depth: 1,
+        })
+        .mip_levels(mip_levels)
+        .array_layers(1)
+        .samples(if desc.samples.is_empty() {
+            vk::SampleCountFlags::TYPE_1
+        } else {
+            desc.samples
+        })
+        .tiling(vk::ImageTiling::OPTIMAL)
+        .usage(desc.usage)
+        .sharing_mode(vk::SharingMode::EXCLUSIVE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
 }

@@ -79,228 +79,267 @@ pub fn sweeps(
     bake_dir: &Path,
 ) -> Result<Vec<Sweep>, Failure> {
     let want = |n: &str| names.iter().any(|x| x == n);
+    let builtin = user_scene.is_none();
+    let or_builtin = |rel: &str| -> Result<Scene, Failure> {
+        match user_scene {
+            Some(s) => Ok(s.clone()),
+            None => load(rel),
+        }
+    };
+    let mut out = Vec::new();
+    let ground = or_builtin("assets/scenes/paved_ground.toml")?;
+    let tess = has_tess(&ground);
+    if tess && want("level") {
+        out.push(level(&ground, quick));
+    }
+    if tess && want("spacing") {
+        out.push(spacing(&ground, quick));
+    }
+    if tess && want("adaptive") {
+        out.push(adaptive_sweep(&ground, quick));
+    }
+    if want("aa") {
+        out.push(aa(&ground, tess));
+    }
+    let quad = or_builtin("assets/scenes/compare_normalmap.toml")?;
+    let geometry_ref = match user_scene {
+        Some(s) => s.clone(),
+        None => heightfield(load("assets/scenes/compare_highres.toml")?, 512),
+    };
+    if has_derived_normals(&quad) && (want("kernel") || want("resolution")) {
+        out.push(kernel(&quad, &geometry_ref, quick));
+    }
+    let far_ground = match user_scene {
+        Some(s) => s.clone(),
+        None => far_ground()?,
+    };
+    if has_normals(&far_ground) && want("filter") {
+        out.push(filter(&far_ground));
+    }
+    if builtin && want("normalmap-vs-geometry") {
+        out.push(normalmap_vs_geometry(&quad, &geometry_ref, quick));
+    }
+    if builtin && want("parallax") {
+        out.push(super::scenes::parallax(quick)?);
+    }
+    if builtin && want("bake") {
+        out.push(super::scenes::bake(quick, bake_dir)?);
+    }
+    if builtin && want("terrain") {
+        out.push(terrain(load("assets/scenes/terrain.toml")?, quick));
+    }
+    Ok(out)
+}
+
+fn name_of(s: &Scene) -> String {
+    s.file
+        .file_stem()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// `g` with its first object a heightfield of `cells`² cells over 2 m.
+fn heightfield(mut g: Scene, cells: u32) -> Scene {
+    g.objects[0].mesh = MeshSpec::Heightfield {
+        size: glam::Vec2::splat(2.0),
+        cells: [cells, cells],
+        uv_repeat: glam::Vec2::ONE,
+        base_normals: false,
+    };
+    g
+}
+
+/// Fixed levels 1 to 64, equal (and fractional odd) spacing.
+fn level(ground: &Scene, quick: bool) -> Sweep {
     let levels: &[f64] = if quick {
         &[1.0, 4.0, 16.0, 64.0]
     } else {
         &[1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]
     };
-    let mut out = Vec::new();
-    let name_of = |s: &Scene| {
-        s.file
-            .file_stem()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default()
+    let spacings: &[Spacing] = if quick {
+        &[Spacing::Equal]
+    } else {
+        &[Spacing::Equal, Spacing::FractionalOdd]
     };
-    let ground = match user_scene {
-        Some(s) => s.clone(),
-        None => load("assets/scenes/paved_ground.toml")?,
+    let mut configs = Vec::new();
+    for &sp in spacings {
+        for &l in levels {
+            configs.push((format!("level {l}, {}", spacing_name(sp)), fixed(ground.clone(), l, sp)));
+        }
+    }
+    Sweep {
+        name: "level",
+        scene_name: name_of(ground),
+        reference: fixed(ground.clone(), 64.0, Spacing::Equal),
+        configs,
+    }
+}
+
+/// Fractional levels under each spacing.
+fn spacing(ground: &Scene, quick: bool) -> Sweep {
+    let fractional: &[f64] = if quick {
+        &[3.5, 7.5]
+    } else {
+        &[2.5, 3.5, 5.5, 7.5, 11.5, 15.5]
     };
-    let tess = has_tess(&ground);
-    if tess && want("level") {
-        let spacings: &[Spacing] = if quick {
-            &[Spacing::Equal]
-        } else {
-            &[Spacing::Equal, Spacing::FractionalOdd]
-        };
-        let mut configs = Vec::new();
-        for &sp in spacings {
-            for &l in levels {
-                configs.push((format!("level {l}, {}", spacing_name(sp)), fixed(ground.clone(), l, sp)));
-            }
+    let mut configs = Vec::new();
+    for sp in [Spacing::Equal, Spacing::FractionalOdd, Spacing::FractionalEven] {
+        for &l in fractional {
+            configs.push((format!("level {l}, {}", spacing_name(sp)), fixed(ground.clone(), l, sp)));
         }
-        out.push(Sweep {
-            name: "level",
-            scene_name: name_of(&ground),
-            reference: fixed(ground.clone(), 64.0, Spacing::Equal),
-            configs,
-        });
     }
-    if tess && want("spacing") {
-        let fractional: &[f64] = if quick {
-            &[3.5, 7.5]
-        } else {
-            &[2.5, 3.5, 5.5, 7.5, 11.5, 15.5]
-        };
-        let mut configs = Vec::new();
-        for sp in [Spacing::Equal, Spacing::FractionalOdd, Spacing::FractionalEven] {
-            for &l in fractional {
-                configs.push((format!("level {l}, {}", spacing_name(sp)), fixed(ground.clone(), l, sp)));
-            }
-        }
-        out.push(Sweep {
-            name: "spacing",
-            scene_name: name_of(&ground),
-            reference: fixed(ground.clone(), 64.0, Spacing::Equal),
-            configs,
-        });
+    Sweep {
+        name: "spacing",
+        scene_name: name_of(ground),
+        reference: fixed(ground.clone(), 64.0, Spacing::Equal),
+        configs,
     }
-    if tess && want("adaptive") {
-        let targets: &[f32] = if quick {
-            &[32.0, 8.0, 2.0]
-        } else {
-            &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0, 1.0]
-        };
-        out.push(Sweep {
-            name: "adaptive",
-            scene_name: name_of(&ground),
-            reference: fixed(ground.clone(), 64.0, Spacing::Equal),
-            configs: targets
-                .iter()
-                .map(|&px| (format!("target {px} px"), adaptive(ground.clone(), px)))
-                .collect(),
-        });
-    }
-    if want("aa") {
-        let configs = [1u32, 2, 4, 8]
+}
+
+/// Adaptive levels by target edge length in pixels.
+fn adaptive_sweep(ground: &Scene, quick: bool) -> Sweep {
+    let targets: &[f32] = if quick {
+        &[32.0, 8.0, 2.0]
+    } else {
+        &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0, 1.0]
+    };
+    Sweep {
+        name: "adaptive",
+        scene_name: name_of(ground),
+        reference: fixed(ground.clone(), 64.0, Spacing::Equal),
+        configs: targets
             .iter()
-            .map(|&n| {
-                let mut s = ground.clone();
-                s.samples = n;
-                (format!("{n}× MSAA"), s)
-            })
-            .collect();
-        out.push(Sweep {
-            name: "aa",
-            scene_name: name_of(&ground),
-            reference: if tess {
-                fixed(ground.clone(), 64.0, Spacing::Equal)
-            } else {
-                ground.clone()
-            },
-            configs,
-        });
+            .map(|&px| (format!("target {px} px"), adaptive(ground.clone(), px)))
+            .collect(),
     }
-    let quad = match user_scene {
-        Some(s) => s.clone(),
-        None => load("assets/scenes/compare_normalmap.toml")?,
-    };
-    let geometry_ref = match user_scene {
-        Some(s) => s.clone(),
-        None => {
-            let mut g = load("assets/scenes/compare_highres.toml")?;
-            g.objects[0].mesh = MeshSpec::Heightfield {
-                size: glam::Vec2::splat(2.0),
-                cells: [512, 512],
-                uv_repeat: glam::Vec2::ONE,
-                base_normals: false,
-            };
-            g
-        }
-    };
-    if has_derived_normals(&quad) && (want("kernel") || want("resolution")) {
-        let kernels: Vec<tessera_normalmap::Kernel> = if quick {
-            vec![tessera_normalmap::Kernel::Central, tessera_normalmap::Kernel::Sobel]
+}
+
+/// MSAA sample counts.
+fn aa(ground: &Scene, tess: bool) -> Sweep {
+    let configs = [1u32, 2, 4, 8]
+        .iter()
+        .map(|&n| {
+            let mut s = ground.clone();
+            s.samples = n;
+            (format!("{n}× MSAA"), s)
+        })
+        .collect();
+    Sweep {
+        name: "aa",
+        scene_name: name_of(ground),
+        reference: if tess {
+            fixed(ground.clone(), 64.0, Spacing::Equal)
         } else {
-            tessera_normalmap::Kernel::ALL.to_vec()
-        };
-        let sizes: &[u32] = if quick { &[128, 512] } else { &[64, 128, 256, 512] };
-        let mut configs = Vec::new();
-        for &k in &kernels {
-            for &n in sizes {
-                let mut s = quad.clone();
-                materials_mut(&mut s, |m| {
-                    m.normal_kernel = k;
-                    m.normal_map_size = Some(n);
-                });
-                configs.push((format!("{} {n}²", k.name()), s));
-            }
-        }
-        out.push(Sweep {
-            name: "kernel",
-            scene_name: name_of(&quad),
-            reference: geometry_ref.clone(),
-            configs,
-        });
+            ground.clone()
+        },
+        configs,
     }
-    let far_ground = match user_scene {
-        Some(s) => s.clone(),
-        None => {
-            let mut s = load("assets/scenes/paved_ground_parallax.toml")?;
-            materials_mut(&mut s, |m| m.parallax = None);
-            s.camera.position = glam::DVec3::new(0.0, 1.25, 7.0);
-            s.camera.target = glam::DVec3::ZERO;
-            s
-        }
+}
+
+/// Derivative kernel × normal-map size, against real geometry.
+fn kernel(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Sweep {
+    let kernels: Vec<tessera_normalmap::Kernel> = if quick {
+        vec![tessera_normalmap::Kernel::Central, tessera_normalmap::Kernel::Sobel]
+    } else {
+        tessera_normalmap::Kernel::ALL.to_vec()
     };
-    if has_normals(&far_ground) && want("filter") {
-        let filters = [
-            Filter::Nearest,
-            Filter::Bilinear,
-            Filter::Trilinear,
-            Filter::Anisotropic(4),
-            Filter::Anisotropic(16),
-        ];
-        out.push(Sweep {
-            name: "filter",
-            scene_name: name_of(&far_ground),
-            reference: far_ground.clone(),
-            configs: filters
-                .iter()
-                .map(|&f| {
-                    let mut s = far_ground.clone();
-                    materials_mut(&mut s, |m| m.normal_filter = f);
-                    (tessera::scene::filter_name(f).to_string(), s)
-                })
-                .collect(),
-        });
-    }
-    if user_scene.is_none() && want("normalmap-vs-geometry") {
-        let cells: &[u32] = if quick {
-            &[32, 128, 512]
-        } else {
-            &[32, 64, 128, 256, 512]
-        };
-        let mut configs = vec![("normal map 512², 2 triangles".to_string(), quad.clone())];
-        for &c in cells {
-            let mut g = geometry_ref.clone();
-            g.objects[0].mesh = MeshSpec::Heightfield {
-                size: glam::Vec2::splat(2.0),
-                cells: [c, c],
-                uv_repeat: glam::Vec2::ONE,
-                base_normals: false,
-            };
-            configs.push((format!("geometry {c}×{c} cells"), g));
+    let sizes: &[u32] = if quick { &[128, 512] } else { &[64, 128, 256, 512] };
+    let mut configs = Vec::new();
+    for &k in &kernels {
+        for &n in sizes {
+            let mut s = quad.clone();
+            materials_mut(&mut s, |m| {
+                m.normal_kernel = k;
+                m.normal_map_size = Some(n);
+            });
+            configs.push((format!("{} {n}²", k.name()), s));
         }
-        out.push(Sweep {
-            name: "normalmap-vs-geometry",
-            scene_name: "compare_*".into(),
-            reference: geometry_ref.clone(),
-            configs,
-        });
     }
-    if user_scene.is_none() && want("parallax") {
-        out.push(super::scenes::parallax(quick)?);
+    Sweep {
+        name: "kernel",
+        scene_name: name_of(quad),
+        reference: geometry_ref.clone(),
+        configs,
     }
-    if user_scene.is_none() && want("bake") {
-        out.push(super::scenes::bake(quick, bake_dir)?);
-    }
-    if user_scene.is_none() && want("terrain") {
-        let t = load("assets/scenes/terrain.toml")?;
-        // On lavapipe a uniform level costs about 9 µs per triangle here (level 16: 4.3 s a
-        // frame), so the uniform rows stop at 16; the reference is the finest setting that
-        // exists, adaptive at 1 px (every patch as fine as its edges' pixels, capped at 64).
-        let uniform: &[f64] = if quick { &[4.0, 8.0] } else { &[4.0, 8.0, 16.0] };
-        let targets: &[f32] = if quick { &[16.0, 4.0] } else { &[16.0, 8.0, 4.0, 2.0] };
-        let mut configs: Vec<(String, Scene)> = uniform
+}
+
+/// The paved ground from far and low, without parallax: where normal-map filtering shows.
+fn far_ground() -> Result<Scene, Failure> {
+    let mut s = load("assets/scenes/paved_ground_parallax.toml")?;
+    materials_mut(&mut s, |m| m.parallax = None);
+    s.camera.position = glam::DVec3::new(0.0, 1.25, 7.0);
+    s.camera.target = glam::DVec3::ZERO;
+    Ok(s)
+}
+
+/// Normal-map filters, nearest to anisotropic ×16.
+fn filter(far_ground: &Scene) -> Sweep {
+    let filters = [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Anisotropic(4),
+        Filter::Anisotropic(16),
+    ];
+    Sweep {
+        name: "filter",
+        scene_name: name_of(far_ground),
+        reference: far_ground.clone(),
+        configs: filters
             .iter()
-            .map(|&l| {
-                (
-                    format!("uniform level {l}"),
-                    fixed(t.clone(), l, Spacing::FractionalOdd),
-                )
+            .map(|&f| {
+                let mut s = far_ground.clone();
+                materials_mut(&mut s, |m| m.normal_filter = f);
+                (tessera::scene::filter_name(f).to_string(), s)
             })
-            .collect();
-        configs.extend(
-            targets
-                .iter()
-                .map(|&px| (format!("adaptive {px} px"), adaptive(t.clone(), px))),
-        );
-        out.push(Sweep {
-            name: "terrain",
-            scene_name: "terrain".into(),
-            reference: adaptive(t, 1.0),
-            configs,
-        });
+            .collect(),
     }
-    Ok(out)
+}
+
+/// A normal-mapped quad against heightfields of growing cell counts.
+fn normalmap_vs_geometry(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Sweep {
+    let cells: &[u32] = if quick {
+        &[32, 128, 512]
+    } else {
+        &[32, 64, 128, 256, 512]
+    };
+    let mut configs = vec![("normal map 512², 2 triangles".to_string(), quad.clone())];
+    for &c in cells {
+        configs.push((format!("geometry {c}×{c} cells"), heightfield(geometry_ref.clone(), c)));
+    }
+    Sweep {
+        name: "normalmap-vs-geometry",
+        scene_name: "compare_*".into(),
+        reference: geometry_ref.clone(),
+        configs,
+    }
+}
+
+/// Uniform against adaptive levels on the terrain.
+fn terrain(t: Scene, quick: bool) -> Sweep {
+    // On lavapipe a uniform level costs about 9 µs per triangle here (level 16: 4.3 s a
+    // frame), so the uniform rows stop at 16; the reference is the finest setting that
+    // exists, adaptive at 1 px (every patch as fine as its edges' pixels, capped at 64).
+    let uniform: &[f64] = if quick { &[4.0, 8.0] } else { &[4.0, 8.0, 16.0] };
+    let targets: &[f32] = if quick { &[16.0, 4.0] } else { &[16.0, 8.0, 4.0, 2.0] };
+    let mut configs: Vec<(String, Scene)> = uniform
+        .iter()
+        .map(|&l| {
+            (
+                format!("uniform level {l}"),
+                fixed(t.clone(), l, Spacing::FractionalOdd),
+            )
+        })
+        .collect();
+    configs.extend(
+        targets
+            .iter()
+            .map(|&px| (format!("adaptive {px} px"), adaptive(t.clone(), px))),
+    );
+    Sweep {
+        name: "terrain",
+        scene_name: "terrain".into(),
+        reference: adaptive(t, 1.0),
+        configs,
+    }
 }
