@@ -18,7 +18,7 @@ pub fn scene_toml(data: &[u8], dir: &Path) {
     let Ok(text) = std::str::from_utf8(&data[..data.len().min(MAX_INPUT)]) else {
         return;
     };
-    if let Err(e) = tessera::Scene::parse(&dir.join("fuzz.toml"), text) {
+    if let Err(e) = tessera::scene::Scene::parse(&dir.join("fuzz.toml"), text) {
         one_line(&e.to_string());
     }
 }

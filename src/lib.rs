@@ -4,7 +4,7 @@
 //! its own crate (`crates/tessera-cli`).
 //!
 //! # Three phases
-//! 1. [`Scene`] — parsed and validated, CPU only ([`scene`]).
+//! 1. [`scene::Scene`] — parsed and validated, CPU only ([`scene`]: the scene format's types).
 //! 2. [`GpuScene::prepare`] — loads and derives only what the scene's effects need, uploads it
 //!    and gets pipelines from the [`Renderer`]'s shared cache.
 //!    [`GpuScene::prepare_async`] records the uploads into the caller's command buffer instead.
@@ -21,7 +21,8 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use tessera::{vk, Context, ExternalContext, FrameParams, GpuScene, PrepareOptions, Renderer, Scene, TargetDesc};
+//! use tessera::{vk, Context, ExternalContext, FrameParams, GpuScene, PrepareOptions, Renderer, TargetDesc};
+//! use tessera::scene::Scene;
 //!
 //! # fn engine() -> (ExternalContext, vk::CommandBuffer) { unimplemented!() }
 //! let (external, cmd) = engine(); // the engine's instance, device, queue, allocator, command buffer
@@ -68,14 +69,13 @@ pub use prepare::TestKnobs;
 pub use prepare::{required_features, GpuScene, ObjectEffects, PhaseTimes, PrepareOptions, PreparedStats};
 pub use record::{map_viewport, FrameParams};
 pub use renderer::Renderer;
-pub use scene::{Camera, Scene};
 // What an engine meets on the way, so that it needs no other Tessera crate.
 pub use tessera_pipelines::draw::DrawCounts;
 pub use tessera_pipelines::gpu::{projection, projection_reversed_z, Light};
 pub use tessera_pipelines::{viewport, TargetDesc};
 pub use tessera_vk::{
-    ash, gpu_allocator, vk, Context, ContextDesc, Counters, EnabledFeatures, ExternalContext, Message, MessageLog,
-    Severity, Uploads, Validation,
+    ash, debug_callback, gpu_allocator, vk, Context, ContextDesc, Counters, EnabledFeatures, ExternalContext, Message,
+    MessageLog, Severity, Uploads, Validation,
 };
 
 /// Every compiled shader variant, embedded at build time by `build.rs`.

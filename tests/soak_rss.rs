@@ -12,7 +12,7 @@ mod common;
 
 use common::load;
 use common::soak::{rss_kib, soak_frames};
-use tessera::Scene;
+use tessera::scene::Scene;
 
 /// RSS growth (KiB) over frames 400–700 and 700–1,000, and the GPU memory at frame 100 and at
 /// the end.

@@ -602,7 +602,7 @@ impl Tessera {
     fn new(
         e: &Engine,
         f: &Frames,
-        scene: &tessera::Scene,
+        scene: &tessera::scene::Scene,
         reversed_z: bool,
         cmd: vk::CommandBuffer,
     ) -> AnyResult<Self> {
@@ -647,7 +647,7 @@ impl Tessera {
     }
 
     /// The projection the engine and Tessera share.
-    fn projection(&self, camera: &tessera::Camera, aspect: f32) -> Mat4 {
+    fn projection(&self, camera: &tessera::scene::Camera, aspect: f32) -> Mat4 {
         match self.reversed_z {
             true => camera.projection_reversed_z(aspect),
             false => camera.projection(aspect),
@@ -657,10 +657,10 @@ impl Tessera {
     /// Records the scene inside the engine's pass, seen through the engine's camera.
     fn record(
         &mut self,
-        scene: &tessera::Scene,
+        scene: &tessera::scene::Scene,
         cmd: vk::CommandBuffer,
         slot: u32,
-        camera: &tessera::Camera,
+        camera: &tessera::scene::Camera,
         (w, h): (u32, u32),
     ) -> AnyResult<()> {
         // Camera-relative: Tessera renders `world − origin`, so the view is a rotation only. An
@@ -679,7 +679,7 @@ fn record_frame(
     e: &Engine,
     frames: &Frames,
     tessera: &mut Tessera,
-    (scene, camera): (&tessera::Scene, &tessera::Camera),
+    (scene, camera): (&tessera::scene::Scene, &tessera::scene::Camera),
     boxed: &BoxDraw,
     (f, cmd): (u32, vk::CommandBuffer),
     o: &EngineOptions,
@@ -802,7 +802,7 @@ pub fn run(scene_path: &std::path::Path, o: &EngineOptions) -> AnyResult<EngineR
         vk::CompareOp::LESS
     };
     let boxed = BoxDraw::new(&e, &frames, compare)?;
-    let scene = tessera::Scene::load(scene_path)?;
+    let scene = tessera::scene::Scene::load(scene_path)?;
     // The uploads go into the first frame's command buffer; they live until it completed.
     // SAFETY: the command buffer is new (its fence starts signalled and nothing was submitted).
     unsafe {

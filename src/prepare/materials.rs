@@ -190,7 +190,7 @@ impl MatDesc {
         }
     }
 
-    /// A glTF material, mapped onto Phong (see the README for what is kept).
+    /// A glTF material, mapped onto Phong (docs/cli.md lists what is kept).
     pub fn from_gltf(
         file: &Path,
         index: Option<usize>,

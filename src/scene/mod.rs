@@ -1,5 +1,5 @@
 //! The scene format (TOML), parsed strictly and validated with errors that name the file, line
-//! and key. The reference for every key is the README's "Scene format" section.
+//! and key. The reference for every key is docs/scene-format.md.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -363,7 +363,7 @@ impl Scene {
                 line,
                 column,
                 key,
-                message: format!("{msg}; see the README's scene format"),
+                message: format!("{msg}; see docs/scene-format.md"),
             }
         };
         let de = toml::Deserializer::parse(src).map_err(|e| syntax(e, String::new()))?;

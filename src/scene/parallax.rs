@@ -73,7 +73,7 @@ impl Validator<'_> {
             Some(s) => self.choice(&k("debug"), s, &[("parallax_uv", true)])?,
         };
         let precomputed_lod = match m.parallax_lod.as_deref() {
-            // mip 0 by default: measured on lavapipe (README, "Tessellation or parallax?"), the
+            // mip 0 by default: measured on lavapipe (docs/measurements.md, "Tessellation or parallax?"), the
             // pre-computed LOD costs 32–47% more GPU time for a FLIP difference under 0.0006.
             None => false,
             Some(s) => self.choice(&k("parallax_lod"), s, &[("precomputed", true), ("mip0", false)])?,

@@ -1,7 +1,8 @@
 //! The soak tests' frame loop and host-memory reading (`tests/gpu/soak.rs`, `tests/soak_rss.rs`).
 
+use tessera::scene::Scene;
 use tessera::OffscreenTarget;
-use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
+use tessera::{FrameParams, GpuScene, PrepareOptions};
 
 /// Resident set size in KiB (Linux `/proc/self/statm`, pages of 4 KiB).
 pub fn rss_kib() -> u64 {

@@ -112,7 +112,7 @@ fn probe(
     view: (f32, f32),
     height_scale: f32,
     green_backs: bool,
-) -> tessera::Scene {
+) -> tessera::scene::Scene {
     let e = eye(view, 3.4);
     let text = format!(
         r#"
@@ -624,7 +624,7 @@ fn the_detector_sees_holes_and_per_patch_data() {
 
 /// The issue's scene: a sphere displaced by the bricks, with an unlit pure-green sphere at 0.93
 /// inside, 320 × 320; any green pixel is a crack.
-fn cored_sphere(dir: &Path, segments: u32, rings: u32, level: u32, spacing: &str) -> tessera::Scene {
+fn cored_sphere(dir: &Path, segments: u32, rings: u32, level: u32, spacing: &str) -> tessera::scene::Scene {
     let text = format!(
         r#"
 [render]

@@ -69,7 +69,7 @@ fn shared_models_render_as_their_authors_meant() {
             elevation_deg: if azimuth == 0.0 { 0.0 } else { 20.0 },
             camera: None,
         };
-        let scene = tessera::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{e}"));
+        let scene = tessera::scene::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{e}"));
         let f = gpu.render(&scene, &RenderOptions::default());
         let img = common::srgb(&f);
         if name == "gltf_texture_settings" || name == "gltf_alpha_blend_modes" {
@@ -254,7 +254,7 @@ fn view_looks_through_the_files_own_camera() {
         camera: Some(0),
         ..Default::default()
     };
-    let through = tessera::Scene::view(&model, &desc).unwrap();
+    let through = tessera::scene::Scene::view(&model, &desc).unwrap();
     let c = &through.camera;
     assert!(
         (c.position - glam::DVec3::new(0.0, 1.0, 3.0)).length() < 1e-6,
@@ -266,7 +266,7 @@ fn view_looks_through_the_files_own_camera() {
     let (s, co) = (18f64.to_radians().sin(), 18f64.to_radians().cos());
     assert!(((c.target - c.position) - glam::DVec3::new(0.0, -s, -co)).length() < 1e-5);
     assert!((c.up.unwrap().as_dvec3() - glam::DVec3::new(0.0, co, -s)).length() < 1e-5);
-    let mut by_hand = tessera::Scene::view(&model, &ViewDesc { camera: None, ..desc }).unwrap();
+    let mut by_hand = tessera::scene::Scene::view(&model, &ViewDesc { camera: None, ..desc }).unwrap();
     let framed = by_hand.camera;
     by_hand.camera = *c;
     let mut gpu = Gpu::new();

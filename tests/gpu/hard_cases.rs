@@ -188,7 +188,7 @@ fn near(p: &[f32], c: [f32; 3], tol: f32) -> bool {
 
 fn render<'a>(gpu: &mut Gpu, cache: &'a mut HashMap<String, Frame>, name: &str) -> &'a Frame {
     if !cache.contains_key(name) {
-        let scene = tessera::Scene::load(&folder().join(name)).unwrap_or_else(|e| panic!("{e}"));
+        let scene = tessera::scene::Scene::load(&folder().join(name)).unwrap_or_else(|e| panic!("{e}"));
         let f = gpu.render(
             &scene,
             &RenderOptions {

@@ -8,8 +8,9 @@ use crate::common;
 
 use common::Gpu;
 use glam::DVec3;
+use tessera::scene::Scene;
 use tessera::{all_finite, OffscreenTarget, Pixels, RenderOptions};
-use tessera::{FrameParams, GpuScene, PrepareOptions, Scene};
+use tessera::{FrameParams, GpuScene, PrepareOptions};
 use tessera_vk::ColorFormat;
 
 /// FLIP mean between the scene at the origin and at 10⁵ m. Set on lavapipe (Mesa 22.3, LLVM 15),

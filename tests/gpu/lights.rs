@@ -10,7 +10,7 @@ use tessera_vk::ColorFormat;
 
 /// A white, unlit-by-ambient, non-specular 4 m quad seen from straight above on a 65² float
 /// target, so that the centre pixel looks at the origin.
-fn lit_quad(lights: &str) -> tessera::Scene {
+fn lit_quad(lights: &str) -> tessera::scene::Scene {
     parse(&format!(
         r#"
 [render]
@@ -32,7 +32,7 @@ material = "m"
     ))
 }
 
-fn center_and_corner(gpu: &mut Gpu, scene: &tessera::Scene) -> (f32, f32) {
+fn center_and_corner(gpu: &mut Gpu, scene: &tessera::scene::Scene) -> (f32, f32) {
     let f = gpu.render(
         scene,
         &RenderOptions {

@@ -20,7 +20,7 @@ fn height_png(dir: &std::path::Path, name: &str, f: impl Fn(u32, u32) -> f32) ->
 }
 
 /// A 2 m quad in the XZ plane seen from `eye`, with the material lines `material`.
-fn quad_scene(dir: &std::path::Path, eye: &str, material: &str) -> tessera::Scene {
+fn quad_scene(dir: &std::path::Path, eye: &str, material: &str) -> tessera::scene::Scene {
     let text = format!(
         r#"
 [render]
@@ -45,7 +45,7 @@ material = "m"
     tessera::scene::Scene::parse(&dir.join("scene.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn float_render(gpu: &mut Gpu, scene: &tessera::Scene) -> image::Rgba32FImage {
+fn float_render(gpu: &mut Gpu, scene: &tessera::scene::Scene) -> image::Rgba32FImage {
     let f = gpu.render(
         scene,
         &RenderOptions {
@@ -85,7 +85,7 @@ fn a_flat_height_map_gives_exactly_the_normal_mapping_image() {
 /// The UV where the ray through each pixel first meets the height field, by a fine CPU march
 /// (1/20 mm steps) of the same bilinear field the shader samples.
 fn cpu_hit_uv(
-    scene: &tessera::Scene,
+    scene: &tessera::scene::Scene,
     h: &tessera_normalmap::HeightMap,
     scale: f32,
     px: u32,

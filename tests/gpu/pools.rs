@@ -23,7 +23,7 @@ fn write_png(dir: &std::path::Path, name: &str, rgb: [u8; 3]) {
     img.save(dir.join(name)).unwrap();
 }
 
-fn write_scene(dir: &std::path::Path) -> tessera::Scene {
+fn write_scene(dir: &std::path::Path) -> tessera::scene::Scene {
     write_png(dir, "base.png", [230, 230, 230]);
     write_png(dir, "normal.png", [128, 128, 255]);
     write_png(dir, "emissive.png", [40, 40, 40]);

@@ -248,7 +248,7 @@ fn a_prepared_scene_follows_moved_objects_and_cameras() {
         ..Default::default()
     };
     let mut prepared = GpuScene::prepare(&gpu.renderer, &first, &target.desc(), &opts).unwrap();
-    let draw = |p: &mut GpuScene, scene: &tessera::Scene, slot: u32| {
+    let draw = |p: &mut GpuScene, scene: &tessera::scene::Scene, slot: u32| {
         let mut params = FrameParams::from_scene(scene, 256, 160);
         params.slot = slot;
         let before = ctx.counters();
@@ -349,7 +349,7 @@ fn texture_filter_chooses_the_albedo_sampler() {
     let scene = |filter: &str| {
         let text = std::fs::read_to_string(common::repo().join("assets/scenes/quad_paving_texture.toml")).unwrap();
         let text = text.replace("[materials.paving]", &format!("[materials.paving]\n{filter}"));
-        tessera::Scene::parse(&common::repo().join("assets/scenes/quad_paving_texture.toml"), &text).unwrap()
+        tessera::scene::Scene::parse(&common::repo().join("assets/scenes/quad_paving_texture.toml"), &text).unwrap()
     };
     let opts = RenderOptions::default();
     let default = gpu.render(&scene(""), &opts);

@@ -11,8 +11,8 @@ use crate::common;
 
 use common::soak::{rss_kib, soak_frames};
 use common::{load, Gpu};
+use tessera::scene::Scene;
 use tessera::RenderOptions;
-use tessera::Scene;
 
 struct Soak {
     rss_growth_kib: i64,

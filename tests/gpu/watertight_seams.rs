@@ -82,7 +82,7 @@ const TESSELLATION: [&str; 4] = [
 /// and over each pole, so every seam, pole and corner is in some view.
 const VIEWS: [(f32, f32); 4] = [(30.0, 35.0), (150.0, -30.0), (270.0, 70.0), (90.0, -70.0)];
 
-fn scene(dir: &Path, object: &str, core: &str, tess: &str, (az, el): (f32, f32)) -> tessera::Scene {
+fn scene(dir: &Path, object: &str, core: &str, tess: &str, (az, el): (f32, f32)) -> tessera::scene::Scene {
     let (az, el) = (az.to_radians(), el.to_radians());
     let eye = glam::Vec3::new(el.cos() * az.cos(), el.sin(), el.cos() * az.sin()) * 3.4;
     let text = format!(

@@ -6,7 +6,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 /// Lights a frame can hold (`MAX_LIGHTS` in GLSL). The shading loop runs over the lights in
-/// use only, so a scene with one light does not pay for eight (README: "Lights").
+/// use only, so a scene with one light does not pay for eight (docs/measurements.md, "Lights").
 pub const MAX_LIGHTS: usize = 8;
 
 /// `FrameBlock`: set 0, binding 0.

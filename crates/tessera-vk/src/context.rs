@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use crate::caps::{device_caps, device_name, DeviceCaps};
 use crate::conv;
 use crate::error::{Error, Result, VkResultExt};
 use crate::features::EnabledFeatures;
@@ -51,122 +52,6 @@ impl ContextDesc {
     }
 }
 
-/// What a device can do, read once at creation.
-#[derive(Debug, Clone)]
-pub struct DeviceCaps {
-    pub device_name: String,
-    pub device_type: vk::PhysicalDeviceType,
-    pub vendor_id: u32,
-    pub driver_name: String,
-    pub driver_info: String,
-    pub api_version: u32,
-    pub enabled: EnabledFeatures,
-    pub max_tessellation_generation_level: u32,
-    pub max_tessellation_patch_size: u32,
-    pub max_sampler_anisotropy: f32,
-    pub max_push_constants_size: u32,
-    pub max_image_dimension_2d: u32,
-    /// Sample counts both colour and depth attachments support (MSAA).
-    pub framebuffer_sample_counts: vk::SampleCountFlags,
-    pub timestamp_period_ns: f32,
-    /// 0 when the graphics queue cannot write timestamps.
-    pub timestamp_valid_bits: u32,
-}
-
-impl DeviceCaps {
-    pub fn is_cpu(&self) -> bool {
-        self.device_type == vk::PhysicalDeviceType::CPU
-    }
-}
-
-/// Handles created by someone else (a Vulkan engine), for [`Context::from_external`]; the
-/// `*CreateDesc` of embedding, as gpu-allocator's `AllocatorCreateDesc` is.
-///
-/// # Ownership and lifetimes
-/// * The caller keeps ownership of everything here. The context never destroys the instance,
-///   the device or the allocator, and never waits for the device to go idle.
-/// * The caller must not destroy the device before the context and every resource made from it
-///   (they hold an `Arc<Context>`) are dropped, and must not drop a resource while a command
-///   buffer that uses it is pending: wait on the engine's own fence first.
-/// * Memory comes from the caller's `allocator`; Tessera creates no allocator of its own.
-/// * `queue` is used only by the synchronous helpers ([`Context::submit_and_wait`], and uploads
-///   and readbacks built on it). Those take `queue_lock` when given; an engine that submits to
-///   the same queue from other threads passes the lock it uses. Tessera creates a command pool
-///   only on the first synchronous submit.
-#[derive(Clone)]
-pub struct ExternalContext {
-    pub entry: ash::Entry,
-    pub instance: ash::Instance,
-    pub physical_device: vk::PhysicalDevice,
-    pub device: ash::Device,
-    pub queue_family_index: u32,
-    pub queue: vk::Queue,
-    /// The features the caller enabled on `device`; checked against what the device supports.
-    pub enabled: EnabledFeatures,
-    /// Whether `VK_EXT_debug_utils` is enabled on the instance (object names are set if so).
-    pub debug_utils: bool,
-    /// The engine's allocator, shared.
-    pub allocator: Arc<Mutex<Allocator>>,
-    /// The engine's lock around `queue`, if it has one.
-    pub queue_lock: Option<Arc<Mutex<()>>>,
-    /// Where validation messages go: the engine can forward its messenger's messages into this
-    /// log ([`MessageLog::push`]) and read what Tessera sees. `None` makes a fresh log.
-    pub message_log: Option<Arc<MessageLog>>,
-}
-
-impl ExternalContext {
-    /// The engine's handles, with [`EnabledFeatures::BASE`] as what it enabled, no debug
-    /// utils, no queue lock and a fresh message log; the `with_*` methods set the rest.
-    pub fn new(
-        entry: ash::Entry,
-        instance: ash::Instance,
-        physical_device: vk::PhysicalDevice,
-        device: ash::Device,
-        queue_family_index: u32,
-        queue: vk::Queue,
-        allocator: Arc<Mutex<Allocator>>,
-    ) -> Self {
-        ExternalContext {
-            entry,
-            instance,
-            physical_device,
-            device,
-            queue_family_index,
-            queue,
-            enabled: EnabledFeatures::BASE,
-            debug_utils: false,
-            allocator,
-            queue_lock: None,
-            message_log: None,
-        }
-    }
-
-    /// The features the engine enabled on its device ([`EnabledFeatures::from_vk`] reads them
-    /// from the structs it passed to `vkCreateDevice`).
-    pub fn with_features(mut self, enabled: EnabledFeatures) -> Self {
-        self.enabled = enabled;
-        self
-    }
-
-    /// `VK_EXT_debug_utils` is enabled on the instance: Tessera names its objects.
-    pub fn with_debug_utils(mut self) -> Self {
-        self.debug_utils = true;
-        self
-    }
-
-    /// The engine's lock around its queue, taken around every submit Tessera makes.
-    pub fn with_queue_lock(mut self, lock: Arc<Mutex<()>>) -> Self {
-        self.queue_lock = Some(lock);
-        self
-    }
-
-    /// The log validation messages go to (the engine's messenger can push into it).
-    pub fn with_message_log(mut self, log: Arc<MessageLog>) -> Self {
-        self.message_log = Some(log);
-        self
-    }
-}
-
 /// What a context has created, counted as it happens (for tests that prove a frame creates
 /// nothing). Read with [`Context::counters`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -198,11 +83,11 @@ struct AtomicCounters {
     submits: AtomicU64,
 }
 
-struct DebugUtils {
-    instance_fn: ash::ext::debug_utils::Instance,
-    device_fn: ash::ext::debug_utils::Device,
+pub(crate) struct DebugUtils {
+    pub(crate) instance_fn: ash::ext::debug_utils::Instance,
+    pub(crate) device_fn: ash::ext::debug_utils::Device,
     /// Null when the instance is not ours.
-    messenger: vk::DebugUtilsMessengerEXT,
+    pub(crate) messenger: vk::DebugUtilsMessengerEXT,
 }
 
 /// The Vulkan instance, device, queue and allocator that every resource hangs off.
@@ -227,63 +112,11 @@ pub struct Context {
     validation: bool,
 }
 
-fn device_name(props: &vk::PhysicalDeviceProperties) -> String {
-    props
-        .device_name_as_c_str()
-        .map(|c| c.to_string_lossy().into_owned())
-        .unwrap_or_else(|_| "<unnamed>".into())
-}
-
 struct Candidate {
     pd: vk::PhysicalDevice,
     props: vk::PhysicalDeviceProperties,
     name: String,
     queue_family: Option<u32>,
-}
-
-/// What the device is and can do, with the features enabled on it.
-fn device_caps(
-    instance: &ash::Instance,
-    physical_device: vk::PhysicalDevice,
-    queue_family_index: u32,
-    enabled: EnabledFeatures,
-) -> DeviceCaps {
-    // SAFETY: physical_device is valid for the instance.
-    let props = unsafe { instance.get_physical_device_properties(physical_device) };
-    let mut driver = vk::PhysicalDeviceDriverProperties::default();
-    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-    // SAFETY: props2's chain points to a live local.
-    unsafe { instance.get_physical_device_properties2(physical_device, &mut props2) };
-    // SAFETY: physical_device is valid for the instance.
-    let families = unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
-    let timestamp_valid_bits = families
-        .get(queue_family_index as usize)
-        .map(|f| f.timestamp_valid_bits)
-        .unwrap_or(0);
-    DeviceCaps {
-        device_name: device_name(&props),
-        device_type: props.device_type,
-        vendor_id: props.vendor_id,
-        driver_name: driver
-            .driver_name_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        driver_info: driver
-            .driver_info_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        api_version: props.api_version,
-        enabled,
-        max_tessellation_generation_level: props.limits.max_tessellation_generation_level,
-        max_tessellation_patch_size: props.limits.max_tessellation_patch_size,
-        max_sampler_anisotropy: props.limits.max_sampler_anisotropy,
-        max_push_constants_size: props.limits.max_push_constants_size,
-        max_image_dimension_2d: props.limits.max_image_dimension2_d,
-        framebuffer_sample_counts: props.limits.framebuffer_color_sample_counts
-            & props.limits.framebuffer_depth_sample_counts,
-        timestamp_period_ns: props.limits.timestamp_period,
-        timestamp_valid_bits,
-    }
 }
 
 impl Context {
@@ -557,63 +390,8 @@ impl Context {
         })
     }
 
-    /// Wraps an instance, device, queue and allocator that someone else created. Nothing the
-    /// caller created is destroyed when the context drops; see [`ExternalContext`] for the
-    /// caller's duties.
-    ///
-    /// Fails, naming the features, when `ext.enabled` lacks `dynamicRendering` or
-    /// `synchronization2`, or declares a feature the physical device does not support.
-    pub fn from_external(ext: ExternalContext) -> Result<Self> {
-        // SAFETY: physical_device belongs to the caller's live instance.
-        let props = unsafe { ext.instance.get_physical_device_properties(ext.physical_device) };
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-        // SAFETY: the physical device is valid and f2's chain points to live locals.
-        unsafe { ext.instance.get_physical_device_features2(ext.physical_device, &mut f2) };
-        let supported = EnabledFeatures::from_vk(&f2.features, &f13);
-        let unsupported = ext.enabled.missing_from(&supported);
-        if !unsupported.is_empty() {
-            return Err(Error::Invalid {
-                what: "ExternalContext::enabled".into(),
-                why: format!(
-                    "declares {} but device {:?} does not support {}",
-                    unsupported.join(", "),
-                    device_name(&props),
-                    if unsupported.len() == 1 { "it" } else { "them" }
-                ),
-            });
-        }
-        let missing = EnabledFeatures::BASE.missing_from(&ext.enabled);
-        if !missing.is_empty() {
-            return Err(Error::MissingFeatures {
-                device: device_name(&props),
-                missing,
-            });
-        }
-        let debug = ext.debug_utils.then(|| DebugUtils {
-            instance_fn: ash::ext::debug_utils::Instance::new(&ext.entry, &ext.instance),
-            device_fn: ash::ext::debug_utils::Device::new(&ext.instance, &ext.device),
-            messenger: vk::DebugUtilsMessengerEXT::null(),
-        });
-        Self::finish(
-            ext.entry,
-            ext.instance,
-            ext.physical_device,
-            ext.device,
-            ext.queue_family_index,
-            Some(ext.queue),
-            ext.enabled,
-            debug,
-            ext.message_log.unwrap_or_default(),
-            false,
-            false,
-            Some(ext.allocator),
-            ext.queue_lock,
-        )
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn finish(
+    #[allow(clippy::too_many_arguments)] // every field of a Context, from two very different callers
+    pub(crate) fn finish(
         entry: ash::Entry,
         instance: ash::Instance,
         physical_device: vk::PhysicalDevice,

@@ -43,20 +43,24 @@ pub use ash;
 pub use ash::vk;
 pub use gpu_allocator;
 
+mod caps;
 mod commands;
 mod context;
 pub mod conv;
 mod error;
+mod external;
 mod features;
 mod messages;
 mod query;
 mod resources;
 mod upload;
 
+pub use caps::DeviceCaps;
 pub use commands::{image_barrier, ImageBarrier};
-pub use context::{Context, ContextDesc, Counters, DeviceCaps, ExternalContext, MemoryReport, Validation};
+pub use context::{Context, ContextDesc, Counters, MemoryReport, Validation};
 pub use conv::{ColorFormat, PipelineStatistics, TextureFormat};
 pub use error::{Error, Result};
+pub use external::ExternalContext;
 pub use features::EnabledFeatures;
 pub use messages::{debug_callback, Message, MessageLog, Severity};
 pub use query::{PipelineStatisticsQuery, TimestampQueries};

@@ -77,7 +77,7 @@ pub struct Sweep {
     pub configs: Vec<(String, Scene)>,
 }
 
-/// The CSV's columns, in order (documented in the README).
+/// The CSV's columns, in order (documented in docs/measurements.md).
 pub const COLUMNS: &[&str] = &[
     "sweep",
     "scene",

@@ -130,7 +130,7 @@ fn bad_accuracy_flags_are_one_line() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("at least 10 frames"));
 }
 
-fn scene(samples: u32) -> tessera::Scene {
+fn scene(samples: u32) -> tessera::scene::Scene {
     parse(&format!(
         r#"
 [render]
@@ -201,7 +201,7 @@ fn samples_and_normal_filter_are_checked_keys() {
     };
     let p = common::repo().join("assets/scenes/inline.toml");
     let err = |t: String| {
-        tessera::Scene::parse(&p, &t)
+        tessera::scene::Scene::parse(&p, &t)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default()
@@ -211,7 +211,7 @@ fn samples_and_normal_filter_are_checked_keys() {
     );
     assert!(err(base("", "normal_map = \"derive\"\nnormal_filter = \"cubic\"")).contains("materials.m.normal_filter"));
     assert!(err(base("", "normal_filter = \"nearest\"")).contains("has no effect without a normal map"));
-    let ok = tessera::Scene::parse(
+    let ok = tessera::scene::Scene::parse(
         &p,
         &base("samples = 4", "normal_map = \"derive\"\nnormal_filter = \"nearest\""),
     )

@@ -193,7 +193,7 @@ fn baking_displaced_geometry_agrees_with_deriving_from_the_height_map() {
         "bake vs normalmap (central, strength {:.2}): mean {mean:.3}°, p99 {p99:.3}°, max {max:.3}°",
         opts.strength[0]
     );
-    // The README's stated bound. The two differ only in how the vertex normal weights the six
+    // The stated bound (docs/measurements.md). The two differ only in how the vertex normal weights the six
     // triangles around a texel (area-weighted) against the kernel's two neighbours per axis.
     assert!(mean < 1.0 && p99 < 5.0, "mean {mean:.3}°, p99 {p99:.3}°");
 }
@@ -232,7 +232,7 @@ fn a_baked_uv_seam_does_not_show_in_the_render() {
              [[objects]]\nmesh = \"gltf\"\npath = {:?}\nmaterial = \"m\"\n",
             s(mesh)
         );
-        tessera::Scene::parse(&dir.path().join("s.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
+        tessera::scene::Scene::parse(&dir.path().join("s.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
     };
     // Positive control: the same map with a 4-texel band each side of the seam flattened to
     // (0, 0, 1), a seam a broken bake would leave. The metric must see it.
@@ -442,7 +442,7 @@ fn overlapping_uvs_are_a_warning_with_a_count() {
 }
 
 /// A helmet scene: albedo from the model, and `normal` (or none) as the normal map.
-fn helmet_scene(dir: &Path, folder: &Path, model: &Path, normal: Option<&Path>) -> tessera::Scene {
+fn helmet_scene(dir: &Path, folder: &Path, model: &Path, normal: Option<&Path>) -> tessera::scene::Scene {
     let nm = normal.map(|p| format!("normal_map = {:?}", s(p))).unwrap_or_default();
     let text = format!(
         "[render]\nwidth = 384\nheight = 384\n[camera]\nposition = [2.2, 0.4, 2.2]\ntarget = [0.0, 0.0, 0.0]\nfov_y_deg = 40\n\
@@ -451,7 +451,7 @@ fn helmet_scene(dir: &Path, folder: &Path, model: &Path, normal: Option<&Path>) 
         s(&folder.join("Default_albedo.jpg")),
         s(model)
     );
-    tessera::Scene::parse(&dir.join("helmet.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
+    tessera::scene::Scene::parse(&dir.join("helmet.toml"), &text).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
@@ -464,7 +464,7 @@ fn damaged_helmet_simplifies_and_rebakes_into_its_own_uv_layout() {
     let low = d.join("low.glb");
     let out = ok(&tessera(&["simplify", s(&high), "-o", s(&low), "--ratio", "0.1"]));
     println!("{out}");
-    // UV seams stop meshoptimizer at 21.6% on this model (see the README).
+    // UV seams stop meshoptimizer at 21.6% on this model (see docs/cli.md).
     assert!(out.contains("15452 → 3337"), "{out}");
     let map = d.join("baked.png");
     let out = ok(&tessera(&[

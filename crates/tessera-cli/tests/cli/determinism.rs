@@ -205,7 +205,7 @@ fn overlapping_objects_render_the_same_bytes_in_separate_processes() {
 }
 
 /// Prepares and renders `first` (so its pipelines are built first), then `scene`.
-fn warmed(first: &tessera::Scene, scene: &tessera::Scene) -> Vec<u8> {
+fn warmed(first: &tessera::scene::Scene, scene: &tessera::scene::Scene) -> Vec<u8> {
     let mut gpu = Gpu::new();
     gpu.render(first, &RenderOptions::default());
     let f = gpu.render(scene, &RenderOptions::default());
