@@ -3,7 +3,6 @@
 //! MSAA itself renders, resolves and is refused where the device lacks the count.
 
 use crate::common;
-use crate::OutputLocked;
 
 use std::process::Command;
 
@@ -35,7 +34,7 @@ fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
         .env("TESSERA_VALIDATION", "1")
         .env("TESSERA_PIPELINE_CACHE", "off")
         .current_dir(common::repo())
-        .output_locked()
+        .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -115,7 +114,7 @@ fn bad_accuracy_flags_are_one_line() {
         Command::new(env!("CARGO_BIN_EXE_tessera"))
             .args(args)
             .current_dir(common::repo())
-            .output_locked()
+            .output()
             .unwrap()
     };
     let o = run(&["bench", "accuracy", "--sweeps", "levels"]);

@@ -4,7 +4,6 @@
 //! temporary file.
 
 use crate::common;
-use crate::OutputLocked;
 
 use std::process::Command;
 
@@ -58,7 +57,7 @@ fn every_bad_input_is_one_line_exit_2_and_touches_nothing() {
             .current_dir(&folder)
             .env("TESSERA_VALIDATION", "1")
             .env("TESSERA_PIPELINE_CACHE", "off")
-            .output_locked()
+            .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();

@@ -3,7 +3,6 @@
 //! agree, a UV seam does not show, real data (DamagedHelmet) bakes, and bad input is one line.
 
 use crate::common;
-use crate::OutputLocked;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -19,7 +18,7 @@ fn tessera(args: &[&str]) -> Output {
         .env("TESSERA_VALIDATION", "1")
         .env("TESSERA_PIPELINE_CACHE", "off")
         .current_dir(common::repo())
-        .output_locked()
+        .output()
         .expect("run tessera")
 }
 

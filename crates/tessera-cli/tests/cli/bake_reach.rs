@@ -3,7 +3,6 @@
 //! normals; the old fixed default (2% of the diagonal) misses the taller ones, which is why it
 //! went; and a bake that misses more than 0.1% says so with a mask of where.
 
-use crate::OutputLocked;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -106,7 +105,7 @@ fn tessera(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(args)
         .current_dir(dir)
-        .output_locked()
+        .output()
         .expect("run tessera")
 }
 

@@ -2,7 +2,6 @@
 //! no (half-)written output.
 
 use crate::common;
-use crate::OutputLocked;
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -17,7 +16,7 @@ fn tessera_with(args: &[&str], env: &[(&str, &str)]) -> Output {
         .envs(env.iter().copied())
         .env("TESSERA_VALIDATION", "1")
         .current_dir(common::repo())
-        .output_locked()
+        .output()
         .expect("run tessera")
 }
 
@@ -297,7 +296,7 @@ fn bad_scenes_are_one_line_errors_and_never_clobber_output() {
     let r = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["render", &f, "-o", o])
         .env("TESSERA_DEVICE", "no-such-gpu")
-        .output_locked()
+        .output()
         .unwrap();
     assert_user_error(&r, &["TESSERA_DEVICE", "no-such-gpu"]);
 

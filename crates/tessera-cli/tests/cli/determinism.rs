@@ -15,7 +15,6 @@
 //! scene always draws the same way.
 
 use crate::common;
-use crate::OutputLocked;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -27,7 +26,7 @@ fn render_in_a_new_process(scene: &Path, out: &Path) -> Vec<u8> {
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()])
         .env("TESSERA_VALIDATION", "1")
-        .output_locked()
+        .output()
         .expect("run tessera");
     assert!(
         o.status.success(),

@@ -3,11 +3,11 @@
 //! empty folder, `bench accuracy --quick` included. Built-in scenes come from the binary
 //! (`tessera examples` writes them out; `bench accuracy` reads its own copy).
 //!
-//! The install builds offline from the lock file, in the debug profile, into the same target
-//! folder as the tests (cargo holds its build lock only while compiling, so it does not wait on
-//! the `cargo test` that runs it), which reuses every compiled dependency: about 2 minutes
-//! instead of 11 for a cold build of its own. While it runs no other test starts the binary it
-//! re-links (`crate::BINARY`).
+//! The install builds offline from the lock file, in the debug profile, into a target folder of
+//! its own (`target/install-test`). Not the tests' own: cargo names a workspace crate's
+//! artifacts by its path relative to the workspace, so the copy's build would overwrite the
+//! tests' `libtessera_*.rlib` with crates of another source and break every later build that
+//! links them (the doc tests did, with E0463).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -104,16 +104,14 @@ fn the_installed_binary_runs_every_command_with_the_source_tree_gone() {
     std::fs::create_dir_all(&empty).unwrap();
     std::fs::create_dir_all(&tmp).unwrap();
     copy_checkout(&clone);
-    let relinking = crate::BINARY.write().unwrap_or_else(|p| p.into_inner());
     let o = Command::new(env!("CARGO"))
         .args(["install", "--debug", "--locked", "--offline", "--quiet", "--path"])
         .arg(clone.join("crates/tessera-cli"))
         .arg("--root")
         .arg(&root)
-        .env("CARGO_TARGET_DIR", target_dir())
+        .env("CARGO_TARGET_DIR", target_dir().join("install-test"))
         .output()
         .expect("cargo install");
-    drop(relinking);
     assert!(
         o.status.success(),
         "cargo install: {}",
