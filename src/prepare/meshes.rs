@@ -127,6 +127,27 @@ pub(crate) fn tessellation_data(
     index_count: u32,
     warnings: &mut Vec<String>,
 ) -> Result<(Option<PatchDraw>, Option<u64>)> {
+    let (patch, expected) = level_data(t, te, max_level, od, index_count, warnings)?;
+    if te.displace {
+        let s = m.height_scale;
+        od.displacement[0] = s;
+        od.displacement[1] = m.midlevel;
+        od.displacement[2] = s.abs() * m.midlevel.abs().max((1.0 - m.midlevel).abs());
+    }
+    Ok((Some(patch), expected))
+}
+
+/// The level fields of `od` (fixed levels, or the adaptive target and bounds), levels clamped
+/// to the device with warnings; returns the draw's patch info and, for fixed levels, the
+/// triangles the CPU mirror predicts. Also what a live level change runs.
+pub(crate) fn level_data(
+    t: &TessellationSpec,
+    te: Tessellation,
+    max_level: u32,
+    od: &mut ObjectData,
+    index_count: u32,
+    warnings: &mut Vec<String>,
+) -> Result<(PatchDraw, Option<u64>)> {
     let mut c = Clamped {
         max_level,
         raised: Vec::new(),
@@ -149,17 +170,11 @@ pub(crate) fn tessellation_data(
         }
     };
     c.warn(&t.key, warnings);
-    if te.displace {
-        let s = m.height_scale;
-        od.displacement[0] = s;
-        od.displacement[1] = m.midlevel;
-        od.displacement[2] = s.abs() * m.midlevel.abs().max((1.0 - m.midlevel).abs());
-    }
     Ok((
-        Some(PatchDraw {
+        PatchDraw {
             control_points: cps,
             max_rounded_level: max_rounded,
-        }),
+        },
         expected,
     ))
 }

@@ -5,6 +5,7 @@
 mod descriptors;
 mod draws;
 mod geometry;
+mod live;
 mod material_textures;
 pub(crate) mod materials;
 mod meshes;

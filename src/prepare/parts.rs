@@ -37,6 +37,9 @@ pub(crate) struct Part {
     /// Object-space bounds and the displacement padding, for culling.
     pub local_bounds: Option<(Vec3, Vec3)>,
     pub pad: f32,
+    /// `pad` per metre of height scale (0 where nothing displaces): a live scale change moves
+    /// the padding with it.
+    pub pad_per_scale: f32,
     pub world_per_uv: Option<f32>,
     /// Index of the part's mesh's first vertex in [`Parts::watertight`]'s vertex records (0
     /// when it displaces nothing).
@@ -316,12 +319,16 @@ impl Builder<'_> {
         let t = obj.tessellation.as_ref();
         od.misc[ObjectData::FRUSTUM_CULL] = t.map(|t| t.frustum_cull as u32 as f32).unwrap_or(0.0);
         od.misc[ObjectData::CULL_BACKFACES] = t.map(|t| t.cull_backfaces as u32 as f32).unwrap_or(0.0);
-        let pad = if effects.tessellation.is_some_and(|t| t.displace) {
+        let (pad, pad_per_scale) = if effects.tessellation.is_some_and(|t| t.displace) {
             // Shared directions at hard edges stretch displacement (a cube's corner by √3).
-            od.displacement[2] *= shared.map_or(1.0, |s| s.max_scale);
-            od.displacement[2]
+            let stretch = shared.map_or(1.0, |s| s.max_scale);
+            od.displacement[2] *= stretch;
+            (
+                od.displacement[2],
+                m.midlevel.abs().max((1.0 - m.midlevel).abs()) * stretch,
+            )
         } else {
-            0.0
+            (0.0, 0.0)
         };
         Ok(Part {
             object: obj.index,
@@ -337,6 +344,7 @@ impl Builder<'_> {
             model: obj.transform,
             local_bounds: mesh.bounds(),
             pad,
+            pad_per_scale,
             world_per_uv,
             patch_base: shared.map_or(0, |s| s.base),
         })

@@ -13,6 +13,7 @@ mod images;
 mod info;
 mod output;
 mod render;
+mod show;
 mod stats_json;
 
 use clap::{Parser, Subcommand};
@@ -41,6 +42,11 @@ enum Command {
     /// The camera frames the model's bounds (node transforms included) from --azimuth and
     /// --elevation, with near and far planes around them; three directional lights turn with it.
     View(render::ViewArgs),
+    /// Open a window onto a scene or a glTF model: orbit, fly, turn every knob live, watch GPU
+    /// time, triangles and patches, compare two settings side by side; saving the file reloads it.
+    ///
+    /// Needs a display (X11; under Wayland, XWayland). Without one, use `tessera render`.
+    Show(show::ShowArgs),
     /// Compare two images with NVIDIA FLIP; exit 1 when over a limit.
     Compare(images::CompareArgs),
     /// Print the Vulkan device, driver and tessellation limits.
@@ -164,6 +170,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
     match cmd {
         Command::Render(a) => render::render(a),
         Command::View(a) => render::view(a),
+        Command::Show(a) => show::show(a),
         Command::Compare(a) => images::compare(a),
         Command::Info => info::info(),
         Command::Height(a) => images::height(a),

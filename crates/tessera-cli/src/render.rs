@@ -120,7 +120,7 @@ fn output_size(s: &Scene, width: Option<u32>, height: Option<u32>) -> Result<(Op
 }
 
 /// Refuses an image size outside the scene format's range.
-fn check_size(flag: &str, v: u32, note: &str) -> Result<(), Failure> {
+pub(crate) fn check_size(flag: &str, v: u32, note: &str) -> Result<(), Failure> {
     if valid_image_size(v) {
         return Ok(());
     }

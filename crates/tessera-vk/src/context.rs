@@ -33,6 +33,26 @@ pub struct ContextDesc {
     /// Enable only these of the optional features (`None`: every one the device has). The
     /// base features ([`EnabledFeatures::BASE`]) are always enabled.
     pub features: Option<EnabledFeatures>,
+    /// Instance extensions beyond Tessera's own (a window's surface extensions, from
+    /// `ash_window::enumerate_required_extensions`); creating the context fails when one is
+    /// missing.
+    pub instance_extensions: Vec<&'static CStr>,
+    /// Device extensions beyond Tessera's own (`VK_KHR_swapchain` for a window).
+    pub device_extensions: Vec<&'static CStr>,
+}
+
+impl Default for ContextDesc {
+    /// No validation, any device, every optional feature, no extra extensions.
+    fn default() -> Self {
+        ContextDesc {
+            app_name: "tessera".into(),
+            validation: Validation::Off,
+            device_filter: None,
+            features: None,
+            instance_extensions: Vec::new(),
+            device_extensions: Vec::new(),
+        }
+    }
 }
 
 impl ContextDesc {
@@ -44,10 +64,9 @@ impl ContextDesc {
         };
         let device_filter = std::env::var("TESSERA_DEVICE").ok().filter(|s| !s.trim().is_empty());
         ContextDesc {
-            app_name: "tessera".into(),
             validation,
             device_filter,
-            features: None,
+            ..ContextDesc::default()
         }
     }
 }
@@ -126,6 +145,7 @@ impl Context {
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
         let validation = desc.validation == Validation::On;
         let has_debug_utils = Self::instance_support(&entry, validation)?;
+        Self::check_instance_extensions(&entry, &desc.instance_extensions)?;
         let log = Arc::new(MessageLog::default());
         let instance = Self::create_instance(&entry, desc, validation, has_debug_utils, &log)?;
         let (debug_instance, messenger) = Self::create_messenger(&entry, &instance, has_debug_utils, validation, &log)?;
@@ -185,6 +205,18 @@ impl Context {
             .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME)))
     }
 
+    /// Fails naming every one of `wanted` the loader does not offer.
+    fn check_instance_extensions(entry: &ash::Entry, wanted: &[&'static CStr]) -> Result<()> {
+        if wanted.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: plain enumeration query on a loaded entry.
+        let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .call("vkEnumerateInstanceExtensionProperties")?;
+        let names: Vec<&CStr> = exts.iter().filter_map(|e| e.extension_name_as_c_str().ok()).collect();
+        missing_extensions("the Vulkan instance", wanted, &names)
+    }
+
     /// Warnings and errors of every kind, into `log`.
     fn messenger_info(log: &Arc<MessageLog>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
         vk::DebugUtilsMessengerCreateInfoEXT::default()
@@ -220,11 +252,10 @@ impl Context {
         } else {
             vec![]
         };
-        let ext_ptrs: Vec<*const i8> = if has_debug_utils {
-            vec![ash::ext::debug_utils::NAME.as_ptr()]
-        } else {
-            vec![]
-        };
+        let mut ext_ptrs: Vec<*const i8> = desc.instance_extensions.iter().map(|e| e.as_ptr()).collect();
+        if has_debug_utils {
+            ext_ptrs.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
         let mut messenger_info = Self::messenger_info(log);
         let mut instance_info = vk::InstanceCreateInfo::default()
             .application_info(&app)
@@ -285,6 +316,12 @@ impl Context {
         let chosen = Self::pick_device(instance, desc)?;
         let pd = chosen.pd;
         let qf = chosen.queue_family.unwrap_or(0);
+        // SAFETY: pd comes from this instance.
+        let exts = unsafe { instance.enumerate_device_extension_properties(pd) }
+            .call("vkEnumerateDeviceExtensionProperties")?;
+        let names: Vec<&CStr> = exts.iter().filter_map(|e| e.extension_name_as_c_str().ok()).collect();
+        missing_extensions(&format!("device {:?}", chosen.name), &desc.device_extensions, &names)?;
+        let ext_ptrs: Vec<*const i8> = desc.device_extensions.iter().map(|e| e.as_ptr()).collect();
         let available = Self::features_to_enable(instance, &chosen, desc)?;
         let enable_core = vk::PhysicalDeviceFeatures::default()
             .tessellation_shader(available.tessellation_shader)
@@ -300,6 +337,7 @@ impl Context {
             .queue_priorities(&priorities)];
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
+            .enabled_extension_names(&ext_ptrs)
             .enabled_features(&enable_core)
             .push_next(&mut enable13);
         // SAFETY: pd is valid; device_info's pointers refer to live locals.
@@ -465,6 +503,11 @@ impl Context {
     pub fn device(&self) -> &ash::Device {
         &self.device
     }
+    /// The loader entry the instance was created from (for extension loaders such as
+    /// `ash::khr::surface::Instance`).
+    pub fn entry(&self) -> &ash::Entry {
+        &self._entry
+    }
     pub fn instance(&self) -> &ash::Instance {
         &self.instance
     }
@@ -602,6 +645,23 @@ impl Context {
                 .get_physical_device_format_properties(self.physical_device, format)
         }
         .optimal_tiling_features
+    }
+}
+
+/// `Err(MissingExtensions)` naming those of `wanted` that `have` lacks.
+fn missing_extensions(owner: &str, wanted: &[&'static CStr], have: &[&CStr]) -> Result<()> {
+    let missing: Vec<String> = wanted
+        .iter()
+        .filter(|w| !have.contains(w))
+        .map(|w| w.to_string_lossy().into_owned())
+        .collect();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::MissingExtensions {
+            owner: owner.to_string(),
+            missing,
+        })
     }
 }
 

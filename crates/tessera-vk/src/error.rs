@@ -30,6 +30,9 @@ pub enum Error {
     )]
     MissingFeatures { device: String, missing: Vec<&'static str> },
 
+    #[error("{owner} lacks the extensions {}; a window needs a display and a presenting driver", missing.join(", "))]
+    MissingExtensions { owner: String, missing: Vec<String> },
+
     #[error("GPU memory allocation for {name:?} failed: {source}")]
     Allocation {
         name: String,
