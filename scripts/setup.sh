@@ -9,11 +9,15 @@
 #   libshaderc-dev          libshaderc_combined.a, linked statically by build.rs (shaderc crate)
 #   glslang-dev             glslang's static archives, which libshaderc_combined.a leaves out
 #   spirv-tools             SPIRV-Tools' static archives, likewise
+#   xvfb, xdotool           the X server the window tests run `tessera show` under, and real input
+#   libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6
+#                           what winit loads at run time to open an X11 window
 # With BENCH=1 it also installs libnvtt-bin (nvcompress), the peer the normal-map benchmark
 # measures against.
 set -eu
 
 PKGS="mesa-vulkan-drivers libvulkan1 vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools"
+PKGS="$PKGS xvfb xdotool libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6"
 if [ "${BENCH:-0}" = "1" ]; then
     PKGS="$PKGS libnvtt-bin"
 fi

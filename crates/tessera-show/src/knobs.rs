@@ -58,22 +58,16 @@ impl SceneDoc {
                     t = a.get(n)?;
                     i += 2;
                 }
-                (Some(n), Item::Value(Value::Array(a))) if i + 2 == path.len() + 1 => {
-                    let _ = n;
-                    return None;
-                }
                 _ => {
                     t = item.as_table_like()?;
                     i += 1;
                 }
             }
         }
-        let item = match (last.parse::<usize>(), t.get(last)) {
-            (_, Some(item)) => item,
-            (Ok(_), None) => return None,
-            (Err(_), None) => return None,
-        };
-        item.as_value().map(|v| v.to_string().trim().to_string())
+        let mut v = t.get(last)?.as_value()?.clone();
+        // Without the comment after it or the spaces around it.
+        v.decor_mut().clear();
+        Some(v.to_string())
     }
 
     /// The table `path` leads to; missing tables are created (inline) where `create` is set.
@@ -287,7 +281,7 @@ width = 64
 height = 48
 
 [camera]
-position = [0, 3, 4]
+position = [0, 3, 4] # a comment
 target = [0, 0, 0]
 
 [materials.m]
@@ -307,6 +301,7 @@ tessellation = { mode = "fixed", level = 4 }
     fn keys_are_read_and_set_in_inline_and_array_tables() {
         let mut d = doc();
         assert_eq!(d.get("objects.0.tessellation.level").as_deref(), Some("4"));
+        assert_eq!(d.get("camera.position").as_deref(), Some("[0, 3, 4]"));
         d.set("objects.0.tessellation.level", "32").unwrap();
         assert_eq!(d.get("objects.0.tessellation.level").as_deref(), Some("32"));
         d.set("objects.0.tessellation.mode", "adaptive").unwrap();

@@ -117,8 +117,17 @@ impl Overlay {
     }
 
     /// Gives a window event to egui; `true` when egui used it (the camera then ignores it).
+    /// Keys count as used only while egui edits text: the viewer's own keys (Tab, Q, F …)
+    /// work whichever widget has focus.
     pub fn on_event(&mut self, window: &winit::window::Window, event: &winit::event::WindowEvent) -> bool {
-        self.visible && self.state.on_window_event(window, event).consumed
+        if !self.visible {
+            return false;
+        }
+        let consumed = self.state.on_window_event(window, event).consumed;
+        match event {
+            winit::event::WindowEvent::KeyboardInput { .. } => self.egui.egui_wants_keyboard_input(),
+            _ => consumed,
+        }
     }
 
     /// Runs the UI for this frame and uploads its textures; returns the edits asked for.
@@ -192,7 +201,8 @@ pub struct Panel<'a> {
     pub doc: &'a SceneDoc,
     pub scene: &'a Scene,
     pub error: Option<&'a str>,
-    pub split: bool,
+    /// The right half's edits, when split.
+    pub split: Option<&'a [Edit]>,
     pub samples: &'a [u32],
     pub device: &'a str,
 }
@@ -205,9 +215,11 @@ const TONE_MAPS: [&str; 3] = ["none", "khronos_neutral", "aces"];
 impl Panel<'_> {
     fn show(&self, ui: &mut egui::Ui) -> Vec<Edit> {
         let mut edits = Vec::new();
+        let height = (ui.max_rect().height() - 16.0).max(120.0);
         egui::Window::new("tessera")
             .default_pos([8.0, 8.0])
             .default_width(300.0)
+            .default_height(height)
             .vscroll(true)
             .show(ui.ctx(), |ui| {
                 if let Some(e) = self.error {
@@ -296,14 +308,51 @@ impl Panel<'_> {
         {
             edits.push(Edit::Set("render.exposure".into(), format!("{exposure:?}")));
         }
-        let mut split = self.split;
-        if ui
-            .checkbox(&mut split, "split: right half normal-mapped, not displaced")
-            .changed()
-        {
-            edits.push(Edit::Split(split.then(|| self.normal_mapped_instead())));
-        }
+        self.split_presets(ui, edits);
         self.lights(ui, edits);
+    }
+
+    fn split_presets(&self, ui: &mut egui::Ui, edits: &mut Vec<Edit>) {
+        let presets = [
+            ("off", None),
+            ("normal-mapped, not displaced", Some(self.normal_mapped_instead())),
+            ("level 64", Some(self.every_level("64"))),
+            ("level 4", Some(self.every_level("4"))),
+            ("wireframe only", Some(self.every_object("wireframe", "\"only\""))),
+        ];
+        let current = match self.split {
+            None => "off".to_string(),
+            Some([]) => "same".to_string(),
+            Some(e) => e.iter().map(describe).collect::<Vec<_>>().join(", "),
+        };
+        egui::ComboBox::from_label("split: right half")
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                for (name, preset) in presets {
+                    if ui.selectable_label(false, name).clicked() {
+                        edits.push(Edit::Split(preset));
+                    }
+                }
+            });
+    }
+
+    /// `key = value` on every object.
+    fn every_object(&self, key: &str, value: &str) -> Vec<Edit> {
+        (0..self.scene.objects.len())
+            .map(|i| Edit::Set(format!("objects.{i}.{key}"), value.to_string()))
+            .collect()
+    }
+
+    /// Every tessellated object at fixed level `level`.
+    fn every_level(&self, level: &str) -> Vec<Edit> {
+        let mut e = Vec::new();
+        for (i, o) in self.scene.objects.iter().enumerate() {
+            if o.tessellation.is_some() {
+                e.extend(mode_edits(i, "fixed"));
+                e.push(Edit::Set(format!("objects.{i}.tessellation.level"), level.to_string()));
+            }
+        }
+        e
     }
 
     /// The right half of the split: every displacing material normal-mapped instead.
@@ -557,6 +606,15 @@ fn combo(
                 }
             }
         });
+}
+
+/// An edit as the overlay names it.
+fn describe(e: &Edit) -> String {
+    match e {
+        Edit::Set(k, v) => format!("{k} = {v}"),
+        Edit::Remove(k) => format!("no {k}"),
+        Edit::Split(_) => "split".into(),
+    }
 }
 
 fn quote(s: &str) -> String {

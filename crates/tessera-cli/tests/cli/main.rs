@@ -11,3 +11,5 @@ mod bake_reach;
 mod cli;
 mod determinism;
 mod install;
+mod show;
+mod xvfb;

@@ -97,7 +97,7 @@ impl App {
             doc: &self.doc,
             scene: &self.scene,
             error: self.error.as_deref(),
-            split: self.split.is_some(),
+            split: self.split.as_deref(),
             samples: &samples,
             device: &self.ctx.caps().device_name,
         };
