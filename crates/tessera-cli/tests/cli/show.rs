@@ -445,3 +445,43 @@ fn real_keys_and_a_real_drag_through_the_x_server_move_the_camera_and_quit() {
     );
     assert!(dir.path().join("tessera-shot-1.png").is_file());
 }
+
+#[test]
+fn a_model_opens_framed_as_tessera_view_frames_it() {
+    let Some(x) = Xvfb::start() else { return };
+    let Some(model) = common::shared_asset("gltf/DamagedHelmet/glTF/DamagedHelmet.gltf") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("first.png");
+    let script = format!("wait 2\nscreenshot {}\nquit\n", shot.display());
+    let o = show(
+        &x,
+        dir.path(),
+        &[model.to_str().unwrap(), "--width", "320", "--height", "240"],
+        &script,
+    );
+    assert_clean(&o);
+    let view = dir.path().join("view.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args([
+            "view",
+            model.to_str().unwrap(),
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "-o",
+        ])
+        .arg(&view)
+        .env("TESSERA_PIPELINE_CACHE", "off")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (
+        image::open(&shot).unwrap().to_rgba8(),
+        image::open(&view).unwrap().to_rgba8(),
+    );
+    let r = compare(&a, &b, GOLDEN).unwrap();
+    assert!(r.passed, "the window's first frame against tessera view: {r:?}");
+}

@@ -137,9 +137,6 @@ impl App {
         gpu.set_tone(scene.tone_map, scene.exposure);
         // The uploads run in the frame being recorded (frame_no + 1).
         self.garbage.push((self.frame_no + 1, Garbage::Uploads(uploads)));
-        for w in &gpu.stats().warnings {
-            log::warn!("{w}");
-        }
         Ok(Side {
             gpu,
             scene: scene.clone(),
