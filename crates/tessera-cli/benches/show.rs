@@ -96,11 +96,7 @@ fn main() {
             f(&on, "overlay_gpu_ms_median"),
             f(&on, "frame_ms_median"),
         );
-        print!("{row}");
         md.push_str(&row);
     }
-    let out = common::repo().join("target/bench-results");
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("show.md"), &md).unwrap();
-    println!("{md}");
+    common::publish("show", &md);
 }

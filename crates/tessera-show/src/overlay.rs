@@ -40,6 +40,8 @@ pub struct Live {
     pub last_prepare_ms: f64,
     pub uniform_updates: u64,
     pub last_uniform_ms: f64,
+    /// The last edit from the overlay or a script, start to end (TOML, validation, apply).
+    pub last_edit_ms: f64,
     pub swapchains: u64,
 }
 

@@ -163,6 +163,7 @@ impl App {
         if plain.is_empty() {
             return;
         }
+        let t = Instant::now();
         let result = edited(&self.doc, &plain).and_then(|d| d.scene().map(|s| (d, s)).map_err(|e| e.to_string()));
         match result {
             Ok((doc, scene)) => {
@@ -171,6 +172,8 @@ impl App {
             }
             Err(e) => self.error = Some(e),
         }
+        // The whole edit: the TOML key set, the scene validated again, classified, applied.
+        self.live.last_edit_ms = t.elapsed().as_secs_f64() * 1e3;
     }
 
     /// Makes `doc`/`scene` the left half's, updating what is on screen the cheapest way.

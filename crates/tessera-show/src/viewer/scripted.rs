@@ -199,6 +199,7 @@ impl App {
             "last_prepare_ms": l.last_prepare_ms,
             "uniform_updates": l.uniform_updates,
             "last_uniform_ms": l.last_uniform_ms,
+            "last_edit_ms": l.last_edit_ms,
             "swapchains": l.swapchains,
             "reloads": self.reloads,
             "extent": extent,
