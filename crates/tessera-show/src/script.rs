@@ -85,77 +85,122 @@ pub fn parse(text: &str, base: &Path) -> std::result::Result<Vec<Step>, (usize, 
     Ok(steps)
 }
 
-fn parse_line(line: &str, base: &Path) -> std::result::Result<Step, String> {
+/// One line's command and its arguments, with the readers every command uses.
+struct Line<'a> {
+    cmd: &'a str,
+    rest: &'a str,
+    args: Vec<&'a str>,
+    base: &'a Path,
+}
+
+type Parsed<T> = std::result::Result<T, String>;
+
+impl Line<'_> {
+    fn num(&self, i: usize, what: &str) -> Parsed<f64> {
+        self.args
+            .get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("{}: {what} must be a number, e.g. `{}`", self.cmd, example(self.cmd)))
+    }
+
+    fn count(&self, i: usize, what: &str) -> Parsed<u32> {
+        self.args.get(i).and_then(|v| v.parse::<u32>().ok()).ok_or_else(|| {
+            format!(
+                "{}: {what} must be a whole number, e.g. `{}`",
+                self.cmd,
+                example(self.cmd)
+            )
+        })
+    }
+
+    fn path(&self) -> Parsed<PathBuf> {
+        if self.rest.is_empty() {
+            return Err(format!("{}: give a file, e.g. `{}`", self.cmd, example(self.cmd)));
+        }
+        Ok(self.base.join(self.rest))
+    }
+
+    fn knob(&self) -> Parsed<(String, String)> {
+        match self.rest.split_once(char::is_whitespace) {
+            Some((k, v)) if !v.trim().is_empty() => Ok((k.to_string(), v.trim().to_string())),
+            _ => Err(format!(
+                "{}: give a scene key and a value, e.g. `{}`",
+                self.cmd,
+                example(self.cmd)
+            )),
+        }
+    }
+
+    fn key(&self) -> Parsed<Step> {
+        let name = self.args.first().map(|s| s.to_ascii_lowercase()).unwrap_or_default();
+        if !KEYS.contains(&name.as_str()) {
+            return Err(format!(
+                "key {name:?}: not a key the viewer binds; one of {}",
+                KEYS.join(", ")
+            ));
+        }
+        let frames = if self.args.len() > 1 {
+            self.count(1, "the frames held")?
+        } else {
+            1
+        };
+        Ok(Step::Key { name, frames })
+    }
+
+    fn drag(&self) -> Parsed<Step> {
+        let button = match self.args.first().copied() {
+            Some("left") => Button::Left,
+            Some("right") => Button::Right,
+            Some("middle") => Button::Middle,
+            _ => return Err("drag: the button is left, right or middle, e.g. `drag left 100 0`".into()),
+        };
+        Ok(Step::Drag {
+            button,
+            dx: self.num(1, "dx")?,
+            dy: self.num(2, "dy")?,
+        })
+    }
+
+    fn resize(&self) -> Parsed<Step> {
+        let (w, h) = (self.count(0, "the width")?, self.count(1, "the height")?);
+        if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
+            return Err("resize: width and height are 1..=8192 pixels".into());
+        }
+        Ok(Step::Resize(w, h))
+    }
+}
+
+fn parse_line(line: &str, base: &Path) -> Parsed<Step> {
     let (cmd, rest) = line.split_once(char::is_whitespace).unwrap_or((line, ""));
     let rest = rest.trim();
-    let args: Vec<&str> = rest.split_whitespace().collect();
-    let num = |s: Option<&&str>, what: &str| -> std::result::Result<f64, String> {
-        s.and_then(|v| v.parse::<f64>().ok())
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("{cmd}: {what} must be a number, e.g. `{}`", example(cmd)))
-    };
-    let count = |s: Option<&&str>, what: &str| -> std::result::Result<u32, String> {
-        s.and_then(|v| v.parse::<u32>().ok())
-            .ok_or_else(|| format!("{cmd}: {what} must be a whole number, e.g. `{}`", example(cmd)))
-    };
-    let path = || -> std::result::Result<PathBuf, String> {
-        if rest.is_empty() {
-            return Err(format!("{cmd}: give a file, e.g. `{}`", example(cmd)));
-        }
-        Ok(base.join(rest))
-    };
-    let knob = || -> std::result::Result<(String, String), String> {
-        match rest.split_once(char::is_whitespace) {
-            Some((k, v)) if !v.trim().is_empty() => Ok((k.to_string(), v.trim().to_string())),
-            _ => Err(format!("{cmd}: give a scene key and a value, e.g. `{}`", example(cmd))),
-        }
+    let l = Line {
+        cmd,
+        rest,
+        args: rest.split_whitespace().collect(),
+        base,
     };
     Ok(match cmd {
-        "wait" => Step::Wait(count(args.first(), "the frame count")?),
-        "key" => {
-            let name = args.first().map(|s| s.to_ascii_lowercase()).unwrap_or_default();
-            if !KEYS.contains(&name.as_str()) {
-                return Err(format!("key {name:?}: not a key the viewer binds; one of {}", KEYS.join(", ")));
-            }
-            let frames = if args.len() > 1 { count(args.get(1), "the frames held")? } else { 1 };
-            Step::Key { name, frames }
-        }
-        "drag" => {
-            let button = match args.first().copied() {
-                Some("left") => Button::Left,
-                Some("right") => Button::Right,
-                Some("middle") => Button::Middle,
-                _ => return Err("drag: the button is left, right or middle, e.g. `drag left 100 0`".into()),
-            };
-            Step::Drag {
-                button,
-                dx: num(args.get(1), "dx")?,
-                dy: num(args.get(2), "dy")?,
-            }
-        }
-        "scroll" => Step::Scroll(num(args.first(), "the lines")?),
+        "wait" => Step::Wait(l.count(0, "the frame count")?),
+        "key" => l.key()?,
+        "drag" => l.drag()?,
+        "scroll" => Step::Scroll(l.num(0, "the lines")?),
         "set" => {
-            let (k, v) = knob()?;
-            Step::Set { key: k, value: v }
+            let (key, value) = l.knob()?;
+            Step::Set { key, value }
         }
         "unset" if !rest.is_empty() => Step::Unset(rest.to_string()),
         "split" if rest == "off" => Step::Split(None),
-        "split" => Step::Split(Some(knob()?)),
+        "split" => Step::Split(Some(l.knob()?)),
         "overlay" => match rest {
             "on" => Step::Overlay(true),
             "off" => Step::Overlay(false),
             _ => return Err("overlay: on or off".into()),
         },
-        "resize" => {
-            let (w, h) = (count(args.first(), "the width")?, count(args.get(1), "the height")?);
-            if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
-                return Err("resize: width and height are 1..=8192 pixels".into());
-            }
-            Step::Resize(w, h)
-        }
-        "screenshot" => Step::Screenshot(path()?),
-        "stats" => Step::Stats(path()?),
-        "copy" => match args.as_slice() {
+        "resize" => l.resize()?,
+        "screenshot" => Step::Screenshot(l.path()?),
+        "stats" => Step::Stats(l.path()?),
+        "copy" => match l.args.as_slice() {
             [a, b] => Step::Copy(base.join(a), base.join(b)),
             _ => return Err("copy: give two files, e.g. `copy good.toml scene.toml`".into()),
         },

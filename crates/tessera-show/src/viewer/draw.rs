@@ -77,7 +77,10 @@ impl App {
         }
         let completed = self.completed;
         self.garbage.retain(|(f, _)| *f > completed);
-        self.live.gpu_memory_bytes = self.ctx.memory_report().allocated_bytes;
+        // The allocator's report lists every allocation: read it twice a second, not every frame.
+        if self.frame_no % 30 == 0 {
+            self.live.gpu_memory_bytes = self.ctx.memory_report().allocated_bytes;
+        }
         let now = Instant::now();
         if let Some(last) = self.last_frame.replace(now) {
             let dt = now - last;

@@ -194,7 +194,7 @@ impl App {
             "evaluations": l.evaluations,
             "vertices": l.vertices,
             "pipelines_built": self.renderer.pipelines_built().len(),
-            "gpu_memory_bytes": l.gpu_memory_bytes,
+            "gpu_memory_bytes": self.ctx.memory_report().allocated_bytes,
             "prepares": l.prepares,
             "last_prepare_ms": l.last_prepare_ms,
             "uniform_updates": l.uniform_updates,
