@@ -30,6 +30,8 @@ pub fn gltf_import(data: &[u8], dir: &Path) {
         max_file_bytes: MAX_INPUT as u64,
         max_vertices: 1 << 16,
         max_indices: 1 << 18,
+        max_instances: 1 << 12,
+        max_triangles: 1 << 18,
     };
     for ext in ["gltf", "glb"] {
         let p = dir.join(format!("fuzz.{ext}"));

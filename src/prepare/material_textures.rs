@@ -83,7 +83,7 @@ pub(crate) fn upload_textures(
     phases: &mut PhaseTimes,
 ) -> Result<Textures> {
     let t = Instant::now();
-    let decoded = Decoded::all(&wanted_images(&p.materials, needs));
+    let decoded = Decoded::all(&wanted_images(&p.materials, needs), p.heights.limits());
     phases.decode_ms = ms_since(t);
     phases.load_ms += phases.decode_ms;
     let mut u = Uploader {

@@ -1,17 +1,13 @@
 //! Meshes for scene objects, and the per-object tessellation data the hull stage reads.
 
-use std::collections::HashMap;
-use std::sync::Arc;
-
 use glam::{Mat4, Vec2, Vec3};
 use tessera_mesh::{generate, Mesh, Topology};
-use tessera_normalmap::HeightMap;
 use tessera_pipelines::draw::PatchDraw;
 use tessera_pipelines::gpu::ObjectData;
 use tessera_pipelines::{levels, Domain, LevelMode, Tessellation};
 use tessera_vk::AddressMode;
 
-use super::materials::{MatDesc, TexSrc};
+use super::materials::MatDesc;
 use super::textures::cached_height;
 use crate::scene::{MeshSpec, TessellationSpec};
 use crate::Result;
@@ -20,7 +16,7 @@ pub(crate) fn build_mesh(
     spec: &MeshSpec,
     tess: Option<&TessellationSpec>,
     m: &MatDesc,
-    heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
+    heights: &mut super::textures::HeightCache,
 ) -> Result<Mesh> {
     let mut mesh = match spec {
         MeshSpec::Grid { size, cells, uv_repeat } => match tess.map(|t| t.domain) {

@@ -2,14 +2,12 @@
 //! needs them, the effects of each part, its tessellation data and its bounds.
 
 use std::collections::HashMap;
-use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use tessera_mesh::watertight;
 use tessera_mesh::watertight_gpu::Compact;
 use tessera_mesh::{tangents, Mesh};
-use tessera_normalmap::HeightMap;
 use tessera_pipelines::draw::PatchDraw;
 use tessera_pipelines::gpu::ObjectData;
 use tessera_pipelines::{EffectSet, NormalMap, Parallax, Tessellation, Wireframe};
@@ -65,7 +63,7 @@ pub(crate) struct Parts {
     pub materials: Vec<MatDesc>,
     pub meshes: Vec<Mesh>,
     pub parts: Vec<Part>,
-    pub heights: HashMap<TexSrc, Arc<HeightMap>>,
+    pub heights: super::textures::HeightCache,
     /// Dominant-edge data of every displaced mesh in compact form (`VertexRecordBlock`,
     /// `SeamBlock`), built only for meshes that displace.
     pub watertight: Compact,
@@ -97,12 +95,15 @@ pub(crate) fn build(
             materials: Vec::new(),
             meshes: Vec::new(),
             parts: Vec::new(),
-            heights: HashMap::new(),
+            heights: super::textures::HeightCache::new(scene.limits.images()),
             watertight: Compact::default(),
         },
         material_index: HashMap::new(),
         warnings,
         phases,
+        limits: scene.limits,
+        file: scene.file.clone(),
+        patches: 0,
     };
     for (name, m) in &scene.materials {
         b.material_index.insert(name.clone(), b.out.materials.len());
@@ -112,10 +113,17 @@ pub(crate) fn build(
         let load = Instant::now();
         let (mut mesh, subparts) = b.load(obj)?;
         b.phases.load_ms += crate::ms_since(load);
+        b.count_patches(obj, &mesh)?;
         b.add_tangents(obj, &mut mesh, &subparts);
         let shared = b.add_watertight(obj, &mut mesh, &subparts, own_records);
+        // Once per mesh, not per part: a glTF file's many instances are many parts of one mesh.
+        let facts = MeshFacts {
+            shared,
+            bounds: mesh.bounds(),
+            world_per_uv: mesh.world_per_uv(),
+        };
         for (pi, sp) in subparts.iter().enumerate() {
-            let part = b.part(obj, &mesh, pi, *sp, shared, max_level)?;
+            let part = b.part(obj, &mesh, pi, *sp, &facts, max_level)?;
             b.out.parts.push(part);
         }
         b.out.meshes.push(mesh);
@@ -130,6 +138,17 @@ struct Builder<'a> {
     material_index: HashMap<String, usize>,
     warnings: &'a mut Vec<String>,
     phases: &'a mut PhaseTimes,
+    limits: crate::scene::Budget,
+    file: std::path::PathBuf,
+    /// Tessellation patches counted so far, against `limits.max_patches`.
+    patches: u64,
+}
+
+/// What every part of one mesh shares, computed once per mesh.
+struct MeshFacts {
+    shared: Option<SharedRecords>,
+    bounds: Option<(glam::Vec3, glam::Vec3)>,
+    world_per_uv: Option<f32>,
 }
 
 /// A displaced mesh's place in the watertight data: its first vertex record and the largest
@@ -141,6 +160,29 @@ struct SharedRecords {
 }
 
 impl Builder<'_> {
+    /// Adds a tessellated object's patches to the scene's count; over `max_patches` is refused
+    /// before anything is uploaded or a pipeline built.
+    fn count_patches(&mut self, obj: &Object, mesh: &Mesh) -> Result<()> {
+        let Some(te) = obj.tessellation.as_ref() else {
+            return Ok(());
+        };
+        self.patches += mesh.indices.len() as u64 / te.domain.control_points() as u64;
+        if self.patches > self.limits.max_patches {
+            return Err(crate::Error::Input(format!(
+                "{}: objects[{}].tessellation: {}",
+                self.file.display(),
+                obj.index,
+                crate::scene::Budget::over(
+                    "max_patches",
+                    "the scene's tessellation patch count so far",
+                    self.patches,
+                    self.limits.max_patches
+                )
+            )));
+        }
+        Ok(())
+    }
+
     /// The object's mesh, loaded or generated, and its parts.
     fn load(&mut self, obj: &Object) -> Result<(Mesh, Vec<SubPart>)> {
         let MeshSpec::Gltf { path } = &obj.mesh else {
@@ -164,7 +206,7 @@ impl Builder<'_> {
                 }],
             ));
         };
-        let g = tessera_mesh::gltf::load(path, Default::default())?;
+        let g = tessera_mesh::gltf::load(path, self.limits.gltf())?;
         for w in &g.warnings {
             self.warnings
                 .push(format!("objects[{}]: {}: {w}", obj.index, path.display()));
@@ -287,16 +329,17 @@ impl Builder<'_> {
         mesh: &Mesh,
         pi: usize,
         sp: SubPart,
-        shared: Option<SharedRecords>,
+        facts: &MeshFacts,
         max_level: u32,
     ) -> Result<Part> {
+        let shared = facts.shared;
         let m = &self.out.materials[sp.material];
         let effects = effects(obj, m, mesh);
         if pi == 0 {
             warn_unsupported(self.warnings, obj, m);
         }
-        let world_per_uv = mesh
-            .world_per_uv()
+        let world_per_uv = facts
+            .world_per_uv
             .map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element() as f32);
         let mut od = ObjectData::from_model(obj.transform.as_mat4());
         if effects.parallax.is_some() {
@@ -342,7 +385,7 @@ impl Builder<'_> {
             patch,
             expected_triangles: expected,
             model: obj.transform,
-            local_bounds: mesh.bounds(),
+            local_bounds: facts.bounds,
             pad,
             pad_per_scale,
             world_per_uv,

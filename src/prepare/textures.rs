@@ -15,34 +15,60 @@ use crate::scene::Strength;
 use crate::{Error, Result};
 
 /// Decodes a texture's file or embedded bytes (one clear error naming it, and `owner`, the
-/// material that uses it, when that fails).
-pub fn decode_image(owner: &str, src: &TexSrc) -> Result<image::DynamicImage> {
+/// material that uses it, when that fails). Both are refused over `limits` from their header,
+/// before any texel is decoded.
+pub fn decode_image(owner: &str, src: &TexSrc, limits: Limits) -> Result<image::DynamicImage> {
     match src {
         // Scene paths are checked when the scene is read; a glTF file's image URIs only here.
         TexSrc::File(p) if !p.is_file() => Err(Error::Input(format!(
             "{owner}: image {} does not exist; keep the images beside the file that names them",
             p.display()
         ))),
-        TexSrc::File(p) => tessera_normalmap::LoadedImage::open(p, Limits::default())
+        TexSrc::File(p) => tessera_normalmap::LoadedImage::open(p, limits)
             .map(|l| l.image)
             .map_err(Error::from),
-        TexSrc::Bytes(b, name) => {
-            image::load_from_memory(b).map_err(|e| Error::Input(format!("{name}: cannot decode embedded image: {e}")))
-        }
+        TexSrc::Bytes(b, name) => decode_embedded(b, name, limits),
     }
+}
+
+/// An embedded image, its header checked against `limits` first.
+fn decode_embedded(bytes: &[u8], name: &str, limits: Limits) -> Result<image::DynamicImage> {
+    let bad = |e: &dyn std::fmt::Display| Error::Input(format!("{name}: cannot decode embedded image: {e}"));
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| bad(&e))?;
+    let (w, h) = reader.into_dimensions().map_err(|e| bad(&e))?;
+    let texels = w as u64 * h as u64;
+    if texels > limits.max_texels || w.max(h) > limits.max_dimension {
+        return Err(Error::Input(format!(
+            "{name}: {}",
+            crate::scene::Budget::over(
+                "max_texels",
+                &format!("the embedded image ({w}x{h}): its texel count"),
+                texels,
+                limits.max_texels
+            )
+        )));
+    }
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| bad(&e))?;
+    reader.no_limits();
+    reader.decode().map_err(|e| bad(&e))
 }
 
 /// Images decoded ahead of the material loop, in parallel (rayon); a miss decodes on the spot.
 #[derive(Default)]
 pub struct Decoded {
     images: HashMap<TexSrc, Result<Arc<image::DynamicImage>>>,
+    limits: Limits,
     /// Milliseconds spent building mip chains (the rest of "load" is decoding and staging).
     pub mips_ms: f64,
 }
 
 impl Decoded {
     /// Decodes `wanted` (owner for messages, source) in parallel; duplicates are decoded once.
-    pub fn all(wanted: &[(String, TexSrc)]) -> Decoded {
+    pub fn all(wanted: &[(String, TexSrc)], limits: Limits) -> Decoded {
         use rayon::prelude::*;
         let mut unique: Vec<&(String, TexSrc)> = Vec::new();
         for w in wanted {
@@ -52,9 +78,13 @@ impl Decoded {
         }
         let images = unique
             .par_iter()
-            .map(|(owner, src)| (src.clone(), decode_image(owner, src).map(Arc::new)))
+            .map(|(owner, src)| (src.clone(), decode_image(owner, src, limits).map(Arc::new)))
             .collect();
-        Decoded { images, mips_ms: 0.0 }
+        Decoded {
+            images,
+            limits,
+            mips_ms: 0.0,
+        }
     }
 
     /// The image of `src`: decoded already, or now.
@@ -65,19 +95,17 @@ impl Decoded {
                 Ok(img)
             }
             Some(Err(e)) => Err(e),
-            None => decode_image(owner, src).map(Arc::new),
+            None => decode_image(owner, src, self.limits).map(Arc::new),
         }
     }
 }
 
 /// Loads a height map (luma of the linearised image; 16-bit stays 16-bit).
-pub fn load_height(src: &TexSrc) -> Result<HeightMap> {
+pub fn load_height(src: &TexSrc, limits: Limits) -> Result<HeightMap> {
     match src {
-        TexSrc::File(p) => {
-            HeightMap::load(p, tessera_normalmap::Channel::Luma, false, Limits::default()).map_err(Error::from)
-        }
+        TexSrc::File(p) => HeightMap::load(p, tessera_normalmap::Channel::Luma, false, limits).map_err(Error::from),
         TexSrc::Bytes(..) => {
-            let img = decode_image(&src.name(), src)?;
+            let img = decode_image(&src.name(), src, limits)?;
             HeightMap::from_image(&img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name()))
                 .map_err(Error::from)
         }
@@ -230,7 +258,7 @@ pub fn upload_color(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSr
 pub fn normal_vectors(
     m: &MatDesc,
     world_per_uv: Option<f32>,
-    heights: &mut HashMap<TexSrc, Arc<HeightMap>>,
+    heights: &mut HeightCache,
     dec: &mut Decoded,
     warnings: &mut Vec<String>,
 ) -> Result<(u32, u32, Vec<[f32; 3]>)> {
@@ -328,13 +356,34 @@ pub fn upload_normal_map(
     }
 }
 
-/// A height map loaded once per source for the whole preparation.
-pub fn cached_height(cache: &mut HashMap<TexSrc, Arc<HeightMap>>, src: &TexSrc) -> Result<Arc<HeightMap>> {
-    if let Some(h) = cache.get(src) {
+/// Height maps loaded once per source for the whole preparation, each within the budget's
+/// image limits.
+pub struct HeightCache {
+    maps: HashMap<TexSrc, Arc<HeightMap>>,
+    limits: Limits,
+}
+
+impl HeightCache {
+    pub fn new(limits: Limits) -> Self {
+        HeightCache {
+            maps: HashMap::new(),
+            limits,
+        }
+    }
+
+    /// The image limits every texture of this preparation is held to.
+    pub fn limits(&self) -> Limits {
+        self.limits
+    }
+}
+
+/// The height map of `src`, loaded on first use.
+pub fn cached_height(cache: &mut HeightCache, src: &TexSrc) -> Result<Arc<HeightMap>> {
+    if let Some(h) = cache.maps.get(src) {
         return Ok(h.clone());
     }
-    let h = Arc::new(load_height(src)?);
-    cache.insert(src.clone(), h.clone());
+    let h = Arc::new(load_height(src, cache.limits)?);
+    cache.maps.insert(src.clone(), h.clone());
     Ok(h)
 }
 

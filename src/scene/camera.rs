@@ -175,7 +175,7 @@ impl Validator<'_> {
                 (Vec3::splat(-r), Vec3::splat(r))
             }
             MeshSpec::Gltf { path } => {
-                let g = tessera_mesh::gltf::load(path, Default::default())
+                let g = tessera_mesh::gltf::load(path, self.limits.gltf())
                     .map_err(|e| self.err(format!("objects[{}].path", o.index), e.to_string()))?;
                 // The import applied the file's node transforms already.
                 g.mesh.bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO))

@@ -18,6 +18,19 @@ pub(crate) struct FileScene {
     pub(crate) materials: BTreeMap<String, FileMaterial>,
     #[serde(default)]
     pub(crate) objects: Vec<FileObject>,
+    #[serde(default)]
+    pub(crate) limits: FileLimits,
+}
+
+/// `[limits]`: the work budget's overrides (docs/scene-format.md, `Budget`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileLimits {
+    pub(crate) max_objects: Option<u64>,
+    pub(crate) max_instances: Option<u64>,
+    pub(crate) max_triangles: Option<u64>,
+    pub(crate) max_texels: Option<u64>,
+    pub(crate) max_patches: Option<u64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -56,6 +56,7 @@ mod camera;
 mod error;
 mod file;
 mod lights;
+mod limits;
 mod material;
 mod object;
 mod parallax;
@@ -66,6 +67,7 @@ pub mod view;
 use error::line_col;
 pub use error::SceneError;
 use file::FileScene;
+pub use limits::{Budget, BUDGET_KEYS};
 
 /// Checks a parsed scene file against the format and resolves it into a [`Scene`]; its
 /// methods live beside the part of the format they check (`validate.rs`, `material.rs`,
@@ -75,6 +77,8 @@ pub(crate) struct Validator<'a> {
     pub(crate) file: &'a Path,
     pub(crate) src: &'a str,
     pub(crate) dir: PathBuf,
+    /// The work budget every load during validation is held to.
+    pub(crate) limits: Budget,
 }
 
 /// The scene-file name of a texture filter (`normal_filter`, `texture_filter = "…"`).
@@ -113,6 +117,8 @@ pub struct Scene {
     pub lights: Vec<tessera_pipelines::gpu::Light>,
     pub materials: BTreeMap<String, Material>,
     pub objects: Vec<Object>,
+    /// The work budget: defaults, then `[limits]`, then `--limit` overrides.
+    pub limits: Budget,
 }
 
 /// The scene's camera (`[camera]`). Positions are kept in double precision: a scene far from
@@ -347,8 +353,25 @@ impl Scene {
         Self::parse(path, &src)
     }
 
+    /// Reads and validates a scene file, with `--limit KEY=N` overrides of its `[limits]`.
+    pub fn load_with_limits(path: &Path, overrides: &[(String, u64)]) -> Result<Scene, SceneError> {
+        let src = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: path.to_path_buf(),
+            line: None,
+            column: None,
+            key: String::new(),
+            message: format!("cannot read the scene file: {e}"),
+        })?;
+        Self::parse_with_limits(path, &src, overrides)
+    }
+
     /// Parses scene text as if read from `path` (for relative paths and messages).
     pub fn parse(path: &Path, src: &str) -> Result<Scene, SceneError> {
+        Self::parse_with_limits(path, src, &[])
+    }
+
+    /// [`Scene::parse`], with `--limit KEY=N` overrides applied over the file's `[limits]`.
+    pub fn parse_with_limits(path: &Path, src: &str, overrides: &[(String, u64)]) -> Result<Scene, SceneError> {
         let syntax = |e: toml::de::Error, key: String| {
             let (line, column) = e
                 .span()
@@ -372,11 +395,13 @@ impl Scene {
             let key = if key == "." { String::new() } else { key };
             syntax(e.into_inner(), key)
         })?;
-        let ctx = Validator {
+        let mut ctx = Validator {
             file: path,
             src,
             dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+            limits: Budget::default(),
         };
+        ctx.limits = ctx.budget(&file.limits, overrides)?;
         ctx.validate(file)
     }
 }

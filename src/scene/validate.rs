@@ -111,6 +111,17 @@ impl Validator<'_> {
         for (name, m) in &f.materials {
             materials.insert(name.clone(), self.material(name, m)?);
         }
+        if f.objects.len() as u64 > self.limits.max_objects {
+            return Err(self.err(
+                "objects",
+                Budget::over(
+                    "max_objects",
+                    "the object count",
+                    f.objects.len() as u64,
+                    self.limits.max_objects,
+                ),
+            ));
+        }
         let mut objects = Vec::new();
         for (i, o) in f.objects.iter().enumerate() {
             let object = self.object(i, o, &materials)?;
@@ -153,7 +164,28 @@ impl Validator<'_> {
             lights,
             materials,
             objects,
+            limits: self.limits,
         })
+    }
+
+    /// The budget: defaults, then the file's `[limits]`, then the command line's overrides.
+    pub(super) fn budget(&self, file: &FileLimits, overrides: &[(String, u64)]) -> Result<Budget, SceneError> {
+        let mut b = Budget::default();
+        let given = [
+            ("max_objects", file.max_objects),
+            ("max_instances", file.max_instances),
+            ("max_triangles", file.max_triangles),
+            ("max_texels", file.max_texels),
+            ("max_patches", file.max_patches),
+        ];
+        for (k, v) in given.iter().filter_map(|(k, v)| v.map(|v| (*k, v))) {
+            b.set(k, v).map_err(|m| self.err(format!("limits.{k}"), m))?;
+        }
+        for (k, v) in overrides {
+            b.set(k, *v)
+                .map_err(|m| self.err("", format!("--limit {k}={v}: {m}")))?;
+        }
+        Ok(b)
     }
 
     /// `render.width`, `render.height` and `render.samples`.

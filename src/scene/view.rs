@@ -21,6 +21,8 @@ pub struct ViewDesc {
     /// Look through the file's n-th placed camera (default scene, node order) instead of
     /// framing the bounds; its aspect ratio gives way to `width`/`height`.
     pub camera: Option<usize>,
+    /// The work budget (`--limit`).
+    pub limits: super::Budget,
 }
 
 impl Default for ViewDesc {
@@ -31,6 +33,7 @@ impl Default for ViewDesc {
             azimuth_deg: 30.0,
             elevation_deg: 20.0,
             camera: None,
+            limits: super::Budget::default(),
         }
     }
 }
@@ -111,7 +114,7 @@ impl Scene {
         }
         let text = view_scene_text(&model, d);
         // Errors are about the model, not about the scene text built here: no line or key.
-        let mut scene = Scene::parse(&model, &text).map_err(|e| {
+        let mut scene = Scene::parse_with_limits(&model, &text, &d.limits.overrides()).map_err(|e| {
             let own = format!("{}: ", model.display());
             plain(e.message.strip_prefix(&own).unwrap_or(&e.message).to_string())
         })?;

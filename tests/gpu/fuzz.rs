@@ -60,7 +60,8 @@ fn gltf_seeds() -> Vec<Vec<u8>> {
     v
 }
 
-fn image_seeds() -> Vec<Vec<u8>> {
+/// Valid images to mutate, generated: 8- and 16-bit grey, 8-bit RGB.
+fn valid_image_seeds() -> Vec<Vec<u8>> {
     let enc = |img: image::DynamicImage| {
         let mut c = std::io::Cursor::new(Vec::new());
         img.write_to(&mut c, image::ImageFormat::Png).unwrap();
@@ -75,6 +76,20 @@ fn image_seeds() -> Vec<Vec<u8>> {
         enc(image::DynamicImage::ImageLuma16(g16)),
         enc(image::DynamicImage::ImageRgb8(rgb)),
     ]
+}
+
+/// The valid images, and the corpus's broken ones.
+fn image_seeds() -> Vec<Vec<u8>> {
+    let mut v = valid_image_seeds();
+    // The corpus's images: truncated, mislabelled, 0×0, and the 16384² decompression bomb.
+    let mut corpus: Vec<_> = std::fs::read_dir(repo().join("tests/bad_inputs"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().and_then(|x| x.to_str()) == Some("png"))
+        .collect();
+    corpus.sort();
+    v.extend(corpus.iter().map(|p| std::fs::read(p).unwrap()));
+    v
 }
 
 /// Edits applied to a seed: (position fraction, kind, value).
@@ -176,7 +191,7 @@ fn the_seeds_are_accepted_where_valid() {
     )
     .unwrap();
     assert!(tessera_mesh::gltf::load(&glb, Default::default()).is_ok());
-    for s in image_seeds() {
+    for s in valid_image_seeds() {
         assert!(image::load_from_memory(&s).is_ok());
     }
 }

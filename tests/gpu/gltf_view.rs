@@ -68,6 +68,7 @@ fn shared_models_render_as_their_authors_meant() {
             azimuth_deg: azimuth,
             elevation_deg: if azimuth == 0.0 { 0.0 } else { 20.0 },
             camera: None,
+            limits: Default::default(),
         };
         let scene = tessera::scene::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{e}"));
         let f = gpu.render(&scene, &RenderOptions::default());

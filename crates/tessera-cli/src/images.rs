@@ -99,6 +99,8 @@ pub fn height(a: HeightArgs) -> Result<(), Failure> {
     check_png(&a.output)?;
     let limits = Limits {
         max_dimension: a.max_size,
+        // The toolkit's bound is --max-size a side.
+        max_texels: a.max_size as u64 * a.max_size as u64,
     };
     let h = HeightMap::load(&a.image, channel, a.invert, limits).map_err(tessera::Error::from)?;
     // The default is the source's depth (luma of an 8-bit colour image is computed in more
@@ -159,6 +161,8 @@ pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
     let start = Instant::now();
     let limits = Limits {
         max_dimension: a.max_size,
+        // The toolkit's bound is --max-size a side.
+        max_texels: a.max_size as u64 * a.max_size as u64,
     };
     let h = HeightMap::load(&a.height, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
     let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, a.bits).map_err(tessera::Error::from)?;

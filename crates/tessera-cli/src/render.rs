@@ -30,6 +30,10 @@ pub struct RenderArgs {
     /// Render this many frames (timing); the image is the last.
     #[arg(long, default_value_t = 1)]
     pub frames: u32,
+    /// Raise (or lower) one work budget, KEY=N: max_objects, max_instances, max_triangles,
+    /// max_texels or max_patches (repeatable; over the scene's `[limits]`).
+    #[arg(long = "limit", value_name = "KEY=N", value_parser = tessera::scene::Budget::parse_override)]
+    pub limit: Vec<(String, u64)>,
 }
 
 // `tessera view MODEL -o OUT.png`.
@@ -55,6 +59,10 @@ pub struct ViewArgs {
     /// Write GPU time, pipeline statistics and effects as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Raise (or lower) one work budget, KEY=N: max_objects, max_instances, max_triangles,
+    /// max_texels or max_patches (repeatable; over the scene's `[limits]`).
+    #[arg(long = "limit", value_name = "KEY=N", value_parser = tessera::scene::Budget::parse_override)]
+    pub limit: Vec<(String, u64)>,
 }
 
 pub fn render(a: RenderArgs) -> Result<(), Failure> {
@@ -62,7 +70,7 @@ pub fn render(a: RenderArgs) -> Result<(), Failure> {
         return Err(user("--frames 0: render at least one frame"));
     }
     let parse = Instant::now();
-    let s = Scene::load(&a.scene).map_err(tessera::Error::from)?;
+    let s = Scene::load_with_limits(&a.scene, &a.limit).map_err(tessera::Error::from)?;
     let parse_ms = ms_since(parse);
     let size = output_size(&s, a.width, a.height)?;
     render_to_files(&s, &a.output, size, a.stats.as_deref(), a.frames, parse_ms)
@@ -96,10 +104,20 @@ pub fn view(a: ViewArgs) -> Result<(), Failure> {
         azimuth_deg: a.azimuth,
         elevation_deg: a.elevation,
         camera: a.camera,
+        limits: limits_over_default(&a.limit)?,
     };
     let s = Scene::view(&a.model, &desc).map_err(tessera::Error::from)?;
     let parse_ms = ms_since(parse);
     render_to_files(&s, &a.output, (None, None), a.stats.as_deref(), 1, parse_ms)
+}
+
+/// The default budget with `--limit` overrides applied (each was checked when parsed).
+fn limits_over_default(overrides: &[(String, u64)]) -> Result<tessera::scene::Budget, Failure> {
+    let mut b = tessera::scene::Budget::default();
+    for (k, v) in overrides {
+        b.set(k, *v).map_err(user)?;
+    }
+    Ok(b)
 }
 
 /// `--width`/`--height` within the scene format's limit; one of them alone keeps the scene's

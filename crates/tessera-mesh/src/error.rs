@@ -35,6 +35,17 @@ pub enum Error {
         limit: u64,
     },
 
+    /// A work budget ([`crate::gltf::Limits`]) the input asks more of than allowed.
+    #[error("{}: {what} is {got}, over the budget of {limit}; if the file is trusted, raise it with `--limit {key}=N` (or `[limits] {key} = N` in a scene)", path.display())]
+    OverBudget {
+        path: PathBuf,
+        what: &'static str,
+        got: u64,
+        limit: u64,
+        /// The scene key and `--limit` name that raise it.
+        key: &'static str,
+    },
+
     #[error("invalid mesh: {0}")]
     Invalid(String),
 }

@@ -30,6 +30,16 @@ pub enum Error {
         limit: u32,
     },
 
+    /// Over [`crate::Limits::max_texels`], checked from the header before decoding.
+    #[error("{}: {width}x{height} is {texels} texels, over the budget of {limit}; if the image is trusted, raise it with `[limits] max_texels = N` in the scene or `--limit max_texels=N`", path.display())]
+    TooManyTexels {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+        texels: u64,
+        limit: u64,
+    },
+
     #[error("--strength {0}: must be a finite number in 0..={max}", max = crate::MAX_STRENGTH)]
     InvalidStrength(f32),
 

@@ -35,11 +35,18 @@ impl std::str::FromStr for Channel {
 pub struct Limits {
     /// Largest accepted width and height.
     pub max_dimension: u32,
+    /// Largest accepted width × height: the decoded size a small compressed file can ask for
+    /// (a 294 KB PNG decodes to 16384², 1 GiB of RGBA8 before any derived map).
+    pub max_texels: u64,
 }
 
 impl Default for Limits {
+    /// 16384 a side, and 8192² = 67,108,864 texels.
     fn default() -> Self {
-        Limits { max_dimension: 16384 }
+        Limits {
+            max_dimension: 16384,
+            max_texels: 1 << 26,
+        }
     }
 }
 
@@ -114,6 +121,16 @@ fn check_size(path: &Path, width: u32, height: u32, limits: Limits) -> Result<()
             width,
             height,
             limit: limits.max_dimension,
+        });
+    }
+    let texels = width as u64 * height as u64;
+    if texels > limits.max_texels {
+        return Err(Error::TooManyTexels {
+            path: path.to_path_buf(),
+            width,
+            height,
+            texels,
+            limit: limits.max_texels,
         });
     }
     Ok(())
@@ -280,6 +297,7 @@ impl HeightMap {
             h,
             Limits {
                 max_dimension: u32::MAX,
+                max_texels: u64::MAX,
             },
         )?;
         let sixteen = matches!(

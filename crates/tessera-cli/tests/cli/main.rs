@@ -10,6 +10,7 @@ mod bake;
 mod bake_reach;
 mod cli;
 mod determinism;
+mod hostile;
 mod install;
 mod show;
 mod xvfb;

@@ -191,6 +191,7 @@ pub(crate) fn open_document(path: &Path, bytes: &[u8]) -> Result<(gltf::Document
         !SUPPORTED_REQUIRED.contains(&e.as_str()) || gltf::json::extensions::ENABLED_EXTENSIONS.contains(&e.as_str())
     });
     let document = gltf::Document::from_json(root).map_err(gltf_err)?;
+    super::graph::check(path, &document)?;
     Ok((document, blob))
 }
 

@@ -18,6 +18,7 @@ mod accessor;
 pub mod cameras;
 mod deform;
 mod document;
+mod graph;
 pub mod lights;
 pub mod material;
 mod primitive;
@@ -38,20 +39,30 @@ use walk::{walk, Instance, Walk, Warnings};
 
 pub use document::check_glb_header;
 
-/// Size limits for imported files.
+/// Size limits and work budgets for imported files: what a file may ask for before any of it
+/// is read. A small file can ask for a lot (nodes × instances × triangles), so the counts are
+/// taken from the accessors' declared sizes and refused before the data is read.
 #[derive(Debug, Clone, Copy)]
 pub struct Limits {
     pub max_file_bytes: u64,
     pub max_vertices: u64,
     pub max_indices: u64,
+    /// Mesh instances after `EXT_mesh_gpu_instancing` (scene key `[limits] max_instances`).
+    pub max_instances: u64,
+    /// Triangles after instancing (scene key `[limits] max_triangles`).
+    pub max_triangles: u64,
 }
 
 impl Default for Limits {
+    /// The defaults fit every Khronos sample model in `../shared/assets/gltf` with room to
+    /// spare (the most triangles: ClearCoatTest, 37,116; the most instances: SimpleInstancing, 125).
     fn default() -> Self {
         Limits {
             max_file_bytes: 512 << 20,
             max_vertices: 16 << 20,
             max_indices: 64 << 20,
+            max_instances: 1 << 20,
+            max_triangles: 1 << 24,
         }
     }
 }
@@ -116,7 +127,8 @@ pub fn load(path: &Path, limits: Limits) -> Result<Model> {
         .images()
         .map(|img| image_source(path, base, &buffers, &img))
         .collect::<Result<Vec<_>>>()?;
-    let walked = instances(&ctx, &document)?;
+    let walked = instances(&ctx, &document, limits)?;
+    check_triangles(&ctx, &document, &walked, limits)?;
     let mut read = Primitives::default();
     for inst in &walked.instances {
         read_instance(&ctx, &document, inst, &walked, &materials, limits, &mut read, &mut warn)?;
@@ -244,24 +256,45 @@ fn image_source(
 
 /// World transforms of every mesh instance in the default scene (`EXT_mesh_gpu_instancing`
 /// instances flattened: node world · instance TRS); without scenes, every mesh once.
-fn instances(ctx: &Source<'_>, document: &gltf::Document) -> Result<Walk> {
-    let mut walked = Walk::default();
-    match document.default_scene().or_else(|| document.scenes().next()) {
-        Some(scene) => {
-            for n in scene.nodes() {
-                walk(ctx, document, n, Mat4::IDENTITY, &mut walked, 0);
-            }
-        }
-        None => walked.instances.extend(document.meshes().map(|m| Instance {
-            mesh: m.index(),
-            world: Mat4::IDENTITY,
-            node: None,
-        })),
+fn instances(ctx: &Source<'_>, document: &gltf::Document, limits: Limits) -> Result<Walk> {
+    if document.scenes().len() > 0 {
+        return walk(ctx, document, limits.max_instances);
     }
-    match walked.err.take() {
-        Some(e) => Err(e),
-        None => Ok(walked),
+    Ok(Walk {
+        instances: document
+            .meshes()
+            .map(|m| Instance {
+                mesh: m.index(),
+                world: Mat4::IDENTITY,
+                node: None,
+            })
+            .collect(),
+        node_world: Vec::new(),
+    })
+}
+
+/// Refuses more than `max_triangles` triangles after instancing, counted from the accessors'
+/// declared sizes before any primitive is read.
+fn check_triangles(ctx: &Source<'_>, document: &gltf::Document, walked: &Walk, limits: Limits) -> Result<()> {
+    let per_mesh: Vec<u64> = document
+        .meshes()
+        .map(|m| m.primitives().map(|p| primitive::declared_triangles(&p)).sum())
+        .collect();
+    let total: u64 = walked
+        .instances
+        .iter()
+        .map(|i| per_mesh[i.mesh])
+        .fold(0u64, u64::saturating_add);
+    if total > limits.max_triangles {
+        return Err(Error::OverBudget {
+            path: ctx.path.to_path_buf(),
+            what: "the triangle count after instancing",
+            got: total,
+            limit: limits.max_triangles,
+            key: "max_triangles",
+        });
     }
+    Ok(())
 }
 
 /// The primitives read so far: each with whether it supplied tangents, and the tangent

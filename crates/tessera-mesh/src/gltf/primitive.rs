@@ -27,6 +27,21 @@ fn vec3s(v: Vec<f32>) -> Vec<Vec3> {
     v.chunks_exact(3).map(Vec3::from_slice).collect()
 }
 
+/// The triangles a primitive declares, from its accessors' counts (0 for points and lines):
+/// what the work budget counts before anything is read.
+pub(crate) fn declared_triangles(prim: &gltf::Primitive<'_>) -> u64 {
+    use gltf::mesh::Mode;
+    let n = match prim.indices() {
+        Some(i) => i.count(),
+        None => prim.get(&gltf::Semantic::Positions).map(|a| a.count()).unwrap_or(0),
+    } as u64;
+    match prim.mode() {
+        Mode::Triangles => n / 3,
+        Mode::TriangleStrip | Mode::TriangleFan => n.saturating_sub(2),
+        _ => 0,
+    }
+}
+
 /// Reads a triangle primitive into a mesh of its own with one submesh, and whether it supplied
 /// its own tangents; `None` for points and lines, which are skipped with a warning.
 pub(crate) fn read_primitive(

@@ -1,5 +1,5 @@
-//! glTF import, the parts between the file and its primitives: the node walk (with
-//! `EXT_mesh_gpu_instancing` flattened), the UV sets a material reads, and the once-per-kind
+//! glTF import, the parts between the file and its primitives: the node walk (iterative, with
+//! `EXT_mesh_gpu_instancing` flattened and counted against the instance budget), the UV sets a material reads, and the once-per-kind
 //! warnings for ignored features.
 
 use glam::{Mat4, Vec3};
@@ -28,26 +28,37 @@ impl Warnings {
     }
 }
 
-/// The deepest node hierarchy followed (a cycle would otherwise never end).
-const MAX_DEPTH: usize = 256;
+/// The root nodes of the default scene (or the first scene).
+fn roots<'a>(doc: &'a gltf::Document) -> Option<impl Iterator<Item = gltf::Node<'a>>> {
+    doc.default_scene().or_else(|| doc.scenes().next()).map(|s| s.nodes())
+}
 
-/// Calls `f` with every node of the default scene and its world transform, parents first
-/// (depth-bounded, so a node graph with a cycle cannot recurse forever).
-pub(crate) fn for_each_node(doc: &gltf::Document, mut f: impl FnMut(&gltf::Node<'_>, Mat4)) {
-    fn go(node: gltf::Node<'_>, parent: Mat4, depth: usize, f: &mut dyn FnMut(&gltf::Node<'_>, Mat4)) {
-        if depth > MAX_DEPTH {
-            return;
-        }
+/// Calls `f` with every node under `roots` and its world transform, parents first and in file
+/// order. The walk keeps its own stack, so a chain of any depth cannot overflow the thread's;
+/// it visits each node once because [`super::graph::check`] has made the graph a forest.
+fn depth_first<'a, E>(
+    roots: impl Iterator<Item = gltf::Node<'a>>,
+    mut f: impl FnMut(&gltf::Node<'a>, Mat4) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut stack: Vec<(gltf::Node<'a>, Mat4)> = roots.map(|n| (n, Mat4::IDENTITY)).collect();
+    stack.reverse();
+    while let Some((node, parent)) = stack.pop() {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        f(&node, world);
-        for c in node.children() {
-            go(c, world, depth + 1, f);
-        }
+        f(&node, world)?;
+        let first = stack.len();
+        stack.extend(node.children().map(|c| (c, world)));
+        stack[first..].reverse();
     }
-    if let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) {
-        for n in scene.nodes() {
-            go(n, Mat4::IDENTITY, 0, &mut f);
-        }
+    Ok(())
+}
+
+/// Calls `f` with every node of the default scene and its world transform, parents first.
+pub(crate) fn for_each_node(doc: &gltf::Document, mut f: impl FnMut(&gltf::Node<'_>, Mat4)) {
+    if let Some(roots) = roots(doc) {
+        let _ = depth_first::<()>(roots, |n, w| {
+            f(n, w);
+            Ok(())
+        });
     }
 }
 
@@ -63,42 +74,64 @@ pub(crate) struct Instance {
 pub(crate) struct Walk {
     pub(crate) instances: Vec<Instance>,
     pub(crate) node_world: Vec<Option<Mat4>>,
-    pub(crate) err: Option<Error>,
 }
 
-/// Collects the instances under `node` and its children; `EXT_mesh_gpu_instancing` nodes give
-/// one entry per instance.
-pub(crate) fn walk(
-    ctx: &Source<'_>,
-    doc: &gltf::Document,
-    node: gltf::Node<'_>,
-    parent: Mat4,
-    out: &mut Walk,
-    depth: usize,
-) {
-    if depth > MAX_DEPTH || out.err.is_some() {
-        return;
-    }
-    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-    if out.node_world.len() <= node.index() {
-        out.node_world.resize(node.index() + 1, None);
-    }
-    out.node_world[node.index()] = Some(world);
-    if let Some(m) = node.mesh() {
+/// Collects the mesh instances of the default scene; `EXT_mesh_gpu_instancing` nodes give one
+/// entry per instance. More than `max_instances` is refused before their transforms are read.
+pub(crate) fn walk(ctx: &Source<'_>, doc: &gltf::Document, max_instances: u64) -> Result<Walk> {
+    let mut out = Walk {
+        instances: Vec::new(),
+        node_world: vec![None; doc.nodes().len()],
+    };
+    let Some(roots) = roots(doc) else {
+        return Ok(out);
+    };
+    let mut asked: u64 = 0;
+    depth_first(roots, |node, world| {
+        out.node_world[node.index()] = Some(world);
+        let Some(m) = node.mesh() else {
+            return Ok(());
+        };
+        asked += instance_count(doc, node);
+        if asked > max_instances {
+            return Err(Error::OverBudget {
+                path: ctx.path.to_path_buf(),
+                what: "the mesh instances (nodes × EXT_mesh_gpu_instancing) counted so far",
+                got: asked,
+                limit: max_instances,
+                key: "max_instances",
+            });
+        }
         let at = |world| Instance {
             mesh: m.index(),
             world,
             node: Some(node.index()),
         };
-        match instance_transforms(ctx, doc, &node) {
-            Ok(None) => out.instances.push(at(world)),
-            Ok(Some(list)) => out.instances.extend(list.into_iter().map(|t| at(world * t))),
-            Err(e) => out.err = Some(e),
+        match instance_transforms(ctx, doc, node)? {
+            None => out.instances.push(at(world)),
+            Some(list) => out.instances.extend(list.into_iter().map(|t| at(world * t))),
         }
-    }
-    for c in node.children() {
-        walk(ctx, doc, c, world, out, depth + 1);
-    }
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// How many instances a mesh node draws, from its accessors' counts alone (1 for a plain node).
+fn instance_count(doc: &gltf::Document, node: &gltf::Node<'_>) -> u64 {
+    let Some(attrs) = node
+        .extension_value("EXT_mesh_gpu_instancing")
+        .and_then(|e| e.get("attributes"))
+        .and_then(|a| a.as_object())
+    else {
+        return 1;
+    };
+    attrs
+        .values()
+        .filter_map(|v| v.as_u64())
+        .filter_map(|i| doc.accessors().nth(i as usize))
+        .map(|a| a.count() as u64)
+        .max()
+        .unwrap_or(0)
 }
 
 /// The instance transforms of an `EXT_mesh_gpu_instancing` node (TRANSLATION, ROTATION, SCALE;
