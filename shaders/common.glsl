@@ -11,6 +11,9 @@
 #define NM_TANGENT 1
 #define NM_OBJECT 2
 #define NM_WIRE 3
+// Debug views (`[render] debug_view`): the geometry stages hand on the world frame, UV and
+// tessellation level, and debug.frag shows one of them instead of shading.
+#define NM_DEBUG 4
 #ifndef NM
 #define NM NM_NONE
 #endif
@@ -36,7 +39,7 @@
 #endif
 // Whether the patch stages carry tangents: only the tangent-space variant reads them.
 #ifndef TANGENT
-#if NM == NM_TANGENT
+#if NM == NM_TANGENT || NM == NM_DEBUG
 #define TANGENT 1
 #else
 #define TANGENT 0
@@ -57,6 +60,7 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock {
     vec4 wire_color;       // rgb
     vec4 tone;             // x: tone map (0 none, 1 Khronos PBR Neutral, 2 ACES); y: exposure
     vec4 ground_light;     // rgb: the ground's radiance (ambient_light is the sky's); w: 1 hemisphere, 0 uniform
+                           // (tone.z: the debug view debug.frag shows, DebugView::index)
 } frame;
 
 // The sky/ground hemisphere around +y seen over a cosine lobe about direction d whose width

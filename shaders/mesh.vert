@@ -7,14 +7,14 @@
 layout(push_constant) uniform PushBlock { uint object_index; } push;
 
 layout(location = 0) in vec3 in_position;
-#if NM == NM_NONE || NM == NM_TANGENT
+#if NM == NM_NONE || NM == NM_TANGENT || NM == NM_DEBUG
 // An object-space map replaces the vertex normal outright, and wireframes need none.
 layout(location = 1) in vec3 in_normal;
 #endif
 #if NM != NM_WIRE
 layout(location = 2) in vec2 in_uv;
 #endif
-#if NM == NM_TANGENT
+#if NM == NM_TANGENT || NM == NM_DEBUG
 layout(location = 3) in vec4 in_tangent;
 #endif
 #if VERTEX_COLOR
@@ -29,7 +29,7 @@ layout(location = 5) in vec2 in_uv1;
 void main() {
     ObjectData o = objects[push.object_index];
     vec4 p = o.model * vec4(in_position, 1.0);
-#if NM == NM_NONE || NM == NM_TANGENT
+#if NM == NM_NONE || NM == NM_TANGENT || NM == NM_DEBUG
     // Guard: a zero normal in the mesh data (glTF files have them).
     vec3 n = safe_normalize(mat3(o.normal_matrix) * in_normal, vec3(0.0, 1.0, 0.0));
 #else
@@ -40,7 +40,7 @@ void main() {
 #else
     vec2 uv = vec2(0.0);
 #endif
-#if NM == NM_TANGENT
+#if NM == NM_TANGENT || NM == NM_DEBUG
     // Guard: a zero tangent in the mesh data.
     vec4 t = vec4(safe_normalize(mat3(o.model) * in_tangent.xyz, any_perpendicular(n)), in_tangent.w * o.misc.x);
 #else

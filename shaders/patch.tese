@@ -235,6 +235,13 @@ void main() {
     // Guard: interpolated tangents cancel where a patch's corners are mirrored.
     vec4 t = vec4(safe_normalize(s.t.xyz, any_perpendicular(n)), s.t.w < 0.0 ? -1.0 : 1.0);
     write_varyings(p, n, t, s.uv, push.object_index);
+#if NM == NM_DEBUG
+#if NCP == 4
+    v_tess_level = 0.25 * (gl_TessLevelOuter[0] + gl_TessLevelOuter[1] + gl_TessLevelOuter[2] + gl_TessLevelOuter[3]);
+#else
+    v_tess_level = (gl_TessLevelOuter[0] + gl_TessLevelOuter[1] + gl_TessLevelOuter[2]) / 3.0;
+#endif
+#endif
 #if PATCH_EXTRAS
 #if NCP == 4
     vec2 q = gl_TessCoord.xy;

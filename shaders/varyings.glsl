@@ -22,11 +22,17 @@ layout(location = 2 + MAX_LIGHTS) VARY vec3 v_world_pos;
 // World up (+y) in tangent space, for a sky/ground hemisphere environment; after every other
 // variant's locations.
 layout(location = 14) VARY vec3 v_up_ts;
-#elif NM != NM_WIRE
+#elif NM != NM_WIRE && NM != NM_DEBUG
 layout(location = 1) VARY vec3 v_world_pos;
 #endif
-#if NM == NM_NONE
+#if NM == NM_NONE || NM == NM_DEBUG
 layout(location = 2) VARY vec3 v_world_normal;
+#endif
+#if NM == NM_DEBUG
+layout(location = 3) VARY vec4 v_world_tangent;
+// The patch's mean outer level (0 for static meshes), for the heat map.
+layout(location = 4) VARY float v_tess_level;
+layout(location = 5) flat VARY uint v_object;
 #endif
 #if PARALLAX
 // After the lights and the world position.
@@ -64,11 +70,16 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
         v_light_ts[i] = to_tangent * to_light(i, p);
     }
     v_world_pos = p;
-#elif NM != NM_WIRE
+#elif NM != NM_WIRE && NM != NM_DEBUG
     v_world_pos = p;
 #endif
-#if NM == NM_NONE
+#if NM == NM_NONE || NM == NM_DEBUG
     v_world_normal = n;
+#endif
+#if NM == NM_DEBUG
+    v_world_tangent = t;
+    v_tess_level = 0.0;
+    v_object = object_index;
 #endif
 #if NM == NM_OBJECT
     v_object = object_index;

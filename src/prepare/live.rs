@@ -91,6 +91,12 @@ impl GpuScene {
         self.tone[1] = if exposure.is_finite() { exposure.max(0.0) } else { 1.0 };
     }
 
+    /// Which debug view the debug pipelines show. Only a scene prepared with a `debug_view` has
+    /// them: turning the view on or off is a new prepare, switching between views is this.
+    pub fn set_debug_view(&mut self, view: tessera_pipelines::gpu::DebugView) {
+        self.tone[2] = view.index() as f32;
+    }
+
     /// The uniform block of the first part of scene object `object`, as the next frame uploads
     /// it (for tests and tools that show the levels in use).
     pub fn object_data(&self, object: usize) -> Option<&ObjectData> {

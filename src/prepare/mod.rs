@@ -300,7 +300,12 @@ impl GpuScene {
             target: *target,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             wire_color: scene.wire_color,
-            tone: [scene.tone_map.index() as f32, scene.exposure, 0.0, 0.0],
+            tone: [
+                scene.tone_map.index() as f32,
+                scene.exposure,
+                scene.debug_view.map_or(0, |v| v.index()) as f32,
+                0.0,
+            ],
             stats,
             shared,
             ctx,

@@ -102,6 +102,7 @@ pub(crate) fn build(
         warnings,
         phases,
         limits: scene.limits,
+        debug_view: scene.debug_view,
         file: scene.file.clone(),
         patches: 0,
     };
@@ -139,6 +140,8 @@ struct Builder<'a> {
     warnings: &'a mut Vec<String>,
     phases: &'a mut PhaseTimes,
     limits: crate::scene::Budget,
+    /// `[render] debug_view`: debug pipelines instead of shaded ones.
+    debug_view: Option<tessera_pipelines::gpu::DebugView>,
     file: std::path::PathBuf,
     /// Tessellation patches counted so far, against `limits.max_patches`.
     patches: u64,
@@ -268,6 +271,8 @@ impl Builder<'_> {
         let wire_only = obj.wireframe == Wireframe::Only;
         let mats = &self.out.materials;
         let needs_tangents = obj.tessellation.is_some()
+            // Any debug view: switching to the frame views is then a uniform, not a prepare.
+            || (!wire_only && self.debug_view.is_some())
             || subparts.iter().any(|sp| {
                 let m = &mats[sp.material];
                 let mapped = !matches!(m.normal, NormalDesc::None);
@@ -334,7 +339,8 @@ impl Builder<'_> {
     ) -> Result<Part> {
         let shared = facts.shared;
         let m = &self.out.materials[sp.material];
-        let effects = effects(obj, m, mesh);
+        let mut effects = effects(obj, m, mesh);
+        effects.debug_view = self.debug_view.is_some() && obj.wireframe != Wireframe::Only;
         if pi == 0 {
             warn_unsupported(self.warnings, obj, m);
         }
@@ -454,6 +460,7 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         wireframe: obj.wireframe,
         specular: !wire_only && m.specular.max_element() > 0.0,
         double_sided: m.double_sided,
+        debug_view: false,
         parallax: m.parallax.filter(|_| has_normal && tess.is_none()).map(|p| Parallax {
             method: p.method,
             shadows: p.shadows,

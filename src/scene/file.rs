@@ -55,6 +55,8 @@ pub(crate) struct FileRender {
     pub(crate) exposure: Option<f32>,
     /// The ground half of a sky/ground hemisphere environment (`ambient` is then the sky).
     pub(crate) ambient_ground: Option<[f32; 3]>,
+    /// "none" (default), or a debug view shown instead of shading.
+    pub(crate) debug_view: Option<String>,
 }
 
 impl Default for FileRender {
@@ -69,6 +71,7 @@ impl Default for FileRender {
             tone_map: None,
             exposure: None,
             ambient_ground: None,
+            debug_view: None,
         }
     }
 }

@@ -113,6 +113,8 @@ pub struct Scene {
     /// `[render] tone_map`, and `exposure` applied before it.
     pub tone_map: tessera_pipelines::gpu::ToneMap,
     pub exposure: f32,
+    /// `[render] debug_view`: shown instead of shading (`None`: shaded).
+    pub debug_view: Option<tessera_pipelines::gpu::DebugView>,
     pub camera: Camera,
     pub lights: Vec<tessera_pipelines::gpu::Light>,
     pub materials: BTreeMap<String, Material>,

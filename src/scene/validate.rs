@@ -146,7 +146,9 @@ impl Validator<'_> {
             self.frame_all(&mut camera, &objects, &materials, aspect)?;
         }
         let (tone_map, exposure) = self.tone(r)?;
+        let debug_view = self.debug_view(r)?;
         Ok(Scene {
+            debug_view,
             tone_map,
             exposure,
             file: self.file.to_path_buf(),
@@ -202,6 +204,20 @@ impl Validator<'_> {
             ));
         }
         Ok(())
+    }
+
+    /// `render.debug_view`.
+    fn debug_view(&self, r: &FileRender) -> Result<Option<tessera_pipelines::gpu::DebugView>, SceneError> {
+        use tessera_pipelines::gpu::DebugView;
+        match r.debug_view.as_deref() {
+            None | Some("none") => Ok(None),
+            Some(v) => {
+                let mut choices: Vec<(&str, DebugView)> = DebugView::ALL.to_vec();
+                // "none" is accepted above; listed so the message names it.
+                choices.insert(0, ("none", DebugView::Uv));
+                self.choice("render.debug_view", v, &choices).map(Some)
+            }
+        }
     }
 
     /// `render.tone_map` and `render.exposure`.

@@ -23,6 +23,8 @@ pub struct ViewDesc {
     pub camera: Option<usize>,
     /// The work budget (`--limit`).
     pub limits: super::Budget,
+    /// `--debug-view`: shown instead of shading.
+    pub debug_view: Option<tessera_pipelines::gpu::DebugView>,
 }
 
 impl Default for ViewDesc {
@@ -34,6 +36,7 @@ impl Default for ViewDesc {
             elevation_deg: 20.0,
             camera: None,
             limits: super::Budget::default(),
+            debug_view: None,
         }
     }
 }
@@ -61,7 +64,7 @@ width = {w}
 height = {h}
 background = [0.16, 0.17, 0.19]
 ambient = [0.3, 0.3, 0.32]
-tone_map = "khronos_neutral"
+tone_map = "khronos_neutral"{debug}
 
 [camera]
 position = {eye}
@@ -91,6 +94,10 @@ path = {path}
 "#,
         w = d.width,
         h = d.height,
+        debug = d
+            .debug_view
+            .map(|v| format!("\ndebug_view = \"{}\"", v.name()))
+            .unwrap_or_default(),
         eye = v(eye),
         key = v(key),
         fill = v(fill),

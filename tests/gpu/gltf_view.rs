@@ -69,6 +69,7 @@ fn shared_models_render_as_their_authors_meant() {
             elevation_deg: if azimuth == 0.0 { 0.0 } else { 20.0 },
             camera: None,
             limits: Default::default(),
+            debug_view: None,
         };
         let scene = tessera::scene::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{e}"));
         let f = gpu.render(&scene, &RenderOptions::default());

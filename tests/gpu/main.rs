@@ -7,6 +7,7 @@ mod common;
 mod brdf;
 mod camera;
 mod crack_sweep;
+mod debug_views;
 mod docs;
 mod embed;
 mod fuzz;

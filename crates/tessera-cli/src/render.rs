@@ -56,6 +56,10 @@ pub struct ViewArgs {
     /// instead of framing its bounds; the image keeps --width and --height.
     #[arg(long)]
     pub camera: Option<usize>,
+    /// Show a debug view instead of shading: uv, tangent_normal, world_normal, tangent,
+    /// bitangent or tess_level.
+    #[arg(long, value_name = "VIEW", value_parser = parse_debug_view)]
+    pub debug_view: Option<tessera_pipelines::gpu::DebugView>,
     /// Write GPU time, pipeline statistics and effects as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
@@ -105,10 +109,24 @@ pub fn view(a: ViewArgs) -> Result<(), Failure> {
         elevation_deg: a.elevation,
         camera: a.camera,
         limits: limits_over_default(&a.limit)?,
+        debug_view: a.debug_view,
     };
     let s = Scene::view(&a.model, &desc).map_err(tessera::Error::from)?;
     let parse_ms = ms_since(parse);
     render_to_files(&s, &a.output, (None, None), a.stats.as_deref(), 1, parse_ms)
+}
+
+/// `--debug-view NAME`.
+fn parse_debug_view(s: &str) -> Result<tessera_pipelines::gpu::DebugView, String> {
+    use tessera_pipelines::gpu::DebugView;
+    DebugView::ALL
+        .iter()
+        .find(|(n, _)| *n == s)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names: Vec<&str> = DebugView::ALL.iter().map(|(n, _)| *n).collect();
+            format!("{s:?} is not a debug view; use one of {}", names.join(", "))
+        })
 }
 
 /// The default budget with `--limit` overrides applied (each was checked when parsed).

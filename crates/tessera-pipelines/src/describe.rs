@@ -72,13 +72,15 @@ pub struct SpecData {
     pub occlusion: vk::Bool32,
     pub texture_transform: vk::Bool32,
     pub alpha_to_coverage: vk::Bool32,
+    /// Debug pipelines: the material's normal map kind ([`NormalMap::index`]).
+    pub normal_map_kind: u32,
 }
 
 /// The `constant_id` of each [`SpecData`] field, in field order (3 is unused).
-pub const SPEC_IDS: [u32; 16] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+pub const SPEC_IDS: [u32; 17] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17];
 
 impl SpecData {
-    pub fn values(&self) -> [u32; 16] {
+    pub fn values(&self) -> [u32; 17] {
         [
             self.albedo,
             self.specular,
@@ -96,6 +98,7 @@ impl SpecData {
             self.occlusion,
             self.texture_transform,
             self.alpha_to_coverage,
+            self.normal_map_kind,
         ]
     }
 }
@@ -139,9 +142,37 @@ impl PipelineDesc {
     }
 }
 
+/// The debug view's stages: the world frame, UV and level handed on, shown by `debug.frag`
+/// (no vertex colours, second UVs or parallax: the view shows the surface itself).
+fn debug_stages(key: &PipelineKey) -> Vec<(vk::ShaderStageFlags, String)> {
+    let mut v = Vec::with_capacity(4);
+    match key.tessellation {
+        Some(t) => {
+            v.push((
+                vk::ShaderStageFlags::VERTEX,
+                n::patch_vert(Some(NormalMap::Tangent), false),
+            ));
+            v.push((
+                vk::ShaderStageFlags::TESSELLATION_CONTROL,
+                n::patch_tesc(t.domain, Some(NormalMap::Tangent), false),
+            ));
+            v.push((
+                vk::ShaderStageFlags::TESSELLATION_EVALUATION,
+                n::debug_tese(t.domain, t.spacing),
+            ));
+        }
+        None => v.push((vk::ShaderStageFlags::VERTEX, n::DEBUG_VERT.to_string())),
+    }
+    v.push((vk::ShaderStageFlags::FRAGMENT, n::DEBUG_FRAG.to_string()));
+    v
+}
+
 /// The shader variants of `key`'s stages, vertex first.
 fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
-    let wire = key.pass != Pass::Shaded;
+    if key.pass == Pass::Debug {
+        return Ok(debug_stages(key));
+    }
+    let wire = key.pass.is_wire();
     let nm = if wire { None } else { Some(key.normal_map) };
     // Vertex colours and the second UV set: static, shaded, non-parallax meshes only.
     let plain_static = !wire && key.tessellation.is_none() && key.parallax.is_none();
@@ -187,6 +218,7 @@ fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
 /// The specialization constants of `key` (wireframes turn every shading constant off).
 fn spec(key: &PipelineKey) -> SpecData {
     let wire = key.pass != Pass::Shaded;
+    let debug = key.pass == Pass::Debug;
     let on = |b: bool| (b && !wire) as u32;
     let parallax = key.parallax.filter(|_| !wire);
     SpecData {
@@ -206,14 +238,15 @@ fn spec(key: &PipelineKey) -> SpecData {
         occlusion: on(key.occlusion_texture),
         texture_transform: on(key.uv_transform),
         alpha_to_coverage: key.alpha_to_coverage() as u32,
+        normal_map_kind: if debug { key.normal_map.index() } else { 0 },
     }
 }
 
 /// Describes the pipeline for `key`. Pure: no device, no shader bytes.
 pub fn describe(key: &PipelineKey) -> Result<PipelineDesc> {
-    let wire = key.pass != Pass::Shaded;
+    let wire = key.pass.is_wire();
     let overlay = key.pass == Pass::WireOverlay;
-    let blend = key.alpha == Alpha::Blend && !wire;
+    let blend = key.alpha == Alpha::Blend && key.pass == Pass::Shaded;
     // Alpha-to-coverage where there are samples to cover (glTF MASK).
     let a2c = key.alpha_to_coverage();
     let t = &key.target;
@@ -372,6 +405,53 @@ mod tests {
         assert!(!d.depth_write);
         assert_eq!(d.depth_compare, vk::CompareOp::LESS_OR_EQUAL);
         assert_eq!(d.spec.albedo, 0, "wireframes shade nothing");
+    }
+
+    #[test]
+    fn a_debug_view_replaces_the_shading_stages_and_fills() {
+        let e = EffectSet {
+            normal_map: NormalMap::Tangent,
+            alpha: Alpha::Blend,
+            parallax: None,
+            tessellation: Some(Tessellation {
+                domain: Domain::Triangles,
+                spacing: Spacing::FractionalEven,
+                mode: LevelMode::Adaptive,
+                displace: true,
+            }),
+            wireframe: crate::Wireframe::Overlay,
+            debug_view: true,
+            ..EffectSet::default()
+        };
+        let k = keys(&e);
+        assert_eq!(
+            k.iter().map(|k| k.pass).collect::<Vec<_>>(),
+            [Pass::Debug, Pass::WireOverlay]
+        );
+        let d = describe(&k[0]).unwrap();
+        let names: Vec<&str> = d.stages.iter().map(|(_, n)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "patch.tan.vert",
+                "patch.triangles.tan.tesc",
+                "patch.triangles.fractional_even.dbg.tese",
+                "debug.frag"
+            ]
+        );
+        assert_eq!(d.polygon_mode, vk::PolygonMode::FILL);
+        assert!(!d.blend && d.depth_write, "a debug view is opaque");
+        assert_eq!(d.spec.normal_map_kind, NormalMap::Tangent.index());
+        assert_eq!(d.spec.adaptive, 1);
+        assert!(k[0].label().starts_with("debug/normal_map_tangent"), "{}", k[0].label());
+        let plain = describe(&keys(&EffectSet::default())[0]).unwrap();
+        assert_eq!(plain.spec.normal_map_kind, 0, "shaded pipelines leave it unset");
+        let static_debug = EffectSet {
+            debug_view: true,
+            ..EffectSet::default()
+        };
+        let d = describe(&keys(&static_debug)[0]).unwrap();
+        assert_eq!(d.vertex_shader(), "mesh.dbg.vert");
     }
 
     #[test]

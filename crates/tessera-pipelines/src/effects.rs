@@ -160,6 +160,8 @@ pub struct EffectSet {
     pub double_sided: bool,
     /// Only with `normal_map = Tangent` and no tessellation.
     pub parallax: Option<Parallax>,
+    /// A debug view replaces shading (`[render] debug_view`); which one is a uniform.
+    pub debug_view: bool,
 }
 
 impl EffectSet {
@@ -226,6 +228,9 @@ impl EffectSet {
                 v.push("displacement".into());
             }
         }
+        if self.debug_view {
+            v.push("debug_view".into());
+        }
         match self.wireframe {
             Wireframe::Off => {}
             Wireframe::Only => v.push("wireframe".into()),
@@ -243,7 +248,7 @@ impl EffectSet {
             displace: t.displace,
         });
         let shaded = PipelineKey {
-            pass: Pass::Shaded,
+            pass: if self.debug_view { Pass::Debug } else { Pass::Shaded },
             normal_map: self.normal_map,
             albedo_texture: self.albedo_texture,
             emissive_texture: self.emissive_texture,
@@ -292,6 +297,15 @@ pub enum Pass {
     Wire,
     /// Lines over an already shaded surface: depth test `LESS_OR_EQUAL` with a depth bias.
     WireOverlay,
+    /// A debug view instead of shading (`[render] debug_view`): `debug.frag`.
+    Debug,
+}
+
+impl Pass {
+    /// Whether this pass draws lines.
+    pub fn is_wire(self) -> bool {
+        matches!(self, Pass::Wire | Pass::WireOverlay)
+    }
 }
 
 /// The tessellation part of a pipeline key.
@@ -371,7 +385,15 @@ impl PipelineKey {
             Pass::Shaded => "shaded".to_string(),
             Pass::Wire => "wire".to_string(),
             Pass::WireOverlay => "wire_overlay".to_string(),
+            Pass::Debug => "debug".to_string(),
         };
+        if self.pass == Pass::Debug {
+            s += match self.normal_map {
+                NormalMap::None => "/vertex_normal",
+                NormalMap::Tangent => "/normal_map_tangent",
+                NormalMap::Object => "/normal_map_object",
+            };
+        }
         if self.pass == Pass::Shaded {
             s += match self.normal_map {
                 NormalMap::None => "/vertex_normal",
@@ -505,6 +527,7 @@ mod tests {
             pbr: false,
             metal_rough_texture: false,
             occlusion_texture: false,
+            debug_view: false,
         };
         let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);

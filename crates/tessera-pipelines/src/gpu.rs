@@ -59,6 +59,56 @@ impl ToneMap {
     }
 }
 
+/// What a debug view shows instead of shading (`[render] debug_view`; `debug.frag`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DebugView {
+    /// The UV, `fract`ed so repeats show: red u, green v.
+    Uv,
+    /// The tangent-space normal: the map's texel (strength and green flip applied), or +z.
+    TangentNormal,
+    /// The world normal: the mapped one, or the vertex normal without a map.
+    WorldNormal,
+    /// The world tangent.
+    Tangent,
+    /// The world bitangent, handedness included.
+    Bitangent,
+    /// The tessellation level as a heat map, blue at 1 to red at 64 (grey: not tessellated).
+    TessLevel,
+}
+
+impl DebugView {
+    /// Every view with its scene-file name.
+    pub const ALL: [(&'static str, DebugView); 6] = [
+        ("uv", DebugView::Uv),
+        ("tangent_normal", DebugView::TangentNormal),
+        ("world_normal", DebugView::WorldNormal),
+        ("tangent", DebugView::Tangent),
+        ("bitangent", DebugView::Bitangent),
+        ("tess_level", DebugView::TessLevel),
+    ];
+
+    /// The value `FrameBlock.tone.z` carries (0: no debug view).
+    pub fn index(self) -> u32 {
+        match self {
+            DebugView::Uv => 1,
+            DebugView::TangentNormal => 2,
+            DebugView::WorldNormal => 3,
+            DebugView::Tangent => 4,
+            DebugView::Bitangent => 5,
+            DebugView::TessLevel => 6,
+        }
+    }
+
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(_, v)| *v == self)
+            .expect("every view is listed")
+            .0
+    }
+}
+
 /// What kind of light, as glTF's `KHR_lights_punctual` has them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LightKind {

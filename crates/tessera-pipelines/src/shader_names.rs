@@ -6,7 +6,7 @@ use crate::effects::NormalMap;
 use crate::levels::{Domain, Spacing};
 use crate::variants as v;
 
-pub use crate::variants::{shade_parallax_frag, MESH_PARALLAX_VERT, WIRE_FRAG};
+pub use crate::variants::{shade_parallax_frag, DEBUG_FRAG, DEBUG_VERT, MESH_PARALLAX_VERT, WIRE_FRAG};
 
 /// The [`v::NORMAL_MAPS`] name of a shading variant.
 fn nm_name(nm: Option<NormalMap>) -> &'static str {
@@ -47,6 +47,10 @@ pub fn patch_tese(d: Domain, s: Spacing, nm: Option<NormalMap>, extra: bool) -> 
 pub fn shade_frag(nm: NormalMap) -> String {
     v::shade_frag(nm_name(Some(nm)))
 }
+/// The debug views' evaluation stage.
+pub fn debug_tese(d: Domain, s: Spacing) -> String {
+    v::debug_tese(d.name(), s.name())
+}
 
 #[cfg(test)]
 mod tests {
@@ -62,12 +66,23 @@ mod tests {
             "patch.tesc",
             "patch.tese",
             "wire.frag",
+            "debug.frag",
         ]
         .iter()
         .flat_map(|f| v::permutations(f).into_iter().map(|(n, _)| n))
         .collect();
         let maps = [NormalMap::None, NormalMap::Tangent, NormalMap::Object];
-        let mut names = vec![MESH_PARALLAX_VERT.to_string(), WIRE_FRAG.to_string()];
+        let mut names = vec![
+            MESH_PARALLAX_VERT.to_string(),
+            WIRE_FRAG.to_string(),
+            DEBUG_VERT.to_string(),
+            DEBUG_FRAG.to_string(),
+        ];
+        for d in [Domain::Quads, Domain::Triangles] {
+            for s in [Spacing::Equal, Spacing::FractionalOdd, Spacing::FractionalEven] {
+                names.push(debug_tese(d, s));
+            }
+        }
         names.extend([false, true].map(shade_parallax_frag));
         for nm in maps.map(Some).into_iter().chain([None]) {
             names.push(mesh_vert(nm));

@@ -72,6 +72,16 @@ pub fn patch_tese(domain: &str, spacing: &str, nm: &str, extra: bool) -> String 
 }
 /// The wireframe fragment stage.
 pub const WIRE_FRAG: &str = "wire.frag";
+/// The debug views' static-mesh vertex stage (`NM_DEBUG`: world frame and UV handed on).
+pub const DEBUG_VERT: &str = "mesh.dbg.vert";
+/// The debug views' evaluation stage of a domain and spacing (it also hands on the level).
+pub fn debug_tese(domain: &str, spacing: &str) -> String {
+    format!("patch.{domain}.{spacing}.dbg.tese")
+}
+/// The debug views' fragment stage.
+pub const DEBUG_FRAG: &str = "debug.frag";
+/// `NM` of the debug views (`NM_DEBUG` in common.glsl).
+const NM_DEBUG: &str = "4";
 
 /// Static-mesh variants with extra vertex streams: vertex colours (glTF COLOR_0, suffix `c`),
 /// the second UV set (TEXCOORD_1, `u`), or both (`cu`).
@@ -97,6 +107,7 @@ pub fn permutations(file: &str) -> Vec<(String, Macros)> {
                 .map(|(n, nv)| (mesh_vert(n), vec![("NM", *nv)]))
                 .collect();
             v.push((MESH_PARALLAX_VERT.to_string(), vec![("NM", "1"), ("PARALLAX", "1")]));
+            v.push((DEBUG_VERT.to_string(), vec![("NM", NM_DEBUG)]));
             extra_variants(&mut v, mesh_extra_vert);
             v
         }
@@ -139,6 +150,7 @@ pub fn permutations(file: &str) -> Vec<(String, Macros)> {
             let mut v = Vec::new();
             for (d, dm) in DOMAINS {
                 for (s, sm) in SPACINGS {
+                    v.push((debug_tese(d, s), vec![(dm, "1"), ("SPACING", sm), ("NM", NM_DEBUG)]));
                     for (n, nv) in NORMAL_MAPS {
                         v.push((patch_tese(d, s, n, false), vec![(dm, "1"), ("SPACING", sm), ("NM", nv)]));
                         if n != "wire" {

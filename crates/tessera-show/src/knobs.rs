@@ -233,6 +233,8 @@ fn method_view(s: &Scene) -> String {
     s.ambient_ground = None;
     s.tone_map = Default::default();
     s.exposure = 0.0;
+    // Which debug view is a uniform; whether there is one decides the pipelines.
+    s.debug_view = s.debug_view.map(|_| tessera_pipelines::gpu::DebugView::Uv);
     for o in &mut s.objects {
         if let Some(t) = &mut o.tessellation {
             t.outer.clear();
@@ -268,6 +270,9 @@ pub fn apply_uniforms(gpu: &mut tessera::GpuScene, s: &Scene) -> tessera::Result
         }
     }
     gpu.set_tone(s.tone_map, s.exposure);
+    if let Some(v) = s.debug_view {
+        gpu.set_debug_view(v);
+    }
     Ok(warnings)
 }
 
@@ -336,6 +341,29 @@ tessellation = { mode = "fixed", level = 4 }
         );
         assert_eq!(with("objects.0.wireframe", "overlay"), Change::Prepare);
         assert_eq!(with("render.samples", "4"), Change::Prepare);
+    }
+
+    #[test]
+    fn a_debug_view_is_a_prepare_and_another_view_a_uniform() {
+        let d = doc();
+        let base = d.scene().unwrap();
+        let mut uv = d.clone();
+        uv.set("render.debug_view", "\"uv\"").unwrap();
+        let uv_scene = uv.scene().unwrap();
+        assert_eq!(classify(&base, &uv_scene), Change::Prepare);
+        let mut normal = uv.clone();
+        normal.set("render.debug_view", "\"world_normal\"").unwrap();
+        assert_eq!(classify(&uv_scene, &normal.scene().unwrap()), Change::Uniform);
+        let mut off = uv.clone();
+        off.set("render.debug_view", "\"none\"").unwrap();
+        assert_eq!(classify(&uv_scene, &off.scene().unwrap()), Change::Prepare);
+        let mut bad = uv.clone();
+        bad.set("render.debug_view", "\"normals\"").unwrap();
+        let e = bad.scene().unwrap_err().to_string();
+        assert!(
+            e.contains("render.debug_view: \"normals\" is not one of none, uv, tangent_normal"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -299,6 +299,12 @@ impl Panel<'_> {
         combo(ui, "tone map", &tone, TONE_MAPS.iter().map(|s| s.to_string()), |v| {
             edits.push(Edit::Set("render.tone_map".into(), quote(&v)))
         });
+        // On or off is a prepare (the debug pipelines); from one view to another, a uniform.
+        let debug = self.scene.debug_view.map_or("none", |v| v.name());
+        let views = std::iter::once("none").chain(tessera_pipelines::gpu::DebugView::ALL.iter().map(|(n, _)| *n));
+        combo(ui, "debug view", debug, views.map(str::to_string), |v| {
+            edits.push(Edit::Set("render.debug_view".into(), quote(&v)))
+        });
         let mut exposure = self.scene.exposure;
         if ui
             .add(

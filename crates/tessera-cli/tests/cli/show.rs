@@ -183,6 +183,48 @@ fn a_level_change_is_a_uniform_update_and_a_spacing_change_one_prepare() {
 }
 
 #[test]
+fn a_debug_view_is_one_prepare_and_switching_views_a_uniform_update() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).display().to_string();
+    let shot = dir.path().join("normals.png");
+    let script = format!(
+        "wait 4\nstats {}\nset render.debug_view uv\nwait 4\nstats {}\nset render.debug_view world_normal\nwait 4\n\
+         stats {}\nscreenshot {}\nquit\n",
+        p("a.json"),
+        p("b.json"),
+        p("c.json"),
+        shot.display()
+    );
+    let o = show(
+        &x,
+        dir.path(),
+        &[
+            &scene("assets/scenes/paved_ground.toml"),
+            "--width",
+            "320",
+            "--height",
+            "180",
+        ],
+        &script,
+    );
+    assert_clean(&o);
+    let [a, b, c] = ["a", "b", "c"].map(|n| stats(&dir.path().join(format!("{n}.json"))));
+    // On: one prepare, and the debug pipelines (shaded ones stay cached).
+    assert_eq!(b["prepares"], 2, "{b}");
+    assert!(
+        b["pipelines_built"].as_u64().unwrap() > a["pipelines_built"].as_u64().unwrap(),
+        "{b}"
+    );
+    // Another view: a uniform, nothing built.
+    assert_eq!(c["prepares"], 2, "{c}");
+    assert_eq!(c["pipelines_built"], b["pipelines_built"], "{c}");
+    assert_eq!(c["uniform_updates"], 1, "{c}");
+    // The window shows what `tessera render` draws of the same TOML.
+    assert_reproduced(&shot, &shot.with_extension("toml"));
+}
+
+#[test]
 fn a_bad_save_shows_its_error_and_keeps_drawing_and_fixing_it_recovers() {
     let Some(x) = Xvfb::start() else { return };
     let dir = tempfile::tempdir().unwrap();
