@@ -177,7 +177,7 @@ impl Builder<'_> {
                 obj.index,
                 crate::scene::Budget::over(
                     "max_patches",
-                    "the scene's tessellation patch count so far",
+                    "the scene's tessellation patch count, up to this object,",
                     self.patches,
                     self.limits.max_patches
                 )

@@ -220,7 +220,7 @@ fn hostile_graphs_and_bombs_are_refused_quickly_or_render_within_the_budget() {
         render,
     ));
     let e =
-        Expect::Refused("over the budget of 1048576; if the file is trusted, raise it with `--limit max_instances=N`");
+        Expect::Refused("instance count (nodes × EXT_mesh_gpu_instancing) is 1280000, over the budget of 1048576; if the file is trusted, raise it with `--limit max_instances=N`");
     cases.push(("instances_64x20000".into(), instance_bomb(64, 20_000), e, quick));
     let e = Expect::Refused("the triangle count after instancing is 20000000, over the budget of 16777216");
     cases.push(("triangles_2000x10000".into(), triangle_bomb(2000, 10_000), e, quick));

@@ -86,22 +86,29 @@ pub(crate) fn walk(ctx: &Source<'_>, doc: &gltf::Document, max_instances: u64) -
     let Some(roots) = roots(doc) else {
         return Ok(out);
     };
+    // Counted first from the accessors' sizes alone, so the error gives the file's whole count.
     let mut asked: u64 = 0;
+    let _ = depth_first::<()>(roots, |node, _| {
+        if node.mesh().is_some() {
+            asked = asked.saturating_add(instance_count(doc, node));
+        }
+        Ok(())
+    });
+    if asked > max_instances {
+        return Err(Error::OverBudget {
+            path: ctx.path.to_path_buf(),
+            what: "the mesh instance count (nodes × EXT_mesh_gpu_instancing)",
+            got: asked,
+            limit: max_instances,
+            key: "max_instances",
+        });
+    }
+    let roots = self::roots(doc).expect("found above");
     depth_first(roots, |node, world| {
         out.node_world[node.index()] = Some(world);
         let Some(m) = node.mesh() else {
             return Ok(());
         };
-        asked += instance_count(doc, node);
-        if asked > max_instances {
-            return Err(Error::OverBudget {
-                path: ctx.path.to_path_buf(),
-                what: "the mesh instances (nodes × EXT_mesh_gpu_instancing) counted so far",
-                got: asked,
-                limit: max_instances,
-                key: "max_instances",
-            });
-        }
         let at = |world| Instance {
             mesh: m.index(),
             world,
