@@ -1,0 +1,43 @@
+//! Concurrent binary trees (Dupuy, HPG 2020) and longest-edge bisection of a square, on the CPU:
+//! the reference that the compute subdivision (issue 24) mirrors pass for pass, and the place
+//! where its invariants are proven without a GPU.
+//!
+//! * [`Cbt`] is the tree: one bit per node at the deepest level marks where a leaf starts, and
+//!   a sum-reduction over the bits counts leaves per subtree, so the i-th leaf is found by one
+//!   walk down ([`Cbt::decode`]). A split sets one bit, a merge clears one; both commute, which is
+//!   what lets a GPU run them from many threads with atomic OR and AND.
+//! * [`leb`] is longest-edge bisection over heap indices: a node's triangle and its same-depth
+//!   neighbours come from its index bits alone; [`Subdivision`] splits and merges leaves against
+//!   a caller's rule while keeping the mesh conforming (no T-junctions, so no cracks).
+//!
+//! Heap indices are 1-based: node `k` has children `2k` and `2k + 1` and depth `⌊log₂ k⌋`. The
+//! square is node 1 and never a leaf; its two triangles are nodes 2 and 3.
+
+#![forbid(unsafe_code)]
+
+mod cbt;
+pub mod leb;
+mod subdivision;
+
+pub use cbt::Cbt;
+pub use subdivision::{Subdivision, UpdateStats, Want};
+
+/// Everything that can go wrong building a tree.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    #[error("max_depth = {0}: use {min}..={max}", min = MIN_DEPTH, max = MAX_DEPTH)]
+    Depth(u32),
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The shallowest tree: one 64-bit word of leaf bits.
+pub const MIN_DEPTH: u32 = 6;
+/// The deepest tree: 2²⁸ leaf bits (32 MiB of bits, 32 MiB of sums).
+pub const MAX_DEPTH: u32 = 28;
+
+/// The depth of heap node `k` (`k ≥ 1`).
+pub fn depth_of(k: u64) -> u32 {
+    63 - k.leading_zeros()
+}
