@@ -18,6 +18,7 @@
 mod cbt;
 pub mod leb;
 mod subdivision;
+pub mod terrain;
 
 pub use cbt::Cbt;
 pub use subdivision::{Subdivision, UpdateStats, Want};
@@ -40,4 +41,41 @@ pub const MAX_DEPTH: u32 = 28;
 /// The depth of heap node `k` (`k ≥ 1`).
 pub fn depth_of(k: u64) -> u32 {
     63 - k.leading_zeros()
+}
+
+/// Test helper: every leaf edge is on the square's border or has its reverse twin.
+#[cfg(test)]
+pub(crate) fn assert_conforming(s: &Subdivision) {
+    use glam::DVec2;
+    use leb::triangle;
+    use std::collections::HashSet;
+    let key = |p: DVec2| (p.x.to_bits(), p.y.to_bits());
+    let mut edges = HashSet::new();
+    let leaves = s.leaves();
+    for &k in &leaves {
+        let t = triangle(k);
+        for i in 0..3 {
+            assert!(edges.insert((key(t[i]), key(t[(i + 1) % 3]))), "edge twice");
+        }
+    }
+    for &k in &leaves {
+        let t = triangle(k);
+        for i in 0..3 {
+            let (a, b) = (t[i], t[(i + 1) % 3]);
+            let on_border = (a.x == b.x && (a.x == 0.0 || a.x == 1.0)) || (a.y == b.y && (a.y == 0.0 || a.y == 1.0));
+            assert!(
+                on_border || edges.contains(&(key(b), key(a))),
+                "leaf {k}: edge {a}–{b} has no twin: a T-junction ({} leaves)",
+                leaves.len()
+            );
+        }
+    }
+    let area: f64 = leaves
+        .iter()
+        .map(|&k| {
+            let [a, b, c] = triangle(k);
+            0.5 * (b - a).perp_dot(c - a)
+        })
+        .sum();
+    assert_eq!(area, 1.0, "the leaves tile the square");
 }
