@@ -112,6 +112,7 @@ pub(crate) fn build(
     }
     for obj in &scene.objects {
         let load = Instant::now();
+        b.precount_patches(obj)?;
         let (mut mesh, subparts) = b.load(obj)?;
         b.phases.load_ms += crate::ms_since(load);
         b.count_patches(obj, &mesh)?;
@@ -163,6 +164,22 @@ struct SharedRecords {
 }
 
 impl Builder<'_> {
+    /// A tessellated grid's patches, known from its `cells` before the mesh is built (a
+    /// 4096² grid would take a gigabyte to build only to be refused).
+    fn precount_patches(&self, obj: &Object) -> Result<()> {
+        let (Some(te), MeshSpec::Grid { cells, .. } | MeshSpec::Heightfield { cells, .. }) =
+            (&obj.tessellation, &obj.mesh)
+        else {
+            return Ok(());
+        };
+        let per_cell = if te.domain == tessera_pipelines::Domain::Triangles {
+            2
+        } else {
+            1
+        };
+        self.check_patches(obj, self.patches + cells[0] as u64 * cells[1] as u64 * per_cell)
+    }
+
     /// Adds a tessellated object's patches to the scene's count; over `max_patches` is refused
     /// before anything is uploaded or a pipeline built.
     fn count_patches(&mut self, obj: &Object, mesh: &Mesh) -> Result<()> {
@@ -170,7 +187,12 @@ impl Builder<'_> {
             return Ok(());
         };
         self.patches += mesh.indices.len() as u64 / te.domain.control_points() as u64;
-        if self.patches > self.limits.max_patches {
+        self.check_patches(obj, self.patches)
+    }
+
+    /// The patch budget against `patches`, the scene's count up to `obj`.
+    fn check_patches(&self, obj: &Object, patches: u64) -> Result<()> {
+        if patches > self.limits.max_patches {
             return Err(crate::Error::Input(format!(
                 "{}: objects[{}].tessellation: {}",
                 self.file.display(),
@@ -178,7 +200,7 @@ impl Builder<'_> {
                 crate::scene::Budget::over(
                     "max_patches",
                     "the scene's tessellation patch count, up to this object,",
-                    self.patches,
+                    patches,
                     self.limits.max_patches
                 )
             )));
