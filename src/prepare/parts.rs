@@ -112,7 +112,7 @@ pub(crate) fn build(
     }
     for obj in &scene.objects {
         let load = Instant::now();
-        b.precount_patches(obj)?;
+        b.precount(obj)?;
         let (mut mesh, subparts) = b.load(obj)?;
         b.phases.load_ms += crate::ms_since(load);
         b.count_patches(obj, &mesh)?;
@@ -164,8 +164,36 @@ struct SharedRecords {
 }
 
 impl Builder<'_> {
-    /// A tessellated grid's patches, known from its `cells` before the mesh is built (a
-    /// 4096² grid would take a gigabyte to build only to be refused).
+    /// A generated mesh's triangles and a tessellated grid's patches, known from its `cells`,
+    /// `segments` and `rings` before the mesh is built (a 4096² grid or sphere would take a
+    /// gigabyte to build only to be refused).
+    fn precount(&self, obj: &Object) -> Result<()> {
+        let triangles = match &obj.mesh {
+            MeshSpec::Grid { cells, .. } | MeshSpec::Heightfield { cells, .. } => 2 * cells[0] as u64 * cells[1] as u64,
+            MeshSpec::Sphere { segments, rings, .. } | MeshSpec::Torus { segments, rings, .. } => {
+                2 * *segments as u64 * *rings as u64
+            }
+            // The side and two caps.
+            MeshSpec::Cylinder { segments, .. } => 4 * *segments as u64,
+            MeshSpec::Cube { .. } | MeshSpec::Gltf { .. } => 0,
+        };
+        if triangles > self.limits.max_triangles {
+            return Err(crate::Error::Input(format!(
+                "{}: objects[{}].mesh: {}",
+                self.file.display(),
+                obj.index,
+                crate::scene::Budget::over(
+                    "max_triangles",
+                    "the generated mesh's triangle count",
+                    triangles,
+                    self.limits.max_triangles
+                )
+            )));
+        }
+        self.precount_patches(obj)
+    }
+
+    /// A tessellated grid's patches, known from its `cells` before the mesh is built.
     fn precount_patches(&self, obj: &Object) -> Result<()> {
         let (Some(te), MeshSpec::Grid { cells, .. } | MeshSpec::Heightfield { cells, .. }) =
             (&obj.tessellation, &obj.mesh)

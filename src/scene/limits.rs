@@ -12,7 +12,9 @@ pub struct Budget {
     pub max_objects: u64,
     /// Mesh instances of one glTF file after `EXT_mesh_gpu_instancing` (SimpleInstancing: 125).
     pub max_instances: u64,
-    /// Triangles of one glTF file after instancing (ClearCoatTest: 37,116).
+    /// Triangles of one glTF file after instancing (ClearCoatTest: 37,116), or of one
+    /// generated mesh (a 4096 × 4096 sphere or grid, the most `segments`, `rings` and `cells`
+    /// allow, is 33,554,432).
     pub max_triangles: u64,
     /// Texels of one decoded image (DamagedHelmet: 2048² = 4,194,304 per texture).
     pub max_texels: u64,
