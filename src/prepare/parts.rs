@@ -177,6 +177,10 @@ impl Builder<'_> {
             MeshSpec::Cylinder { segments, .. } => 4 * *segments as u64,
             MeshSpec::Cube { .. } | MeshSpec::Gltf { .. } => 0,
         };
+        if obj.tessellation.is_some() {
+            // A tessellated mesh's triangles are patches (grids: quads, one per cell).
+            return self.precount_patches(obj, triangles);
+        }
         if triangles > self.limits.max_triangles {
             return Err(crate::Error::Input(format!(
                 "{}: objects[{}].mesh: {}",
@@ -190,22 +194,23 @@ impl Builder<'_> {
                 )
             )));
         }
-        self.precount_patches(obj)
+        Ok(())
     }
 
-    /// A tessellated grid's patches, known from its `cells` before the mesh is built.
-    fn precount_patches(&self, obj: &Object) -> Result<()> {
-        let (Some(te), MeshSpec::Grid { cells, .. } | MeshSpec::Heightfield { cells, .. }) =
-            (&obj.tessellation, &obj.mesh)
-        else {
-            return Ok(());
+    /// A tessellated mesh's patches before it is built: its `triangles`, or a grid's cells for
+    /// quad patches.
+    fn precount_patches(&self, obj: &Object, triangles: u64) -> Result<()> {
+        let quads = obj
+            .tessellation
+            .as_ref()
+            .is_some_and(|t| t.domain == tessera_pipelines::Domain::Quads);
+        let patches = match (&obj.mesh, quads) {
+            (MeshSpec::Grid { cells, .. } | MeshSpec::Heightfield { cells, .. }, true) => {
+                cells[0] as u64 * cells[1] as u64
+            }
+            _ => triangles,
         };
-        let per_cell = if te.domain == tessera_pipelines::Domain::Triangles {
-            2
-        } else {
-            1
-        };
-        self.check_patches(obj, self.patches + cells[0] as u64 * cells[1] as u64 * per_cell)
+        self.check_patches(obj, self.patches + patches)
     }
 
     /// Adds a tessellated object's patches to the scene's count; over `max_patches` is refused
