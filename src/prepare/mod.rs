@@ -175,6 +175,12 @@ pub struct GpuScene {
     pub(crate) ctx: Arc<Context>,
 }
 
+/// `FrameBlock.tone`: the tone map, the exposure and the debug view (0: none).
+fn frame_tone(scene: &Scene) -> [f32; 4] {
+    let debug = scene.debug_view.map_or(0, |v| v.index());
+    [scene.tone_map.index() as f32, scene.exposure, debug as f32, 0.0]
+}
+
 /// The device features `scene` needs: tessellation only where something tessellates,
 /// `fillModeNonSolid` only for wireframes.
 pub fn required_features(scene: &Scene) -> EnabledFeatures {
@@ -300,12 +306,7 @@ impl GpuScene {
             target: *target,
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             wire_color: scene.wire_color,
-            tone: [
-                scene.tone_map.index() as f32,
-                scene.exposure,
-                scene.debug_view.map_or(0, |v| v.index()) as f32,
-                0.0,
-            ],
+            tone: frame_tone(scene),
             stats,
             shared,
             ctx,

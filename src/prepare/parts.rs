@@ -181,20 +181,22 @@ impl Builder<'_> {
             // A tessellated mesh's triangles are patches (grids: quads, one per cell).
             return self.precount_patches(obj, triangles);
         }
-        if triangles > self.limits.max_triangles {
-            return Err(crate::Error::Input(format!(
-                "{}: objects[{}].mesh: {}",
-                self.file.display(),
-                obj.index,
-                crate::scene::Budget::over(
-                    "max_triangles",
-                    "the generated mesh's triangle count",
-                    triangles,
-                    self.limits.max_triangles
-                )
-            )));
+        let limit = (self.limits.max_triangles, "max_triangles");
+        self.within(obj, "mesh", limit, "the generated mesh's triangle count", triangles)
+    }
+
+    /// `got` against `limit` (its value and key); over it, the budget's error at
+    /// `objects[i].field`.
+    fn within(&self, obj: &Object, field: &str, (limit, key): (u64, &str), what: &str, got: u64) -> Result<()> {
+        if got <= limit {
+            return Ok(());
         }
-        Ok(())
+        Err(crate::Error::Input(format!(
+            "{}: objects[{}].{field}: {}",
+            self.file.display(),
+            obj.index,
+            crate::scene::Budget::over(key, what, got, limit)
+        )))
     }
 
     /// A tessellated mesh's patches before it is built: its `triangles`, or a grid's cells for
@@ -225,20 +227,14 @@ impl Builder<'_> {
 
     /// The patch budget against `patches`, the scene's count up to `obj`.
     fn check_patches(&self, obj: &Object, patches: u64) -> Result<()> {
-        if patches > self.limits.max_patches {
-            return Err(crate::Error::Input(format!(
-                "{}: objects[{}].tessellation: {}",
-                self.file.display(),
-                obj.index,
-                crate::scene::Budget::over(
-                    "max_patches",
-                    "the scene's tessellation patch count, up to this object,",
-                    patches,
-                    self.limits.max_patches
-                )
-            )));
-        }
-        Ok(())
+        let what = "the scene's tessellation patch count, up to this object,";
+        self.within(
+            obj,
+            "tessellation",
+            (self.limits.max_patches, "max_patches"),
+            what,
+            patches,
+        )
     }
 
     /// The object's mesh, loaded or generated, and its parts.

@@ -345,14 +345,7 @@ pub enum Shading {
 impl Scene {
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let src = std::fs::read_to_string(path).map_err(|e| SceneError {
-            file: path.to_path_buf(),
-            line: None,
-            column: None,
-            key: String::new(),
-            message: format!("cannot read the scene file: {e}"),
-        })?;
-        Self::parse(path, &src)
+        Self::load_with_limits(path, &[])
     }
 
     /// Reads and validates a scene file, with `--limit KEY=N` overrides of its `[limits]`.

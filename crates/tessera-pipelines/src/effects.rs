@@ -387,7 +387,7 @@ impl PipelineKey {
             Pass::WireOverlay => "wire_overlay".to_string(),
             Pass::Debug => "debug".to_string(),
         };
-        if self.pass == Pass::Debug {
+        if matches!(self.pass, Pass::Shaded | Pass::Debug) {
             s += match self.normal_map {
                 NormalMap::None => "/vertex_normal",
                 NormalMap::Tangent => "/normal_map_tangent",
@@ -395,11 +395,6 @@ impl PipelineKey {
             };
         }
         if self.pass == Pass::Shaded {
-            s += match self.normal_map {
-                NormalMap::None => "/vertex_normal",
-                NormalMap::Tangent => "/normal_map_tangent",
-                NormalMap::Object => "/normal_map_object",
-            };
             if self.albedo_texture {
                 s += "/albedo_texture";
             }
