@@ -170,7 +170,13 @@ fn compile(
     macros: &[(&str, &str)],
 ) -> Result<Vec<u8>, String> {
     let mut opts = shaderc::CompileOptions::new().expect("shaderc options");
-    opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+    // Compute stages target Vulkan 1.2 (SPIR-V 1.5): for 1.3, glslang writes the workgroup size
+    // as LocalSizeId, which needs the maintenance4 feature that an engine may not enable.
+    let env = match kind {
+        shaderc::ShaderKind::Compute => shaderc::EnvVersion::Vulkan1_2,
+        _ => shaderc::EnvVersion::Vulkan1_3,
+    };
+    opts.set_target_env(shaderc::TargetEnv::Vulkan, env as u32);
     opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
     opts.set_warnings_as_errors();
     for (m, v) in macros {

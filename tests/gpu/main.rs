@@ -26,6 +26,7 @@ mod pools;
 mod render;
 mod soak;
 mod spirv;
+mod subdivide;
 mod tessellation;
 mod watertight;
 mod watertight_seams;

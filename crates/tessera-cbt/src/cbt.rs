@@ -36,6 +36,31 @@ impl Cbt {
         self.depth
     }
 
+    /// The leaf bits, one 64-bit word per 64 deepest nodes (little-endian: the GPU reads each
+    /// word as two 32-bit halves, low first).
+    pub fn bits(&self) -> &[u64] {
+        &self.bits
+    }
+
+    /// The stored sums, heap-indexed (index 0 unused): nodes at depth ≤ `max_depth − 6`.
+    pub fn sums(&self) -> &[u32] {
+        &self.sums
+    }
+
+    /// A tree from bits read back from a GPU heap; the sums are recomputed from them.
+    pub fn from_bits(max_depth: u32, bits: Vec<u64>) -> Result<Cbt> {
+        let mut t = Cbt::new(max_depth)?;
+        if bits.len() != t.bits.len() {
+            return Err(Error::Words {
+                depth: max_depth,
+                words: bits.len(),
+            });
+        }
+        t.bits = bits;
+        t.reduce();
+        Ok(t)
+    }
+
     /// Bytes of bits and sums: what a GPU buffer of this tree holds.
     pub fn heap_bytes(&self) -> usize {
         self.bits.len() * 8 + self.sums.len() * 4

@@ -28,6 +28,8 @@ pub use subdivision::{Subdivision, UpdateStats, Want};
 pub enum Error {
     #[error("max_depth = {0}: use {min}..={max}", min = MIN_DEPTH, max = MAX_DEPTH)]
     Depth(u32),
+    #[error("a tree of depth {depth} has {} words of bits, not {words}", 1usize << (depth - 6))]
+    Words { depth: u32, words: usize },
 }
 
 /// The crate's result type.
@@ -43,19 +45,23 @@ pub fn depth_of(k: u64) -> u32 {
     63 - k.leading_zeros()
 }
 
-/// Test helper: every leaf edge is on the square's border or has its reverse twin.
-#[cfg(test)]
-pub(crate) fn assert_conforming(s: &Subdivision) {
+/// Whether `cbt`'s leaves tile the square with no T-junction: every leaf edge is on the
+/// square's border or has its reverse twin, and the leaves' areas sum to 1. `Err` names the
+/// first edge without a twin. What a crack-free mesh of the leaves needs; for tests and tools
+/// (it hashes every edge).
+pub fn check_conforming(cbt: &Cbt) -> std::result::Result<(), String> {
     use glam::DVec2;
     use leb::triangle;
     use std::collections::HashSet;
     let key = |p: DVec2| (p.x.to_bits(), p.y.to_bits());
-    let mut edges = HashSet::new();
-    let leaves = s.leaves();
+    let leaves = cbt.leaves();
+    let mut edges = HashSet::with_capacity(3 * leaves.len());
     for &k in &leaves {
         let t = triangle(k);
         for i in 0..3 {
-            assert!(edges.insert((key(t[i]), key(t[(i + 1) % 3]))), "edge twice");
+            if !edges.insert((key(t[i]), key(t[(i + 1) % 3]))) {
+                return Err(format!("leaf {k}: edge {}–{} twice", t[i], t[(i + 1) % 3]));
+            }
         }
     }
     for &k in &leaves {
@@ -63,11 +69,12 @@ pub(crate) fn assert_conforming(s: &Subdivision) {
         for i in 0..3 {
             let (a, b) = (t[i], t[(i + 1) % 3]);
             let on_border = (a.x == b.x && (a.x == 0.0 || a.x == 1.0)) || (a.y == b.y && (a.y == 0.0 || a.y == 1.0));
-            assert!(
-                on_border || edges.contains(&(key(b), key(a))),
-                "leaf {k}: edge {a}–{b} has no twin: a T-junction ({} leaves)",
-                leaves.len()
-            );
+            if !on_border && !edges.contains(&(key(b), key(a))) {
+                return Err(format!(
+                    "leaf {k}: edge {a}–{b} has no twin: a T-junction ({} leaves)",
+                    leaves.len()
+                ));
+            }
         }
     }
     let area: f64 = leaves
@@ -77,5 +84,36 @@ pub(crate) fn assert_conforming(s: &Subdivision) {
             0.5 * (b - a).perp_dot(c - a)
         })
         .sum();
-    assert_eq!(area, 1.0, "the leaves tile the square");
+    if area != 1.0 {
+        return Err(format!("the leaves cover {area} of the square"));
+    }
+    Ok(())
+}
+
+/// Test helper: [`check_conforming`] as an assertion.
+#[cfg(test)]
+pub(crate) fn assert_conforming(s: &Subdivision) {
+    if let Err(e) = check_conforming(s.cbt()) {
+        panic!("{e}");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_split_without_its_neighbour_is_a_t_junction() {
+        let mut t = Cbt::new(8).unwrap();
+        assert_eq!(check_conforming(&t), Ok(()));
+        // Node 2 bisected alone: its hypotenuse, the diagonal, gains a midpoint node 3 lacks.
+        t.set(5);
+        t.reduce();
+        let e = check_conforming(&t).unwrap_err();
+        assert!(e.contains("T-junction"), "{e}");
+        // Splitting node 3 too mends it.
+        t.set(7);
+        t.reduce();
+        assert_eq!(check_conforming(&t), Ok(()));
+    }
 }

@@ -42,6 +42,12 @@ impl Subdivision {
         })
     }
 
+    /// A subdivision from a tree read back from a GPU heap. The tree must be conforming (see
+    /// [`crate::check_conforming`]) for updates to keep it so.
+    pub fn from_cbt(cbt: Cbt) -> Self {
+        Subdivision { cbt }
+    }
+
     pub fn cbt(&self) -> &Cbt {
         &self.cbt
     }
