@@ -147,7 +147,7 @@ fn the_checker_catches_a_missing_file_and_a_missing_heading() {
     assert!(check(&readme, "docs/cli.md#no-such-heading").is_some());
     assert_eq!(
         slug(" Three driver defects, designed around"),
-        "four-driver-defects-designed-around"
+        "three-driver-defects-designed-around"
     );
 }
 
