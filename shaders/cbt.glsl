@@ -2,18 +2,28 @@
 // each 64-bit word of leaf bits is two uints, low first). Heap indices are 1-based; node k has
 // children 2k and 2k + 1 and depth findMSB(k). Included by the cbt_*.comp passes and cbt.vert.
 
+// The compute passes bind the tree as set 0, writable; the leaf draw (cbt.vert, CBT_VERTEX) as
+// set 2, read-only, with `found` bound to the live bits.
+#ifdef CBT_VERTEX
+#define CBT_SET 2
+#define CBT_ACCESS readonly
+layout(constant_id = 30) const uint DEPTH = 16;
+#else
+#define CBT_SET 0
+#define CBT_ACCESS
 layout(constant_id = 0) const uint DEPTH = 16;
 // Invocations per workgroup of the split and merge passes: 64, or 1 on lavapipe (Mesa 22.3),
 // which loses atomicOr/atomicAnd updates that lanes of one workgroup make to one word at once.
 layout(constant_id = 1) const uint GROUP = 64;
+#endif
 
 // The leaf bits, live: split and merge passes set and clear them with atomics.
-layout(set = 0, binding = 0, std430) buffer Bits { uint bits[]; };
+layout(set = CBT_SET, binding = 0, std430) CBT_ACCESS buffer Bits { uint bits[]; };
 // Sums of the nodes at depth <= DEPTH - 6, heap-indexed (index 0 unused).
-layout(set = 0, binding = 1, std430) buffer Sums { uint sums[]; };
+layout(set = CBT_SET, binding = 1, std430) CBT_ACCESS buffer Sums { uint sums[]; };
 // The bits as the pass found them (copied before each pass), so that every thread decodes
 // the same tree while others write the live bits.
-layout(set = 0, binding = 2, std430) readonly buffer Found { uint found[]; };
+layout(set = CBT_SET, binding = 2, std430) readonly buffer Found { uint found[]; };
 
 uint depth_of(uint k) {
     return uint(findMSB(k));

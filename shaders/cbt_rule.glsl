@@ -14,8 +14,9 @@ layout(set = 0, binding = 5, std140) uniform Rule {
     vec4 corner;
     // xyz: the square's u edge; w: height offset.
     vec4 axis_u;
+    // xyz: the square's v edge; w: the map's repeats along u.
     vec4 axis_v;
-    // xyz: the displacement direction (unit).
+    // xyz: the displacement direction (unit); w: the map's repeats along v.
     vec4 up;
 } rule;
 
@@ -28,12 +29,14 @@ vec3 square_point(vec2 uv, float h) {
 }
 
 vec3 terrain_point(vec2 uv) {
-    float h = rule.axis_u.w + rule.corner.w * textureLod(height_map, uv, 0.0).r;
+    // The map repeats uv_repeat times across the square (axis_v.w, up.w), as on the grid.
+    float h = rule.axis_u.w + rule.corner.w * textureLod(height_map, uv * vec2(rule.axis_v.w, rule.up.w), 0.0).r;
     return square_point(uv, h);
 }
 
+// A negative near distance is an orthographic camera: pixels per unit do not fall with distance.
 float pixels(vec3 a, vec3 b) {
-    float d = max(distance(rule.eye.xyz, 0.5 * (a + b)), rule.limits.x);
+    float d = rule.limits.x < 0.0 ? 1.0 : max(distance(rule.eye.xyz, 0.5 * (a + b)), rule.limits.x);
     return distance(a, b) * rule.eye.w / d;
 }
 

@@ -96,6 +96,8 @@ pub enum Error {
     Mesh(#[from] tessera_mesh::Error),
     #[error(transparent)]
     NormalMap(#[from] tessera_normalmap::Error),
+    #[error(transparent)]
+    Subdivide(#[from] tessera_subdivide::Error),
     /// The scene needs device features the context was not created with.
     #[error(
         "{}: this scene needs the device feature(s) {}, which the device was not created with; \

@@ -103,6 +103,8 @@ pub struct Stats {
     /// patch visible (`None` if any object is adaptive).
     pub expected_tessellated_triangles: Option<u64>,
     pub static_triangles: u64,
+    /// Leaves of each subdivided object after the last frame (empty where nothing subdivides).
+    pub subdivision_leaves: Vec<u32>,
 }
 
 impl Stats {
@@ -290,6 +292,8 @@ fn record_frame(
     if let Some(q) = &t.queries {
         q.begin(cmd, 0);
     }
+    // Compute subdivision before the pass that draws its leaves (nothing where none is).
+    scene.record_compute(cmd, params)?;
     begin_rendering(d, cmd, t, clear, scene.target().far_depth(), (width, height));
     let counts = scene.record(cmd, params);
     // SAFETY: matches cmd_begin_rendering above (also when recording failed, so cmd can end).

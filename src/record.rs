@@ -8,7 +8,7 @@ use tessera_pipelines::gpu::{box_outside, frustum_planes, FrameUniforms, Light, 
 use tessera_pipelines::Pass;
 use tessera_vk::vk;
 
-use crate::prepare::GpuScene;
+use crate::prepare::{map_part_rule, GpuScene};
 use crate::scene::{Camera, Scene};
 use crate::{Error, Result};
 
@@ -96,6 +96,65 @@ impl GpuScene {
         self.write_slot(slot, &frame, params)?;
         self.gather_draws(params);
         Ok(self.bind_and_draw(cmd, slot, params))
+    }
+
+    /// Records the compute passes of every subdivided object for this frame's camera into
+    /// `cmd`, which must be recording outside any rendering pass, before the pass that
+    /// [`GpuScene::record`]s the same `params`. It splits and merges each tree against the
+    /// camera and writes the leaf draw's arguments, with the barriers the draw needs after it.
+    /// For a scene with nothing subdivided it records nothing.
+    ///
+    /// Trees carry over from frame to frame, so frames must reach the GPU in the order they
+    /// were recorded, on one queue.
+    pub fn record_compute(&mut self, cmd: vk::CommandBuffer, params: &FrameParams<'_>) -> Result<()> {
+        if self.trees.trees.is_empty() {
+            return Ok(());
+        }
+        if params.slot as usize >= self.slots.len() {
+            return Err(Error::SlotOutOfRange {
+                slot: params.slot,
+                frames_in_flight: self.slots.len() as u32,
+            });
+        }
+        let frame = self.frame_uniforms(params);
+        for t in &mut self.trees.trees {
+            let part = &self.parts[t.part];
+            let rule = map_part_rule(&frame, part, part.model_relative(params.origin), t.target_px);
+            t.subdivider.record_update(cmd, params.slot, &rule)?;
+        }
+        Ok(())
+    }
+
+    /// Brings every tree to the fixed point of `params`' camera, waiting for the GPU: as many
+    /// updates as the deepest tree has levels (each update splits a leaf at most one level),
+    /// in one submission. For a still camera (offscreen renders, tests) before the frames;
+    /// a moving camera instead converges over frames, one update each.
+    pub fn settle_subdivision(&mut self, params: &FrameParams<'_>) -> Result<()> {
+        let Some(levels) = self.trees.trees.iter().map(|t| t.subdivider.max_depth()).max() else {
+            return Ok(());
+        };
+        let ctx = self.ctx.clone();
+        let mut failed = None;
+        ctx.submit_and_wait("tessera.subdivision.settle", |cmd| {
+            for _ in 0..levels {
+                if let Err(e) = self.record_compute(cmd, params) {
+                    failed = Some(e);
+                    break;
+                }
+            }
+            Ok(())
+        })?;
+        failed.map_or(Ok(()), Err)
+    }
+
+    /// Leaves per subdivided object, as the GPU holds them now (waits for the queue; for
+    /// `--stats` and tests), in part order.
+    pub fn subdivision_leaves(&self) -> Result<Vec<u32>> {
+        let mut out = Vec::with_capacity(self.trees.trees.len());
+        for t in &self.trees.trees {
+            out.push(t.subdivider.read_back()?.draw_vertices / 3);
+        }
+        Ok(out)
     }
 
     /// The frame block: camera, lights moved with the origin, ambient and tone map.

@@ -205,6 +205,7 @@ impl Renderer {
         let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;
         let mut gpu_scene = GpuScene::prepare(self, scene, &t.desc(), &prepare)?;
         let prepare_ms = crate::ms_since(start);
+        gpu_scene.settle_subdivision(&params)?;
         let frames = opts.frames.max(1);
         let mut gpu_ms = Vec::new();
         let mut stats = None;
@@ -222,6 +223,7 @@ impl Renderer {
         let readback_ms = crate::ms_since(readback);
         let prepared = gpu_scene.stats().clone();
         let (static_triangles, expected) = gpu_scene.triangle_counts();
+        let subdivision_leaves = gpu_scene.subdivision_leaves()?;
         let objects = gpu_scene.object_effects();
         // Every submit above waited for its fence, so nothing is pending: drop in reverse order.
         drop(t);
@@ -250,6 +252,7 @@ impl Renderer {
                 patches: counts.patches,
                 expected_tessellated_triangles: expected,
                 static_triangles,
+                subdivision_leaves,
             },
         })
     }

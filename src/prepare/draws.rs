@@ -5,7 +5,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use glam::{DVec3, Mat4, Vec3};
-use tessera_pipelines::draw::Draw;
+use tessera_pipelines::draw::{Draw, LeafDraw};
 use tessera_pipelines::gpu::{box_outside, frustum_planes};
 use tessera_pipelines::{PipelineKey, TargetDesc, Wireframe};
 use tessera_vk::vk;
@@ -25,7 +25,8 @@ pub(crate) struct Draws {
     pub pipelines_built: Vec<String>,
 }
 
-/// Gets every part's pipelines and builds its draws.
+/// Gets every part's pipelines and builds its draws (`leaves`: per part, a subdivided part's
+/// leaf draw).
 pub(crate) fn build_draws(
     shared: &Shared,
     target: &TargetDesc,
@@ -33,6 +34,7 @@ pub(crate) fn build_draws(
     p: &Parts,
     geometry: &Geometry,
     material_sets: &[vk::DescriptorSet],
+    leaves: &[Option<LeafDraw>],
     warnings: &mut Vec<String>,
 ) -> Result<Draws> {
     let mut pipelines = shared.pipelines();
@@ -65,7 +67,13 @@ pub(crate) fn build_draws(
             let pipeline = pipelines.get(&key)?;
             labels.push(key.label());
             by_key.insert(format!("{key:?}"), pipeline);
-            let draw = part_draw(&key, pipeline, part, oi as u32, geometry, material_sets[part.material]);
+            let mut draw = part_draw(&key, pipeline, part, oi as u32, geometry, material_sets[part.material]);
+            if let Some(l) = leaves[oi] {
+                // Leaves of a tree, not the mesh: no vertex or index buffer.
+                draw.leaves = Some(l);
+                draw.vertex_buffer = vk::Buffer::null();
+                draw.index_buffer = vk::Buffer::null();
+            }
             draws.push((key.pass, draw));
         }
         part_draws.push(PartDraws {
@@ -115,6 +123,7 @@ fn part_draw(
         patch_base: part.patch_base,
         material_set,
         patch: part.patch,
+        leaves: None,
     }
 }
 

@@ -44,7 +44,8 @@ pub(crate) fn material_needs(p: &Parts) -> Vec<MaterialNeeds> {
         n.metal_rough |= e.metal_rough_texture;
         n.occlusion |= e.occlusion_texture;
         n.normal |= e.normal_map != NormalMap::None;
-        n.height |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some();
+        let subdivision_displaces = e.subdivision.is_some() && part.object_data.displacement[0] != 0.0;
+        n.height |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some() || subdivision_displaces;
         n.height_mips |= e.parallax.is_some_and(|p| p.precomputed_lod);
         if n.texel_world.is_none() {
             n.texel_world = part.world_per_uv;

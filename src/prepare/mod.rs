@@ -10,6 +10,7 @@ mod material_textures;
 pub(crate) mod materials;
 mod meshes;
 mod parts;
+mod subdivision;
 pub(crate) mod textures;
 
 use std::collections::HashMap;
@@ -30,6 +31,8 @@ use draws::build_draws;
 use geometry::upload_geometry;
 use material_textures::{material_needs, upload_textures};
 use parts::Part;
+pub(crate) use subdivision::map_part_rule;
+use subdivision::{build_trees, Trees};
 
 /// How a [`GpuScene`] is prepared.
 #[derive(Debug, Clone, Copy)]
@@ -118,6 +121,11 @@ pub struct PreparedStats {
     pub watertight_bytes: u64,
     /// Debug names of the textures created (e.g. `materials.paving.normal`).
     pub textures: Vec<String>,
+    /// Compute pipelines built for subdivided objects (`cbt_split.comp/d24`, …); empty where
+    /// nothing subdivides.
+    pub compute_pipelines: Vec<String>,
+    /// Bytes of the subdivision trees' heaps on the GPU.
+    pub subdivision_heap_bytes: u64,
     pub warnings: Vec<String>,
     pub phases: PhaseTimes,
 }
@@ -146,6 +154,8 @@ pub(crate) struct PartDraws {
 /// still pending (wait on the fence of the last frame first). It never waits for the device.
 pub struct GpuScene {
     // Field order is drop order.
+    /// Compute subdivision's trees (empty where nothing subdivides).
+    pub(crate) trees: Trees,
     pub(crate) slots: Vec<Slot>,
     // Held, never read: they own the GPU objects the recorded draws use.
     #[allow(dead_code)]
@@ -258,6 +268,7 @@ impl GpuScene {
             &mut phases,
         )?;
         let t = Instant::now();
+        let trees = build_trees(&shared, opts.frames_in_flight, &p, &tex.views, up)?;
         let geometry = upload_geometry(&p, up)?;
         let objects: Vec<ObjectData> = p.parts.iter().map(|q| q.object_data).collect();
         let sets = build_descriptors(
@@ -271,7 +282,17 @@ impl GpuScene {
         )?;
         phases.upload_ms += ms_since(t);
         let t = Instant::now();
-        let draws = build_draws(&shared, target, opts, &p, &geometry, &sets.material_sets, &mut warnings)?;
+        let leaves = trees.leaf_draws(p.parts.len());
+        let draws = build_draws(
+            &shared,
+            target,
+            opts,
+            &p,
+            &geometry,
+            &sets.material_sets,
+            &leaves,
+            &mut warnings,
+        )?;
         phases.pipelines_ms += ms_since(t);
         phases.total_ms = ms_since(start);
         for w in &warnings {
@@ -284,6 +305,12 @@ impl GpuScene {
             texture_bytes: tex.bytes,
             watertight_bytes: geometry.watertight_bytes,
             textures: tex.images.iter().map(|i| i.name().to_string()).collect(),
+            compute_pipelines: trees
+                .trees
+                .iter()
+                .flat_map(|t| t.subdivider.pipeline_labels())
+                .collect(),
+            subdivision_heap_bytes: trees.heap_bytes(),
             warnings,
             phases,
         };
@@ -291,6 +318,7 @@ impl GpuScene {
         let mut buffers = geometry.buffers;
         buffers.extend(sets.buffers);
         Ok(GpuScene {
+            trees,
             slots: sets.slots,
             pool: sets.pool,
             buffers,
@@ -387,6 +415,11 @@ impl GpuScene {
         let mut static_triangles = 0u64;
         let mut expected = Some(0u64);
         for (p, &culled) in self.parts.iter().zip(&self.culled) {
+            if p.subdivision.is_some() {
+                // Leaves are counted on the GPU; the CPU cannot predict them.
+                expected = None;
+                continue;
+            }
             if p.patch.is_none() && !culled {
                 static_triangles += (p.index_count / 3) as u64;
             }

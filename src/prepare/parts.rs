@@ -42,6 +42,8 @@ pub(crate) struct Part {
     /// Index of the part's mesh's first vertex in [`Parts::watertight`]'s vertex records (0
     /// when it displaces nothing).
     pub patch_base: u32,
+    /// Compute subdivision instead of the mesh: the leaves are drawn, the mesh is not.
+    pub subdivision: Option<crate::scene::SubdivisionSpec>,
 }
 
 impl Part {
@@ -419,7 +421,15 @@ impl Builder<'_> {
         let t = obj.tessellation.as_ref();
         od.misc[ObjectData::FRUSTUM_CULL] = t.map(|t| t.frustum_cull as u32 as f32).unwrap_or(0.0);
         od.misc[ObjectData::CULL_BACKFACES] = t.map(|t| t.cull_backfaces as u32 as f32).unwrap_or(0.0);
-        let (pad, pad_per_scale) = if effects.tessellation.is_some_and(|t| t.displace) {
+        let subdivided_pad = subdivision_data(obj, m, &mut od);
+        let (pad, pad_per_scale) = if let Some(pad) = subdivided_pad {
+            let per_scale = if pad > 0.0 {
+                m.midlevel.abs().max((1.0 - m.midlevel).abs())
+            } else {
+                0.0
+            };
+            (pad, per_scale)
+        } else if effects.tessellation.is_some_and(|t| t.displace) {
             // Shared directions at hard edges stretch displacement (a cube's corner by √3).
             let stretch = shared.map_or(1.0, |s| s.max_scale);
             od.displacement[2] *= stretch;
@@ -447,8 +457,27 @@ impl Builder<'_> {
             pad_per_scale,
             world_per_uv,
             patch_base: shared.map_or(0, |s| s.base),
+            subdivision: obj.subdivision,
         })
     }
+}
+
+/// A subdivided grid's object data: its size and UV repeat in `outer` (what `cbt.vert` lays the
+/// leaves out by) and, where the material displaces, its scale and midlevel. The bounds'
+/// padding for displacement; `None` for an object that is not subdivided.
+fn subdivision_data(obj: &Object, m: &MatDesc, od: &mut ObjectData) -> Option<f32> {
+    let (Some(_), crate::scene::MeshSpec::Grid { size, uv_repeat, .. }) = (&obj.subdivision, &obj.mesh) else {
+        return None;
+    };
+    od.outer = [size.x, size.y, uv_repeat.x, uv_repeat.y];
+    if !displaces(m) {
+        return Some(0.0);
+    }
+    let s = m.height_scale;
+    od.displacement[0] = s;
+    od.displacement[1] = m.midlevel;
+    od.displacement[2] = s.abs() * m.midlevel.abs().max((1.0 - m.midlevel).abs());
+    Some(od.displacement[2])
 }
 
 /// What a glTF material asks for that Tessera does not do, said once per object.
@@ -512,6 +541,7 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         specular: !wire_only && m.specular.max_element() > 0.0,
         double_sided: m.double_sided,
         debug_view: false,
+        subdivision: obj.subdivision.map(|s| s.max_depth as u8),
         parallax: m.parallax.filter(|_| has_normal && tess.is_none()).map(|p| Parallax {
             method: p.method,
             shadows: p.shadows,

@@ -251,6 +251,8 @@ pub(crate) struct FileObject {
     /// "phong" or "pbr" (default: pbr for glTF materials, phong for the scene's).
     pub(crate) shading: Option<String>,
     pub(crate) tessellation: Option<FileTessellation>,
+    /// Compute subdivision (`tessera-subdivide`): `{ mode = "cbt", target_px, max_depth }`.
+    pub(crate) subdivision: Option<FileSubdivision>,
     pub(crate) tangents: Option<String>,
     /// Overrides the green-channel convention of a glTF file's normal maps.
     pub(crate) normal_convention: Option<String>,
@@ -282,6 +284,14 @@ pub(crate) struct FileTessellation {
     pub(crate) cull_backfaces: bool,
     #[serde(default = "yes")]
     pub(crate) frustum_cull: bool,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct FileSubdivision {
+    pub(crate) mode: Option<String>,
+    pub(crate) target_px: Option<f32>,
+    pub(crate) max_depth: Option<u32>,
 }
 
 pub(crate) fn yes() -> bool {

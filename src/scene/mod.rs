@@ -294,6 +294,23 @@ pub enum MeshSpec {
     },
 }
 
+/// `subdivision = { mode = "cbt", target_px, max_depth }`: the grid becomes the leaves of a
+/// longest-edge bisection kept in a concurrent binary tree, split and merged every frame in
+/// compute passes until each leaf's longest edge spans at most `target_px` pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SubdivisionSpec {
+    pub target_px: f32,
+    /// The deepest level a leaf may reach (`tessera_cbt::MIN_DEPTH..=MAX_DEPTH`).
+    pub max_depth: u32,
+}
+
+impl SubdivisionSpec {
+    /// The target when none is given (the example).
+    pub const DEFAULT_TARGET_PX: f32 = 4.0;
+    /// The depth when none is given: a 6 MiB heap, 1 px leaves on a 4 km terrain near the eye.
+    pub const DEFAULT_MAX_DEPTH: u32 = 24;
+}
+
 /// Tessellation settings as given (levels are checked against the device when rendering).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TessellationSpec {
@@ -323,6 +340,8 @@ pub struct Object {
     pub transform: DMat4,
     pub wireframe: Wireframe,
     pub tessellation: Option<TessellationSpec>,
+    /// Compute subdivision of a grid instead of a mesh (never with `tessellation`).
+    pub subdivision: Option<SubdivisionSpec>,
     pub tangent_method: tessera_mesh::tangents::Method,
     /// For glTF objects: `Some(false)` reads their normal maps as DirectX (green down).
     pub normal_green_up: Option<bool>,
@@ -480,5 +499,51 @@ mod tests {
         );
         // Zero and negative levels pass parsing; the renderer raises them to 1 with a warning.
         assert!(with("{ outer = [0, -3, 1, 1], inner = [0.5, 100] }").is_ok());
+    }
+
+    #[test]
+    fn subdivision_is_checked_and_replaces_tessellation() {
+        let with = |t: &str| parse(&format!("{MIN}subdivision = {t}\n"));
+        let s = with("{ mode = \"cbt\" }").unwrap();
+        let o = &s.objects[0];
+        assert_eq!(
+            o.subdivision,
+            Some(SubdivisionSpec {
+                target_px: SubdivisionSpec::DEFAULT_TARGET_PX,
+                max_depth: SubdivisionSpec::DEFAULT_MAX_DEPTH
+            })
+        );
+        assert!(o.tessellation.is_none());
+        let s = with("{ target_px = 2.5, max_depth = 12 }").unwrap();
+        assert_eq!(s.objects[0].subdivision.unwrap().max_depth, 12);
+        for (table, key, says) in [
+            ("{ mode = \"leb\" }", "objects[0].subdivision.mode", "cbt"),
+            ("{ target_px = 0 }", "objects[0].subdivision.target_px", "0.5..=1024"),
+            ("{ target_px = nan }", "objects[0].subdivision.target_px", "0.5..=1024"),
+            ("{ max_depth = 5 }", "objects[0].subdivision.max_depth", "6..=28"),
+            ("{ max_depth = 29 }", "objects[0].subdivision.max_depth", "6..=28"),
+        ] {
+            let e = with(table).unwrap_err();
+            assert_eq!(e.key, key, "{table}: {e}");
+            assert!(e.to_string().contains(says), "{table}: {e}");
+        }
+        let both = parse(&format!("{MIN}subdivision = {{}}\ntessellation = {{ level = 4 }}\n")).unwrap_err();
+        assert_eq!(both.key, "objects[0].subdivision", "{both}");
+        assert!(both.to_string().contains("not both"), "{both}");
+        let sphere = parse(&format!(
+            "{}subdivision = {{}}\n",
+            MIN.replace("\"grid\"", "\"sphere\"")
+        ))
+        .unwrap_err();
+        assert!(sphere.to_string().contains("refines a grid"), "{sphere}");
+        let wire = parse(&format!("{MIN}subdivision = {{}}\nwireframe = \"overlay\"\n")).unwrap_err();
+        assert!(wire.to_string().contains("wireframe"), "{wire}");
+        let debug = parse(&format!(
+            "[render]\ndebug_view = \"normals\"\n{MIN}subdivision = {{}}\n"
+        ))
+        .unwrap_err();
+        assert_eq!(debug.key, "render.debug_view", "{debug}");
+        let typo = with("{ target = 3 }").unwrap_err();
+        assert!(typo.to_string().contains("target"), "{typo}");
     }
 }

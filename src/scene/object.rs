@@ -29,7 +29,11 @@ impl Validator<'_> {
         let transform = self.object_transform(i, o)?;
         let (shading, wireframe, tangent_method) = self.object_style(i, o)?;
         let gltf_height = self.gltf_height(i, o, &mesh)?;
-        let tessellation = self.object_tessellation(i, o, &mesh, mat, gltf_height.is_some())?;
+        let subdivision = self.object_subdivision(i, o, &mesh, mat, wireframe)?;
+        let tessellation = match subdivision {
+            Some(_) => None,
+            None => self.object_tessellation(i, o, &mesh, mat, gltf_height.is_some())?,
+        };
         let normal_green_up = match o.normal_convention.as_deref() {
             None => None,
             Some(c) => Some(self.choice(
@@ -54,6 +58,7 @@ impl Validator<'_> {
             transform,
             wireframe,
             tessellation,
+            subdivision,
             tangent_method,
         })
     }
@@ -308,6 +313,66 @@ impl Validator<'_> {
                 ))
             }
         })
+    }
+
+    /// The `subdivision` table: a grid's compute subdivision, instead of tessellation.
+    fn object_subdivision(
+        &self,
+        i: usize,
+        o: &FileObject,
+        mesh: &MeshSpec,
+        mat: Option<&Material>,
+        wireframe: Wireframe,
+    ) -> Result<Option<SubdivisionSpec>, SceneError> {
+        let Some(sd) = &o.subdivision else { return Ok(None) };
+        let k = |field: &str| format!("objects[{i}].subdivision{field}");
+        if o.tessellation.is_some() {
+            return Err(self.err(
+                k(""),
+                "an object is tessellated or subdivided, not both; drop its tessellation table or its subdivision table",
+            ));
+        }
+        if let Some(m) = sd.mode.as_deref() {
+            self.choice(&k(".mode"), m, &[("cbt", ())])?;
+        }
+        let target_px = sd.target_px.unwrap_or(SubdivisionSpec::DEFAULT_TARGET_PX);
+        if !(target_px.is_finite() && (0.5..=1024.0).contains(&target_px)) {
+            return Err(self.err(
+                k(".target_px"),
+                format!("{target_px} must be a pixel length in 0.5..=1024"),
+            ));
+        }
+        let max_depth = sd.max_depth.unwrap_or(SubdivisionSpec::DEFAULT_MAX_DEPTH);
+        let depths = tessera_cbt::MIN_DEPTH..=tessera_cbt::MAX_DEPTH;
+        if !depths.contains(&max_depth) {
+            return Err(self.err(
+                k(".max_depth"),
+                format!(
+                    "{max_depth} must be in {}..={} (the heap doubles with each level: 6 MiB at 24)",
+                    depths.start(),
+                    depths.end()
+                ),
+            ));
+        }
+        let refuse = |why: &str| Err(self.err(k(""), why.to_string()));
+        match mesh {
+            MeshSpec::Grid { .. } => {}
+            MeshSpec::Heightfield { .. } => {
+                return refuse("a heightfield is already displaced on the CPU; use mesh = \"grid\" to subdivide")
+            }
+            _ => {
+                return refuse(
+                    "compute subdivision refines a grid; use mesh = \"grid\" (or tessellation for other meshes)",
+                )
+            }
+        }
+        if mat.is_some_and(|m| m.parallax.is_some()) {
+            return refuse("the material uses parallax, which is per-pixel on a static mesh; drop the subdivision table or the parallax");
+        }
+        if wireframe != Wireframe::Off {
+            return refuse("subdivided leaves are drawn shaded only; drop the object's wireframe key");
+        }
+        Ok(Some(SubdivisionSpec { target_px, max_depth }))
     }
 
     /// The tessellation table, or adaptive levels by default where the material displaces.

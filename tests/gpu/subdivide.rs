@@ -58,6 +58,7 @@ fn rule(i: u32, target_px: f32) -> TerrainRule {
         up: Vec3::Y,
         height_scale: 0.0,
         height_offset: 0.0,
+        uv_repeat: glam::Vec2::ONE,
     }
 }
 
@@ -177,5 +178,209 @@ fn two_gpu_runs_give_the_same_leaves() {
     assert!(leaves > 5_000, "the path refines the terrain ({leaves} leaves)");
     eprintln!("two runs of 16 frames at depth 18: identical, {leaves} leaves at the end");
     drop(ctx);
+    gpu.finish();
+}
+
+/// A paved ground of 8 m × 8 m, displaced up to 0.3 m, subdivided (`{subdivision}`), over an
+/// unlit green plane (a hole shows green) and a magenta background (as in
+/// `tests/gpu/watertight.rs`). The plane is 0.6 m smaller on each side, so that the cameras of
+/// [`walk`] (at least 0.55 m down per metre across) never see it past the ground's raised rim.
+fn watertight_ground(subdivision: &str) -> tessera::scene::Scene {
+    crate::common::parse(&format!(
+        r#"
+[render]
+width = 320
+height = 240
+background = [1.0, 0.0, 1.0]
+[camera]
+position = [3.0, 6.0, 9.5]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 45
+[[lights]]
+position = [-3.0, 3.0, 3.5]
+[materials.paving]
+albedo = "../textures/paving_albedo.png"
+height = "../textures/paving_height.png"
+height_scale = 0.3
+displace = true
+[materials.hole_marker]
+diffuse = [0.0, 0.0, 0.0]
+ambient = [0.0, 0.0, 0.0]
+specular = [0.0, 0.0, 0.0]
+emissive = [0.0, 1.0, 0.0]
+[[objects]]
+mesh = "grid"
+size = [8.0, 8.0]
+uv_repeat = [2.0, 2.0]
+material = "paving"
+subdivision = {subdivision}
+[[objects]]
+mesh = "grid"
+size = [6.8, 6.8]
+material = "hole_marker"
+translation = [0.0, -0.01, 0.0]
+"#
+    ))
+}
+
+fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
+    img.pixels().filter(|p| p.0[..3] == rgb).count()
+}
+
+/// Draws `scene` along a camera path of `frames` frames, one update each (so the tree is
+/// mid-adaptation, the case a T-junction would show in), and returns per frame the green
+/// (hole) and magenta (background) pixels and the leaves.
+fn walk(gpu: &Gpu, scene: &tessera::scene::Scene, frames: u32, knobs: tessera::TestKnobs) -> Vec<(usize, usize, u32)> {
+    let ctx = gpu.renderer.context();
+    let (w, h) = (scene.width, scene.height);
+    let t = tessera::OffscreenTarget::new(ctx, w, h, tessera_vk::ColorFormat::Rgba8Srgb).expect("target");
+    let opts = tessera::PrepareOptions {
+        frames_in_flight: 1,
+        testing: knobs,
+        ..Default::default()
+    };
+    let mut prepared = tessera::GpuScene::prepare(&gpu.renderer, scene, &t.desc(), &opts).expect("prepare");
+    let mut out = Vec::new();
+    for i in 0..frames {
+        let mut camera = scene.camera;
+        let a = i as f64 * 0.35;
+        camera.position = glam::DVec3::new(9.0 * a.sin(), 7.0 + 2.0 * (0.5 * a).cos(), 9.0 * a.cos());
+        let params = tessera::FrameParams::from_camera(scene, &camera, w, h);
+        t.draw(&mut prepared, &params, scene.background).expect("draw");
+        let tessera::Pixels::Srgb8(img) = t.read().expect("read") else {
+            panic!("an sRGB target")
+        };
+        let leaves = prepared.subdivision_leaves().expect("leaves")[0];
+        out.push((count(&img, [0, 255, 0]), count(&img, [255, 0, 255]), leaves));
+    }
+    out
+}
+
+/// Longest-edge bisection keeps the leaves conforming, and the vertex stage displaces a shared
+/// corner identically in every leaf: no hole through the ground at any frame of a moving camera,
+/// from the first update (4 leaves) to over 10,000, at targets of 2 to 24 px.
+#[test]
+fn subdivided_ground_is_watertight_while_the_camera_moves() {
+    let gpu = Gpu::new();
+    for (table, frames) in [
+        ("{ target_px = 2, max_depth = 18 }", 20),
+        ("{ target_px = 7, max_depth = 13 }", 14),
+        ("{ target_px = 24, max_depth = 24 }", 10),
+    ] {
+        let seen = walk(&gpu, &watertight_ground(table), frames, Default::default());
+        let px = 320 * 240;
+        for (i, &(holes, background, leaves)) in seen.iter().enumerate() {
+            assert_eq!(holes, 0, "{table} frame {i}: {holes} hole pixels ({leaves} leaves)");
+            assert!(
+                background > px / 20,
+                "{table} frame {i}: the background shows around the ground"
+            );
+            assert!(
+                background < px * 3 / 4,
+                "{table} frame {i}: the ground fills the middle"
+            );
+        }
+        let leaves: Vec<u32> = seen.iter().map(|s| s.2).collect();
+        eprintln!("{table}: leaves per frame {leaves:?}, no hole pixel");
+        assert!(leaves.windows(2).any(|w| w[0] != w[1]), "{table}: the tree adapts");
+    }
+    let most = walk(
+        &gpu,
+        &watertight_ground("{ target_px = 2, max_depth = 18 }"),
+        20,
+        Default::default(),
+    )
+    .iter()
+    .map(|s| s.2)
+    .max()
+    .unwrap();
+    assert!(most > 10_000, "the finest walk reaches {most} leaves");
+    gpu.finish();
+}
+
+/// Positive control: with the anisotropic height sampler that cracks patch edges on lavapipe,
+/// the vertex stage samples a shared corner differently in neighbouring leaves and the same
+/// check finds holes.
+#[test]
+fn the_hole_check_sees_an_anisotropic_height_sampler() {
+    let gpu = Gpu::new();
+    let knobs = tessera::TestKnobs {
+        anisotropic_height_sampler: true,
+        ..Default::default()
+    };
+    let seen = walk(&gpu, &watertight_ground("{ target_px = 6, max_depth = 12 }"), 8, knobs);
+    let holes: usize = seen.iter().map(|s| s.0).sum();
+    eprintln!("anisotropic height sampler: {holes} hole pixels over 8 frames");
+    assert!(holes > 0, "the check must see cracks it is meant to catch");
+    gpu.finish();
+}
+
+/// Effect economy: a scene that subdivides nothing builds no compute pipeline and runs no
+/// compute invocation (counted by the GPU); a subdivided one runs the passes, lists their
+/// pipelines, draws its leaves with no tessellation (though its material displaces) and
+/// settles to a fixed point before the frame.
+#[test]
+fn only_a_subdivided_scene_runs_compute() {
+    let mut gpu = Gpu::new();
+    for plain in ["assets/scenes/paved_ground.toml", "assets/scenes/terrain.toml"] {
+        let f = gpu.render_file(plain);
+        let ps = f.stats.pipeline_statistics.expect("pipeline statistics on lavapipe");
+        assert_eq!(ps.compute_shader_invocations, 0, "{plain}");
+        assert!(f.stats.prepared.compute_pipelines.is_empty(), "{plain}");
+        assert!(f.stats.subdivision_leaves.is_empty(), "{plain}");
+        assert_eq!(f.stats.prepared.subdivision_heap_bytes, 0, "{plain}");
+    }
+    let f = gpu.render(
+        &watertight_ground("{ target_px = 6, max_depth = 16 }"),
+        &tessera::RenderOptions::default(),
+    );
+    let ps = f.stats.pipeline_statistics.unwrap();
+    assert!(ps.compute_shader_invocations > 0);
+    assert_eq!(ps.tessellation_evaluation_shader_invocations, 0, "leaves, not patches");
+    assert_eq!(
+        f.stats.prepared.compute_pipelines,
+        [
+            "cbt_split.comp/d16",
+            "cbt_merge.comp/d16",
+            "cbt_reduce.comp/d16",
+            "cbt_args.comp/d16"
+        ]
+    );
+    let leaves = f.stats.subdivision_leaves[0];
+    // The leaf draw's vertices are three a leaf; the marker plane adds its own 4 to 6 (its
+    // indexed draw may reuse shaded vertices).
+    let v = ps.vertex_shader_invocations;
+    assert!(
+        (3 * leaves as u64 + 4..=3 * leaves as u64 + 6).contains(&v),
+        "{v} vertices for {leaves} leaves"
+    );
+    assert!(leaves > 1_000, "{leaves} leaves");
+    let img = crate::common::srgb(&f);
+    assert_eq!(count(img, [0, 255, 0]), 0, "no hole after settling");
+    // A second frame of the same camera changes nothing: the settled tree is a fixed point.
+    let twice = gpu.render(
+        &watertight_ground("{ target_px = 6, max_depth = 16 }"),
+        &tessera::RenderOptions {
+            frames: 2,
+            ..Default::default()
+        },
+    );
+    assert_eq!(twice.stats.subdivision_leaves, f.stats.subdivision_leaves);
+    // No NaN reaches a pixel (a float target keeps what the shader wrote).
+    let float = gpu.render(
+        &watertight_ground("{ target_px = 6, max_depth = 16 }"),
+        &tessera::RenderOptions {
+            format: tessera_vk::ColorFormat::Rgba32Float,
+            ..Default::default()
+        },
+    );
+    let tessera::Pixels::Float(img) = &float.pixels else {
+        panic!("a float target")
+    };
+    assert!(tessera::all_finite(img), "every pixel finite");
+    eprintln!(
+        "settled at {leaves} leaves; {} compute invocations in the frame's update",
+        ps.compute_shader_invocations
+    );
     gpu.finish();
 }

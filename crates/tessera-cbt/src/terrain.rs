@@ -15,7 +15,7 @@ pub struct View {
     pub eye: DVec3,
     /// Pixels per world unit at distance 1 (`FrameBlock.viewport.z`).
     pub pixels_per_unit: f64,
-    /// Distances below this count as this (`FrameBlock.viewport.w`).
+    /// Distances below this count as this (`FrameBlock.viewport.w`; negative: orthographic).
     pub near: f64,
     pub target_px: f64,
     /// World-space planes, inside where `dot(xyz, p) + w ≥ 0`.
@@ -38,7 +38,12 @@ impl View {
 
     /// Pixels the segment `a`–`b` spans, from its endpoints only (symmetric, so neighbours agree).
     pub fn pixels(&self, a: DVec3, b: DVec3) -> f64 {
-        let d = self.eye.distance(0.5 * (a + b)).max(self.near);
+        // A negative near distance is an orthographic camera (as in `FrameBlock.viewport.w`).
+        let d = if self.near < 0.0 {
+            1.0
+        } else {
+            self.eye.distance(0.5 * (a + b)).max(self.near)
+        };
         a.distance(b) * self.pixels_per_unit / d
     }
 

@@ -118,15 +118,19 @@ fn is_user_error(e: &tessera::Error) -> bool {
         E::MissingFeatures { .. } | E::UnsupportedSamples { .. } | E::ImageSize { .. } => true,
         // Engine API misuse, which the CLI never does.
         E::SlotOutOfRange { .. } | E::UnknownObject { .. } => false,
-        E::Vk(v) | E::Pipelines(tessera_pipelines::Error::Vk(v)) => matches!(
-            v,
-            V::Loader(_)
-                | V::ValidationLayerMissing
-                | V::DeviceNotFound { .. }
-                | V::NoSuitableDevice { .. }
-                | V::MissingFeatures { .. }
-                | V::Invalid { .. }
-        ),
+        E::Vk(v) | E::Pipelines(tessera_pipelines::Error::Vk(v)) | E::Subdivide(tessera_subdivide::Error::Vk(v)) => {
+            matches!(
+                v,
+                V::Loader(_)
+                    | V::ValidationLayerMissing
+                    | V::DeviceNotFound { .. }
+                    | V::NoSuitableDevice { .. }
+                    | V::MissingFeatures { .. }
+                    | V::Invalid { .. }
+            )
+        }
+        // The scene validates the depth; the rest is a missing shader or a bad frame slot.
+        E::Subdivide(_) => false,
         E::Pipelines(p) => matches!(
             p,
             tessera_pipelines::Error::InvalidLevel { .. } | tessera_pipelines::Error::PatchTooLarge { .. }

@@ -63,6 +63,10 @@ pub fn to_json(s: &Stats) -> Value {
         "patches": s.patches,
         "expected_tessellated_triangles": s.expected_tessellated_triangles,
         "static_triangles": s.static_triangles,
+        // Compute subdivision: what it built and drew (empty where no object subdivides).
+        "compute_pipelines": s.prepared.compute_pipelines,
+        "subdivision_leaves": s.subdivision_leaves,
+        "subdivision_heap_bytes": s.prepared.subdivision_heap_bytes,
         "vertex_bytes": s.prepared.vertex_bytes,
         "index_bytes": s.prepared.index_bytes,
         "texture_bytes": s.prepared.texture_bytes,

@@ -74,13 +74,15 @@ pub struct SpecData {
     pub alpha_to_coverage: vk::Bool32,
     /// Debug pipelines: the material's normal map kind ([`NormalMap::index`]).
     pub normal_map_kind: u32,
+    /// The leaf draw: the tree's depth (`DEPTH` in `cbt.glsl`, constant 30; 0 elsewhere).
+    pub cbt_depth: u32,
 }
 
 /// The `constant_id` of each [`SpecData`] field, in field order (3 is unused).
-pub const SPEC_IDS: [u32; 17] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17];
+pub const SPEC_IDS: [u32; 18] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 30];
 
 impl SpecData {
-    pub fn values(&self) -> [u32; 17] {
+    pub fn values(&self) -> [u32; 18] {
         [
             self.albedo,
             self.specular,
@@ -99,6 +101,7 @@ impl SpecData {
             self.texture_transform,
             self.alpha_to_coverage,
             self.normal_map_kind,
+            self.cbt_depth,
         ]
     }
 }
@@ -187,7 +190,14 @@ fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
         ));
     }
     let mut v = Vec::with_capacity(4);
-    if let Some(t) = key.tessellation {
+    if key.subdivision.is_some() {
+        let Some(m) = nm.filter(|_| key.tessellation.is_none() && parallax.is_none() && !extra) else {
+            return Err(Error::Unsupported(
+                "compute subdivision draws shaded leaves without tessellation, parallax, vertex colours or a second UV set".into(),
+            ));
+        };
+        v.push((vk::ShaderStageFlags::VERTEX, n::cbt_vert(m)));
+    } else if let Some(t) = key.tessellation {
         v.push((vk::ShaderStageFlags::VERTEX, n::patch_vert(nm, patch_extra)));
         v.push((
             vk::ShaderStageFlags::TESSELLATION_CONTROL,
@@ -239,6 +249,7 @@ fn spec(key: &PipelineKey) -> SpecData {
         texture_transform: on(key.uv_transform),
         alpha_to_coverage: key.alpha_to_coverage() as u32,
         normal_map_kind: if debug { key.normal_map.index() } else { 0 },
+        cbt_depth: key.subdivision.map_or(0, u32::from),
     }
 }
 
@@ -341,6 +352,10 @@ pub fn vertex_input(
                 input_rate: vk::VertexInputRate::VERTEX,
             });
         }
+    }
+    if attributes.is_empty() {
+        // A stage that reads no vertex (the leaf draw) binds no buffer.
+        bindings.clear();
     }
     (bindings, attributes)
 }

@@ -16,6 +16,15 @@ pub struct PatchDraw {
     pub max_rounded_level: u32,
 }
 
+/// A subdivided object's leaves: set 2 (the tree) and the `VkDrawIndirectCommand` the
+/// subdivision's batch pass wrote (`tessera_subdivide::Subdivider::draw_args`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LeafDraw {
+    pub tree_set: vk::DescriptorSet,
+    pub args: vk::Buffer,
+    pub offset: u64,
+}
+
 /// One object's draw.
 #[derive(Debug, Clone, Copy)]
 pub struct Draw {
@@ -35,6 +44,8 @@ pub struct Draw {
     pub patch_base: u32,
     pub material_set: vk::DescriptorSet,
     pub patch: Option<PatchDraw>,
+    /// Leaves of a tree instead of a mesh (the vertex and index buffers are null).
+    pub leaves: Option<LeafDraw>,
 }
 
 /// What [`record`] issued.
@@ -59,6 +70,11 @@ pub fn record(
     for draw in draws {
         bound.bind(d, cmd, layouts, draw);
         push_constants(d, cmd, layouts, draw);
+        if let Some(l) = draw.leaves {
+            record_leaves(d, cmd, layouts, &l);
+            counts.draw_calls += 1;
+            continue;
+        }
         match draw.patch {
             None => {
                 // SAFETY: the index range lies inside the bound index buffer.
@@ -88,6 +104,24 @@ pub fn record(
         }
     }
     counts
+}
+
+/// Binds the tree as set 2 and draws its leaves, three vertices each, as many as the batch
+/// pass counted.
+fn record_leaves(d: &tessera_vk::ash::Device, cmd: vk::CommandBuffer, layouts: &Layouts, l: &LeafDraw) {
+    // SAFETY: the set matches set 2 of the shared pipeline layout.
+    unsafe {
+        d.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::GRAPHICS,
+            layouts.pipeline,
+            2,
+            &[l.tree_set],
+            &[],
+        )
+    };
+    // SAFETY: the buffer holds a VkDrawIndirectCommand at `offset` and has INDIRECT_BUFFER usage.
+    unsafe { d.cmd_draw_indirect(cmd, l.args, l.offset, 1, 16) };
 }
 
 /// What is bound, so that consecutive draws sharing state bind it once.
@@ -123,7 +157,7 @@ impl Bound {
             };
             self.material = draw.material_set;
         }
-        if draw.vertex_buffer != self.vertices {
+        if draw.vertex_buffer != vk::Buffer::null() && draw.vertex_buffer != self.vertices {
             // SAFETY: the buffer is live and has VERTEX_BUFFER usage.
             unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertex_buffer], &[0]) };
             self.vertices = draw.vertex_buffer;
@@ -138,7 +172,7 @@ impl Bound {
             unsafe { d.cmd_bind_vertex_buffers(cmd, 2, &[draw.uv1_buffer], &[0]) };
             self.uvs1 = draw.uv1_buffer;
         }
-        if draw.index_buffer != self.indices {
+        if draw.index_buffer != vk::Buffer::null() && draw.index_buffer != self.indices {
             // SAFETY: the buffer is live and has INDEX_BUFFER usage.
             unsafe { d.cmd_bind_index_buffer(cmd, draw.index_buffer, 0, vk::IndexType::UINT32) };
             self.indices = draw.index_buffer;

@@ -162,6 +162,9 @@ pub struct EffectSet {
     pub parallax: Option<Parallax>,
     /// A debug view replaces shading (`[render] debug_view`); which one is a uniform.
     pub debug_view: bool,
+    /// Compute subdivision (`tessera-subdivide`) instead of a mesh: the leaves of a tree of this
+    /// depth, drawn by `cbt.vert`. Never with tessellation, parallax or wireframes.
+    pub subdivision: Option<u8>,
 }
 
 impl EffectSet {
@@ -228,6 +231,9 @@ impl EffectSet {
                 v.push("displacement".into());
             }
         }
+        if self.subdivision.is_some() {
+            v.push("subdivision_cbt".into());
+        }
         if self.debug_view {
             v.push("debug_view".into());
         }
@@ -261,6 +267,7 @@ impl EffectSet {
             occlusion_texture: self.occlusion_texture,
             specular: self.specular,
             tessellation: tess,
+            subdivision: self.subdivision,
             double_sided: self.double_sided,
             parallax: self.parallax,
             target: *target,
@@ -333,6 +340,8 @@ pub struct PipelineKey {
     pub occlusion_texture: bool,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
+    /// The depth of the tree whose leaves `cbt.vert` draws (no vertex buffers).
+    pub subdivision: Option<u8>,
     pub double_sided: bool,
     pub parallax: Option<Parallax>,
     pub target: TargetDesc,
@@ -445,6 +454,9 @@ impl PipelineKey {
             }
         }
         match self.tessellation {
+            None if self.subdivision.is_some() => {
+                s += &format!("/subdivided_cbt_d{}", self.subdivision.unwrap_or_default())
+            }
             None => s += "/static_mesh",
             Some(t) => {
                 s += &format!(
@@ -523,6 +535,7 @@ mod tests {
             metal_rough_texture: false,
             occlusion_texture: false,
             debug_view: false,
+            subdivision: None,
         };
         let keys = paved.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT));
         assert_eq!(keys.len(), 2);
@@ -534,5 +547,27 @@ mod tests {
         );
         assert!(paved.names().contains(&"displacement".to_string()));
         assert!(paved.names().contains(&"tessellation_quads_equal_fixed".to_string()));
+
+        // Compute subdivision: the leaf draw's own vertex stage, no vertex buffer, the depth as
+        // a specialisation constant.
+        let subdivided = EffectSet {
+            normal_map: NormalMap::Tangent,
+            specular: true,
+            subdivision: Some(20),
+            ..Default::default()
+        };
+        assert!(subdivided.names().contains(&"subdivision_cbt".to_string()));
+        let key = subdivided.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
+        assert_eq!(key.label(), "shaded/normal_map_tangent/specular/subdivided_cbt_d20");
+        let d = crate::describe(&key).unwrap();
+        assert_eq!(d.vertex_shader(), "cbt.nm1.vert");
+        assert_eq!((d.spec.cbt_depth, d.patch_control_points), (20, 0));
+        assert!(crate::describe::vertex_input(&key, &[]).0.is_empty(), "no vertex buffer");
+        let wire = EffectSet {
+            wireframe: Wireframe::Only,
+            ..subdivided
+        };
+        let wire_key = wire.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
+        assert!(crate::describe(&wire_key).is_err(), "leaves are drawn shaded only");
     }
 }

@@ -53,7 +53,9 @@ const GEOMETRY: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
 const ALL: vk::ShaderStageFlags =
     vk::ShaderStageFlags::from_raw(GEOMETRY.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw());
 const SAMPLED: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
-    vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::TESSELLATION_EVALUATION.as_raw(),
+    vk::ShaderStageFlags::FRAGMENT.as_raw()
+        | vk::ShaderStageFlags::TESSELLATION_EVALUATION.as_raw()
+        | vk::ShaderStageFlags::VERTEX.as_raw(),
 );
 
 const fn texture(binding: u32) -> BindingDesc {
@@ -110,6 +112,29 @@ pub const MATERIAL_SET: [BindingDesc; 1 + MATERIAL_TEXTURES] = [
 ];
 
 /// The Vulkan binding for a table row.
+/// Set 2 of a subdivided object's draw (`shaders/cbt.vert`): the tree's live bits, its sums,
+/// and the bits again where `cbt.glsl` decodes from (the draw reads the tree as it stands).
+pub const SUBDIVISION_SET: [BindingDesc; 3] = [
+    BindingDesc {
+        binding: 0,
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::VERTEX,
+    },
+    BindingDesc {
+        binding: 1,
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::VERTEX,
+    },
+    BindingDesc {
+        binding: 2,
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::VERTEX,
+    },
+];
+
 pub fn map_binding(b: &BindingDesc) -> vk::DescriptorSetLayoutBinding<'static> {
     vk::DescriptorSetLayoutBinding::default()
         .binding(b.binding)
@@ -152,38 +177,48 @@ pub struct Layouts {
     ctx: Arc<Context>,
     pub frame: vk::DescriptorSetLayout,
     pub material: vk::DescriptorSetLayout,
+    /// Set 2: a subdivided object's tree, read by `shaders/cbt.vert`.
+    pub subdivision: vk::DescriptorSetLayout,
     pub pipeline: vk::PipelineLayout,
+}
+
+/// A set layout from `table`; on failure, destroys `made` (the layouts made before it).
+fn set_layout(
+    ctx: &Context,
+    table: &[BindingDesc],
+    name: &str,
+    made: &[vk::DescriptorSetLayout],
+) -> Result<vk::DescriptorSetLayout> {
+    let device = ctx.device();
+    let bindings: Vec<_> = table.iter().map(map_binding).collect();
+    let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+    // SAFETY: valid create info on a live device.
+    match unsafe { device.create_descriptor_set_layout(&info, None) } {
+        Ok(l) => {
+            ctx.set_name(l, name);
+            Ok(l)
+        }
+        Err(result) => {
+            for &l in made {
+                // SAFETY: the layouts made so far are unused.
+                unsafe { device.destroy_descriptor_set_layout(l, None) };
+            }
+            Err(tessera_vk::Error::Vk {
+                call: "vkCreateDescriptorSetLayout",
+                result,
+            }
+            .into())
+        }
+    }
 }
 
 impl Layouts {
     pub fn new(ctx: &Arc<Context>) -> Result<Self> {
         let device = ctx.device();
-        let frame_bindings: Vec<_> = FRAME_SET.iter().map(map_binding).collect();
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&frame_bindings);
-        // SAFETY: valid create info on a live device.
-        let frame =
-            unsafe { device.create_descriptor_set_layout(&info, None) }.map_err(|result| tessera_vk::Error::Vk {
-                call: "vkCreateDescriptorSetLayout",
-                result,
-            })?;
-        ctx.set_name(frame, "tessera.layout.frame");
-        let material_bindings: Vec<_> = MATERIAL_SET.iter().map(map_binding).collect();
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&material_bindings);
-        // SAFETY: valid create info on a live device.
-        let material = match unsafe { device.create_descriptor_set_layout(&info, None) } {
-            Ok(l) => l,
-            Err(result) => {
-                // SAFETY: `frame` is unused.
-                unsafe { device.destroy_descriptor_set_layout(frame, None) };
-                return Err(tessera_vk::Error::Vk {
-                    call: "vkCreateDescriptorSetLayout",
-                    result,
-                }
-                .into());
-            }
-        };
-        ctx.set_name(material, "tessera.layout.material");
-        let sets = [frame, material];
+        let frame = set_layout(ctx, &FRAME_SET, "tessera.layout.frame", &[])?;
+        let material = set_layout(ctx, &MATERIAL_SET, "tessera.layout.material", &[frame])?;
+        let subdivision = set_layout(ctx, &SUBDIVISION_SET, "tessera.layout.subdivision", &[frame, material])?;
+        let sets = [frame, material, subdivision];
         let push = [vk::PushConstantRange::default()
             .stage_flags(GEOMETRY)
             .offset(0)
@@ -195,10 +230,10 @@ impl Layouts {
         let pipeline = match unsafe { device.create_pipeline_layout(&info, None) } {
             Ok(l) => l,
             Err(result) => {
-                // SAFETY: the set layouts are unused.
-                unsafe { device.destroy_descriptor_set_layout(material, None) };
-                // SAFETY: as above.
-                unsafe { device.destroy_descriptor_set_layout(frame, None) };
+                for l in sets {
+                    // SAFETY: the set layouts are unused.
+                    unsafe { device.destroy_descriptor_set_layout(l, None) };
+                }
                 return Err(tessera_vk::Error::Vk {
                     call: "vkCreatePipelineLayout",
                     result,
@@ -211,6 +246,7 @@ impl Layouts {
             ctx: ctx.clone(),
             frame,
             material,
+            subdivision,
             pipeline,
         })
     }
@@ -305,6 +341,8 @@ impl Drop for Layouts {
         // SAFETY: the owner guarantees no pipeline using these layouts is in flight.
         unsafe { d.destroy_pipeline_layout(self.pipeline, None) };
         // SAFETY: as above.
+        unsafe { d.destroy_descriptor_set_layout(self.subdivision, None) };
+        // SAFETY: as above.
         unsafe { d.destroy_descriptor_set_layout(self.material, None) };
         // SAFETY: as above.
         unsafe { d.destroy_descriptor_set_layout(self.frame, None) };
@@ -339,7 +377,7 @@ mod tests {
 
     #[test]
     fn tables_number_their_bindings_in_order_and_map_one_to_one() {
-        for table in [&FRAME_SET[..], &MATERIAL_SET[..]] {
+        for table in [&FRAME_SET[..], &MATERIAL_SET[..], &SUBDIVISION_SET[..]] {
             for (i, b) in table.iter().enumerate() {
                 assert_eq!(b.binding, i as u32);
                 let v = map_binding(b);

@@ -21,6 +21,10 @@ fn tan(nm: Option<NormalMap>) -> &'static str {
     v::TANGENTS[(nm == Some(NormalMap::Tangent)) as usize].0
 }
 
+/// The leaf draw's vertex stage (shaded variants only).
+pub fn cbt_vert(nm: NormalMap) -> String {
+    v::cbt_vert(nm_name(Some(nm)))
+}
 pub fn mesh_vert(nm: Option<NormalMap>) -> String {
     v::mesh_vert(nm_name(nm))
 }
@@ -61,6 +65,7 @@ mod tests {
     fn every_variant_a_key_names_is_in_the_table() {
         let table: std::collections::HashSet<String> = [
             "mesh.vert",
+            "cbt.vert",
             "shade.frag",
             "patch.vert",
             "patch.tesc",
@@ -101,6 +106,7 @@ mod tests {
         }
         for nm in maps {
             names.push(shade_frag(nm));
+            names.push(cbt_vert(nm));
             for (c, u) in [(true, false), (false, true), (true, true)] {
                 names.push(mesh_extra_vert(nm, c, u));
                 names.push(shade_extra_frag(nm, c, u));

@@ -36,6 +36,10 @@ fn x(extra: bool) -> &'static str {
 pub fn mesh_vert(nm: &str) -> String {
     format!("mesh.{nm}.vert")
 }
+/// The leaf draw's vertex stage of shading variant `nm` (a subdivided grid, `shaders/cbt.vert`).
+pub fn cbt_vert(nm: &str) -> String {
+    format!("cbt.{nm}.vert")
+}
 /// The static-mesh vertex stage that also reads and hands on `COLOR_0` (`color`) and
 /// `TEXCOORD_1` (`uv1`); at least one of them.
 pub fn mesh_extra_vert(nm: &str, color: bool, uv1: bool) -> String {
@@ -124,6 +128,10 @@ pub fn permutations(file: &str) -> Vec<(String, Macros)> {
             ));
             v
         }
+        "cbt.vert" => NORMAL_MAPS[..3]
+            .iter()
+            .map(|(n, nv)| (cbt_vert(n), vec![("NM", *nv)]))
+            .collect(),
         "patch.vert" => TANGENTS
             .iter()
             .flat_map(|(t, tv)| {

@@ -144,6 +144,14 @@ impl Subdivider {
         })
     }
 
+    /// The compute pipelines it built, as `cbt_split.comp/d24`.
+    pub fn pipeline_labels(&self) -> Vec<String> {
+        crate::SHADER_NAMES
+            .iter()
+            .map(|n| format!("{n}/d{}", self.depth))
+            .collect()
+    }
+
     /// The tree's depth.
     pub fn max_depth(&self) -> u32 {
         self.depth

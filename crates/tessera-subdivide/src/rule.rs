@@ -1,7 +1,7 @@
 //! The split and merge rule's uniform block (`Rule` in `shaders/cbt_rule.glsl`) and its pure
 //! construction from a camera and a terrain's placement.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 
 /// `Rule` in `shaders/cbt_rule.glsl` (std140: twelve `vec4`s).
 #[repr(C)]
@@ -23,9 +23,11 @@ pub struct TerrainRule {
     /// The frustum's view-projection (Vulkan depth 0..1).
     pub view_proj: Mat4,
     pub eye: Vec3,
-    /// Pixels per world unit at distance 1: `0.5 · height_px / tan(fov_y / 2)`.
+    /// Pixels per world unit at distance 1: `0.5 · height_px / tan(fov_y / 2)`
+    /// (`FrameUniforms::viewport[2]`).
     pub pixels_per_unit: f32,
-    /// Distances below this count as this.
+    /// Distances below this count as this; negative: an orthographic camera, whose pixels per
+    /// unit do not fall with distance (`FrameUniforms::viewport[3]`).
     pub near: f32,
     /// A leaf splits while its longest edge spans more than this many pixels.
     pub target_px: f32,
@@ -35,9 +37,11 @@ pub struct TerrainRule {
     pub axis_v: Vec3,
     /// The displacement direction (unit).
     pub up: Vec3,
-    /// Height `offset + scale · map(uv)` along `up`.
+    /// Height `offset + scale · map(uv · uv_repeat)` along `up`.
     pub height_scale: f32,
     pub height_offset: f32,
+    /// How often the map repeats across the square along u and v.
+    pub uv_repeat: Vec2,
 }
 
 /// The uniform block for `r`. The height range used for culling spans the map's whole
@@ -52,8 +56,8 @@ pub fn map_rule(r: &TerrainRule) -> RuleBlock {
         limits: [r.near, r.target_px, ends[0].min(ends[1]), ends[0].max(ends[1])],
         corner: v4(r.corner, r.height_scale),
         axis_u: v4(r.axis_u, r.height_offset),
-        axis_v: v4(r.axis_v, 0.0),
-        up: v4(r.up.normalize_or_zero(), 0.0),
+        axis_v: v4(r.axis_v, r.uv_repeat.x),
+        up: v4(r.up.normalize_or_zero(), r.uv_repeat.y),
     }
 }
 
@@ -75,6 +79,7 @@ mod tests {
             up: Vec3::new(0.0, 2.0, 0.0),
             height_scale: -3.0,
             height_offset: 1.0,
+            uv_repeat: Vec2::new(4.0, 2.0),
         }
     }
 
@@ -88,7 +93,8 @@ mod tests {
         let b = map_rule(&rule());
         // A negative scale still gives low ≤ high.
         assert_eq!(&b.limits, &[0.1, 8.0, -2.0, 1.0]);
-        assert_eq!(b.up, [0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(b.up, [0.0, 1.0, 0.0, 2.0]);
+        assert_eq!(b.axis_v[3], 4.0);
         assert_eq!((b.corner[3], b.axis_u[3]), (-3.0, 1.0));
         // Every plane is normalised and has the point looked at inside it.
         for p in b.planes {
