@@ -654,6 +654,37 @@ impl Tessera {
         }
     }
 
+    /// The frame's parameters for the engine's camera and slot.
+    fn params<'a>(
+        &self,
+        scene: &'a tessera::scene::Scene,
+        slot: u32,
+        camera: &tessera::scene::Camera,
+        (w, h): (u32, u32),
+    ) -> tessera::FrameParams<'a> {
+        // Camera-relative: Tessera renders `world − origin`, so the view is a rotation only. An
+        // engine that keeps a world-space view matrix sets `view` and a zero `origin` instead.
+        let mut params = tessera::FrameParams::from_camera(scene, camera, w, h);
+        params.slot = slot;
+        params.proj = self.projection(camera, w as f32 / h as f32);
+        params
+    }
+
+    /// Records the compute passes (subdivided objects; nothing otherwise), before the
+    /// engine's pass.
+    fn record_compute(
+        &mut self,
+        scene: &tessera::scene::Scene,
+        cmd: vk::CommandBuffer,
+        slot: u32,
+        camera: &tessera::scene::Camera,
+        size: (u32, u32),
+    ) -> AnyResult<()> {
+        let params = self.params(scene, slot, camera, size);
+        self.gpu_scene.record_compute(cmd, &params)?;
+        Ok(())
+    }
+
     /// Records the scene inside the engine's pass, seen through the engine's camera.
     fn record(
         &mut self,
@@ -661,13 +692,9 @@ impl Tessera {
         cmd: vk::CommandBuffer,
         slot: u32,
         camera: &tessera::scene::Camera,
-        (w, h): (u32, u32),
+        size: (u32, u32),
     ) -> AnyResult<()> {
-        // Camera-relative: Tessera renders `world − origin`, so the view is a rotation only. An
-        // engine that keeps a world-space view matrix sets `view` and a zero `origin` instead.
-        let mut params = tessera::FrameParams::from_camera(scene, camera, w, h);
-        params.slot = slot;
-        params.proj = self.projection(camera, w as f32 / h as f32);
+        let params = self.params(scene, slot, camera, size);
         self.gpu_scene.record(cmd, &params)?;
         Ok(())
     }
@@ -704,6 +731,9 @@ fn record_frame(
     barrier(device, cmd, depth.image, DEPTH_ASPECT, (u, ds_l), (all, all));
     if let Some(r) = resolve {
         barrier(device, cmd, r.image, COLOR_ASPECT, (u, ca_l), (all, all));
+    }
+    if o.tessera {
+        tessera.record_compute(scene, cmd, slot as u32, camera, (o.width, o.height))?;
     }
     begin_pass(
         device,

@@ -25,16 +25,21 @@ pub(crate) struct Draws {
     pub pipelines_built: Vec<String>,
 }
 
-/// Gets every part's pipelines and builds its draws (`leaves`: per part, a subdivided part's
-/// leaf draw).
+/// What the draws bind besides geometry: each material's set, and per part a subdivided
+/// part's leaf draw.
+pub(crate) struct PartBindings<'a> {
+    pub material_sets: &'a [vk::DescriptorSet],
+    pub leaves: &'a [Option<LeafDraw>],
+}
+
+/// Gets every part's pipelines and builds its draws.
 pub(crate) fn build_draws(
     shared: &Shared,
     target: &TargetDesc,
     opts: &PrepareOptions,
     p: &Parts,
     geometry: &Geometry,
-    material_sets: &[vk::DescriptorSet],
-    leaves: &[Option<LeafDraw>],
+    bind: &PartBindings<'_>,
     warnings: &mut Vec<String>,
 ) -> Result<Draws> {
     let mut pipelines = shared.pipelines();
@@ -67,8 +72,15 @@ pub(crate) fn build_draws(
             let pipeline = pipelines.get(&key)?;
             labels.push(key.label());
             by_key.insert(format!("{key:?}"), pipeline);
-            let mut draw = part_draw(&key, pipeline, part, oi as u32, geometry, material_sets[part.material]);
-            if let Some(l) = leaves[oi] {
+            let mut draw = part_draw(
+                &key,
+                pipeline,
+                part,
+                oi as u32,
+                geometry,
+                bind.material_sets[part.material],
+            );
+            if let Some(l) = bind.leaves[oi] {
                 // Leaves of a tree, not the mesh: no vertex or index buffer.
                 draw.leaves = Some(l);
                 draw.vertex_buffer = vk::Buffer::null();

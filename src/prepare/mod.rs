@@ -27,7 +27,7 @@ use crate::renderer::{Renderer, Shared};
 use crate::scene::Scene;
 use crate::{ms_since, Error, Result};
 use descriptors::build_descriptors;
-use draws::build_draws;
+use draws::{build_draws, PartBindings};
 use geometry::upload_geometry;
 use material_textures::{material_needs, upload_textures};
 use parts::Part;
@@ -283,16 +283,11 @@ impl GpuScene {
         phases.upload_ms += ms_since(t);
         let t = Instant::now();
         let leaves = trees.leaf_draws(p.parts.len());
-        let draws = build_draws(
-            &shared,
-            target,
-            opts,
-            &p,
-            &geometry,
-            &sets.material_sets,
-            &leaves,
-            &mut warnings,
-        )?;
+        let bind = PartBindings {
+            material_sets: &sets.material_sets,
+            leaves: &leaves,
+        };
+        let draws = build_draws(&shared, target, opts, &p, &geometry, &bind, &mut warnings)?;
         phases.pipelines_ms += ms_since(t);
         phases.total_ms = ms_since(start);
         for w in &warnings {

@@ -166,3 +166,30 @@ fn reversed_z_and_4x_msaa_targets_work() {
         "4 samples resolve to different edge pixels than 1"
     );
 }
+
+/// A subdivided scene in the engine: `record_compute` goes into the engine's command buffer
+/// before its pass, the tree refines over the frames (one update each), and the engine's
+/// messenger sees nothing.
+#[test]
+fn the_engine_runs_compute_subdivision_before_its_pass() {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let o = EngineOptions {
+        own_object: false,
+        frames: 12,
+        ..Default::default()
+    };
+    let scene = common::repo().join("assets/scenes/ground_subdivided.toml");
+    let r = example::run(&scene, &o).unwrap_or_else(|e| panic!("engine: {e}"));
+    assert!(r.messages.is_empty(), "messages: {:?}", r.messages);
+    assert_eq!(r.frames.len(), 12);
+    // Every frame draws the ground: neither all background nor no background.
+    for (i, img) in r.frames.iter().enumerate() {
+        let bg = img.get_pixel(0, 0).0;
+        let near = |p: &image::Rgba<u8>| (0..3).all(|c| p.0[c].abs_diff(bg[c]) <= 2);
+        let share = img.pixels().filter(|p| near(p)).count() as f32 / (img.width() * img.height()) as f32;
+        assert!(
+            (0.05..0.9).contains(&share),
+            "frame {i}: {share} of the image is background"
+        );
+    }
+}

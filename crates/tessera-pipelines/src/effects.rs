@@ -562,7 +562,10 @@ mod tests {
         let d = crate::describe(&key).unwrap();
         assert_eq!(d.vertex_shader(), "cbt.nm1.vert");
         assert_eq!((d.spec.cbt_depth, d.patch_control_points), (20, 0));
-        assert!(crate::describe::vertex_input(&key, &[]).0.is_empty(), "no vertex buffer");
+        assert!(
+            crate::describe::vertex_input(&key, &[]).0.is_empty(),
+            "no vertex buffer"
+        );
         let wire = EffectSet {
             wireframe: Wireframe::Only,
             ..subdivided

@@ -227,7 +227,8 @@ impl Uploads {
                 new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 src_stage: vk::PipelineStageFlags2::COPY,
                 src_access: vk::AccessFlags2::TRANSFER_WRITE,
-                dst_stage: vk::PipelineStageFlags2::ALL_GRAPHICS,
+                // Compute too: compute subdivision samples height maps in its split rule.
+                dst_stage: vk::PipelineStageFlags2::ALL_GRAPHICS | vk::PipelineStageFlags2::COMPUTE_SHADER,
                 dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
                 ..*b
             })
@@ -239,12 +240,20 @@ impl Uploads {
             let mb = [vk::MemoryBarrier2::default()
                 .src_stage_mask(vk::PipelineStageFlags2::COPY)
                 .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_INPUT | vk::PipelineStageFlags2::ALL_GRAPHICS)
+                // Compute and indirect arguments too: compute subdivision's trees.
+                .dst_stage_mask(
+                    vk::PipelineStageFlags2::VERTEX_INPUT
+                        | vk::PipelineStageFlags2::ALL_GRAPHICS
+                        | vk::PipelineStageFlags2::COMPUTE_SHADER
+                        | vk::PipelineStageFlags2::DRAW_INDIRECT,
+                )
                 .dst_access_mask(
                     vk::AccessFlags2::VERTEX_ATTRIBUTE_READ
                         | vk::AccessFlags2::INDEX_READ
                         | vk::AccessFlags2::UNIFORM_READ
-                        | vk::AccessFlags2::SHADER_STORAGE_READ,
+                        | vk::AccessFlags2::SHADER_STORAGE_READ
+                        | vk::AccessFlags2::SHADER_STORAGE_WRITE
+                        | vk::AccessFlags2::INDIRECT_COMMAND_READ,
                 )];
             let dep = vk::DependencyInfo::default().memory_barriers(&mb);
             // SAFETY: cmd is recording outside a render pass.

@@ -156,6 +156,9 @@ impl App {
         if let Some(q) = &s.statistics {
             q.begin(cmd, 0);
         }
+        // Compute subdivision before the pass that draws its leaves (nothing where none is).
+        self.for_each_side(slot, extent, |gpu, p| gpu.record_compute(cmd, p))?;
+        let s = &self.win.as_ref().expect("a window").frames.slots[slot];
         let bg = self.scene.background;
         let far = self.left.as_ref().map_or(1.0, |l| l.gpu.target().far_depth());
         frame::begin_scene_pass(&ctx, cmd, s, view, extent, [bg.x, bg.y, bg.z, 1.0], far);
@@ -196,10 +199,23 @@ impl App {
 
     /// Records the left half (the whole view unless split) and the right half.
     fn record_scenes(&mut self, cmd: vk::CommandBuffer, slot: usize, extent: vk::Extent2D) -> Result<()> {
+        let t = Instant::now();
+        self.for_each_side(slot, extent, |gpu, p| gpu.record(cmd, p).map(|_| ()))?;
+        self.live.record_ms = t.elapsed().as_secs_f64() * 1e3;
+        Ok(())
+    }
+
+    /// Calls `f` with each shown scene and its frame parameters: the left half (the whole view
+    /// unless split) and the right half, through the one camera.
+    fn for_each_side(
+        &mut self,
+        slot: usize,
+        extent: vk::Extent2D,
+        mut f: impl FnMut(&mut tessera::GpuScene, &FrameParams<'_>) -> tessera::Result<()>,
+    ) -> Result<()> {
         let split = self.right.is_some();
         let half = if split { (extent.width / 2).max(1) } else { extent.width };
         let camera = self.controller.camera;
-        let t = Instant::now();
         let mut halves = [
             (self.left.as_mut(), 0u32, half),
             (self.right.as_mut(), half, extent.width - half),
@@ -220,9 +236,8 @@ impl App {
             };
             p.viewport = area;
             p.scissor = area;
-            side.gpu.record(cmd, &p)?;
+            f(&mut side.gpu, &p)?;
         }
-        self.live.record_ms = t.elapsed().as_secs_f64() * 1e3;
         Ok(())
     }
 
