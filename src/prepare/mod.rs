@@ -290,25 +290,7 @@ impl GpuScene {
         let draws = build_draws(&shared, target, opts, &p, &geometry, &bind, &mut warnings)?;
         phases.pipelines_ms += ms_since(t);
         phases.total_ms = ms_since(start);
-        for w in &warnings {
-            log::warn!("{w}");
-        }
-        let stats = PreparedStats {
-            pipelines_built: draws.pipelines_built,
-            vertex_bytes: geometry.vertex_bytes,
-            index_bytes: geometry.index_bytes,
-            texture_bytes: tex.bytes,
-            watertight_bytes: geometry.watertight_bytes,
-            textures: tex.images.iter().map(|i| i.name().to_string()).collect(),
-            compute_pipelines: trees
-                .trees
-                .iter()
-                .flat_map(|t| t.subdivider.pipeline_labels())
-                .collect(),
-            subdivision_heap_bytes: trees.heap_bytes(),
-            warnings,
-            phases,
-        };
+        let stats = prepared_stats(draws.pipelines_built, &geometry, &tex, &trees, warnings, phases);
         let draw_count: usize = draws.part_draws.iter().map(|d| d.draws.len()).sum();
         let mut buffers = geometry.buffers;
         buffers.extend(sets.buffers);
@@ -425,6 +407,36 @@ impl GpuScene {
             };
         }
         (static_triangles, expected)
+    }
+}
+
+/// What preparation made, for `--stats`; logs the warnings.
+fn prepared_stats(
+    pipelines_built: Vec<String>,
+    geometry: &geometry::Geometry,
+    tex: &material_textures::Textures,
+    trees: &Trees,
+    warnings: Vec<String>,
+    phases: PhaseTimes,
+) -> PreparedStats {
+    for w in &warnings {
+        log::warn!("{w}");
+    }
+    PreparedStats {
+        pipelines_built,
+        vertex_bytes: geometry.vertex_bytes,
+        index_bytes: geometry.index_bytes,
+        texture_bytes: tex.bytes,
+        watertight_bytes: geometry.watertight_bytes,
+        textures: tex.images.iter().map(|i| i.name().to_string()).collect(),
+        compute_pipelines: trees
+            .trees
+            .iter()
+            .flat_map(|t| t.subdivider.pipeline_labels())
+            .collect(),
+        subdivision_heap_bytes: trees.heap_bytes(),
+        warnings,
+        phases,
     }
 }
 

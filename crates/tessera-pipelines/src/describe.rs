@@ -172,6 +172,11 @@ fn debug_stages(key: &PipelineKey) -> Vec<(vk::ShaderStageFlags, String)> {
 
 /// The shader variants of `key`'s stages, vertex first.
 fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
+    if key.pass == Pass::Debug && key.subdivision.is_some() {
+        return Err(Error::Unsupported(
+            "the debug views draw meshes and patches; a subdivided object's leaves are drawn shaded only".into(),
+        ));
+    }
     if key.pass == Pass::Debug {
         return Ok(debug_stages(key));
     }

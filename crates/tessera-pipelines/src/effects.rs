@@ -572,5 +572,11 @@ mod tests {
         };
         let wire_key = wire.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
         assert!(crate::describe(&wire_key).is_err(), "leaves are drawn shaded only");
+        let debug = EffectSet {
+            debug_view: true,
+            ..subdivided
+        };
+        let debug_key = debug.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
+        assert!(crate::describe(&debug_key).is_err(), "nor in a debug view");
     }
 }

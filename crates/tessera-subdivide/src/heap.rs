@@ -61,61 +61,16 @@ impl Subdivider {
         up: &mut Uploads,
     ) -> Result<Subdivider> {
         let cbt = Cbt::new(desc.max_depth)?;
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        let gpu = |name, usage| BufferDesc {
-            name,
-            size: 0,
-            usage,
-            location: MemoryLocation::GpuOnly,
-        };
-        let bits = up.buffer(
-            &gpu("tessera.subdivide.bits", storage | vk::BufferUsageFlags::TRANSFER_DST),
-            bytemuck::cast_slice(cbt.bits()),
-        )?;
-        let sums = up.buffer(
-            &gpu("tessera.subdivide.sums", storage),
-            bytemuck::cast_slice(cbt.sums()),
-        )?;
-        let found = Buffer::new(
-            ctx,
-            &BufferDesc {
-                size: bits.size(),
-                ..gpu(
-                    "tessera.subdivide.found",
-                    vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
-                )
-            },
-        )?;
         let passes = Passes::new(ctx, shaders, desc.max_depth)?;
-        // Two leaves: their workgroups, six vertices.
-        let initial: [u32; 7] = [2u32.div_ceil(passes.group), 1, 1, 6, 1, 0, 0];
-        let args = up.buffer(
-            &gpu(
-                "tessera.subdivide.args",
-                storage | vk::BufferUsageFlags::INDIRECT_BUFFER,
-            ),
-            bytemuck::cast_slice(&initial),
-        )?;
+        let [bits, sums, found, args] = heap(ctx, &cbt, passes.group, up)?;
         let n = desc.frames_in_flight.max(1);
-        let pool = DescriptorPool::new(
-            ctx,
-            "tessera.subdivide.pool",
-            n,
-            &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: 4 * n,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: n,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: n,
-                },
-            ],
-        )?;
+        let sizes = [
+            (vk::DescriptorType::STORAGE_BUFFER, 4 * n),
+            (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, n),
+            (vk::DescriptorType::UNIFORM_BUFFER, n),
+        ]
+        .map(|(ty, descriptor_count)| vk::DescriptorPoolSize { ty, descriptor_count });
+        let pool = DescriptorPool::new(ctx, "tessera.subdivide.pool", n, &sizes)?;
         let mut slots = Vec::with_capacity(n as usize);
         for i in 0..n {
             let rule = Buffer::new(
@@ -300,6 +255,43 @@ pub struct Readback {
     pub dispatch_groups: u32,
     /// The leaf draw's vertex count.
     pub draw_vertices: u32,
+}
+
+/// The heap's buffers: the bits and sums of `cbt` and the first arguments (two leaves, their
+/// workgroups of `group`, six vertices), uploaded through `up`, and the pass copy of the bits.
+fn heap(ctx: &Arc<Context>, cbt: &Cbt, group: u32, up: &mut Uploads) -> Result<[Buffer; 4]> {
+    let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+    let gpu = |name, usage| BufferDesc {
+        name,
+        size: 0,
+        usage,
+        location: MemoryLocation::GpuOnly,
+    };
+    let bits = up.buffer(
+        &gpu("tessera.subdivide.bits", storage | vk::BufferUsageFlags::TRANSFER_DST),
+        bytemuck::cast_slice(cbt.bits()),
+    )?;
+    let sums = up.buffer(
+        &gpu("tessera.subdivide.sums", storage),
+        bytemuck::cast_slice(cbt.sums()),
+    )?;
+    let copy_usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+    let found = Buffer::new(
+        ctx,
+        &BufferDesc {
+            size: bits.size(),
+            ..gpu("tessera.subdivide.found", copy_usage)
+        },
+    )?;
+    let initial: [u32; 7] = [2u32.div_ceil(group), 1, 1, 6, 1, 0, 0];
+    let args = up.buffer(
+        &gpu(
+            "tessera.subdivide.args",
+            storage | vk::BufferUsageFlags::INDIRECT_BUFFER,
+        ),
+        bytemuck::cast_slice(&initial),
+    )?;
+    Ok([bits, sums, found, args])
 }
 
 /// A stage and access mask pair for [`Subdivider::barrier`].
