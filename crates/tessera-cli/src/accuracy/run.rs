@@ -29,6 +29,7 @@ fn depth_of(r: &Renderer, scene: &Scene, w: u32, h: u32) -> tessera::Result<(Vec
     // precision serves).
     let vp = params.proj * scene.camera.view();
     let mut g = GpuScene::prepare(r, scene, &t.desc(), &opts)?;
+    g.settle_subdivision(&params)?;
     t.draw(&mut g, &params, scene.background)?;
     let depth = t.read_depth()?;
     let far = g.target().far_depth();

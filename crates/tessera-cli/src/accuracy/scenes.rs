@@ -126,3 +126,51 @@ pub fn bake(quick: bool, dir: &Path) -> Result<Sweep, Failure> {
         configs,
     })
 }
+
+/// The terrain drawn the three other ways, for the terrain sweep's one plot beside its
+/// tessellation rows: plain normal mapping of the flat grid, parallax occlusion (the grid
+/// raised to the relief's top, `midlevel = 1`, so it describes the same surface), and compute
+/// subdivision by target edge length. On lavapipe the subdivision rows stop at 2 px (4 in
+/// `--quick`): at 1 px the 640×360 view holds about ten million leaves, minutes a frame.
+pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
+    let path = repo("assets/scenes/terrain.toml");
+    let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
+    let tess = "tessellation = { mode = \"fixed\", level = 16, spacing = \"fractional_odd\" }";
+    if !base.contains(tess) || !base.contains("displace = true") {
+        return Err(user(format!(
+            "{}: the terrain sweep expects its displaced material and tessellation line",
+            path.display()
+        )));
+    }
+    let mut rows = vec![
+        (
+            "normal mapping only".to_string(),
+            base.replace("displace = true\n", "").replace(tess, ""),
+        ),
+        (
+            "parallax occlusion, 32 layers".to_string(),
+            base.replace(
+                "displace = true",
+                "midlevel = 1.0\nparallax = \"occlusion\"\nparallax_layers = [32, 32]",
+            )
+            .replace(tess, "translation = [0.0, 1.2, 0.0]"),
+        ),
+    ];
+    let targets: &[f32] = if quick {
+        &[32.0, 8.0, 4.0]
+    } else {
+        &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0]
+    };
+    for &px in targets {
+        rows.push((
+            format!("subdivision {px} px"),
+            base.replace(
+                tess,
+                &format!("subdivision = {{ mode = \"cbt\", target_px = {px}, max_depth = 24 }}"),
+            ),
+        ));
+    }
+    rows.into_iter()
+        .map(|(label, text)| Ok((label, parse(&path, &text)?)))
+        .collect()
+}

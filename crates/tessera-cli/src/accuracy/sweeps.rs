@@ -126,7 +126,9 @@ pub fn sweeps(
         out.push(super::scenes::bake(quick, bake_dir)?);
     }
     if builtin && want("terrain") {
-        out.push(terrain(load("assets/scenes/terrain.toml")?, quick));
+        let mut t = terrain(load("assets/scenes/terrain.toml")?, quick);
+        t.configs.extend(super::scenes::terrain_methods(quick)?);
+        out.push(t);
     }
     Ok(out)
 }
