@@ -88,8 +88,11 @@ pub struct Stats {
     pub device: String,
     pub driver: String,
     pub frames: u32,
-    /// GPU time of each frame, from timestamps around the render pass.
+    /// GPU time of each frame, from timestamps around its compute passes and rendering pass.
     pub gpu_ms: Vec<f64>,
+    /// Of each frame's `gpu_ms`: its compute passes (compute subdivision; about 0 where no
+    /// object subdivides).
+    pub gpu_compute_ms: Vec<f64>,
     /// CPU time spent preparing the scene (loading, generating, uploading, building pipelines).
     pub prepare_ms: f64,
     /// What preparation made (bytes, textures, pipelines, warnings) and where its time went.
@@ -147,8 +150,11 @@ pub struct OffscreenTarget {
 /// One frame drawn by [`OffscreenTarget::draw`].
 pub struct DrawnFrame {
     pub counts: DrawCounts,
-    /// GPU time of the rendering pass, from timestamps (`None` where the queue has none).
+    /// GPU time of the frame (compute passes and rendering pass), from timestamps (`None`
+    /// where the queue has none).
     pub gpu_ms: Option<f64>,
+    /// Of `gpu_ms`: the compute passes before the rendering pass (compute subdivision).
+    pub compute_ms: Option<f64>,
     pub pipeline_statistics: Option<PipelineStatistics>,
     /// CPU time spent recording.
     pub record_ms: f64,
@@ -192,7 +198,8 @@ impl OffscreenTarget {
             samples: flag,
             format,
             queries: PipelineStatisticsQuery::new(ctx, "frame.pipeline_statistics", 1)?,
-            timestamps: TimestampQueries::new(ctx, "frame.timestamps", 2)?,
+            // Before the compute passes, between them and the rendering pass, and after it.
+            timestamps: TimestampQueries::new(ctx, "frame.timestamps", 3)?,
         })
     }
 
@@ -221,12 +228,12 @@ impl OffscreenTarget {
                 },
             })
         })?;
-        let gpu_ms = match &self.timestamps {
+        let (gpu_ms, compute_ms) = match &self.timestamps {
             Some(ts) => {
                 let ns = ts.read_ns()?;
-                Some((ns[1] - ns[0]) / 1e6)
+                (Some((ns[2] - ns[0]) / 1e6), Some((ns[1] - ns[0]) / 1e6))
             }
-            None => None,
+            None => (None, None),
         };
         let pipeline_statistics = match &self.queries {
             Some(q) => Some(q.read(0)?),
@@ -235,6 +242,7 @@ impl OffscreenTarget {
         Ok(DrawnFrame {
             counts,
             gpu_ms,
+            compute_ms,
             pipeline_statistics,
             record_ms,
         })
@@ -294,6 +302,9 @@ fn record_frame(
     }
     // Compute subdivision before the pass that draws its leaves (nothing where none is).
     scene.record_compute(cmd, params)?;
+    if let Some(ts) = &t.timestamps {
+        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
+    }
     begin_rendering(d, cmd, t, clear, scene.target().far_depth(), (width, height));
     let counts = scene.record(cmd, params);
     // SAFETY: matches cmd_begin_rendering above (also when recording failed, so cmd can end).
@@ -303,7 +314,7 @@ fn record_frame(
         q.end(cmd, 0);
     }
     if let Some(ts) = &t.timestamps {
-        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
+        ts.write(cmd, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 2);
     }
     Ok(counts)
 }

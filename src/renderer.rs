@@ -208,6 +208,7 @@ impl Renderer {
         gpu_scene.settle_subdivision(&params)?;
         let frames = opts.frames.max(1);
         let mut gpu_ms = Vec::new();
+        let mut gpu_compute_ms = Vec::new();
         let mut stats = None;
         let mut counts = DrawCounts::default();
         let mut record_ms = 0.0;
@@ -216,6 +217,7 @@ impl Renderer {
             counts = f.counts;
             record_ms += f.record_ms;
             gpu_ms.extend(f.gpu_ms);
+            gpu_compute_ms.extend(f.compute_ms);
             stats = f.pipeline_statistics;
         }
         let readback = Instant::now();
@@ -244,6 +246,7 @@ impl Renderer {
                     total: crate::ms_since(start),
                 },
                 gpu_ms,
+                gpu_compute_ms,
                 prepare_ms,
                 pipeline_statistics: stats,
                 objects,

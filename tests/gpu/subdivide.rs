@@ -347,6 +347,9 @@ fn only_a_subdivided_scene_runs_compute() {
         ]
     );
     let leaves = f.stats.subdivision_leaves[0];
+    // The frame's GPU time splits into the compute passes and the rendering pass.
+    assert_eq!(f.stats.gpu_compute_ms.len(), f.stats.gpu_ms.len());
+    assert!(f.stats.gpu_compute_ms[0] > 0.0 && f.stats.gpu_compute_ms[0] < f.stats.gpu_ms[0]);
     // The leaf draw's vertices are three a leaf; the marker plane adds its own 4 to 6 (its
     // indexed draw may reuse shaded vertices).
     let v = ps.vertex_shader_invocations;

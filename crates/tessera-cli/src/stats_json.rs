@@ -32,6 +32,10 @@ pub fn to_json(s: &Stats) -> Value {
             "max": sorted.last(),
             "frames": s.gpu_ms,
         },
+        // Of gpu_ms: the compute passes before the rendering pass (compute subdivision).
+        "gpu_compute_ms": {
+            "frames": s.gpu_compute_ms,
+        },
         "prepare_ms": s.prepare_ms,
         "phases_ms": {
             "parse": s.phases_ms.parse,
