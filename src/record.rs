@@ -102,7 +102,8 @@ impl GpuScene {
     /// `cmd`, which must be recording outside any rendering pass, before the pass that
     /// [`GpuScene::record`]s the same `params`. It splits and merges each tree against the
     /// camera and writes the leaf draw's arguments, with the barriers the draw needs after it.
-    /// For a scene with nothing subdivided it records nothing.
+    /// For a scene with nothing subdivided it records nothing. It binds compute pipelines and
+    /// sets; afterwards the engine must rebind its own compute state.
     ///
     /// Trees carry over from frame to frame, so frames must reach the GPU in the order they
     /// were recorded, on one queue.
