@@ -8,6 +8,7 @@
 #![allow(dead_code)]
 
 pub mod gltf_build;
+pub mod holes;
 pub mod soak;
 
 use std::path::{Path, PathBuf};

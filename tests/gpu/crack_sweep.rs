@@ -25,17 +25,11 @@ use crate::common;
 
 use std::path::Path;
 
+use common::holes::{count, GREEN, MAGENTA};
 use common::Gpu;
 use glam::{Vec2, Vec3};
 use tessera::RenderOptions;
 use tessera_mesh::{generate, Mesh, Topology};
-
-const GREEN: [u8; 3] = [0, 255, 0];
-const MAGENTA: [u8; 3] = [255, 0, 255];
-
-fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
-    img.pixels().filter(|p| p.0[..3] == rgb).count()
-}
 
 /// What one view of a probe shows.
 #[derive(Debug, Default, Clone, Copy)]

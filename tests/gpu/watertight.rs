@@ -5,44 +5,15 @@
 
 use crate::common;
 
+use common::holes::{background, holes, marker_plane};
 use common::{parse, Gpu};
 use tessera::{all_finite, Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
 
-/// An unlit, pure-green plane just under a ground of `size` (and a little smaller, so that it
-/// never peeks out at the ground's own edges): any green pixel is a hole through the ground,
-/// however wide, while the background around the ground stays magenta.
+/// The green hole marker just under a ground of `size`, 5 % smaller so that it never peeks out
+/// at the ground's own edges.
 fn under_plane(size: f32, depth: f32) -> String {
-    format!(
-        r#"
-[materials.hole_marker]
-diffuse = [0.0, 0.0, 0.0]
-ambient = [0.0, 0.0, 0.0]
-specular = [0.0, 0.0, 0.0]
-emissive = [0.0, 1.0, 0.0]
-[[objects]]
-mesh = "grid"
-size = [{s}, {s}]
-material = "hole_marker"
-translation = [0.0, {y}, 0.0]
-"#,
-        s = size * 0.95,
-        y = -depth
-    )
-}
-
-fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
-    img.pixels().filter(|p| p.0[..3] == rgb).count()
-}
-
-/// Holes through the ground: the green plane under it shows.
-fn holes(img: &image::RgbaImage) -> usize {
-    count(img, [0, 255, 0])
-}
-
-/// Background (magenta) pixels.
-fn background(img: &image::RgbaImage) -> usize {
-    count(img, [255, 0, 255])
+    marker_plane(size * 0.95, -depth)
 }
 
 const WATERTIGHT_GROUND: &str = r#"

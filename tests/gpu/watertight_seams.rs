@@ -9,6 +9,7 @@ use crate::common;
 
 use std::path::Path;
 
+use common::holes::count;
 use common::Gpu;
 use tessera::{all_finite, Pixels, RenderOptions};
 use tessera_vk::ColorFormat;
@@ -119,10 +120,6 @@ material = "core"
         eye.x, eye.y, eye.z
     );
     tessera::scene::Scene::parse(&dir.join("seams.toml"), &text).unwrap()
-}
-
-fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
-    img.pixels().filter(|p| p.0[..3] == rgb).count()
 }
 
 #[test]

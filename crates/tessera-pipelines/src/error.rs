@@ -4,12 +4,6 @@ pub enum Error {
     #[error(transparent)]
     Vk(#[from] tessera_vk::Error),
 
-    #[error("shader variant {0:?} is missing from the embedded SPIR-V (a build.rs permutation is missing)")]
-    MissingShader(String),
-
-    #[error("shader variant {name:?} is not valid SPIR-V: {why}")]
-    BadSpirv { name: String, why: String },
-
     #[error("{key}: {why}")]
     InvalidLevel { key: String, why: String },
 

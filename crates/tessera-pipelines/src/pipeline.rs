@@ -8,7 +8,6 @@
 
 use std::collections::HashMap;
 use std::ffi::CStr;
-use std::io::Cursor;
 use std::sync::Arc;
 
 use tessera_vk::{vk, Context};
@@ -101,24 +100,11 @@ impl Pipelines {
         &self.built
     }
 
-    fn words(&self, name: &str) -> Result<Vec<u32>> {
-        let bytes = self
-            .library
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, b)| *b)
-            .ok_or_else(|| Error::MissingShader(name.into()))?;
-        tessera_vk::ash::util::read_spv(&mut Cursor::new(bytes)).map_err(|e| Error::BadSpirv {
-            name: name.into(),
-            why: e.to_string(),
-        })
-    }
-
     fn module(&mut self, name: &str) -> Result<vk::ShaderModule> {
         if let Some(&m) = self.modules.get(name) {
             return Ok(m);
         }
-        let words = self.words(name)?;
+        let words = tessera_vk::spirv_words(self.library, name)?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by glslang at build time.
         let m =
@@ -163,7 +149,7 @@ impl Pipelines {
         for (stage, name) in &d.stages {
             modules.push((*stage, self.module(name)?));
         }
-        let read = spirv_input_locations(&self.words(d.vertex_shader())?);
+        let read = spirv_input_locations(&tessera_vk::spirv_words(self.library, d.vertex_shader())?);
         let (bindings, attributes) = vertex_input(key, &read);
         let values = d.spec.values();
         let entries: Vec<vk::SpecializationMapEntry> = SPEC_IDS

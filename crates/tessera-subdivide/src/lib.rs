@@ -27,10 +27,6 @@ pub enum Error {
     Vk(#[from] tessera_vk::Error),
     #[error(transparent)]
     Cbt(#[from] tessera_cbt::Error),
-    #[error("the shader table has no {0:?}; build the root crate's shaders (build.rs)")]
-    MissingShader(String),
-    #[error("shader {name:?} is not SPIR-V: {why}")]
-    BadSpirv { name: String, why: String },
     #[error("frame slot {slot} is out of range: the subdivider was made with {frames_in_flight} frames in flight")]
     Slot { slot: u32, frames_in_flight: u32 },
 }

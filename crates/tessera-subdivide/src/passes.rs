@@ -1,7 +1,6 @@
 //! The compute pipelines of the subdivision passes: one descriptor-set layout that every pass
 //! shares, and the split, merge, reduce and batch pipelines specialised for one tree depth.
 
-use std::io::Cursor;
 use std::sync::Arc;
 
 use tessera_vk::{vk, Context};
@@ -42,18 +41,6 @@ pub fn map_group_size(is_cpu: bool) -> u32 {
     } else {
         64
     }
-}
-
-fn spirv(table: &[(&str, &[u8])], name: &str) -> Result<Vec<u32>> {
-    let bytes = table
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, b)| *b)
-        .ok_or_else(|| Error::MissingShader(name.into()))?;
-    tessera_vk::ash::util::read_spv(&mut Cursor::new(bytes)).map_err(|e| Error::BadSpirv {
-        name: name.into(),
-        why: e.to_string(),
-    })
 }
 
 fn set_layout_bindings() -> [vk::DescriptorSetLayoutBinding<'static>; 6] {
@@ -117,7 +104,7 @@ impl Passes {
     /// the split and merge passes' workgroup size.
     fn pipeline(&self, table: &[(&str, &[u8])], name: &str, depth: u32) -> Result<vk::Pipeline> {
         let d = self.ctx.device();
-        let words = spirv(table, name)?;
+        let words = tessera_vk::spirv_words(table, name)?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by glslang at build time.
         let module = unsafe { d.create_shader_module(&info, None) }.map_err(vk_err("vkCreateShaderModule"))?;

@@ -40,6 +40,12 @@ pub enum Error {
         source: gpu_allocator::AllocationError,
     },
 
+    #[error("shader {0:?} is missing from the embedded SPIR-V table (build.rs compiles it from shaders/)")]
+    MissingShader(String),
+
+    #[error("shader {name:?} is not SPIR-V: {why}")]
+    BadSpirv { name: String, why: String },
+
     #[error("invalid {what}: {why}")]
     Invalid { what: String, why: String },
 }

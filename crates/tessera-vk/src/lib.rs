@@ -53,6 +53,7 @@ mod features;
 mod messages;
 mod query;
 mod resources;
+mod shader;
 mod upload;
 
 pub use caps::DeviceCaps;
@@ -67,4 +68,5 @@ pub use query::{PipelineStatisticsQuery, TimestampQueries};
 pub use resources::{
     AddressMode, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryLocation, Sampler, SamplerDesc,
 };
+pub use shader::spirv_words;
 pub use upload::Uploads;
