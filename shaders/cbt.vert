@@ -30,6 +30,10 @@ void main() {
     }
     vec4 tangent = vec4(safe_normalize(mat3(o.model) * vec3(1.0, 0.0, 0.0), any_perpendicular(n)), o.misc.x);
     write_varyings(p, n, tangent, uv, push.object_index);
+#if NM == NM_DEBUG
+    // The heat map shows the leaf's depth: the root's two halves (depth 1) blue, DEPTH red.
+    v_tess_level = 1.0 + 63.0 * float(depth_of(k) - 1u) / float(max(DEPTH - 1u, 1u));
+#endif
     precise vec4 clip = frame.view_proj * vec4(p, 1.0);
     gl_Position = clip;
 }

@@ -1,6 +1,7 @@
 //! Procedural textures Tessera generates for itself, deterministically, so the repository's
 //! assets carry no licence questions: paving stones (the lecture's paved ground) and a brick
-//! wall (the lecture's second example). Each is a tiling 16-bit height map plus an sRGB albedo.
+//! wall (the lecture's second example), and mountains for the 4 km terrain. Each is a tiling
+//! 16-bit height map plus an sRGB albedo.
 //! `tessera generate-assets` writes them to `assets/textures/`; a test regenerates them and
 //! checks that the committed files match pixel for pixel.
 
@@ -192,6 +193,63 @@ pub fn bricks(size: u32) -> Generated {
     Generated { height, albedo }
 }
 
+/// Mountains for the 4 km terrain (`terrain_4km.toml`): a tiling ridged multifractal (nine
+/// octaves of value noise folded into ridges, each octave weighted by the one above it, as in
+/// Musgrave's ridged multifractal) over broad fBm valleys, normalised to the whole 16-bit
+/// range. Albedo follows height and slope: grass in the valleys, rock on steep faces, snow on
+/// the peaks.
+pub fn mountains(size: u32) -> Generated {
+    let seed = 0x5eed_0003;
+    let s = size as f32;
+    let field: Vec<f32> = (0..size * size)
+        .map(|i| {
+            let (px, py) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
+            let (mut sum, mut amp, mut weight) = (0.0f32, 0.5f32, 1.0f32);
+            for o in 0..8 {
+                let p = 4i32 << o;
+                let n = value_noise(px / s * p as f32, py / s * p as f32, p, seed + o as u32);
+                let ridge = 1.0 - (2.0 * n - 1.0).abs();
+                let r = ridge * ridge * weight;
+                sum += amp * r;
+                weight = (2.0 * r).clamp(0.0, 1.0);
+                amp *= 0.5;
+            }
+            0.35 * fbm(px, py, s, 2, seed + 11) + sum
+        })
+        .collect();
+    let (lo, hi) = field
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let h01 = |x: u32, y: u32| (field[(y % size * size + x % size) as usize] - lo) / (hi - lo);
+    let mut height = ImageBuffer::new(size, size);
+    let mut albedo = RgbImage::new(size, size);
+    for y in 0..size {
+        for x in 0..size {
+            let h = h01(x, y);
+            height.put_pixel(x, y, Luma([(h * 65535.0 + 0.5) as u16]));
+            // Slope (rise over run) were the map 4,096 m across with 600 m of relief, as in
+            // terrain_4km.toml: central differences across the wrap, like the map itself.
+            let dx = h01(x + 1, y) - h01(x + size - 1, y);
+            let dy = h01(x, y + 1) - h01(x, y + size - 1);
+            let slope = (dx * dx + dy * dy).sqrt() * (600.0 / 4096.0) * s / 2.0;
+            let speck = 0.85 + 0.3 * fbm(x as f32, y as f32, s, 64, seed + 13);
+            let grass = [0.09, 0.16, 0.05];
+            let scree = [0.30, 0.27, 0.22];
+            let rock = [0.20, 0.18, 0.16];
+            let snow = [0.80, 0.82, 0.86];
+            let rocky = smoothstep(0.45, 0.8, slope + 0.5 * smoothstep(0.45, 0.75, h));
+            let snowy = smoothstep(0.78, 0.86, h) * (1.0 - smoothstep(0.9, 1.3, slope));
+            let c: [f32; 3] = std::array::from_fn(|k| {
+                let bare = scree[k] + (rock[k] - scree[k]) * smoothstep(0.8, 1.2, slope);
+                let ground = grass[k] + (bare - grass[k]) * rocky;
+                (ground + (snow[k] - ground) * snowy) * speck
+            });
+            albedo.put_pixel(x, y, srgb8(c));
+        }
+    }
+    Generated { height, albedo }
+}
+
 /// Triangles of [`bumpy_torus`], as close as a torus grid gets to the lecture's 6,895.
 pub const BUMPY_TORUS_TRIANGLES: usize = 2 * 64 * 54;
 
@@ -229,7 +287,11 @@ pub fn bumpy_torus_cells(segments: u32, sides: u32) -> tessera_mesh::Mesh {
 
 /// Every generated asset: `(file stem, generator)` at the committed size.
 pub fn all() -> Vec<(&'static str, Generated)> {
-    vec![("paving", paving(512)), ("bricks", bricks(512))]
+    vec![
+        ("paving", paving(512)),
+        ("bricks", bricks(512)),
+        ("mountains", mountains(1024)),
+    ]
 }
 
 #[cfg(test)]
@@ -252,7 +314,11 @@ mod tests {
         assert_ne!(br.height, a.height);
         // Both tile: across the wrap (last column to first, last row to first) the heights step
         // no more than twice as much as between neighbours inside the image.
-        for (name, g) in [("paving", paving(128)), ("bricks", bricks(128))] {
+        for (name, g) in [
+            ("paving", paving(128)),
+            ("bricks", bricks(128)),
+            ("mountains", mountains(128)),
+        ] {
             let [(inside_x, wrap_x), (inside_y, wrap_y)] = seams(&g.height);
             assert!(
                 wrap_x <= 2.0 * inside_x,

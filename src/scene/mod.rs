@@ -536,13 +536,14 @@ mod tests {
         ))
         .unwrap_err();
         assert!(sphere.to_string().contains("refines a grid"), "{sphere}");
-        let wire = parse(&format!("{MIN}subdivision = {{}}\nwireframe = \"overlay\"\n")).unwrap_err();
-        assert!(wire.to_string().contains("wireframe"), "{wire}");
+        // The leaves draw as wireframes and in the debug views too.
+        let wire = parse(&format!("{MIN}subdivision = {{}}\nwireframe = \"overlay\"\n")).unwrap();
+        assert_eq!(wire.objects[0].wireframe, Wireframe::Overlay);
         let debug = parse(&format!(
-            "[render]\ndebug_view = \"normals\"\n{MIN}subdivision = {{}}\n"
+            "[render]\ndebug_view = \"world_normal\"\n{MIN}subdivision = {{}}\n"
         ))
-        .unwrap_err();
-        assert_eq!(debug.key, "render.debug_view", "{debug}");
+        .unwrap();
+        assert!(debug.debug_view.is_some() && debug.objects[0].subdivision.is_some());
         let typo = with("{ target = 3 }").unwrap_err();
         assert!(typo.to_string().contains("target"), "{typo}");
     }

@@ -29,7 +29,7 @@ impl Validator<'_> {
         let transform = self.object_transform(i, o)?;
         let (shading, wireframe, tangent_method) = self.object_style(i, o)?;
         let gltf_height = self.gltf_height(i, o, &mesh)?;
-        let subdivision = self.object_subdivision(i, o, &mesh, mat, wireframe)?;
+        let subdivision = self.object_subdivision(i, o, &mesh, mat)?;
         let tessellation = match subdivision {
             Some(_) => None,
             None => self.object_tessellation(i, o, &mesh, mat, gltf_height.is_some())?,
@@ -322,7 +322,6 @@ impl Validator<'_> {
         o: &FileObject,
         mesh: &MeshSpec,
         mat: Option<&Material>,
-        wireframe: Wireframe,
     ) -> Result<Option<SubdivisionSpec>, SceneError> {
         let Some(sd) = &o.subdivision else { return Ok(None) };
         let k = |field: &str| format!("objects[{i}].subdivision{field}");
@@ -368,9 +367,6 @@ impl Validator<'_> {
         }
         if mat.is_some_and(|m| m.parallax.is_some()) {
             return refuse("the material uses parallax, which is per-pixel on a static mesh; drop the subdivision table or the parallax");
-        }
-        if wireframe != Wireframe::Off {
-            return refuse("subdivided leaves are drawn shaded only; drop the object's wireframe key");
         }
         Ok(Some(SubdivisionSpec { target_px, max_depth }))
     }

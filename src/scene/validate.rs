@@ -147,15 +147,6 @@ impl Validator<'_> {
         }
         let (tone_map, exposure) = self.tone(r)?;
         let debug_view = self.debug_view(r)?;
-        if let (Some(_), Some(o)) = (debug_view, objects.iter().find(|o| o.subdivision.is_some())) {
-            return Err(self.err(
-                "render.debug_view",
-                format!(
-                    "objects[{}] is subdivided, and the debug views draw meshes and patches only; drop debug_view or the subdivision table",
-                    o.index
-                ),
-            ));
-        }
         Ok(Scene {
             debug_view,
             tone_map,

@@ -188,6 +188,62 @@ tessellation = { mode = "adaptive", target_px = 2, max_level = 64 }
     gpu.finish();
 }
 
+/// A subdivided grid in the debug views: its leaves show the flat grid's world normal, +Y, at
+/// every pixel, and the heat map gives each leaf's depth, deeper (redder) near the camera than
+/// toward the horizon.
+#[test]
+fn subdivided_leaves_show_their_normal_and_depth() {
+    let mut gpu = Gpu::new();
+    let scene = |view: &str| {
+        common::parse(&format!(
+            r#"[render]
+width = 96
+height = 54
+debug_view = "{view}"
+[camera]
+position = [0, 1.2, 4]
+target = [0, 0, -4]
+[materials.m]
+[[objects]]
+mesh = "grid"
+size = [12, 12]
+material = "m"
+subdivision = {{ mode = "cbt", target_px = 3, max_depth = 18 }}
+"#
+        ))
+    };
+    let (px, used) = render(&mut gpu, &scene("world_normal"));
+    assert!(
+        used.iter()
+            .any(|p| p.starts_with("debug") && p.contains("subdivided_cbt_d18")),
+        "{used:?}"
+    );
+    let covered: Vec<Vec3> = px.iter().flatten().copied().collect();
+    assert!(covered.len() > 96 * 54 / 3, "{} pixels", covered.len());
+    for c in &covered {
+        assert!((decode(*c) - Vec3::Y).length() < 1e-3, "world normal {c}");
+    }
+    let (px, _) = render(&mut gpu, &scene("tess_level"));
+    let level = |c: Vec3| {
+        (1..=64)
+            .min_by(|&a, &b| (heat(a as f32) - c).length().total_cmp(&(heat(b as f32) - c).length()))
+            .unwrap()
+    };
+    // Mean level of the covered pixels of a band of rows.
+    let band = |rows: std::ops::Range<usize>| {
+        let v: Vec<i32> = rows
+            .flat_map(|y| (0..96).map(move |x| y * 96 + x))
+            .filter_map(|i| px[i])
+            .map(level)
+            .collect();
+        v.iter().sum::<i32>() as f64 / v.len().max(1) as f64
+    };
+    let (far, near) = (band(26..32), band(46..54));
+    println!("leaf depth as heat level: near {near:.1}, far {far:.1}");
+    assert!(near > far + 4.0, "near {near:.1} vs far {far:.1}");
+    gpu.finish();
+}
+
 #[test]
 fn a_scene_without_a_debug_view_builds_no_debug_pipeline() {
     let mut gpu = Gpu::new();

@@ -12,6 +12,7 @@ use tessera_subdivide::{map_rule, HeightMap, Readback, Subdivider, SubdivisionDe
 use tessera_vk::conv::{Filter, TextureFormat};
 use tessera_vk::{AddressMode, Image, Sampler, SamplerDesc};
 
+use crate::common::holes::{background, holes};
 use crate::common::Gpu;
 
 const SIZE: f32 = 100.0;
@@ -164,6 +165,28 @@ fn each_gpu_update_is_the_cpu_references_update() {
     gpu.finish();
 }
 
+/// The same camera path twice, drawn as a scene: the same leaves and the same image at every
+/// frame, the tree mid-adaptation included.
+#[test]
+fn two_scene_runs_draw_the_same_frames() {
+    let gpu = Gpu::new();
+    let scene = watertight_ground("{ target_px = 4, max_depth = 16 }");
+    let (a, b) = (
+        walk(&gpu, &scene, 12, Default::default()),
+        walk(&gpu, &scene, 12, Default::default()),
+    );
+    assert_eq!(a, b, "two runs of one camera path");
+    assert!(
+        a.windows(2).any(|w| w[0].image != w[1].image),
+        "the frames differ along the path"
+    );
+    eprintln!(
+        "two runs of 12 frames: identical leaves and images, {} leaves at the end",
+        a.last().unwrap().leaves
+    );
+    gpu.finish();
+}
+
 /// The same camera path twice gives the same bits after every frame: the passes do not
 /// depend on the order threads run in.
 #[test]
@@ -203,34 +226,32 @@ albedo = "../textures/paving_albedo.png"
 height = "../textures/paving_height.png"
 height_scale = 0.3
 displace = true
-[materials.hole_marker]
-diffuse = [0.0, 0.0, 0.0]
-ambient = [0.0, 0.0, 0.0]
-specular = [0.0, 0.0, 0.0]
-emissive = [0.0, 1.0, 0.0]
 [[objects]]
 mesh = "grid"
 size = [8.0, 8.0]
 uv_repeat = [2.0, 2.0]
 material = "paving"
 subdivision = {subdivision}
-[[objects]]
-mesh = "grid"
-size = [6.8, 6.8]
-material = "hole_marker"
-translation = [0.0, -0.01, 0.0]
-"#
+{marker}"#,
+        marker = crate::common::holes::marker_plane(6.8, -0.01)
     ))
 }
 
-fn count(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
-    img.pixels().filter(|p| p.0[..3] == rgb).count()
+/// What one frame of [`walk`] showed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Seen {
+    /// Green (hole) pixels.
+    holes: usize,
+    /// Magenta (background) pixels.
+    background: usize,
+    leaves: u32,
+    /// A hash of the image's bytes.
+    image: u64,
 }
 
 /// Draws `scene` along a camera path of `frames` frames, one update each (so the tree is
-/// mid-adaptation, the case a T-junction would show in), and returns per frame the green
-/// (hole) and magenta (background) pixels and the leaves.
-fn walk(gpu: &Gpu, scene: &tessera::scene::Scene, frames: u32, knobs: tessera::TestKnobs) -> Vec<(usize, usize, u32)> {
+/// mid-adaptation, the case a T-junction would show in), and returns what each frame showed.
+fn walk(gpu: &Gpu, scene: &tessera::scene::Scene, frames: u32, knobs: tessera::TestKnobs) -> Vec<Seen> {
     let ctx = gpu.renderer.context();
     let (w, h) = (scene.width, scene.height);
     let t = tessera::OffscreenTarget::new(ctx, w, h, tessera_vk::ColorFormat::Rgba8Srgb).expect("target");
@@ -251,7 +272,14 @@ fn walk(gpu: &Gpu, scene: &tessera::scene::Scene, frames: u32, knobs: tessera::T
             panic!("an sRGB target")
         };
         let leaves = prepared.subdivision_leaves().expect("leaves")[0];
-        out.push((count(&img, [0, 255, 0]), count(&img, [255, 0, 255]), leaves));
+        let mut hash = std::collections::hash_map::DefaultHasher::new();
+        std::hash::Hash::hash(img.as_raw(), &mut hash);
+        out.push(Seen {
+            holes: holes(&img),
+            background: background(&img),
+            leaves,
+            image: std::hash::Hasher::finish(&hash),
+        });
     }
     out
 }
@@ -269,7 +297,16 @@ fn subdivided_ground_is_watertight_while_the_camera_moves() {
     ] {
         let seen = walk(&gpu, &watertight_ground(table), frames, Default::default());
         let px = 320 * 240;
-        for (i, &(holes, background, leaves)) in seen.iter().enumerate() {
+        for (
+            i,
+            &Seen {
+                holes,
+                background,
+                leaves,
+                ..
+            },
+        ) in seen.iter().enumerate()
+        {
             assert_eq!(holes, 0, "{table} frame {i}: {holes} hole pixels ({leaves} leaves)");
             assert!(
                 background > px / 20,
@@ -280,7 +317,7 @@ fn subdivided_ground_is_watertight_while_the_camera_moves() {
                 "{table} frame {i}: the ground fills the middle"
             );
         }
-        let leaves: Vec<u32> = seen.iter().map(|s| s.2).collect();
+        let leaves: Vec<u32> = seen.iter().map(|s| s.leaves).collect();
         eprintln!("{table}: leaves per frame {leaves:?}, no hole pixel");
         assert!(leaves.windows(2).any(|w| w[0] != w[1]), "{table}: the tree adapts");
     }
@@ -291,7 +328,7 @@ fn subdivided_ground_is_watertight_while_the_camera_moves() {
         Default::default(),
     )
     .iter()
-    .map(|s| s.2)
+    .map(|s| s.leaves)
     .max()
     .unwrap();
     assert!(most > 10_000, "the finest walk reaches {most} leaves");
@@ -309,7 +346,7 @@ fn the_hole_check_sees_an_anisotropic_height_sampler() {
         ..Default::default()
     };
     let seen = walk(&gpu, &watertight_ground("{ target_px = 6, max_depth = 12 }"), 8, knobs);
-    let holes: usize = seen.iter().map(|s| s.0).sum();
+    let holes: usize = seen.iter().map(|s| s.holes).sum();
     eprintln!("anisotropic height sampler: {holes} hole pixels over 8 frames");
     assert!(holes > 0, "the check must see cracks it is meant to catch");
     gpu.finish();
@@ -359,7 +396,7 @@ fn only_a_subdivided_scene_runs_compute() {
     );
     assert!(leaves > 1_000, "{leaves} leaves");
     let img = crate::common::srgb(&f);
-    assert_eq!(count(img, [0, 255, 0]), 0, "no hole after settling");
+    assert_eq!(holes(img), 0, "no hole after settling");
     // A second frame of the same camera changes nothing: the settled tree is a fixed point.
     let twice = gpu.render(
         &watertight_ground("{ target_px = 6, max_depth = 16 }"),
@@ -385,5 +422,63 @@ fn only_a_subdivided_scene_runs_compute() {
         "settled at {leaves} leaves; {} compute invocations in the frame's update",
         ps.compute_shader_invocations
     );
+    gpu.finish();
+}
+
+/// The leaves draw as lines too: `wireframe = "only"` shows their edges (more of them at a
+/// finer target, over the same tree the shaded draw uses), and `"overlay"` draws them over the
+/// shaded leaves with both pipelines.
+#[test]
+fn subdivided_leaves_draw_as_wireframes() {
+    let mut gpu = Gpu::new();
+    // Pixels of the wire colour (0.95 linear; only the lines are that bright here).
+    let lines = |img: &image::RgbaImage| img.pixels().filter(|p| p.0[..3].iter().all(|&c| c > 240)).count();
+    let mut seen = Vec::new();
+    for px in [12, 4] {
+        let table = format!("{{ target_px = {px}, max_depth = 16 }}");
+        let shaded = gpu.render(&watertight_ground(&table), &tessera::RenderOptions::default());
+        let wire = gpu.render(
+            &watertight_ground(&format!("{table}\nwireframe = \"only\"")),
+            &tessera::RenderOptions::default(),
+        );
+        let used = crate::common::pipelines_used(&wire);
+        assert!(
+            used.iter()
+                .any(|p| p.starts_with("wire") && p.contains("subdivided_cbt_d16")),
+            "{used:?}"
+        );
+        assert_eq!(
+            wire.stats.subdivision_leaves, shaded.stats.subdivision_leaves,
+            "{px} px: the same tree"
+        );
+        let n = lines(crate::common::srgb(&wire));
+        assert_eq!(
+            lines(crate::common::srgb(&shaded)),
+            0,
+            "{px} px: the shaded ground has no line colour"
+        );
+        seen.push((px, n, wire.stats.subdivision_leaves[0]));
+    }
+    eprintln!("(target px, line pixels, leaves): {seen:?}");
+    assert!(seen[0].1 > 500, "{seen:?}");
+    // Measured on lavapipe at 320×240: 13,357 line pixels for 1,855 leaves at 12 px, 24,631 for
+    // 28,405 at 4 px (lines cover a third of the image by then, so they add less than leaves do).
+    assert!(seen[1].2 > seen[0].2 * 4, "finer target, more leaves: {seen:?}");
+    assert!(seen[1].1 > seen[0].1 * 3 / 2, "finer leaves, more lines: {seen:?}");
+    let overlay = gpu.render(
+        &watertight_ground("{ target_px = 8, max_depth = 16 }\nwireframe = \"overlay\""),
+        &tessera::RenderOptions::default(),
+    );
+    let used = crate::common::pipelines_used(&overlay);
+    assert!(
+        used.iter().any(|p| p.starts_with("shaded") && p.contains("subdivided")),
+        "{used:?}"
+    );
+    assert!(
+        used.iter()
+            .any(|p| p.starts_with("wire_overlay") && p.contains("subdivided")),
+        "{used:?}"
+    );
+    assert!(lines(crate::common::srgb(&overlay)) > 500);
     gpu.finish();
 }

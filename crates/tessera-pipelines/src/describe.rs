@@ -150,6 +150,7 @@ impl PipelineDesc {
 fn debug_stages(key: &PipelineKey) -> Vec<(vk::ShaderStageFlags, String)> {
     let mut v = Vec::with_capacity(4);
     match key.tessellation {
+        _ if key.subdivision.is_some() => v.push((vk::ShaderStageFlags::VERTEX, n::CBT_DEBUG_VERT.to_string())),
         Some(t) => {
             v.push((
                 vk::ShaderStageFlags::VERTEX,
@@ -172,11 +173,6 @@ fn debug_stages(key: &PipelineKey) -> Vec<(vk::ShaderStageFlags, String)> {
 
 /// The shader variants of `key`'s stages, vertex first.
 fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
-    if key.pass == Pass::Debug && key.subdivision.is_some() {
-        return Err(Error::Unsupported(
-            "the debug views draw meshes and patches; a subdivided object's leaves are drawn shaded only".into(),
-        ));
-    }
     if key.pass == Pass::Debug {
         return Ok(debug_stages(key));
     }
@@ -196,12 +192,12 @@ fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
     }
     let mut v = Vec::with_capacity(4);
     if key.subdivision.is_some() {
-        let Some(m) = nm.filter(|_| key.tessellation.is_none() && parallax.is_none() && !extra) else {
+        if key.tessellation.is_some() || parallax.is_some() || extra {
             return Err(Error::Unsupported(
-                "compute subdivision draws shaded leaves without tessellation, parallax, vertex colours or a second UV set".into(),
+                "compute subdivision draws its leaves without tessellation, parallax, vertex colours or a second UV set".into(),
             ));
-        };
-        v.push((vk::ShaderStageFlags::VERTEX, n::cbt_vert(m)));
+        }
+        v.push((vk::ShaderStageFlags::VERTEX, n::cbt_vert(nm)));
     } else if let Some(t) = key.tessellation {
         v.push((vk::ShaderStageFlags::VERTEX, n::patch_vert(nm, patch_extra)));
         v.push((

@@ -571,12 +571,18 @@ mod tests {
             ..subdivided
         };
         let wire_key = wire.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
-        assert!(crate::describe(&wire_key).is_err(), "leaves are drawn shaded only");
+        let d = crate::describe(&wire_key).unwrap();
+        assert_eq!(d.vertex_shader(), "cbt.wire.vert");
+        assert_eq!(d.stages.last().unwrap().1, "wire.frag");
+        assert_eq!((d.polygon_mode, d.spec.cbt_depth), (vk::PolygonMode::LINE, 20));
         let debug = EffectSet {
             debug_view: true,
             ..subdivided
         };
         let debug_key = debug.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
-        assert!(crate::describe(&debug_key).is_err(), "nor in a debug view");
+        let d = crate::describe(&debug_key).unwrap();
+        assert_eq!(d.vertex_shader(), "cbt.dbg.vert");
+        assert_eq!(d.stages.last().unwrap().1, "debug.frag");
+        assert_eq!(d.spec.cbt_depth, 20);
     }
 }

@@ -6,7 +6,7 @@ use crate::effects::NormalMap;
 use crate::levels::{Domain, Spacing};
 use crate::variants as v;
 
-pub use crate::variants::{shade_parallax_frag, DEBUG_FRAG, DEBUG_VERT, MESH_PARALLAX_VERT, WIRE_FRAG};
+pub use crate::variants::{shade_parallax_frag, CBT_DEBUG_VERT, DEBUG_FRAG, DEBUG_VERT, MESH_PARALLAX_VERT, WIRE_FRAG};
 
 /// The [`v::NORMAL_MAPS`] name of a shading variant.
 fn nm_name(nm: Option<NormalMap>) -> &'static str {
@@ -21,9 +21,9 @@ fn tan(nm: Option<NormalMap>) -> &'static str {
     v::TANGENTS[(nm == Some(NormalMap::Tangent)) as usize].0
 }
 
-/// The leaf draw's vertex stage (shaded variants only).
-pub fn cbt_vert(nm: NormalMap) -> String {
-    v::cbt_vert(nm_name(Some(nm)))
+/// The leaf draw's vertex stage.
+pub fn cbt_vert(nm: Option<NormalMap>) -> String {
+    v::cbt_vert(nm_name(nm))
 }
 pub fn mesh_vert(nm: Option<NormalMap>) -> String {
     v::mesh_vert(nm_name(nm))
@@ -81,7 +81,9 @@ mod tests {
             MESH_PARALLAX_VERT.to_string(),
             WIRE_FRAG.to_string(),
             DEBUG_VERT.to_string(),
+            CBT_DEBUG_VERT.to_string(),
             DEBUG_FRAG.to_string(),
+            cbt_vert(None),
         ];
         for d in [Domain::Quads, Domain::Triangles] {
             for s in [Spacing::Equal, Spacing::FractionalOdd, Spacing::FractionalEven] {
@@ -106,7 +108,7 @@ mod tests {
         }
         for nm in maps {
             names.push(shade_frag(nm));
-            names.push(cbt_vert(nm));
+            names.push(cbt_vert(Some(nm)));
             for (c, u) in [(true, false), (false, true), (true, true)] {
                 names.push(mesh_extra_vert(nm, c, u));
                 names.push(shade_extra_frag(nm, c, u));

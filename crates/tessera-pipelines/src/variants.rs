@@ -78,6 +78,9 @@ pub fn patch_tese(domain: &str, spacing: &str, nm: &str, extra: bool) -> String 
 pub const WIRE_FRAG: &str = "wire.frag";
 /// The debug views' static-mesh vertex stage (`NM_DEBUG`: world frame and UV handed on).
 pub const DEBUG_VERT: &str = "mesh.dbg.vert";
+/// The debug views' leaf-draw vertex stage (a subdivided grid; it hands on the leaf's depth
+/// as the heat map's level).
+pub const CBT_DEBUG_VERT: &str = "cbt.dbg.vert";
 /// The debug views' evaluation stage of a domain and spacing (it also hands on the level).
 pub fn debug_tese(domain: &str, spacing: &str) -> String {
     format!("patch.{domain}.{spacing}.dbg.tese")
@@ -128,10 +131,14 @@ pub fn permutations(file: &str) -> Vec<(String, Macros)> {
             ));
             v
         }
-        "cbt.vert" => NORMAL_MAPS[..3]
-            .iter()
-            .map(|(n, nv)| (cbt_vert(n), vec![("NM", *nv)]))
-            .collect(),
+        "cbt.vert" => {
+            let mut v: Vec<_> = NORMAL_MAPS
+                .iter()
+                .map(|(n, nv)| (cbt_vert(n), vec![("NM", *nv)]))
+                .collect();
+            v.push((CBT_DEBUG_VERT.to_string(), vec![("NM", NM_DEBUG)]));
+            v
+        }
         "patch.vert" => TANGENTS
             .iter()
             .flat_map(|(t, tv)| {

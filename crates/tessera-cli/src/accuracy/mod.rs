@@ -29,6 +29,7 @@ pub const SWEEPS: &[&str] = &[
     "parallax",
     "bake",
     "terrain",
+    "terrain-4km",
 ];
 
 #[derive(Args)]
@@ -42,8 +43,8 @@ pub struct AccuracyArgs {
     #[arg(long, default_value = "accuracy")]
     pub out: PathBuf,
     /// Comma-separated subset of: level, spacing, adaptive, aa, kernel, resolution, filter,
-    /// normalmap-vs-geometry, parallax, bake, terrain ("kernel" and "resolution" are one sweep,
-    /// kernel × map size).
+    /// normalmap-vs-geometry, parallax, bake, terrain, terrain-4km ("kernel" and "resolution"
+    /// are one sweep, kernel × map size).
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Option<Vec<String>>,
     /// Timed frames per configuration (after one warm-up frame), at least 10.

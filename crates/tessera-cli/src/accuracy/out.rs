@@ -81,13 +81,51 @@ pub fn terrain_headline(rows: &[Row]) -> Option<String> {
     })
 }
 
+/// The 4 km terrain's line: the finest subdivision row's geometric error, and the fewest
+/// tessellation patches (rows `tessellation 1 px, N² patches`) that reach it, if any did.
+pub fn terrain_4km_headline(rows: &[Row]) -> Option<String> {
+    let t: Vec<&Row> = rows.iter().filter(|r| r.sweep == "terrain-4km").collect();
+    let rms = |r: &Row| r.geometric.map(|g| g.rms);
+    let sub = t
+        .iter()
+        .filter(|r| r.setting.starts_with("subdivision"))
+        .filter_map(|r| Some((rms(r)?, *r)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let (goal, sub) = sub?;
+    let mut tess: Vec<&&Row> = t
+        .iter()
+        .filter(|r| r.setting.starts_with("tessellation") && rms(r).is_some())
+        .collect();
+    tess.sort_by_key(|r| r.triangles);
+    let describe = |r: &Row| {
+        format!(
+            "{} ({:.2} m RMS, {:.1} ms, {} triangles)",
+            r.setting,
+            rms(r).unwrap_or(f64::NAN),
+            r.timing.median_ms,
+            r.triangles
+        )
+    };
+    let head = format!("terrain-4km: {}", describe(sub));
+    Some(match tess.iter().find(|r| rms(r).is_some_and(|e| e <= goal)) {
+        Some(r) => format!("{head}; tessellation first reaches that error at {}", describe(r)),
+        None => match tess.last() {
+            Some(r) => format!(
+                "{head}; no tessellation row reaches that error, the finest being {}",
+                describe(r)
+            ),
+            None => head,
+        },
+    })
+}
+
 pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_samples: u32) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# What accuracy costs\n");
     let _ =
         writeln!(
         md,
-        "Device: {device} ({driver}). Command: `tessera bench accuracy{}{}`. GPU time: median of {} frames after one \
+        "Device: {device} ({driver}). Command: `tessera bench accuracy{}{}{}`. GPU time: median of {} frames after one \
          warm-up frame (min–max in brackets; ⚠ marks a spread over 20%). Error: FLIP mean against the sweep's \
          reference, the highest setting rendered at 2× the size with {max_samples}× MSAA and box-filtered down \
          (never a row). Geometric error: distance along each pixel's ray from the depth buffer to a CPU ray cast of \
@@ -96,9 +134,13 @@ pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_sa
          log–log plot.\n",
         a.scene.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default(),
         if a.quick { " --quick" } else { "" },
+        a.sweeps.as_ref().map(|v| format!(" --sweeps {}", v.join(","))).unwrap_or_default(),
         a.frames
     );
-    if let Some(h) = terrain_headline(rows) {
+    for h in [terrain_headline(rows), terrain_4km_headline(rows)]
+        .into_iter()
+        .flatten()
+    {
         let _ = writeln!(md, "**Headline** — {h}.\n");
     }
     for name in SWEEPS {
@@ -110,6 +152,9 @@ pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_sa
             "## {name} ({}, {}×{})\n\n![]({name}.png)\n",
             first.scene, first.width, first.height
         );
+        if geo {
+            let _ = writeln!(md, "![]({name}-geometric.png)\n");
+        }
         let _ = write!(md, "| setting | FLIP mean |");
         if geo {
             let _ = write!(md, " geometric RMS (m) | RMS / height_scale | p99 (m) |");

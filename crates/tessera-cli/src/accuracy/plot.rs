@@ -1,5 +1,6 @@
 //! One plot per sweep (plotters, PNG): FLIP error against GPU time on log axes, the Pareto
-//! front drawn through its points, the knee labelled. The font is DejaVu Sans, embedded.
+//! front drawn through its points, the knee labelled; and for sweeps that measure it, the
+//! geometric error against GPU time with its own front. The font is DejaVu Sans, embedded.
 
 use plotters::prelude::*;
 
@@ -24,9 +25,35 @@ fn plot_err(e: impl std::fmt::Display) -> Failure {
     }
 }
 
-/// The PNG bytes of `name`'s plot.
-pub fn plot(name: &str, rows: &[&Row]) -> Result<Vec<u8>, Failure> {
+/// What a plot puts on its error axis.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// FLIP mean against the reference; the front and knee are the rows' own.
+    Flip,
+    /// Geometric RMS in metres; rows without it are left out, and the front is this plot's.
+    Geometric,
+}
+
+/// The PNG bytes of `name`'s plot of `metric`.
+pub fn plot(name: &str, rows: &[&Row], metric: Metric) -> Result<Vec<u8>, Failure> {
     register_font();
+    let rows: Vec<&Row> = rows
+        .iter()
+        .copied()
+        .filter(|r| metric == Metric::Flip || r.geometric.is_some())
+        .collect();
+    let value = |r: &Row| match metric {
+        Metric::Flip => r.flip,
+        Metric::Geometric => r.geometric.map_or(f64::NAN, |g| g.rms),
+    };
+    let (pareto, knee): (Vec<bool>, Vec<bool>) = match metric {
+        Metric::Flip => rows.iter().map(|r| (r.pareto, r.knee)).unzip(),
+        Metric::Geometric => {
+            let pts: Vec<(f64, f64)> = rows.iter().map(|r| (value(r), r.timing.median_ms)).collect();
+            let front = tessera::accuracy::pareto(&pts);
+            (front, vec![false; rows.len()])
+        }
+    };
     let mut buf = vec![0u8; (W * H * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
@@ -34,7 +61,7 @@ pub fn plot(name: &str, rows: &[&Row]) -> Result<Vec<u8>, Failure> {
         // Log axes drawn as log10 values on linear axes, labelled with the values themselves, so
         // that narrow ranges (less than a decade) still get ticks.
         let ms: Vec<f64> = rows.iter().map(|r| r.timing.median_ms.max(1e-3).log10()).collect();
-        let err: Vec<f64> = rows.iter().map(|r| r.flip.max(1e-4).log10()).collect();
+        let err: Vec<f64> = rows.iter().map(|r| value(r).max(1e-4).log10()).collect();
         let span = |v: &[f64]| {
             let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -52,7 +79,13 @@ pub fn plot(name: &str, rows: &[&Row]) -> Result<Vec<u8>, Failure> {
             }
         };
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("{name}: error against GPU time"), ("sans-serif", 22))
+            .caption(
+                match metric {
+                    Metric::Flip => format!("{name}: error against GPU time"),
+                    Metric::Geometric => format!("{name}: geometric error against GPU time"),
+                },
+                ("sans-serif", 22),
+            )
             .margin(14)
             .x_label_area_size(40)
             .y_label_area_size(64)
@@ -61,34 +94,39 @@ pub fn plot(name: &str, rows: &[&Row]) -> Result<Vec<u8>, Failure> {
         chart
             .configure_mesh()
             .x_desc("GPU ms (median, log scale)")
-            .y_desc("FLIP mean vs reference (log scale)")
+            .y_desc(match metric {
+                Metric::Flip => "FLIP mean vs reference (log scale)",
+                Metric::Geometric => "geometric RMS, m (log scale)",
+            })
             .x_label_formatter(&fmt)
             .y_label_formatter(&fmt)
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(plot_err)?;
         chart
-            .draw_series(rows.iter().zip(ms.iter().zip(&err)).map(|(r, (&x, &y))| {
-                Circle::new((x, y), 4, if r.pareto { RED.filled() } else { BLUE.mix(0.6).filled() })
-            }))
+            .draw_series(
+                pareto.iter().zip(ms.iter().zip(&err)).map(|(&on, (&x, &y))| {
+                    Circle::new((x, y), 4, if on { RED.filled() } else { BLUE.mix(0.6).filled() })
+                }),
+            )
             .map_err(plot_err)?;
-        let mut front: Vec<(f64, f64)> = rows
+        let mut front: Vec<(f64, f64)> = pareto
             .iter()
             .zip(ms.iter().zip(&err))
-            .filter(|(r, _)| r.pareto)
+            .filter(|(&on, _)| on)
             .map(|(_, (&x, &y))| (x, y))
             .collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart
             .draw_series(LineSeries::new(front, RED.stroke_width(2)))
             .map_err(plot_err)?;
-        for (r, (&x, &y)) in rows.iter().zip(ms.iter().zip(&err)) {
-            let label = if r.knee {
+        for ((r, &is_knee), (&x, &y)) in rows.iter().zip(&knee).zip(ms.iter().zip(&err)) {
+            let label = if is_knee {
                 format!("knee: {}", r.setting)
             } else {
                 r.setting.clone()
             };
-            let style = if r.knee {
+            let style = if is_knee {
                 ("sans-serif", 15).into_font().color(&BLACK)
             } else {
                 ("sans-serif", 11).into_font().color(&BLACK.mix(0.7))

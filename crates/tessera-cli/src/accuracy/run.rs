@@ -8,12 +8,13 @@ use tessera::Renderer;
 use tessera::{FrameParams, GpuScene, PrepareOptions};
 use tessera::{OffscreenTarget, RenderOptions};
 
+use super::plot::Metric;
 use super::sweeps::sweeps;
 use super::{AccuracyArgs, Row, Sweep, SWEEPS};
 use crate::{user, Failure};
 
 /// Sweeps whose error includes the geometric error of a displaced grid.
-const GEOMETRIC: &[&str] = &["level", "spacing", "adaptive", "terrain"];
+const GEOMETRIC: &[&str] = &["level", "spacing", "adaptive", "terrain", "terrain-4km"];
 
 fn depth_of(r: &Renderer, scene: &Scene, w: u32, h: u32) -> tessera::Result<(Vec<f32>, glam::Mat4, f32)> {
     let ctx = r.context().clone();
@@ -137,8 +138,12 @@ pub fn bench_accuracy(a: AccuracyArgs, ctx: Arc<tessera_vk::Context>) -> Result<
     for name in SWEEPS {
         let sweep_rows: Vec<&Row> = rows.iter().filter(|r| r.sweep == *name).collect();
         if !sweep_rows.is_empty() {
-            let png = super::plot::plot(name, &sweep_rows)?;
+            let png = super::plot::plot(name, &sweep_rows, Metric::Flip)?;
             crate::output::write_atomic(&a.out.join(format!("{name}.png")), &png)?;
+        }
+        if sweep_rows.iter().any(|r| r.geometric.is_some()) {
+            let png = super::plot::plot(name, &sweep_rows, Metric::Geometric)?;
+            crate::output::write_atomic(&a.out.join(format!("{name}-geometric.png")), &png)?;
         }
     }
     println!(
@@ -146,7 +151,13 @@ pub fn bench_accuracy(a: AccuracyArgs, ctx: Arc<tessera_vk::Context>) -> Result<
         a.out.join("results.csv").display(),
         rows.len()
     );
-    if let Some(line) = super::out::terrain_headline(&rows) {
+    for line in [
+        super::out::terrain_headline(&rows),
+        super::out::terrain_4km_headline(&rows),
+    ]
+    .into_iter()
+    .flatten()
+    {
         println!("{line}");
     }
     Ok(())

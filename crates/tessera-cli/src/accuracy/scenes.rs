@@ -130,8 +130,8 @@ pub fn bake(quick: bool, dir: &Path) -> Result<Sweep, Failure> {
 /// The terrain drawn the three other ways, for the terrain sweep's one plot beside its
 /// tessellation rows: plain normal mapping of the flat grid, parallax occlusion (the grid
 /// raised to the relief's top, `midlevel = 1`, so it describes the same surface), and compute
-/// subdivision by target edge length. On lavapipe the subdivision rows stop at 2 px (4 in
-/// `--quick`): at 1 px the 640×360 view holds about ten million leaves, minutes a frame.
+/// subdivision by target edge length, 64 to 1 px (32 to 4 in `--quick`: on lavapipe the 1 px
+/// row is about ten million leaves, seconds a frame).
 pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
     let path = repo("assets/scenes/terrain.toml");
     let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
@@ -159,7 +159,7 @@ pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
     let targets: &[f32] = if quick {
         &[32.0, 8.0, 4.0]
     } else {
-        &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0]
+        &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0, 1.0]
     };
     for &px in targets {
         rows.push((
@@ -173,4 +173,58 @@ pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
     rows.into_iter()
         .map(|(label, text)| Ok((label, parse(&path, &text)?)))
         .collect()
+}
+
+/// What hardware tessellation cannot do cheaply: the 4 km mountains of `terrain_4km.toml`,
+/// adaptive tessellation at 1 px on grids of 16² to 128² patches and at 0.5 px on 64² and 128²
+/// (the level stops at 64 per edge, so only more patches bring finer triangles under the
+/// camera) against compute subdivision of one grid at 8 to 1 px, depth 28. The reference is
+/// tessellation at 1 px on 256² patches at twice the size; the geometric error is against the
+/// exact height field.
+pub fn terrain_4km(quick: bool) -> Result<Sweep, Failure> {
+    let path = repo("assets/scenes/terrain_4km.toml");
+    let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
+    let cells = "cells = [128, 128]\n";
+    let tess = "tessellation = { mode = \"adaptive\", target_px = 1, spacing = \"fractional_odd\" }";
+    if !base.contains(cells) || !base.contains(tess) {
+        return Err(user(format!(
+            "{}: the terrain-4km sweep expects its cells and tessellation lines",
+            path.display()
+        )));
+    }
+    let grid = |n: u32, px: f32| {
+        base.replace(cells, &format!("cells = [{n}, {n}]\n"))
+            .replace("target_px = 1,", &format!("target_px = {px},"))
+    };
+    // (patches per side, target px): the level cap makes the coarse grids' triangles under the
+    // camera larger than the target; half a pixel matches subdivision's density at 1 px.
+    let tess_rows: &[(u32, f32)] = if quick {
+        &[(16, 1.0), (64, 1.0)]
+    } else {
+        &[(16, 1.0), (32, 1.0), (64, 1.0), (128, 1.0), (64, 0.5), (128, 0.5)]
+    };
+    let targets: &[f32] = if quick { &[4.0, 2.0] } else { &[8.0, 4.0, 2.0, 1.0] };
+    let mut rows: Vec<(String, String)> = tess_rows
+        .iter()
+        .map(|&(n, px)| (format!("tessellation {px} px, {n}² patches"), grid(n, px)))
+        .collect();
+    for &px in targets {
+        rows.push((
+            format!("subdivision {px} px"),
+            base.replace(cells, "").replace(
+                tess,
+                &format!("subdivision = {{ mode = \"cbt\", target_px = {px}, max_depth = 28 }}"),
+            ),
+        ));
+    }
+    let configs = rows
+        .into_iter()
+        .map(|(label, text)| Ok((label, parse(&path, &text)?)))
+        .collect::<Result<Vec<_>, Failure>>()?;
+    Ok(Sweep {
+        name: "terrain-4km",
+        scene_name: "terrain_4km".into(),
+        reference: parse(&path, &grid(256, 1.0))?,
+        configs,
+    })
 }

@@ -130,6 +130,9 @@ pub fn sweeps(
         t.configs.extend(super::scenes::terrain_methods(quick)?);
         out.push(t);
     }
+    if builtin && want("terrain-4km") {
+        out.push(super::scenes::terrain_4km(quick)?);
+    }
     Ok(out)
 }
 
