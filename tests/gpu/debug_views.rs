@@ -57,6 +57,27 @@ fn decode(c: Vec3) -> Vec3 {
     c * 2.0 - Vec3::ONE
 }
 
+/// A 12 m grid seen at a slant from 1.2 m up, 96×54, in debug view `view`, with `object`'s
+/// keys added to it.
+fn slanted_grid(view: &str, object: &str) -> tessera::scene::Scene {
+    common::parse(&format!(
+        r#"[render]
+width = 96
+height = 54
+debug_view = "{view}"
+[camera]
+position = [0, 1.2, 4]
+target = [0, 0, -4]
+[materials.m]
+[[objects]]
+mesh = "grid"
+size = [12, 12]
+material = "m"
+{object}
+"#
+    ))
+}
+
 /// debug.frag's heat map, mirrored.
 fn heat(level: f32) -> Vec3 {
     let x = ((level - 1.0) / 63.0).clamp(0.0, 1.0);
@@ -152,22 +173,9 @@ tessellation = {{ mode = "fixed", level = {level} }}"#
         assert!((c - Vec3::splat(0.25)).length() < 1e-4, "static mesh: {c}");
     }
     // Adaptive levels vary across a grid seen at a slant: more than one colour, all on the ramp.
-    let slanted = common::parse(
-        r#"[render]
-width = 96
-height = 54
-debug_view = "tess_level"
-[camera]
-position = [0, 1.2, 4]
-target = [0, 0, -4]
-[materials.m]
-[[objects]]
-mesh = "grid"
-size = [12, 12]
-cells = [8, 8]
-material = "m"
-tessellation = { mode = "adaptive", target_px = 2, max_level = 64 }
-"#,
+    let slanted = slanted_grid(
+        "tess_level",
+        "cells = [8, 8]\ntessellation = { mode = \"adaptive\", target_px = 2, max_level = 64 }",
     );
     let (px, _) = render(&mut gpu, &slanted);
     let mut levels: Vec<i32> = px
@@ -194,24 +202,7 @@ tessellation = { mode = "adaptive", target_px = 2, max_level = 64 }
 #[test]
 fn subdivided_leaves_show_their_normal_and_depth() {
     let mut gpu = Gpu::new();
-    let scene = |view: &str| {
-        common::parse(&format!(
-            r#"[render]
-width = 96
-height = 54
-debug_view = "{view}"
-[camera]
-position = [0, 1.2, 4]
-target = [0, 0, -4]
-[materials.m]
-[[objects]]
-mesh = "grid"
-size = [12, 12]
-material = "m"
-subdivision = {{ mode = "cbt", target_px = 3, max_depth = 18 }}
-"#
-        ))
-    };
+    let scene = |view: &str| slanted_grid(view, "subdivision = { mode = \"cbt\", target_px = 3, max_depth = 18 }");
     let (px, used) = render(&mut gpu, &scene("world_normal"));
     assert!(
         used.iter()

@@ -193,3 +193,33 @@ fn the_engine_runs_compute_subdivision_before_its_pass() {
         );
     }
 }
+
+/// The subdivided ground in the engine over the green hole marker, the tree refining over 12
+/// frames of a moving camera (one update each, recorded by the engine's glue): no hole in any
+/// frame.
+#[test]
+fn subdivided_ground_in_the_engine_has_no_hole() {
+    let dir = tempfile::tempdir().unwrap();
+    let textures = common::repo().join("assets/textures");
+    let text = std::fs::read_to_string(common::repo().join("assets/scenes/ground_subdivided.toml"))
+        .unwrap()
+        .replace("\"../textures/", &format!("\"{}/", textures.display()))
+        .replace("background = [0.55, 0.62, 0.72]", "background = [1.0, 0.0, 1.0]");
+    let path = dir.path().join("ground_over_marker.toml");
+    std::fs::write(&path, format!("{text}{}", common::holes::marker_plane(6.8, -0.01))).unwrap();
+    let o = EngineOptions {
+        own_object: false,
+        frames: 12,
+        ..Default::default()
+    };
+    let r = example::run(&path, &o).unwrap_or_else(|e| panic!("engine: {e}"));
+    assert!(r.messages.is_empty(), "messages: {:?}", r.messages);
+    for (i, img) in r.frames.iter().enumerate() {
+        let background = common::holes::background(img);
+        assert_eq!(common::holes::holes(img), 0, "frame {i}: hole pixels");
+        assert!(
+            background > 0 && background < img.pixels().len() * 9 / 10,
+            "frame {i}: {background} background pixels"
+        );
+    }
+}

@@ -482,3 +482,26 @@ fn subdivided_leaves_draw_as_wireframes() {
     assert!(lines(crate::common::srgb(&overlay)) > 500);
     gpu.finish();
 }
+
+/// The terrain of `terrain_subdivided.toml` (200 m, 4 px, depth 24) as `tessera render` draws it,
+/// settled, over the green hole marker at 320×180: no hole, with the sky (magenta) above.
+#[test]
+fn the_subdivided_terrain_is_watertight() {
+    let mut gpu = Gpu::new();
+    let path = crate::common::repo().join("assets/scenes/terrain_subdivided.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("width = 960\nheight = 540", "width = 320\nheight = 180")
+        .replace("background = [0.55, 0.62, 0.72]", "background = [1.0, 0.0, 1.0]");
+    let marker = crate::common::holes::marker_plane(190.0, -0.01);
+    let scene = tessera::scene::Scene::parse(&path, &format!("{text}{marker}")).unwrap();
+    assert_eq!((scene.width, scene.height), (320, 180));
+    let f = gpu.render(&scene, &tessera::RenderOptions::default());
+    let img = crate::common::srgb(&f);
+    let leaves = f.stats.subdivision_leaves[0];
+    eprintln!("terrain at 320×180: {leaves} leaves, {} sky pixels", background(img));
+    assert_eq!(holes(img), 0, "{leaves} leaves");
+    assert!(background(img) > 320 * 180 / 10, "the sky shows");
+    assert!(leaves > 50_000, "{leaves} leaves");
+    gpu.finish();
+}

@@ -7,6 +7,7 @@ use std::time::Instant;
 use clap::Args;
 use tessera_normalmap::{Channel, Edge, HeightMap, Kernel, Limits, LoadedImage, NormalOptions};
 
+use crate::output::check_png;
 use crate::{ms_since, user, Failure};
 
 // `tessera height IMAGE -o OUT.png`.
@@ -75,18 +76,6 @@ pub struct CompareArgs {
     /// Write the FLIP error map (magma colours) here.
     #[arg(long)]
     pub diff: Option<PathBuf>,
-}
-
-/// Refuses an output path that is not a `.png`.
-pub fn check_png(p: &Path) -> Result<(), Failure> {
-    if p.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .as_deref()
-        != Some("png")
-    {
-        return Err(user(format!("-o {}: output must be a .png file", p.display())));
-    }
-    Ok(())
 }
 
 pub fn height(a: HeightArgs) -> Result<(), Failure> {

@@ -11,6 +11,7 @@ mod bake;
 mod builtin;
 mod images;
 mod info;
+mod integrate;
 mod output;
 mod render;
 mod show;
@@ -59,6 +60,9 @@ enum Command {
     Height(images::HeightArgs),
     /// Turn a height map into a tangent-space normal map, RGB = (n + 1) / 2.
     Normalmap(images::NormalmapArgs),
+    /// Turn a tangent-space normal map back into a height map: the heights whose slopes it
+    /// holds (a least-squares Poisson solve by FFT), spanning 0..1.
+    HeightFromNormal(integrate::HeightFromNormalArgs),
     /// Generate tangent frames for a glTF model and report on them.
     Tangents(info::TangentsArgs),
     /// Simplify a glTF model with meshoptimizer; prints the error and the Hausdorff distance.
@@ -179,6 +183,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
         Command::Info => info::info(),
         Command::Height(a) => images::height(a),
         Command::Normalmap(a) => images::normalmap(a),
+        Command::HeightFromNormal(a) => integrate::height_from_normal(a),
         Command::Tangents(a) => info::tangents(a),
         Command::Simplify(a) => bake::simplify(a),
         Command::Bake(a) => bake::bake(a),

@@ -51,6 +51,18 @@ pub fn write_png(path: &Path, img: &image::DynamicImage) -> Result<()> {
     write_atomic(path, &encode_png(img)?)
 }
 
+/// Refuses an output path that is not a `.png`.
+pub fn check_png(p: &Path) -> std::result::Result<(), crate::Failure> {
+    if p.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .as_deref()
+        != Some("png")
+    {
+        return Err(crate::user(format!("-o {}: output must be a .png file", p.display())));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -23,11 +23,13 @@
 pub mod analytic;
 mod error;
 mod height;
+mod integrate;
 mod kernel;
 pub mod mips;
 
 pub use error::{Error, Result};
 pub use height::{Channel, HeightMap, HeightSamples, Limits, LoadedImage};
+pub use integrate::{height_from_normals, IntegrateOptions, Integrated, MIN_NZ};
 pub use kernel::{
     decode_normal_texels, decode_rgb16, decode_rgb8, encode_rgb16, encode_rgb8, normal_map_f32, normal_map_rgb,
     normal_map_rgb16, normal_map_rgb8, roofline, Edge, Kernel, NormalOptions, RgbBuffer, MAX_STRENGTH,

@@ -122,8 +122,7 @@ pub fn terrain_4km_headline(rows: &[Row]) -> Option<String> {
 pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_samples: u32) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# What accuracy costs\n");
-    let _ =
-        writeln!(
+    let _ = writeln!(
         md,
         "Device: {device} ({driver}). Command: `tessera bench accuracy{}{}{}`. GPU time: median of {} frames after one \
          warm-up frame (min–max in brackets; ⚠ marks a spread over 20%). Error: FLIP mean against the sweep's \

@@ -34,26 +34,66 @@ pub enum Metric {
     Geometric,
 }
 
+/// One plot's points: the rows it shows, their error values, and which are on its front and
+/// its knee.
+struct Points<'a> {
+    rows: Vec<&'a Row>,
+    err: Vec<f64>,
+    pareto: Vec<bool>,
+    knee: Vec<bool>,
+}
+
+impl<'a> Points<'a> {
+    fn new(rows: &[&'a Row], metric: Metric) -> Self {
+        let rows: Vec<&Row> = rows
+            .iter()
+            .copied()
+            .filter(|r| metric == Metric::Flip || r.geometric.is_some())
+            .collect();
+        let err: Vec<f64> = rows
+            .iter()
+            .map(|r| match metric {
+                Metric::Flip => r.flip,
+                Metric::Geometric => r.geometric.map_or(f64::NAN, |g| g.rms),
+            })
+            .collect();
+        let (pareto, knee) = match metric {
+            Metric::Flip => rows.iter().map(|r| (r.pareto, r.knee)).unzip(),
+            Metric::Geometric => {
+                let pts: Vec<(f64, f64)> = rows.iter().zip(&err).map(|(r, &e)| (e, r.timing.median_ms)).collect();
+                (tessera::accuracy::pareto(&pts), vec![false; rows.len()])
+            }
+        };
+        Points {
+            rows,
+            err,
+            pareto,
+            knee,
+        }
+    }
+}
+
+/// Axis labels: a log10 value written as the value itself.
+fn log_label(v: &f64) -> String {
+    let x = 10f64.powf(*v);
+    if x >= 10.0 {
+        format!("{x:.0}")
+    } else if x >= 1.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
 /// The PNG bytes of `name`'s plot of `metric`.
 pub fn plot(name: &str, rows: &[&Row], metric: Metric) -> Result<Vec<u8>, Failure> {
     register_font();
-    let rows: Vec<&Row> = rows
-        .iter()
-        .copied()
-        .filter(|r| metric == Metric::Flip || r.geometric.is_some())
-        .collect();
-    let value = |r: &Row| match metric {
-        Metric::Flip => r.flip,
-        Metric::Geometric => r.geometric.map_or(f64::NAN, |g| g.rms),
-    };
-    let (pareto, knee): (Vec<bool>, Vec<bool>) = match metric {
-        Metric::Flip => rows.iter().map(|r| (r.pareto, r.knee)).unzip(),
-        Metric::Geometric => {
-            let pts: Vec<(f64, f64)> = rows.iter().map(|r| (value(r), r.timing.median_ms)).collect();
-            let front = tessera::accuracy::pareto(&pts);
-            (front, vec![false; rows.len()])
-        }
-    };
+    let Points {
+        rows,
+        err: values,
+        pareto,
+        knee,
+    } = Points::new(rows, metric);
     let mut buf = vec![0u8; (W * H * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
@@ -61,22 +101,12 @@ pub fn plot(name: &str, rows: &[&Row], metric: Metric) -> Result<Vec<u8>, Failur
         // Log axes drawn as log10 values on linear axes, labelled with the values themselves, so
         // that narrow ranges (less than a decade) still get ticks.
         let ms: Vec<f64> = rows.iter().map(|r| r.timing.median_ms.max(1e-3).log10()).collect();
-        let err: Vec<f64> = rows.iter().map(|r| value(r).max(1e-4).log10()).collect();
+        let err: Vec<f64> = values.iter().map(|v| v.max(1e-4).log10()).collect();
         let span = |v: &[f64]| {
             let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let pad = ((hi - lo) * 0.12).max(0.05);
             (lo - pad)..(hi + pad)
-        };
-        let fmt = |v: &f64| {
-            let x = 10f64.powf(*v);
-            if x >= 10.0 {
-                format!("{x:.0}")
-            } else if x >= 1.0 {
-                format!("{x:.1}")
-            } else {
-                format!("{x:.3}")
-            }
         };
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -98,8 +128,8 @@ pub fn plot(name: &str, rows: &[&Row], metric: Metric) -> Result<Vec<u8>, Failur
                 Metric::Flip => "FLIP mean vs reference (log scale)",
                 Metric::Geometric => "geometric RMS, m (log scale)",
             })
-            .x_label_formatter(&fmt)
-            .y_label_formatter(&fmt)
+            .x_label_formatter(&log_label)
+            .y_label_formatter(&log_label)
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(plot_err)?;

@@ -203,7 +203,7 @@ pub fn terrain_4km(quick: bool) -> Result<Sweep, Failure> {
     } else {
         &[(16, 1.0), (32, 1.0), (64, 1.0), (128, 1.0), (64, 0.5), (128, 0.5)]
     };
-    let targets: &[f32] = if quick { &[4.0, 2.0] } else { &[8.0, 4.0, 2.0, 1.0] };
+    let targets: &[f32] = if quick { &[8.0, 4.0] } else { &[8.0, 4.0, 2.0, 1.0] };
     let mut rows: Vec<(String, String)> = tess_rows
         .iter()
         .map(|&(n, px)| (format!("tessellation {px} px, {n}² patches"), grid(n, px)))
@@ -224,7 +224,7 @@ pub fn terrain_4km(quick: bool) -> Result<Sweep, Failure> {
     Ok(Sweep {
         name: "terrain-4km",
         scene_name: "terrain_4km".into(),
-        reference: parse(&path, &grid(256, 1.0))?,
+        reference: parse(&path, &grid(if quick { 128 } else { 256 }, 1.0))?,
         configs,
     })
 }

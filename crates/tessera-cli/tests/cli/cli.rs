@@ -586,3 +586,83 @@ fn normalmap_auto_strength_and_height_bit_depths() {
     let help = tessera(&["height", "--help"]);
     assert!(String::from_utf8_lossy(&help.stdout).contains("--invert"));
 }
+
+/// `height-from-normal` inverts `normalmap`: the paving height map (16-bit, tileable) through a
+/// Sobel normal map at strength 4 and back comes out within a stated RMS of the original (both
+/// spans set to 0..1), tiles, and leaves the source's span in the message. Bad flags are one
+/// line each.
+#[test]
+fn height_from_normal_inverts_normalmap() {
+    let d = tempfile::tempdir().unwrap();
+    let (n, back) = (d.path().join("n.png"), d.path().join("back.png"));
+    let src = "assets/textures/paving_height.png";
+    let r = tessera(&[
+        "normalmap",
+        src,
+        "-o",
+        n.to_str().unwrap(),
+        "--strength",
+        "4",
+        "--bits",
+        "16",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let r = tessera(&[
+        "height-from-normal",
+        n.to_str().unwrap(),
+        "-o",
+        back.to_str().unwrap(),
+        "--strength",
+        "4",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let said = String::from_utf8_lossy(&r.stdout).into_owned();
+    assert!(
+        said.contains("16-bit, tileable") && said.contains("height units at strength 4"),
+        "{said}"
+    );
+    let load = |p: &Path| {
+        let img = image::open(p).unwrap().to_luma16();
+        let v: Vec<f64> = img.pixels().map(|p| p.0[0] as f64).collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        (
+            img.width(),
+            v.into_iter().map(|x| (x - lo) / (hi - lo)).collect::<Vec<f64>>(),
+        )
+    };
+    let ((w, a), (_, b)) = (load(&common::repo().join(src)), load(&back));
+    assert_eq!(a.len(), b.len());
+    let rms = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+    eprintln!(
+        "paving 512²: height → normal → height, RMS {:.3}% of the range",
+        100.0 * rms
+    );
+    // Measured: 0.124% of the range (CPU only, the same on every machine).
+    assert!(rms < 0.005, "RMS {rms}");
+    // Tileable: the step across the wrap is like the steps inside.
+    let w = w as usize;
+    let step = |x0: usize, x1: usize| (0..w).map(|y| (b[y * w + x0] - b[y * w + x1]).abs()).sum::<f64>() / w as f64;
+    let (seam, inside) = (step(w - 1, 0), step(w / 2, w / 2 + 1));
+    assert!(seam < 3.0 * inside, "seam {seam} vs inside {inside}");
+    let nn = n.to_str().unwrap();
+    let out = back.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--strength", "0"], "--strength 0"),
+        (vec!["--strength", "nan"], "--strength NaN"),
+        (vec!["--bits", "12"], "--bits 12"),
+    ] {
+        let mut all = vec!["height-from-normal", nn, "-o", out];
+        all.extend(args);
+        assert_user_error(&tessera(&all), &[needle]);
+    }
+    assert_user_error(
+        &tessera(&["height-from-normal", nn, "-o", d.path().join("x.jpg").to_str().unwrap()]),
+        &["x.jpg", ".png"],
+    );
+    assert_user_error(
+        &tessera(&["height-from-normal", "missing.png", "-o", out]),
+        &["missing.png"],
+    );
+}
