@@ -12,6 +12,7 @@ mod builtin;
 mod images;
 mod info;
 mod integrate;
+mod occlusion;
 mod output;
 mod render;
 mod show;
@@ -63,6 +64,8 @@ enum Command {
     /// Turn a tangent-space normal map back into a height map: the heights whose slopes it
     /// holds (a least-squares Poisson solve by FFT), spanning 0..1.
     HeightFromNormal(integrate::HeightFromNormalArgs),
+    /// Ambient occlusion from a height map (horizon-based): 1 open sky, 0 fully occluded.
+    Ao(occlusion::AoArgs),
     /// Generate tangent frames for a glTF model and report on them.
     Tangents(info::TangentsArgs),
     /// Simplify a glTF model with meshoptimizer; prints the error and the Hausdorff distance.
@@ -184,6 +187,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
         Command::Height(a) => images::height(a),
         Command::Normalmap(a) => images::normalmap(a),
         Command::HeightFromNormal(a) => integrate::height_from_normal(a),
+        Command::Ao(a) => occlusion::ao(a),
         Command::Tangents(a) => info::tangents(a),
         Command::Simplify(a) => bake::simplify(a),
         Command::Bake(a) => bake::bake(a),

@@ -43,6 +43,9 @@ pub enum Error {
     #[error("--strength {0}: must be a finite number in 0..={max}", max = crate::MAX_STRENGTH)]
     InvalidStrength(f32),
 
+    #[error("--radius {radius} --directions {directions}: use a radius of 1 to 1024 texels and 1 to 256 directions")]
+    InvalidOcclusion { radius: u32, directions: u32 },
+
     #[error("--kernel {0:?}: unknown kernel; use central, sobel, scharr, prewitt or sobel5")]
     UnknownKernel(String),
 

@@ -26,6 +26,7 @@ mod height;
 mod integrate;
 mod kernel;
 pub mod mips;
+mod occlusion;
 
 pub use error::{Error, Result};
 pub use height::{Channel, HeightMap, HeightSamples, Limits, LoadedImage};
@@ -35,3 +36,4 @@ pub use kernel::{
     normal_map_rgb16, normal_map_rgb8, roofline, Edge, Kernel, NormalOptions, RgbBuffer, MAX_STRENGTH,
     MIN_TEXEL_LENGTH,
 };
+pub use occlusion::{ambient_occlusion, OcclusionOptions};

@@ -666,3 +666,59 @@ fn height_from_normal_inverts_normalmap() {
         &["missing.png"],
     );
 }
+
+/// `ao` from the paving height map: mortar (low) darker than stone tops (high), a tileable map's
+/// occlusion tiles, and bad flags are one line each.
+#[test]
+fn ao_darkens_the_mortar_and_tiles() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("ao.png");
+    let src = "assets/textures/paving_height.png";
+    let r = tessera(&[
+        "ao",
+        src,
+        "-o",
+        out.to_str().unwrap(),
+        "--strength",
+        "24",
+        "--bits",
+        "16",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let h = image::open(common::repo().join(src)).unwrap().to_luma16();
+    let ao = image::open(&out).unwrap().to_luma16();
+    assert_eq!(h.dimensions(), ao.dimensions());
+    // Mean occlusion of the lowest and the highest tenth of the heights.
+    let mut pairs: Vec<(u16, f64)> = h
+        .pixels()
+        .zip(ao.pixels())
+        .map(|(a, b)| (a.0[0], b.0[0] as f64 / 65535.0))
+        .collect();
+    pairs.sort_by_key(|p| p.0);
+    let tenth = pairs.len() / 10;
+    let mean = |s: &[(u16, f64)]| s.iter().map(|p| p.1).sum::<f64>() / s.len() as f64;
+    let (low, high) = (mean(&pairs[..tenth]), mean(&pairs[pairs.len() - tenth..]));
+    eprintln!("paving ao: lowest tenth {low:.3}, highest tenth {high:.3}");
+    assert!(low < high - 0.1, "low {low} high {high}");
+    let w = ao.width();
+    let v = |x: u32, y: u32| ao.get_pixel(x % w, y % w).0[0] as f64 / 65535.0;
+    let step = |x0: u32| (0..w).map(|y| (v(x0, y) - v(x0 + 1, y)).abs()).sum::<f64>() / w as f64;
+    assert!(
+        step(w - 1) < 3.0 * step(w / 2) + 1e-3,
+        "seam {} inside {}",
+        step(w - 1),
+        step(w / 2)
+    );
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--strength", "0"], "--strength 0"),
+        (vec!["--radius", "0"], "--radius 0"),
+        (vec!["--directions", "999"], "--directions 999"),
+        (vec!["--bits", "4"], "--bits 4"),
+    ] {
+        let mut all = vec!["ao", src, "-o", o];
+        all.extend(args);
+        assert_user_error(&tessera(&all), &[needle]);
+    }
+    assert_user_error(&tessera(&["ao", "missing.png", "-o", o]), &["missing.png"]);
+}

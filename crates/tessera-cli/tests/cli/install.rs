@@ -154,6 +154,7 @@ fn the_installed_binary_runs_every_command_with_the_source_tree_gone() {
     e(&["height", "ex/textures/bricks_albedo.png", "-o", "h.png", "--invert"]);
     e(&["normalmap", "h.png", "-o", "n.png", "--strength", "4"]);
     e(&["height-from-normal", "n.png", "-o", "h2.png", "--strength", "4"]);
+    e(&["ao", "h.png", "-o", "ao.png"]);
     e(&["compare", "n.png", "n.png", "--max-mean", "0"]);
     e(&["tangents", "ex/models/bumpy_torus_low.glb"]);
     e(&[
