@@ -9,6 +9,7 @@ mod accuracy;
 mod assets;
 mod bake;
 mod builtin;
+mod curvature;
 mod images;
 mod info;
 mod integrate;
@@ -66,6 +67,8 @@ enum Command {
     HeightFromNormal(integrate::HeightFromNormalArgs),
     /// Ambient occlusion from a height map (horizon-based): 1 open sky, 0 fully occluded.
     Ao(occlusion::AoArgs),
+    /// Curvature from a normal map or a height map: mid-grey flat, white convex, black concave.
+    Curvature(curvature::CurvatureArgs),
     /// Generate tangent frames for a glTF model and report on them.
     Tangents(info::TangentsArgs),
     /// Simplify a glTF model with meshoptimizer; prints the error and the Hausdorff distance.
@@ -188,6 +191,7 @@ fn run(cmd: Command) -> Result<(), Failure> {
         Command::Normalmap(a) => images::normalmap(a),
         Command::HeightFromNormal(a) => integrate::height_from_normal(a),
         Command::Ao(a) => occlusion::ao(a),
+        Command::Curvature(a) => curvature::curvature(a),
         Command::Tangents(a) => info::tangents(a),
         Command::Simplify(a) => bake::simplify(a),
         Command::Bake(a) => bake::bake(a),

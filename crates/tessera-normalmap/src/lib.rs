@@ -21,6 +21,7 @@
 #![forbid(unsafe_code)]
 
 pub mod analytic;
+mod curvature;
 mod error;
 mod height;
 mod integrate;
@@ -28,6 +29,7 @@ mod kernel;
 pub mod mips;
 mod occlusion;
 
+pub use curvature::{curvature, encode_curvature};
 pub use error::{Error, Result};
 pub use height::{Channel, HeightMap, HeightSamples, Limits, LoadedImage};
 pub use integrate::{height_from_normals, IntegrateOptions, Integrated, MIN_NZ};

@@ -722,3 +722,57 @@ fn ao_darkens_the_mortar_and_tiles() {
     }
     assert_user_error(&tessera(&["ao", "missing.png", "-o", o]), &["missing.png"]);
 }
+
+/// `curvature` from the paving height map and from its normal map: stone edges convex (bright)
+/// and mortar concave (dark) against mid-grey, both inputs agreeing; bad flags are one line each.
+#[test]
+fn curvature_from_height_and_from_normals() {
+    let d = tempfile::tempdir().unwrap();
+    let (n, from_h, from_n) = (d.path().join("n.png"), d.path().join("ch.png"), d.path().join("cn.png"));
+    let src = "assets/textures/paving_height.png";
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    assert!(
+        tessera(&["normalmap", src, "-o", &s(&n), "--strength", "8", "--bits", "16"])
+            .status
+            .success()
+    );
+    for (input, out) in [(src.to_string(), &from_h), (s(&n), &from_n)] {
+        let r = tessera(&["curvature", &input, "-o", &s(out), "--scale", "0.2", "--strength", "8"]);
+        assert!(r.status.success(), "{}", stderr(&r));
+    }
+    let grey = |p: &Path| image::open(p).unwrap().to_luma8();
+    let (a, b) = (grey(&from_h), grey(&from_n));
+    let differ = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(x, y)| x.0[0].abs_diff(y.0[0]) > 2)
+        .count();
+    assert!(
+        differ < a.pixels().len() / 100,
+        "{differ} pixels differ between height and normal input"
+    );
+    let h = image::open(common::repo().join(src)).unwrap().to_luma16();
+    let mut pairs: Vec<(u16, f64)> = h
+        .pixels()
+        .zip(a.pixels())
+        .map(|(x, y)| (x.0[0], y.0[0] as f64))
+        .collect();
+    pairs.sort_by_key(|p| p.0);
+    let tenth = pairs.len() / 10;
+    let mean = |v: &[(u16, f64)]| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64;
+    let (low, high) = (mean(&pairs[..tenth]), mean(&pairs[pairs.len() - tenth..]));
+    eprintln!("paving curvature: lowest tenth of heights {low:.1}, highest {high:.1} (128 flat)");
+    // Measured: 105.5 and 138.2. Mortar, the grooves' bottoms, is concave (dark); the stones'
+    // crowns are convex (bright).
+    assert!(low < 118.0 && high > 132.0, "low {low} high {high}");
+    let o = s(&from_h);
+    for (args, needle) in [
+        (vec!["--scale", "0"], "--scale 0"),
+        (vec!["--from", "albedo"], "--from albedo"),
+        (vec!["--bits", "3"], "--bits 3"),
+    ] {
+        let mut all = vec!["curvature", src, "-o", &o];
+        all.extend(args);
+        assert_user_error(&tessera(&all), &[needle]);
+    }
+}
