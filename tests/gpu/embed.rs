@@ -196,7 +196,10 @@ fn the_engine_runs_compute_subdivision_before_its_pass() {
 
 /// The subdivided ground in the engine over the green hole marker, the tree refining over 12
 /// frames of a moving camera (one update each, recorded by the engine's glue): no hole in any
-/// frame.
+/// frame. The marker is 1.5 m inside the ground's edges: the engine's camera sinks to 2.7 m by
+/// frame 11, where a ray passing under the ground's raised rim (0.3 m) falls only 0.2 m a metre,
+/// and a 0.6 m inset showed 40 green pixels there, along the near edge with the background just
+/// below them: the marker seen under the rim, not a crack.
 #[test]
 fn subdivided_ground_in_the_engine_has_no_hole() {
     let dir = tempfile::tempdir().unwrap();
@@ -206,7 +209,7 @@ fn subdivided_ground_in_the_engine_has_no_hole() {
         .replace("\"../textures/", &format!("\"{}/", textures.display()))
         .replace("background = [0.55, 0.62, 0.72]", "background = [1.0, 0.0, 1.0]");
     let path = dir.path().join("ground_over_marker.toml");
-    std::fs::write(&path, format!("{text}{}", common::holes::marker_plane(6.8, -0.01))).unwrap();
+    std::fs::write(&path, format!("{text}{}", common::holes::marker_plane(5.0, -0.01))).unwrap();
     let o = EngineOptions {
         own_object: false,
         frames: 12,
@@ -216,7 +219,12 @@ fn subdivided_ground_in_the_engine_has_no_hole() {
     assert!(r.messages.is_empty(), "messages: {:?}", r.messages);
     for (i, img) in r.frames.iter().enumerate() {
         let background = common::holes::background(img);
-        assert_eq!(common::holes::holes(img), 0, "frame {i}: hole pixels");
+        let holes = common::holes::holes(img);
+        if holes > 0 {
+            let p = common::repo().join(format!("target/embed-holes-frame{i}.png"));
+            let _ = img.save(&p);
+            panic!("frame {i}: {holes} hole pixels; the frame is {}", p.display());
+        }
         assert!(
             background > 0 && background < img.pixels().len() * 9 / 10,
             "frame {i}: {background} background pixels"
