@@ -202,17 +202,45 @@ fn the_engine_runs_compute_subdivision_before_its_pass() {
 /// below them: the marker seen under the rim, not a crack.
 #[test]
 fn subdivided_ground_in_the_engine_has_no_hole() {
+    let r = over_the_marker("ground_subdivided.toml", &[], 5.0, 12);
+    assert_eq!(r.frames.len(), 12);
+}
+
+/// The terrain (`terrain_subdivided.toml`, 200 m, 4 px) in the engine, the tree refining
+/// over 8 frames of the engine's moving camera, over the green marker: no hole in any frame. The
+/// eye starts 8 m up (the scene's 2 m would sink into the 1.2 m relief along the engine's path,
+/// which drops 0.3 m a frame), and the marker is 25 m inside the edges, past where a ray under
+/// the far rim reaches.
+#[test]
+fn subdivided_terrain_in_the_engine_has_no_hole() {
+    let r = over_the_marker(
+        "terrain_subdivided.toml",
+        &[("position = [0.0, 2.0, 96.0]", "position = [0.0, 8.0, 96.0]")],
+        150.0,
+        8,
+    );
+    assert_eq!(r.frames.len(), 8);
+}
+
+/// Runs the engine on built-in scene `name` with `edits` made to its text, a magenta background
+/// and the green hole marker (`marker` m across) under it, for `frames` frames; fails on any
+/// hole pixel (saving the frame) or engine message.
+fn over_the_marker(name: &str, edits: &[(&str, &str)], marker: f32, frames: u32) -> EngineReport {
     let dir = tempfile::tempdir().unwrap();
     let textures = common::repo().join("assets/textures");
-    let text = std::fs::read_to_string(common::repo().join("assets/scenes/ground_subdivided.toml"))
+    let mut text = std::fs::read_to_string(common::repo().join("assets/scenes").join(name))
         .unwrap()
         .replace("\"../textures/", &format!("\"{}/", textures.display()))
         .replace("background = [0.55, 0.62, 0.72]", "background = [1.0, 0.0, 1.0]");
-    let path = dir.path().join("ground_over_marker.toml");
-    std::fs::write(&path, format!("{text}{}", common::holes::marker_plane(5.0, -0.01))).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name} has no {from:?}");
+        text = text.replace(from, to);
+    }
+    let path = dir.path().join(name);
+    std::fs::write(&path, format!("{text}{}", common::holes::marker_plane(marker, -0.01))).unwrap();
     let o = EngineOptions {
         own_object: false,
-        frames: 12,
+        frames,
         ..Default::default()
     };
     let r = example::run(&path, &o).unwrap_or_else(|e| panic!("engine: {e}"));
@@ -221,13 +249,14 @@ fn subdivided_ground_in_the_engine_has_no_hole() {
         let background = common::holes::background(img);
         let holes = common::holes::holes(img);
         if holes > 0 {
-            let p = common::repo().join(format!("target/embed-holes-frame{i}.png"));
+            let p = common::repo().join(format!("target/embed-holes-{name}-frame{i}.png"));
             let _ = img.save(&p);
-            panic!("frame {i}: {holes} hole pixels; the frame is {}", p.display());
+            panic!("{name} frame {i}: {holes} hole pixels; the frame is {}", p.display());
         }
         assert!(
             background > 0 && background < img.pixels().len() * 9 / 10,
-            "frame {i}: {background} background pixels"
+            "{name} frame {i}: {background} background pixels"
         );
     }
+    r
 }
