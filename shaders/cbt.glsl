@@ -15,6 +15,16 @@ layout(constant_id = 0) const uint DEPTH = 16;
 // Invocations per workgroup of the split and merge passes: 64, or 1 on lavapipe (Mesa 22.3),
 // which loses atomicOr/atomicAnd updates that lanes of one workgroup make to one word at once.
 layout(constant_id = 1) const uint GROUP = 64;
+// Dispatches are two-dimensional, at most MAX_GROUPS_X workgroups along x, so that no count
+// passes 65,535, the least maxComputeWorkGroupCount a device may have (a depth-28 reduction
+// level is 65,536 groups; a million leaves one lane each are a million).
+const uint MAX_GROUPS_X = 32768u;
+// This invocation's index across all of a two-dimensional dispatch of `group_size` lanes a
+// workgroup (given, not read from gl_WorkGroupSize: this file comes before the passes declare
+// their sizes, and before that glslang reads gl_WorkGroupSize as 1).
+uint invocation_index(uint group_size) {
+    return (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * group_size + gl_LocalInvocationID.x;
+}
 #endif
 
 // The leaf bits, live: split and merge passes set and clear them with atomics.

@@ -12,8 +12,9 @@ layout(set = 0, binding = 3, std430) buffer Args {
 
 void main() {
     uint n = sums[1];
-    args.dispatch_args[0] = (n + GROUP - 1u) / GROUP;
-    args.dispatch_args[1] = 1u;
+    uint groups = max((n + GROUP - 1u) / GROUP, 1u);
+    args.dispatch_args[0] = min(groups, MAX_GROUPS_X);
+    args.dispatch_args[1] = (groups + MAX_GROUPS_X - 1u) / MAX_GROUPS_X;
     args.dispatch_args[2] = 1u;
     args.draw_args[0] = 3u * n;
     args.draw_args[1] = 1u;

@@ -20,7 +20,7 @@ bool merging(uint n) {
 }
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = invocation_index(GROUP);
     if (i >= sums[1]) {
         return;
     }

@@ -9,7 +9,7 @@ layout(push_constant) uniform Push {
 } pc;
 
 void main() {
-    uint t = gl_GlobalInvocationID.x;
+    uint t = invocation_index(64u);
     uint first = 1u << pc.level;
     if (t >= first) {
         return;

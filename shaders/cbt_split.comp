@@ -26,7 +26,7 @@ void split(uint k) {
 }
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = invocation_index(GROUP);
     if (i >= sums[1]) {
         return;
     }

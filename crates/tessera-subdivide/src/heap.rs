@@ -177,9 +177,9 @@ impl Subdivider {
                     &level.to_ne_bytes(),
                 )
             };
-            let groups = (1u32 << level).div_ceil(64);
+            let (x, y) = map_groups((1u32 << level).div_ceil(64));
             // SAFETY: the set and pipeline are bound.
-            unsafe { d.cmd_dispatch(cmd, groups, 1, 1) };
+            unsafe { d.cmd_dispatch(cmd, x, y, 1) };
             self.barrier(cmd, COMPUTE, COMPUTE);
         }
     }
@@ -238,10 +238,20 @@ impl Subdivider {
         Ok(Readback {
             bits: bytemuck::pod_collect_to_vec(&raw[..nb]),
             sums: bytemuck::pod_collect_to_vec(&raw[nb..nb + ns]),
-            dispatch_groups: args[0],
+            dispatch_groups: args[0] * args[1],
             draw_vertices: args[3],
         })
     }
+}
+
+/// Workgroups along x of a two-dimensional dispatch (`MAX_GROUPS_X` in `shaders/cbt.glsl`).
+pub const MAX_GROUPS_X: u32 = 32768;
+
+/// `groups` workgroups as a two-dimensional dispatch `(x, y)` with x at most [`MAX_GROUPS_X`],
+/// so that neither passes 65,535, the least `maxComputeWorkGroupCount` a device may have
+/// (shaders find their index with `invocation_index()` and skip what lies past the end).
+pub fn map_groups(groups: u32) -> (u32, u32) {
+    (groups.clamp(1, MAX_GROUPS_X), groups.div_ceil(MAX_GROUPS_X).max(1))
 }
 
 /// What [`Subdivider::read_back`] found.
@@ -251,7 +261,7 @@ pub struct Readback {
     pub bits: Vec<u64>,
     /// The stored sums, as [`tessera_cbt::Cbt::sums`] keeps them.
     pub sums: Vec<u32>,
-    /// The next pass's workgroup count.
+    /// The next pass's workgroup count (x × y).
     pub dispatch_groups: u32,
     /// The leaf draw's vertex count.
     pub draw_vertices: u32,
@@ -366,4 +376,24 @@ fn write_set(ctx: &Context, set: vk::DescriptorSet, storage: [&Buffer; 4], rule:
     ];
     // SAFETY: the set, buffers, view and sampler are live; the types match the layout.
     unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dispatches_stay_within_the_least_device_limit() {
+        assert_eq!(map_groups(0), (1, 1));
+        assert_eq!(map_groups(1), (1, 1));
+        assert_eq!(map_groups(32768), (32768, 1));
+        // A depth-28 reduction level: 2²² words at 64 a group.
+        assert_eq!(map_groups(65536), (32768, 2));
+        // 1.5 million leaves at one lane a workgroup (lavapipe).
+        let (x, y) = map_groups(1_493_153);
+        assert!(x <= 65535 && y <= 65535 && x * y >= 1_493_153 && x * (y - 1) < 1_493_153);
+        // The most leaves a tree holds (depth 28), one lane a workgroup.
+        let (x, y) = map_groups(1 << 28);
+        assert!(x <= 65535 && y <= 65535 && x * y == 1 << 28);
+    }
 }

@@ -16,7 +16,7 @@ mod heap;
 mod passes;
 mod rule;
 
-pub use heap::{HeightMap, Readback, Subdivider, SubdivisionDesc};
+pub use heap::{map_groups, HeightMap, Readback, Subdivider, SubdivisionDesc, MAX_GROUPS_X};
 pub use passes::SHADER_NAMES;
 pub use rule::{map_rule, RuleBlock, TerrainRule};
 
