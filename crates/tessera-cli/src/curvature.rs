@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use tessera_normalmap::{decode_normal_texels, Channel, Edge, HeightMap, Kernel, Limits, LoadedImage, NormalOptions};
+use tessera_normalmap::{decode_normal_texels, Channel, Edge, HeightMap, Kernel, LoadedImage, NormalOptions};
 
 use crate::output::check_png;
 use crate::{ms_since, user, Failure};
@@ -54,10 +54,7 @@ pub fn curvature(a: CurvatureArgs) -> Result<(), Failure> {
     }
     check_png(&a.output)?;
     let start = Instant::now();
-    let limits = Limits {
-        max_dimension: a.max_size,
-        max_texels: a.max_size as u64 * a.max_size as u64,
-    };
+    let limits = crate::output::square_limits(a.max_size);
     let edge = if a.clamp { Edge::Clamp } else { Edge::Wrap };
     let img = LoadedImage::open(&a.input, limits).map_err(tessera::Error::from)?.image;
     let (w, h) = (img.width(), img.height());

@@ -86,11 +86,7 @@ pub fn height(a: HeightArgs) -> Result<(), Failure> {
         }
     }
     check_png(&a.output)?;
-    let limits = Limits {
-        max_dimension: a.max_size,
-        // The toolkit's bound is --max-size a side.
-        max_texels: a.max_size as u64 * a.max_size as u64,
-    };
+    let limits = crate::output::square_limits(a.max_size);
     let h = HeightMap::load(&a.image, channel, a.invert, limits).map_err(tessera::Error::from)?;
     // The default is the source's depth (luma of an 8-bit colour image is computed in more
     // precision, but stays 8-bit unless --bits 16 asks).
@@ -148,11 +144,7 @@ pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
     // Strength is checked before the (possibly large) input is decoded.
     opts.validate().map_err(tessera::Error::from)?;
     let start = Instant::now();
-    let limits = Limits {
-        max_dimension: a.max_size,
-        // The toolkit's bound is --max-size a side.
-        max_texels: a.max_size as u64 * a.max_size as u64,
-    };
+    let limits = crate::output::square_limits(a.max_size);
     let h = HeightMap::load(&a.height, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
     let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, a.bits).map_err(tessera::Error::from)?;
     let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");

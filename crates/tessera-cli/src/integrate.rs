@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use tessera_normalmap::{decode_normal_texels, Edge, IntegrateOptions, Limits, LoadedImage, MAX_STRENGTH};
+use tessera_normalmap::{decode_normal_texels, Edge, IntegrateOptions, LoadedImage, MAX_STRENGTH};
 
 use crate::output::check_png;
 use crate::{ms_since, user, Failure};
@@ -49,10 +49,7 @@ pub fn height_from_normal(a: HeightFromNormalArgs) -> Result<(), Failure> {
     }
     check_png(&a.output)?;
     let start = Instant::now();
-    let limits = Limits {
-        max_dimension: a.max_size,
-        max_texels: a.max_size as u64 * a.max_size as u64,
-    };
+    let limits = crate::output::square_limits(a.max_size);
     let img = LoadedImage::open(&a.normal, limits)
         .map_err(tessera::Error::from)?
         .image;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use tessera_normalmap::{Channel, Edge, HeightMap, Limits, OcclusionOptions};
+use tessera_normalmap::{Channel, Edge, HeightMap, OcclusionOptions};
 
 use crate::output::check_png;
 use crate::{ms_since, user, Failure};
@@ -48,10 +48,7 @@ pub fn ao(a: AoArgs) -> Result<(), Failure> {
     // Checked before the (possibly large) input is decoded.
     opts.validate().map_err(tessera::Error::from)?;
     let start = Instant::now();
-    let limits = Limits {
-        max_dimension: a.max_size,
-        max_texels: a.max_size as u64 * a.max_size as u64,
-    };
+    let limits = crate::output::square_limits(a.max_size);
     let h = HeightMap::load(&a.height, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
     let ao = tessera_normalmap::ambient_occlusion(&h, &opts).map_err(tessera::Error::from)?;
     let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;

@@ -63,6 +63,14 @@ pub fn check_png(p: &Path) -> std::result::Result<(), crate::Failure> {
     Ok(())
 }
 
+/// The toolkit commands' input bound: `--max-size` a side, so at most its square in texels.
+pub fn square_limits(max_size: u32) -> tessera_normalmap::Limits {
+    tessera_normalmap::Limits {
+        max_dimension: max_size,
+        max_texels: max_size as u64 * max_size as u64,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
