@@ -12,14 +12,16 @@
 #   xvfb, xdotool           the X server the window tests run `tessera show` under, and real input
 #   libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6
 #                           what winit loads at run time to open an X11 window
-# With BENCH=1 it also installs libnvtt-bin (nvcompress), the peer the normal-map benchmark
-# measures against.
+# With BENCH=1 it also installs the benchmarks' peers:
+#   libnvtt-bin             nvcompress, the peer `benches/normalmap.rs` measures against
+#   blender python3-numpy   Cycles' bake, the peer `benches/bake.rs` measures against (its glTF
+#                           importer needs numpy); large, so never part of `make test`
 set -eu
 
 PKGS="mesa-vulkan-drivers libvulkan1 vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools"
 PKGS="$PKGS xvfb xdotool libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6"
 if [ "${BENCH:-0}" = "1" ]; then
-    PKGS="$PKGS libnvtt-bin"
+    PKGS="$PKGS libnvtt-bin blender python3-numpy"
 fi
 
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then

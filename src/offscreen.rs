@@ -13,7 +13,7 @@ use crate::record::FrameParams;
 use crate::{Error, Result};
 
 /// Per-render options.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RenderOptions {
     /// Overrides the scene's size.
     pub width: Option<u32>,
@@ -29,6 +29,8 @@ pub struct RenderOptions {
     pub testing: TestKnobs,
     /// Overrides the scene's `[render] samples` (MSAA).
     pub samples: Option<u32>,
+    /// See [`crate::PrepareOptions::derived_cache`].
+    pub derived_cache: Option<std::path::PathBuf>,
 }
 
 impl Default for RenderOptions {
@@ -41,6 +43,7 @@ impl Default for RenderOptions {
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             testing: TestKnobs::default(),
             samples: None,
+            derived_cache: None,
         }
     }
 }

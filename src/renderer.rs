@@ -200,6 +200,7 @@ impl Renderer {
             max_evaluations_per_draw: opts.max_evaluations_per_draw,
             static_view_proj: Some(params.proj * params.view),
             static_origin: params.origin,
+            derived_cache: opts.derived_cache.clone(),
             testing: opts.testing,
         };
         let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;

@@ -287,7 +287,7 @@ pub fn assert_golden(name: &str, image: &image::RgbaImage, tol: Tolerance) {
 }
 
 /// Options for [`render_scene`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RenderSceneOptions {
     pub render: RenderOptions,
     /// Run under `VK_LAYER_KHRONOS_validation` and fail on any message (leaks included).

@@ -3,6 +3,7 @@
 //! and sampler of its slot in the material's descriptor set.
 
 use std::collections::HashMap;
+use std::path::Path;
 use std::time::Instant;
 
 use tessera_pipelines::{NormalMap, TextureSlot, MATERIAL_TEXTURES};
@@ -12,10 +13,10 @@ use tessera_vk::{vk, AddressMode, Image, Uploads};
 use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::parts::Parts;
 use super::textures::{
-    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_color, upload_data,
-    upload_normal_map, Decoded,
+    bake_object_space, cached_height, derived_normal_levels, height_texture_levels, normal_vectors, upload_color,
+    upload_data, upload_normal_levels, upload_normal_map, Decoded,
 };
-use super::PhaseTimes;
+use super::{PhaseTimes, PrepareOptions};
 use crate::renderer::Shared;
 use crate::{ms_since, Result};
 
@@ -63,6 +64,9 @@ pub(crate) struct Textures {
     /// Per material, in material order.
     pub views: Vec<SlotViews>,
     pub bytes: u64,
+    /// Derived normal maps read from the cache, and derived and stored in it.
+    pub cache_hits: u32,
+    pub cache_misses: u32,
 }
 
 /// Indices into [`MatDesc::samplers`] (a glTF texture's own sampler).
@@ -73,10 +77,10 @@ const OWN_METAL_ROUGH: usize = 3;
 const OWN_OCCLUSION: usize = 4;
 
 /// Decodes and uploads every texture the materials need; unused slots get the dummy texture.
-/// `anisotropic_height` is the crack tests' positive control (see [`super::PrepareOptions`]).
+/// `opts.testing.anisotropic_height_sampler` is the crack tests' positive control (see [`PrepareOptions`]).
 pub(crate) fn upload_textures(
     shared: &Shared,
-    anisotropic_height: bool,
+    opts: &PrepareOptions,
     p: &mut Parts,
     needs: &[MaterialNeeds],
     up: &mut Uploads,
@@ -94,9 +98,12 @@ pub(crate) fn upload_textures(
         images: Vec::new(),
         bytes: 0,
         albedo_cache: HashMap::new(),
+        derived_cache: opts.derived_cache.as_deref(),
+        cache_hits: 0,
+        cache_misses: 0,
         phases,
     };
-    let height_filter = if anisotropic_height {
+    let height_filter = if opts.testing.anisotropic_height_sampler {
         Filter::Anisotropic(16)
     } else {
         Filter::Trilinear
@@ -110,6 +117,8 @@ pub(crate) fn upload_textures(
         images: u.images,
         views,
         bytes: u.bytes,
+        cache_hits: u.cache_hits,
+        cache_misses: u.cache_misses,
     })
 }
 
@@ -145,6 +154,9 @@ struct Uploader<'a> {
     bytes: u64,
     /// Materials sharing an albedo file share its texture.
     albedo_cache: HashMap<TexSrc, usize>,
+    derived_cache: Option<&'a Path>,
+    cache_hits: u32,
+    cache_misses: u32,
     phases: &'a mut PhaseTimes,
 }
 
@@ -175,6 +187,9 @@ impl Uploader<'_> {
         warnings: &mut Vec<String>,
     ) -> Result<SlotViews> {
         let m = p.materials[mi].clone();
+        if let Some(img) = m.height.as_ref().and_then(|src| self.decoded.peek(src)) {
+            p.heights.prime(m.height.as_ref().expect("peeked"), &img)?;
+        }
         let dummy = (
             self.shared.dummy.view(),
             self.shared.sampler(AddressMode::Repeat, Filter::Trilinear),
@@ -258,6 +273,17 @@ impl Uploader<'_> {
         warnings: &mut Vec<String>,
     ) -> Result<vk::ImageView> {
         let m = &p.materials[mi];
+        if m.normal_space != NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
+            let (w, h, levels, hit) =
+                derived_normal_levels(m, texel_world, &mut p.heights, self.derived_cache, warnings)?;
+            match hit {
+                Some(true) => self.cache_hits += 1,
+                Some(false) => self.cache_misses += 1,
+                None => {}
+            }
+            let uploaded = upload_normal_levels(self.up, m, w, h, &levels)?;
+            return Ok(self.keep(uploaded));
+        }
         let (w, h, normals) = normal_vectors(m, texel_world, &mut p.heights, &mut self.decoded, warnings)?;
         let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
             // A derived map is tangent-space; bake it onto the first mesh using the material.

@@ -2,6 +2,7 @@
 //! textures, uniforms, descriptor sets, pipelines from the shared cache), ready to be recorded
 //! any number of times into any command buffer (see [`crate::record`]).
 
+mod derived_cache;
 mod descriptors;
 mod draws;
 mod geometry;
@@ -35,7 +36,7 @@ pub(crate) use subdivision::map_part_rule;
 use subdivision::{build_trees, Trees};
 
 /// How a [`GpuScene`] is prepared.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct PrepareOptions {
     /// Frames that may be in flight at once: each has its own frame-uniform and object buffers
     /// (a "slot"), so recording slot `i` never touches memory a pending frame reads.
@@ -49,6 +50,10 @@ pub struct PrepareOptions {
     pub static_view_proj: Option<Mat4>,
     /// The world point `static_view_proj` is relative to (its [`crate::FrameParams::origin`]).
     pub static_origin: DVec3,
+    /// A folder for the on-disk cache of derived normal maps (keyed by the height map's texels
+    /// and the derive settings), or `None` to derive every time. A second preparation of the
+    /// same material then reads the finished mip chain instead of deriving it.
+    pub derived_cache: Option<std::path::PathBuf>,
     /// Knobs that break things on purpose, for the tests that prove a check sees what it
     /// checks for. Never set otherwise.
     #[doc(hidden)]
@@ -74,6 +79,7 @@ impl Default for PrepareOptions {
             max_evaluations_per_draw: levels::MAX_EVALUATIONS_PER_DRAW,
             static_view_proj: None,
             static_origin: DVec3::ZERO,
+            derived_cache: None,
             testing: TestKnobs::default(),
         }
     }
@@ -126,6 +132,9 @@ pub struct PreparedStats {
     pub compute_pipelines: Vec<String>,
     /// Bytes of the subdivision trees' heaps on the GPU.
     pub subdivision_heap_bytes: u64,
+    /// Derived normal maps read from [`PrepareOptions::derived_cache`], and derived and stored.
+    pub derived_cache_hits: u32,
+    pub derived_cache_misses: u32,
     pub warnings: Vec<String>,
     pub phases: PhaseTimes,
 }
@@ -258,15 +267,7 @@ impl GpuScene {
         )?;
         warn_if_unlit(scene, &p, &mut warnings);
         let needs = material_needs(&p);
-        let tex = upload_textures(
-            &shared,
-            opts.testing.anisotropic_height_sampler,
-            &mut p,
-            &needs,
-            up,
-            &mut warnings,
-            &mut phases,
-        )?;
+        let tex = upload_textures(&shared, opts, &mut p, &needs, up, &mut warnings, &mut phases)?;
         let t = Instant::now();
         let trees = build_trees(&shared, opts.frames_in_flight, &p, &tex.views, up)?;
         let geometry = upload_geometry(&p, up)?;
@@ -435,6 +436,8 @@ fn prepared_stats(
             .flat_map(|t| t.subdivider.pipeline_labels())
             .collect(),
         subdivision_heap_bytes: trees.heap_bytes(),
+        derived_cache_hits: tex.cache_hits,
+        derived_cache_misses: tex.cache_misses,
         warnings,
         phases,
     }

@@ -1,6 +1,7 @@
 //! Textures: decoding, height maps, deriving normal maps (and baking them to object space), and
 //! staging their uploads.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -87,6 +88,11 @@ impl Decoded {
         }
     }
 
+    /// The image of `src` if it was decoded already (and decoded well).
+    pub fn peek(&self, src: &TexSrc) -> Option<Arc<image::DynamicImage>> {
+        self.images.get(src).and_then(|r| r.as_ref().ok().cloned())
+    }
+
     /// The image of `src`: decoded already, or now.
     pub fn get(&mut self, owner: &str, src: &TexSrc) -> Result<Arc<image::DynamicImage>> {
         match self.images.remove(src) {
@@ -139,40 +145,48 @@ pub fn resample(h: &HeightMap, size: u32) -> HeightMap {
     })
 }
 
-/// The height texture's levels: level 0 as stored and, with `mips`, a 2×2 box-filtered chain
-/// down to 1×1 (odd sizes take the last row or column once more).
-pub fn height_texture_levels(h: &HeightMap, mips: bool) -> (TextureFormat, Vec<Vec<u8>>) {
-    fn chain<T: Copy + Into<u32>>(w: u32, hh: u32, base: &[T], from: impl Fn(u32) -> T) -> Vec<Vec<T>> {
-        let mut levels = vec![base.to_vec()];
-        let (mut lw, mut lh) = (w, hh);
-        while lw > 1 || lh > 1 {
-            let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
-            let prev = levels.last().expect("level 0");
-            let at = |x: u32, y: u32| prev[(y.min(lh - 1) * lw + x.min(lw - 1)) as usize].into();
-            let next: Vec<T> = (0..nh)
-                .flat_map(|y| (0..nw).map(move |x| (x, y)))
-                .map(|(x, y)| {
-                    let s = at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1);
-                    from((s + 2) / 4)
-                })
-                .collect();
-            levels.push(next);
-            (lw, lh) = (nw, nh);
+/// The height texture's levels: level 0 as stored (borrowed, not copied) and, with `mips`, a
+/// 2×2 box-filtered chain down to 1×1 (odd sizes take the last row or column once more), each
+/// level's rows in parallel.
+pub fn height_texture_levels(h: &HeightMap, mips: bool) -> (TextureFormat, Vec<Cow<'_, [u8]>>) {
+    fn halve<T: Copy + Into<u32> + Send + Sync>(
+        prev: &[T],
+        lw: u32,
+        lh: u32,
+        from: impl Fn(u32) -> T + Sync,
+    ) -> Vec<T> {
+        use rayon::prelude::*;
+        let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
+        let at = |x: u32, y: u32| prev[(y.min(lh - 1) * lw + x.min(lw - 1)) as usize].into();
+        (0..nw as usize * nh as usize)
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = ((i % nw as usize) as u32, (i / nw as usize) as u32);
+                let s = at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1);
+                from((s + 2) / 4)
+            })
+            .collect()
+    }
+    fn chain<T: Copy + Into<u32> + Send + Sync + bytemuck::Pod>(
+        w: u32,
+        hh: u32,
+        base: &[T],
+        mips: bool,
+        from: impl Fn(u32) -> T + Sync,
+    ) -> Vec<Cow<'_, [u8]>> {
+        let mut levels = vec![Cow::Borrowed(bytemuck::cast_slice(base))];
+        let (mut lw, mut lh, mut prev) = (w, hh, Cow::Borrowed(base));
+        while mips && (lw > 1 || lh > 1) {
+            let next = halve(&prev, lw, lh, &from);
+            levels.push(Cow::Owned(bytemuck::cast_slice(&next).to_vec()));
+            (lw, lh, prev) = ((lw / 2).max(1), (lh / 2).max(1), Cow::Owned(next));
         }
         levels
     }
     let (w, hh) = (h.width(), h.height());
     match h.samples() {
-        HeightSamples::U8(v) if mips => (TextureFormat::R8Unorm, chain(w, hh, v, |s| s as u8)),
-        HeightSamples::U16(v) if mips => (
-            TextureFormat::R16Unorm,
-            chain(w, hh, v, |s| s as u16)
-                .into_iter()
-                .map(|l| bytemuck::cast_slice(&l).to_vec())
-                .collect(),
-        ),
-        HeightSamples::U8(v) => (TextureFormat::R8Unorm, vec![v.clone()]),
-        HeightSamples::U16(v) => (TextureFormat::R16Unorm, vec![bytemuck::cast_slice(v).to_vec()]),
+        HeightSamples::U8(v) => (TextureFormat::R8Unorm, chain(w, hh, v, mips, |s| s as u8)),
+        HeightSamples::U16(v) => (TextureFormat::R16Unorm, chain(w, hh, v, mips, |s| s as u16)),
     }
 }
 
@@ -226,13 +240,29 @@ pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> V
     out
 }
 
+/// An image's texels as RGBA8 (alpha 255 where it has none): RGB8 is expanded in parallel, the
+/// rest through `image`'s conversions.
+fn rgba8_texels(img: &image::DynamicImage) -> Vec<[u8; 4]> {
+    use rayon::prelude::*;
+    match img {
+        image::DynamicImage::ImageRgba8(b) => bytemuck::cast_slice(b.as_raw()).to_vec(),
+        image::DynamicImage::ImageRgb8(b) => b
+            .as_raw()
+            .par_chunks_exact(3)
+            .map(|p| [p[0], p[1], p[2], 255])
+            .collect(),
+        other => bytemuck::allocation::cast_vec(other.to_rgba8().into_raw()),
+    }
+}
+
 /// Uploads a data texture (linear RGBA8: metallic-roughness, occlusion) with its mip chain.
 pub fn upload_data(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
-    let img = dec.get(key, src)?.to_rgba8();
-    let (w, h) = img.dimensions();
+    let img = dec.get(key, src)?;
+    let (w, h) = (img.width(), img.height());
+    let texels = rgba8_texels(&img);
     let t = std::time::Instant::now();
-    let chain = mips::linear_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    let chain = mips::linear_rgba8_chain(w, h, texels);
     dec.mips_ms += crate::ms_since(t);
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
@@ -243,15 +273,151 @@ pub fn upload_data(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc
 /// Uploads a colour texture (sRGB, with its mip chain averaged in linear light) named `name`.
 pub fn upload_color(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
     let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
-    let img = dec.get(key, src)?.to_rgba8();
-    let (w, h) = img.dimensions();
+    let img = dec.get(key, src)?;
+    let (w, h) = (img.width(), img.height());
+    let texels = rgba8_texels(&img);
     let t = std::time::Instant::now();
-    let chain = mips::srgb_rgba8_chain(w, h, img.pixels().map(|p| p.0).collect());
+    let chain = mips::srgb_rgba8_chain(w, h, texels);
     dec.mips_ms += crate::ms_since(t);
     let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
     let bytes = levels.iter().map(|l| l.len() as u64).sum();
     let image = up.texture(name, TextureFormat::Rgba8Srgb, w, h, &levels)?;
     Ok((image, bytes))
+}
+
+/// The height map a derived normal map comes from (resampled to `normal_map_size`), the kernel's
+/// options, and whether the relief is negative (carved: x and y flip).
+fn derive_setup(
+    m: &MatDesc,
+    world_per_uv: Option<f32>,
+    heights: &mut HeightCache,
+    warnings: &mut Vec<String>,
+) -> Result<(Arc<HeightMap>, NormalOptions, bool)> {
+    let hm = cached_height(
+        heights,
+        m.height.as_ref().expect("validated: derive needs a height map"),
+    )?;
+    let hm = match m.normal_map_size {
+        Some(s) => Arc::new(resample(&hm, s)),
+        None => hm,
+    };
+    let strength = match m.strength {
+        Strength::Value(v) => [v, v],
+        Strength::Auto => match world_per_uv {
+            // A texel spans world_per_uv / size metres along each axis.
+            Some(wpu) if wpu > 0.0 => [hm.width(), hm.height()].map(|n| m.height_scale * n as f32 / wpu),
+            _ => {
+                warnings.push(format!(
+                    "{}: normal_strength \"auto\" needs UV area; using height_scale alone",
+                    m.key
+                ));
+                [m.height_scale; 2]
+            }
+        },
+    };
+    let opts = NormalOptions {
+        kernel: m.kernel,
+        strength: strength.map(f32::abs),
+        edge: if m.address == AddressMode::Repeat {
+            Edge::Wrap
+        } else {
+            Edge::Clamp
+        },
+        y_down: false,
+    };
+    Ok((hm, opts, strength[0] < 0.0))
+}
+
+/// A normal map's mip chain as it is uploaded: RGBA8 or RGBA16 texels.
+pub enum NormalLevels {
+    U8(Vec<mips::Level<[u8; 4]>>),
+    U16(Vec<mips::Level<[u16; 4]>>),
+}
+
+impl NormalLevels {
+    fn format(&self) -> TextureFormat {
+        match self {
+            NormalLevels::U8(_) => TextureFormat::Rgba8Unorm,
+            NormalLevels::U16(_) => TextureFormat::Rgba16Unorm,
+        }
+    }
+
+    /// 8 or 16 bits a channel.
+    pub fn bits(&self) -> u8 {
+        match self {
+            NormalLevels::U8(_) => 8,
+            NormalLevels::U16(_) => 16,
+        }
+    }
+
+    pub fn bytes(&self) -> Vec<&[u8]> {
+        match self {
+            NormalLevels::U8(l) => l.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect(),
+            NormalLevels::U16(l) => l.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect(),
+        }
+    }
+}
+
+/// A tangent-space normal map derived from the material's height map straight into the texture
+/// format (no f32 copy of the map), with its chain built from the encoded levels; read from
+/// and stored in `cache` where one is given. The last value says whether the cache had it
+/// (`None` without a cache).
+pub fn derived_normal_levels(
+    m: &MatDesc,
+    world_per_uv: Option<f32>,
+    heights: &mut HeightCache,
+    cache: Option<&Path>,
+    warnings: &mut Vec<String>,
+) -> Result<(u32, u32, NormalLevels, Option<bool>)> {
+    let (hm, opts, carve) = derive_setup(m, world_per_uv, heights, warnings)?;
+    let (w, h) = (hm.width(), hm.height());
+    let bits = if m.normal_bits == 16 { 16 } else { 8 };
+    let key = cache.map(|_| super::derived_cache::key(&hm, &opts, carve, bits));
+    if let (Some(dir), Some(k)) = (cache, key) {
+        if let Some(levels) = super::derived_cache::load(dir, k, w, h, bits) {
+            return Ok((w, h, levels, Some(true)));
+        }
+    }
+    let levels = derive_levels(&hm, &opts, carve, bits)?;
+    if let (Some(dir), Some(k)) = (cache, key) {
+        super::derived_cache::store(dir, k, w, h, &levels);
+    }
+    Ok((w, h, levels, cache.map(|_| false)))
+}
+
+/// The derived chain at `bits` (8 or 16).
+fn derive_levels(hm: &HeightMap, opts: &NormalOptions, carve: bool, bits: u8) -> Result<NormalLevels> {
+    let (w, h) = (hm.width(), hm.height());
+    // Carving flips x and y: the code of -c is 255 - code (65535 - code), ties aside.
+    Ok(if bits == 16 {
+        let mut t = tessera_normalmap::normal_map_rgba16(hm, opts)?;
+        if carve {
+            t.iter_mut().for_each(|p| [p[0], p[1]] = [65535 - p[0], 65535 - p[1]]);
+        }
+        NormalLevels::U16(mips::normal_chain_rgba16(w, h, t))
+    } else {
+        let mut t = tessera_normalmap::normal_map_rgba8(hm, opts)?;
+        if carve {
+            t.iter_mut().for_each(|p| [p[0], p[1]] = [255 - p[0], 255 - p[1]]);
+        }
+        NormalLevels::U8(mips::normal_chain_rgba8(w, h, t))
+    })
+}
+
+/// Uploads a normal map's chain.
+pub fn upload_normal_levels(
+    up: &mut Uploads,
+    m: &MatDesc,
+    w: u32,
+    h: u32,
+    levels: &NormalLevels,
+) -> Result<(Image, u64)> {
+    let bytes = levels.bytes();
+    let total = bytes.iter().map(|b| b.len() as u64).sum();
+    Ok((
+        up.texture(&format!("{}.normal", m.key), levels.format(), w, h, &bytes)?,
+        total,
+    ))
 }
 
 /// A material's tangent-space normals: derived from its height map, or decoded from its file.
@@ -264,41 +430,9 @@ pub fn normal_vectors(
 ) -> Result<(u32, u32, Vec<[f32; 3]>)> {
     match &m.normal {
         NormalDesc::Derive => {
-            let hm = cached_height(
-                heights,
-                m.height.as_ref().expect("validated: derive needs a height map"),
-            )?;
-            let hm = match m.normal_map_size {
-                Some(s) => Arc::new(resample(&hm, s)),
-                None => hm,
-            };
-            let strength = match m.strength {
-                Strength::Value(v) => [v, v],
-                Strength::Auto => match world_per_uv {
-                    // A texel spans world_per_uv / size metres along each axis.
-                    Some(wpu) if wpu > 0.0 => [hm.width(), hm.height()].map(|n| m.height_scale * n as f32 / wpu),
-                    _ => {
-                        warnings.push(format!(
-                            "{}: normal_strength \"auto\" needs UV area; using height_scale alone",
-                            m.key
-                        ));
-                        [m.height_scale; 2]
-                    }
-                },
-            };
-            let opts = NormalOptions {
-                kernel: m.kernel,
-                strength: strength.map(f32::abs),
-                edge: if m.address == AddressMode::Repeat {
-                    Edge::Wrap
-                } else {
-                    Edge::Clamp
-                },
-                y_down: false,
-            };
+            let (hm, opts, carve) = derive_setup(m, world_per_uv, heights, warnings)?;
             let mut n = tessera_normalmap::normal_map_f32(&hm, &opts)?;
-            if strength[0] < 0.0 {
-                // A negative relief carves instead of raising.
+            if carve {
                 n.iter_mut().for_each(|v| {
                     v[0] = -v[0];
                     v[1] = -v[1];
@@ -371,6 +505,16 @@ impl HeightCache {
         }
     }
 
+    /// Makes the height map of `src` from an image decoded already (an albedo that is also the
+    /// height map), so the file is not decoded twice.
+    pub fn prime(&mut self, src: &TexSrc, img: &image::DynamicImage) -> Result<()> {
+        if !self.maps.contains_key(src) {
+            let h = HeightMap::from_image(img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name()))?;
+            self.maps.insert(src.clone(), Arc::new(h));
+        }
+        Ok(())
+    }
+
     /// The image limits every texture of this preparation is held to.
     pub fn limits(&self) -> Limits {
         self.limits
@@ -397,8 +541,8 @@ mod tests {
         let (fmt, levels) = height_texture_levels(&h, true);
         assert_eq!(fmt, TextureFormat::R8Unorm);
         assert_eq!(levels.len(), 3, "4×2, 2×1, 1×1");
-        assert_eq!(levels[1], vec![4, 12]);
-        assert_eq!(levels[2], vec![8]);
+        assert_eq!(&levels[1][..], &[4, 12]);
+        assert_eq!(&levels[2][..], &[8]);
         let (_, one) = height_texture_levels(&h, false);
         assert_eq!(one.len(), 1);
         // 16-bit stays 16-bit, two bytes a texel at every level.

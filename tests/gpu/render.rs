@@ -20,6 +20,57 @@ fn the_same_scene_renders_bit_identically() {
     gpu.finish();
 }
 
+/// The derived-map cache: the first render derives and stores, the second reads it back and
+/// draws the same pixels; another relief is another entry.
+#[test]
+fn derived_normal_maps_are_cached_on_disk_and_read_back_identically() {
+    let mut gpu = Gpu::new();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = RenderOptions {
+        derived_cache: Some(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let scene = common::load("assets/scenes/quad_paving_normalmap.toml");
+    let plain = gpu.render(&scene, &RenderOptions::default());
+    assert_eq!(
+        plain.stats.prepared.derived_cache_hits + plain.stats.prepared.derived_cache_misses,
+        0
+    );
+    let first = gpu.render(&scene, &opts);
+    assert_eq!(
+        (
+            first.stats.prepared.derived_cache_hits,
+            first.stats.prepared.derived_cache_misses
+        ),
+        (0, 1)
+    );
+    let second = gpu.render(&scene, &opts);
+    assert_eq!(
+        (
+            second.stats.prepared.derived_cache_hits,
+            second.stats.prepared.derived_cache_misses
+        ),
+        (1, 0)
+    );
+    assert_eq!(common::srgb(&plain).as_raw(), common::srgb(&first).as_raw());
+    assert_eq!(common::srgb(&first).as_raw(), common::srgb(&second).as_raw());
+    let text = std::fs::read_to_string(common::repo().join("assets/scenes/quad_paving_normalmap.toml")).unwrap();
+    let stronger = text.replace("height_scale = 0.04", "height_scale = 0.08");
+    assert_ne!(stronger, text, "the scene's relief is what changes");
+    let other = tessera::scene::Scene::parse(
+        &common::repo().join("assets/scenes/quad_paving_normalmap.toml"),
+        &stronger,
+    )
+    .unwrap();
+    let third = gpu.render(&other, &opts);
+    assert_eq!(
+        third.stats.prepared.derived_cache_misses, 1,
+        "another relief is another entry"
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    gpu.finish();
+}
+
 #[test]
 fn only_the_effects_a_scene_calls_for_are_built() {
     let mut gpu = Gpu::new();

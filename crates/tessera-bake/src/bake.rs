@@ -6,16 +6,13 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::{Mat3, Vec2, Vec3, Vec4};
-use parry3d::math::Vector;
-use parry3d::query::{Ray, RayCast, RayIntersection};
-use parry3d::shape::TriMesh;
 use rayon::prelude::*;
 use tessera_mesh::tangents::{self, Method};
 use tessera_mesh::Mesh;
 
 use crate::raster::{rasterize, Texel};
+use crate::rays::{Caster, Hit};
 use crate::reach::{measure_reach, Reach};
-use crate::topology::to_parry;
 use crate::{dilate, Error, Result};
 
 /// The largest bake, per side.
@@ -81,7 +78,7 @@ impl NormalTexture {
 /// The mesh rays hit, with its BVH and its normal maps (one optional map per submesh).
 pub struct HighMesh {
     mesh: Mesh,
-    bvh: TriMesh,
+    caster: Caster,
     tris: Vec<[u32; 3]>,
     /// Per triangle: index into `maps`.
     tri_map: Vec<Option<u32>>,
@@ -96,7 +93,7 @@ impl HighMesh {
         if normal_maps.iter().any(Option::is_some) && mesh.tangents.len() != mesh.positions.len() {
             tangents::generate(&mut mesh, Method::Mikktspace);
         }
-        let bvh = to_parry(&mesh, "high")?;
+        let caster = Caster::new(&mesh, "high")?;
         let tris = mesh.triangles();
         let mut tri_map = vec![None; tris.len()];
         let mut maps = Vec::new();
@@ -111,7 +108,7 @@ impl HighMesh {
         }
         Ok(HighMesh {
             mesh,
-            bvh,
+            caster,
             tris,
             tri_map,
             maps,
@@ -239,10 +236,6 @@ pub struct Baked {
     pub report: BakeReport,
 }
 
-fn v(p: Vec3) -> Vector {
-    Vector::new(p.x, p.y, p.z)
-}
-
 /// Hemisphere directions around `n`, cosine-weighted, rotated per texel (Cranley–Patterson).
 fn ao_dirs(n: Vec3, count: u32, seed: u32) -> impl Iterator<Item = Vec3> {
     let t = tangents::fallback_tangent(n);
@@ -289,25 +282,19 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
     let size = desc.size as usize;
     let rows_done = AtomicUsize::new(0);
     let missed = AtomicUsize::new(0);
-    let rows: Vec<Vec<(Vec3, f32, bool)>> = (0..size)
-        .into_par_iter()
-        .map(|y| {
-            let row = (0..size)
-                .map(|x| match cov.texels[y * size + x] {
-                    None => (Vec3::Z, 1.0, false),
-                    Some(t) => {
-                        let r = texel_baker.texel(t, (y * size + x) as u32);
-                        if r.2 {
-                            missed.fetch_add(1, Ordering::Relaxed);
-                        }
-                        r
-                    }
-                })
-                .collect();
-            progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
-            row
-        })
-        .collect();
+    // Rows in parallel, each written in place: rays along a row are coherent in the BVH.
+    let mut texels = vec![(Vec3::Z, 1.0f32, false); size * size];
+    texels.par_chunks_mut(size).enumerate().for_each(|(y, row)| {
+        let mut row_missed = 0;
+        for (x, out) in row.iter_mut().enumerate() {
+            if let Some(t) = cov.texels[y * size + x] {
+                *out = texel_baker.texel(t, (y * size + x) as u32);
+                row_missed += usize::from(out.2);
+            }
+        }
+        missed.fetch_add(row_missed, Ordering::Relaxed);
+        progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
+    });
     let report = BakeReport {
         size: desc.size,
         covered: cov.covered(),
@@ -323,8 +310,8 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
         tangents_supplied,
         reach,
     };
-    let covered: Vec<bool> = cov.texels.iter().map(Option::is_some).collect();
-    Ok(finish(rows, covered, desc, report))
+    let covered: Vec<bool> = cov.texels.par_iter().map(Option::is_some).collect();
+    Ok(finish(texels, covered, desc, report))
 }
 
 /// Refuses a size out of range and a low mesh with no triangles or no UV layout.
@@ -421,8 +408,8 @@ impl TexelBaker<'_> {
         let Some((origin, hit)) = self.cast_nudged(origin, dir, t_max, &frame) else {
             return (Vec3::Z, 1.0, true);
         };
-        let t = hit.subshape as usize;
-        let h = origin + dir * hit.time_of_impact;
+        let t = hit.triangle;
+        let h = origin + dir * hit.t;
         let nh = self.high.normal(t, barycentric(self.high, t, h));
         // The renderer rotates L and V by the interpolated frame, so the map must hold
         // `frame⁻¹ · n` (MikkTSpace's rule: bake with the frame you shade with).
@@ -433,7 +420,7 @@ impl TexelBaker<'_> {
         };
         let ao = match self.ao_rays {
             0 => 1.0,
-            _ => self.occlusion(h, nh, Vec3::new(hit.normal.x, hit.normal.y, hit.normal.z), index),
+            _ => self.occlusion(h, nh, hit.normal, index),
         };
         (ts.normalize_or(Vec3::Z), ao, false)
     }
@@ -457,13 +444,9 @@ impl TexelBaker<'_> {
     /// The first high-surface hit along the ray. A ray exactly along a shared edge of the high
     /// mesh can slip between its two triangles (the test is not watertight): retry nudged by
     /// 1e-5 of the diagonal across the surface before calling it a miss.
-    fn cast_nudged(&self, origin: Vec3, dir: Vec3, t_max: f32, frame: &Mat3) -> Option<(Vec3, RayIntersection)> {
+    fn cast_nudged(&self, origin: Vec3, dir: Vec3, t_max: f32, frame: &Mat3) -> Option<(Vec3, Hit)> {
         let nudge = self.diagonal * 1e-5;
-        let cast = |o: Vec3| {
-            self.high
-                .bvh
-                .cast_local_ray_and_get_normal(&Ray::new(v(o), v(dir)), t_max, false)
-        };
+        let cast = |o: Vec3| self.high.caster.cast(o, dir, t_max);
         cast(origin)
             .map(|h| (origin, h))
             .or_else(|| {
@@ -482,28 +465,23 @@ impl TexelBaker<'_> {
         let geo = if geo.dot(nh) < 0.0 { -geo } else { geo };
         let o = h + geo * (self.diagonal * 1e-4);
         let blocked = ao_dirs(nh, self.ao_rays, index)
-            .filter(|d| {
-                self.high
-                    .bvh
-                    .cast_local_ray(&Ray::new(v(o), v(*d)), self.ao_distance, false)
-                    .is_some()
-            })
+            .filter(|d| self.high.caster.occluded(o, *d, self.ao_distance))
             .count();
         1.0 - blocked as f32 / self.ao_rays as f32
     }
 }
 
 /// The baked maps: padded past the UV islands' edges, with the miss mask and occlusion.
-fn finish(rows: Vec<Vec<(Vec3, f32, bool)>>, covered: Vec<bool>, desc: &BakeDesc, report: BakeReport) -> Baked {
+fn finish(texels: Vec<(Vec3, f32, bool)>, covered: Vec<bool>, desc: &BakeDesc, report: BakeReport) -> Baked {
     let size = desc.size as usize;
-    let texels: Vec<(Vec3, f32, bool)> = rows.into_iter().flatten().collect();
-    let missed_mask: Vec<bool> = texels.iter().map(|t| t.2).collect();
-    let mut values: Vec<Vec4> = texels.iter().map(|(n, ao, _)| n.extend(*ao)).collect();
+    let missed_mask: Vec<bool> = texels.par_iter().map(|t| t.2).collect();
+    let mut values: Vec<Vec4> = texels.par_iter().map(|(n, ao, _)| n.extend(*ao)).collect();
+    drop(texels);
     let mut filled = covered.clone();
     dilate::dilate(&mut values, &mut filled, size, size, desc.padding);
     Baked {
         size: desc.size,
-        normals: values.iter().map(|v| v.truncate()).collect(),
+        normals: values.par_iter().map(|v| v.truncate()).collect(),
         covered,
         missed: missed_mask,
         occlusion: (desc.ao_rays > 0).then(|| values.iter().map(|v| v.w).collect()),

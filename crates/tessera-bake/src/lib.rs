@@ -30,6 +30,7 @@ mod error;
 pub mod glb;
 mod hausdorff;
 pub mod raster;
+mod rays;
 mod reach;
 mod simplify;
 mod topology;

@@ -51,15 +51,45 @@ fn top_left(a: Vec2, b: Vec2) -> bool {
 /// centroid lies in (textures repeat). The first triangle (in index order) to cover a
 /// texel keeps it; later ones are counted as overlapping.
 pub fn rasterize(mesh: &Mesh, size: u32) -> Coverage {
+    use rayon::prelude::*;
     let n = size as usize;
-    let mut cov = Coverage {
+    let (setups, outside, degenerate) = setup_triangles(mesh, size as f32);
+    let mut texels = vec![None; n * n];
+    // Bands of rows in parallel; each band walks the triangles in index order, so the first
+    // triangle to cover a texel keeps it exactly as a serial walk would.
+    const BAND: usize = 32;
+    let overlapping: usize = texels
+        .par_chunks_mut(BAND * n)
+        .enumerate()
+        .map(|(band, rows)| {
+            let (y_lo, y_hi) = (band * BAND, band * BAND + rows.len() / n);
+            setups.iter().map(|t| t.fill(rows, n, y_lo, y_hi)).sum::<usize>()
+        })
+        .sum();
+    Coverage {
         size,
-        texels: vec![None; n * n],
-        overlapping: 0,
-        outside: 0,
-        degenerate: 0,
-    };
-    let s = size as f32;
+        texels,
+        overlapping,
+        outside,
+        degenerate,
+    }
+}
+
+/// A triangle ready to rasterise: its texel-space corners (counter-clockwise), the corner
+/// order they came from, its area, its texel bounds and which edges own their texels.
+struct TriSetup {
+    index: u32,
+    uv: [Vec2; 3],
+    order: [usize; 3],
+    area: f32,
+    x: (usize, usize),
+    y: (usize, usize),
+    owns: [bool; 3],
+}
+
+/// Every rasterisable triangle, and the counts of those outside their tile and degenerate.
+fn setup_triangles(mesh: &Mesh, s: f32) -> (Vec<TriSetup>, usize, usize) {
+    let (mut setups, mut outside, mut degenerate) = (Vec::new(), 0, 0);
     for (ti, t) in mesh.triangles().iter().enumerate() {
         // With repeating textures a triangle in another whole tile (DamagedHelmet's v is
         // 1..2) samples the same texels: move it into 0..1 by its centroid's tile.
@@ -69,51 +99,69 @@ pub fn rasterize(mesh: &Mesh, size: u32) -> Coverage {
         let mut order = [0usize, 1, 2];
         let area = edge(uv[0], uv[1], uv[2]);
         if !area.is_finite() || area.abs() < 1e-12 {
-            cov.degenerate += 1;
+            degenerate += 1;
             continue;
         }
         if area < 0.0 {
             uv.swap(1, 2);
             order.swap(1, 2);
         }
-        let area = area.abs();
         let lo = uv[0].min(uv[1]).min(uv[2]);
         let hi = uv[0].max(uv[1]).max(uv[2]);
         if lo.x < 0.0 || lo.y < 0.0 || hi.x > s || hi.y > s {
-            cov.outside += 1;
+            outside += 1;
         }
-        let x0 = (lo.x - 0.5).ceil().max(0.0) as usize;
-        let y0 = (lo.y - 0.5).ceil().max(0.0) as usize;
         let x1 = ((hi.x - 0.5).floor().min(s - 1.0)).max(-1.0);
         let y1 = ((hi.y - 0.5).floor().min(s - 1.0)).max(-1.0);
         if x1 < 0.0 || y1 < 0.0 {
             continue;
         }
-        let owns = [top_left(uv[1], uv[2]), top_left(uv[2], uv[0]), top_left(uv[0], uv[1])];
-        for y in y0..=y1 as usize {
-            for x in x0..=x1 as usize {
+        setups.push(TriSetup {
+            index: ti as u32,
+            uv,
+            order,
+            area: area.abs(),
+            x: ((lo.x - 0.5).ceil().max(0.0) as usize, x1 as usize),
+            y: ((lo.y - 0.5).ceil().max(0.0) as usize, y1 as usize),
+            owns: [top_left(uv[1], uv[2]), top_left(uv[2], uv[0]), top_left(uv[0], uv[1])],
+        });
+    }
+    (setups, outside, degenerate)
+}
+
+impl TriSetup {
+    /// Fills this triangle's texels in rows `y_lo..y_hi` (`rows` holds exactly those rows);
+    /// returns how many were taken already.
+    fn fill(&self, rows: &mut [Option<Texel>], n: usize, y_lo: usize, y_hi: usize) -> usize {
+        let uv = self.uv;
+        let mut overlapping = 0;
+        for y in self.y.0.max(y_lo)..=self.y.1.min(y_hi.saturating_sub(1)) {
+            if y < y_lo || y >= y_hi {
+                continue;
+            }
+            for x in self.x.0..=self.x.1 {
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 let w = [edge(uv[1], uv[2], p), edge(uv[2], uv[0], p), edge(uv[0], uv[1], p)];
-                if !(0..3).all(|k| w[k] > 0.0 || (w[k] == 0.0 && owns[k])) {
+                if !(0..3).all(|k| w[k] > 0.0 || (w[k] == 0.0 && self.owns[k])) {
                     continue;
                 }
                 let mut b = [0.0f32; 3];
                 for k in 0..3 {
-                    b[order[k]] = w[k] / area;
+                    b[self.order[k]] = w[k] / self.area;
                 }
-                let slot = &mut cov.texels[y * n + x];
+                let slot = &mut rows[(y - y_lo) * n + x];
                 if slot.is_some() {
-                    cov.overlapping += 1;
+                    overlapping += 1;
                 } else {
                     *slot = Some(Texel {
-                        triangle: ti as u32,
+                        triangle: self.index,
                         bary: Vec3::from_array(b),
                     });
                 }
             }
         }
+        overlapping
     }
-    cov
 }
 
 #[cfg(test)]

@@ -36,9 +36,13 @@ pub struct CurvatureArgs {
     pub bits: u8,
     #[arg(long, default_value_t = 16384)]
     pub max_size: u32,
+    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
+    #[arg(long, default_value = "fast")]
+    pub compression: String,
 }
 
 pub fn curvature(a: CurvatureArgs) -> Result<(), Failure> {
+    let compression = crate::output::compression(&a.compression)?;
     if a.bits != 8 && a.bits != 16 {
         return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
     }
@@ -75,7 +79,7 @@ pub fn curvature(a: CurvatureArgs) -> Result<(), Failure> {
     let k = tessera_normalmap::curvature(w, h, &normals, edge, a.y_down && !as_height).map_err(tessera::Error::from)?;
     let (enc, used) = tessera_normalmap::encode_curvature(&k, scale);
     let map = HeightMap::from_fn(w, h, |x, y| enc[(y * w + x) as usize]).to_bits(a.bits);
-    crate::output::write_png(&a.output, &map.to_image())?;
+    crate::output::write_png_with(&a.output, &map.to_image(), compression)?;
     println!(
         "wrote {} ({w}x{h}, {}-bit, from the {} map, white at curvature {used:.4}, {:.1} ms)",
         a.output.display(),

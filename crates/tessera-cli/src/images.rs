@@ -13,9 +13,16 @@ use crate::{ms_since, user, Failure};
 // `tessera height IMAGE -o OUT.png`.
 #[derive(Args)]
 pub struct HeightArgs {
-    pub image: PathBuf,
+    /// Images, or folders of them (their PNG and JPEG files); several make a batch.
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// The output PNG; for a batch, a folder (each input X becomes X_height.png).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// For a batch: only the K-th of N interleaved parts of the sorted inputs, to split one batch
+    /// across machines (e.g. 2/4).
+    #[arg(long)]
+    pub shard: Option<String>,
     #[arg(long, default_value = "luma")]
     pub channel: String,
     #[arg(long)]
@@ -26,14 +33,24 @@ pub struct HeightArgs {
     /// Largest accepted width/height.
     #[arg(long, default_value_t = 16384)]
     pub max_size: u32,
+    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
+    #[arg(long, default_value = "fast")]
+    pub compression: String,
 }
 
 // `tessera normalmap HEIGHT -o OUT.png`.
 #[derive(Args)]
 pub struct NormalmapArgs {
-    pub height: PathBuf,
+    /// Height maps, or folders of them (their PNG and JPEG files); several make a batch.
+    #[arg(required = true)]
+    pub heights: Vec<PathBuf>,
+    /// The output PNG; for a batch, a folder (each input X becomes X_normal.png).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// For a batch: only the K-th of N interleaved parts of the sorted inputs, to split one batch
+    /// across machines (e.g. 2/4).
+    #[arg(long)]
+    pub shard: Option<String>,
     #[arg(long, default_value = "sobel")]
     pub kernel: String,
     /// A number (typical: 1 to 30 for 8-bit maps of bricks or paving), or "auto" with
@@ -60,6 +77,9 @@ pub struct NormalmapArgs {
     pub bits: u8,
     #[arg(long, default_value_t = 16384)]
     pub max_size: u32,
+    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
+    #[arg(long, default_value = "fast")]
+    pub compression: String,
 }
 
 // `tessera compare A B`.
@@ -79,36 +99,60 @@ pub struct CompareArgs {
 }
 
 pub fn height(a: HeightArgs) -> Result<(), Failure> {
+    let compression = crate::output::compression(&a.compression)?;
     let channel: Channel = a.channel.parse().map_err(tessera::Error::from)?;
     if let Some(b) = a.bits {
         if b != 8 && b != 16 {
             return Err(user(format!("--bits {b}: use 8 or 16")));
         }
     }
-    check_png(&a.output)?;
     let limits = crate::output::square_limits(a.max_size);
-    let h = HeightMap::load(&a.image, channel, a.invert, limits).map_err(tessera::Error::from)?;
-    // The default is the source's depth (luma of an 8-bit colour image is computed in more
-    // precision, but stays 8-bit unless --bits 16 asks).
-    let source_bits = LoadedImage::open(&a.image, limits)
-        .map(|l| {
-            if l.image.color().bytes_per_pixel() / l.image.color().channel_count() >= 2 {
-                16
-            } else {
-                8
-            }
-        })
-        .unwrap_or(h.bits());
-    let h = h.to_bits(a.bits.unwrap_or(source_bits));
-    crate::output::write_png(&a.output, &h.to_image())?;
-    println!(
-        "wrote {} ({}x{}, {}-bit)",
-        a.output.display(),
-        h.width(),
-        h.height(),
-        h.bits()
-    );
-    Ok(())
+    let one = |input: &Path, output: &Path| -> Result<String, Failure> {
+        let img = LoadedImage::open(input, limits).map_err(tessera::Error::from)?.image;
+        // The default is the source's depth (luma of an 8-bit colour image is computed in more
+        // precision, but stays 8-bit unless --bits 16 asks).
+        let source_bits = if img.color().bytes_per_pixel() / img.color().channel_count() >= 2 {
+            16
+        } else {
+            8
+        };
+        let h = HeightMap::from_loaded(img, channel, a.invert, input).map_err(tessera::Error::from)?;
+        let h = h.to_bits(a.bits.unwrap_or(source_bits));
+        crate::output::write_png_with(output, &h.to_image(), compression)?;
+        Ok(format!(
+            "wrote {} ({}x{}, {}-bit)",
+            output.display(),
+            h.width(),
+            h.height(),
+            h.bits()
+        ))
+    };
+    each_input(&a.images, &a.output, "_height", a.shard.as_deref(), one)
+}
+
+/// One input to one `-o` file, or a batch (see [`crate::batch`]).
+fn each_input(
+    inputs: &[PathBuf],
+    output: &Path,
+    suffix: &str,
+    shard: Option<&str>,
+    one: impl Fn(&Path, &Path) -> Result<String, Failure> + Sync,
+) -> Result<(), Failure> {
+    let shard = shard
+        .map(|s| s.parse::<crate::batch::Shard>().map_err(user))
+        .transpose()?;
+    if !crate::batch::is_batch(inputs, output) {
+        if shard.is_some() {
+            return Err(user(
+                "--shard splits a batch; give several inputs or a folder, and -o a folder",
+            ));
+        }
+        check_png(output)?;
+        println!("{}", one(&inputs[0], output)?);
+        return Ok(());
+    }
+    let jobs = crate::batch::plan(inputs, output, suffix, shard)?;
+    crate::batch::run(&jobs, |j| one(&j.input, &j.output))
 }
 
 /// `--strength`: a number, or `auto` with `--texel-size` (height_scale / texel size).
@@ -129,12 +173,12 @@ fn strength(a: &NormalmapArgs) -> Result<f32, Failure> {
 }
 
 pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
+    let compression = crate::output::compression(&a.compression)?;
     let kernel: Kernel = a.kernel.parse().map_err(tessera::Error::from)?;
     let strength = strength(&a)?;
     if a.bits != 8 && a.bits != 16 {
         return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
     }
-    check_png(&a.output)?;
     let opts = NormalOptions {
         kernel,
         strength: [strength, strength],
@@ -143,21 +187,23 @@ pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
     };
     // Strength is checked before the (possibly large) input is decoded.
     opts.validate().map_err(tessera::Error::from)?;
-    let start = Instant::now();
     let limits = crate::output::square_limits(a.max_size);
-    let h = HeightMap::load(&a.height, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
-    let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, a.bits).map_err(tessera::Error::from)?;
-    let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");
-    crate::output::write_png(&a.output, &img)?;
-    println!(
-        "wrote {} ({}x{}, {}, strength {strength}, {:.1} ms)",
-        a.output.display(),
-        h.width(),
-        h.height(),
-        kernel.name(),
-        ms_since(start)
-    );
-    Ok(())
+    let one = |input: &Path, output: &Path| -> Result<String, Failure> {
+        let start = Instant::now();
+        let h = HeightMap::load(input, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
+        let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, a.bits).map_err(tessera::Error::from)?;
+        let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");
+        crate::output::write_png_with(output, &img, compression)?;
+        Ok(format!(
+            "wrote {} ({}x{}, {}, strength {strength}, {:.1} ms)",
+            output.display(),
+            h.width(),
+            h.height(),
+            kernel.name(),
+            ms_since(start)
+        ))
+    };
+    each_input(&a.heights, &a.output, "_normal", a.shard.as_deref(), one)
 }
 
 pub fn compare(a: CompareArgs) -> Result<(), Failure> {

@@ -35,9 +35,13 @@ pub struct HeightFromNormalArgs {
     /// Largest accepted width/height (the solve holds about 60 bytes a texel, 150 with --clamp).
     #[arg(long, default_value_t = 8192)]
     pub max_size: u32,
+    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
+    #[arg(long, default_value = "fast")]
+    pub compression: String,
 }
 
 pub fn height_from_normal(a: HeightFromNormalArgs) -> Result<(), Failure> {
+    let compression = crate::output::compression(&a.compression)?;
     if a.bits != 8 && a.bits != 16 {
         return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
     }
@@ -68,7 +72,7 @@ pub fn height_from_normal(a: HeightFromNormalArgs) -> Result<(), Failure> {
         y_down: a.y_down,
     };
     let out = tessera_normalmap::height_from_normals(w, h, &normals, &opts).map_err(tessera::Error::from)?;
-    crate::output::write_png(&a.output, &out.map.to_bits(a.bits).to_image())?;
+    crate::output::write_png_with(&a.output, &out.map.to_bits(a.bits).to_image(), compression)?;
     println!(
         "wrote {} ({w}x{h}, {}-bit, {}; 0..1 spans {:.4} height units at strength {}, {:.1} ms)",
         a.output.display(),

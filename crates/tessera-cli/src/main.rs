@@ -8,6 +8,7 @@ use std::time::Instant;
 mod accuracy;
 mod assets;
 mod bake;
+mod batch;
 mod builtin;
 mod curvature;
 mod images;
@@ -103,6 +104,7 @@ enum BenchCommand {
 }
 
 /// A failure and whether the user caused it.
+#[derive(Debug)]
 struct Failure {
     user: bool,
     err: anyhow::Error,

@@ -32,9 +32,13 @@ pub struct AoArgs {
     pub bits: u8,
     #[arg(long, default_value_t = 16384)]
     pub max_size: u32,
+    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
+    #[arg(long, default_value = "fast")]
+    pub compression: String,
 }
 
 pub fn ao(a: AoArgs) -> Result<(), Failure> {
+    let compression = crate::output::compression(&a.compression)?;
     if a.bits != 8 && a.bits != 16 {
         return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
     }
@@ -54,7 +58,7 @@ pub fn ao(a: AoArgs) -> Result<(), Failure> {
     let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;
     let (w, hh) = (h.width(), h.height());
     let map = HeightMap::from_fn(w, hh, |x, y| ao[(y * w + x) as usize]).to_bits(a.bits);
-    crate::output::write_png(&a.output, &map.to_image())?;
+    crate::output::write_png_with(&a.output, &map.to_image(), compression)?;
     println!(
         "wrote {} ({w}x{hh}, {}-bit, mean {mean:.3}, {} directions to {} texels, {:.1} ms)",
         a.output.display(),

@@ -6,6 +6,7 @@ use std::io::Write;
 use std::path::Path;
 
 use tessera::{Error, Result};
+pub use tessera_png::Compression;
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -23,10 +24,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             format!("folder {} does not exist; create it first", dir.display()),
         )));
     }
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".tessera-")
-        .tempfile_in(dir)
-        .map_err(err)?;
+    let mut b = tempfile::Builder::new();
+    b.prefix(".tessera-");
+    // tempfile's default is 0600; an output file gets the usual 0666 less the umask.
+    #[cfg(unix)]
+    b.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut tmp = b.tempfile_in(dir).map_err(err)?;
     tmp.write_all(bytes)
         .and_then(|_| tmp.as_file().sync_all())
         .map_err(err)?;
@@ -34,21 +37,33 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Encodes an image as PNG (format from the buffer) in memory.
+/// Encodes an image as PNG (format from the buffer) in memory, with the fast compression.
 pub fn encode_png(img: &image::DynamicImage) -> Result<Vec<u8>> {
-    let mut buf = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut buf, image::ImageFormat::Png)
-        .map_err(|e| Error::Input(format!("cannot encode PNG: {e}")))?;
-    Ok(buf.into_inner())
+    encode_png_with(img, Compression::Fast)
+}
+
+/// Encodes an image as PNG in memory.
+pub fn encode_png_with(img: &image::DynamicImage, c: Compression) -> Result<Vec<u8>> {
+    tessera_png::encode(img, c).map_err(|e| Error::Input(e.to_string()))
+}
+
+/// Writes an image as PNG atomically with the fast compression; other extensions are refused.
+pub fn write_png(path: &Path, img: &image::DynamicImage) -> Result<()> {
+    write_png_with(path, img, Compression::Fast)
 }
 
 /// Writes an image as PNG atomically; other extensions are refused.
-pub fn write_png(path: &Path, img: &image::DynamicImage) -> Result<()> {
+pub fn write_png_with(path: &Path, img: &image::DynamicImage, c: Compression) -> Result<()> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
     if ext.as_deref() != Some("png") {
         return Err(Error::Input(format!("{}: output must be a .png file", path.display())));
     }
-    write_atomic(path, &encode_png(img)?)
+    write_atomic(path, &encode_png_with(img, c)?)
+}
+
+/// `--compression fast|best`.
+pub fn compression(s: &str) -> std::result::Result<Compression, crate::Failure> {
+    s.parse().map_err(crate::user)
 }
 
 /// Refuses an output path that is not a `.png`.
@@ -88,6 +103,12 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1, "no temp files left: {names:?}");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&p).unwrap().permissions().mode();
+            assert_eq!(mode & 0o044, 0o044, "readable by others as umask allows: {mode:o}");
+        }
         assert!(write_png(&d.path().join("a.jpg"), &image::DynamicImage::new_rgb8(1, 1)).is_err());
     }
 }

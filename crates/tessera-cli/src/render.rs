@@ -166,14 +166,25 @@ pub(crate) fn check_size(flag: &str, v: u32, note: &str) -> Result<(), Failure> 
 /// `TESSERA_PIPELINE_CACHE`: off (the default), `on` for the user's cache folder
 /// (`$XDG_CACHE_HOME/tessera`, else `~/.cache/tessera`), or a folder.
 fn pipeline_cache_dir() -> Option<PathBuf> {
-    let v = std::env::var("TESSERA_PIPELINE_CACHE").ok()?;
+    cache_dir_from_env("TESSERA_PIPELINE_CACHE", "")
+}
+
+/// `TESSERA_DERIVED_CACHE`: off (the default), `on` for `derived/` in the user's cache folder,
+/// or a folder: derived normal maps are kept there and read back by the next render.
+pub(crate) fn derived_cache_dir() -> Option<PathBuf> {
+    cache_dir_from_env("TESSERA_DERIVED_CACHE", "derived")
+}
+
+fn cache_dir_from_env(var: &str, sub: &str) -> Option<PathBuf> {
+    let v = std::env::var(var).ok()?;
     match v.to_ascii_lowercase().as_str() {
         "" | "off" | "0" | "no" | "false" => None,
         "on" | "1" | "yes" | "true" => Some(
             std::env::var_os("XDG_CACHE_HOME")
                 .map(PathBuf::from)
                 .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?
-                .join("tessera"),
+                .join("tessera")
+                .join(sub),
         ),
         _ => Some(PathBuf::from(v)),
     }
@@ -199,6 +210,7 @@ fn render_to_files(
         width,
         height,
         frames,
+        derived_cache: derived_cache_dir(),
         ..RenderOptions::default()
     };
     let mut frame = r.render(s, &opts)?;

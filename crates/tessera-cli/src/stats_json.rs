@@ -74,6 +74,8 @@ pub fn to_json(s: &Stats) -> Value {
         "vertex_bytes": s.prepared.vertex_bytes,
         "index_bytes": s.prepared.index_bytes,
         "texture_bytes": s.prepared.texture_bytes,
+        // TESSERA_DERIVED_CACHE: derived normal maps read back, and derived and stored.
+        "derived_cache": { "hits": s.prepared.derived_cache_hits, "misses": s.prepared.derived_cache_misses },
         "watertight_bytes": s.prepared.watertight_bytes,
         "textures": s.prepared.textures,
         "warnings": s.prepared.warnings,

@@ -91,18 +91,39 @@ impl LoadedImage {
                 msg: other.to_string(),
             },
         };
-        let reader = ImageReader::open(path).map_err(io)?.with_guessed_format().map_err(io)?;
-        if reader.format().is_none() {
+        let bytes = std::fs::read(path).map_err(io)?;
+        if tessera_png::is_png(&bytes) {
+            let png = |e: tessera_png::Error| match e {
+                tessera_png::Error::Io(source) => Error::Io {
+                    path: path.to_path_buf(),
+                    source,
+                },
+                other => Error::Decode {
+                    path: path.to_path_buf(),
+                    msg: other.to_string(),
+                },
+            };
+            let (w, h) = tessera_png::dimensions(&bytes).map_err(png)?;
+            check_size(path, w, h, limits)?;
+            let image = tessera_png::decode(&bytes).map_err(png)?;
+            return Ok(LoadedImage { image });
+        }
+        let reader = || {
+            ImageReader::new(std::io::Cursor::new(&bytes))
+                .with_guessed_format()
+                .map_err(io)
+        };
+        if reader()?.format().is_none() {
             return Err(Error::Decode {
                 path: path.to_path_buf(),
                 msg: "unknown file type".into(),
             });
         }
-        let (w, h) = reader.into_dimensions().map_err(decode)?;
+        let (w, h) = reader()?.into_dimensions().map_err(decode)?;
         check_size(path, w, h, limits)?;
-        let mut reader = ImageReader::open(path).map_err(io)?.with_guessed_format().map_err(io)?;
-        reader.no_limits();
-        let image = reader.decode().map_err(decode)?;
+        let mut r = reader()?;
+        r.no_limits();
+        let image = r.decode().map_err(decode)?;
         Ok(LoadedImage { image })
     }
 }
@@ -322,8 +343,31 @@ impl HeightMap {
 
     /// Loads an image file and converts it to heights.
     pub fn load(path: &Path, channel: Channel, invert: bool, limits: Limits) -> Result<Self> {
-        let img = LoadedImage::open(path, limits)?;
-        Self::from_image(&img.image, channel, invert, path)
+        Self::from_loaded(LoadedImage::open(path, limits)?.image, channel, invert, path)
+    }
+
+    /// Heights from a decoded image, taking it: a grey image's buffer becomes the map.
+    pub fn from_loaded(img: DynamicImage, channel: Channel, invert: bool, path: &Path) -> Result<Self> {
+        // A grey image is a height map already: its buffer is taken as is, not copied.
+        let (w, h) = (img.width(), img.height());
+        let grey_pick = channel != Channel::A;
+        match img {
+            DynamicImage::ImageLuma8(b) if grey_pick => {
+                let mut v = b.into_raw();
+                if invert {
+                    v.iter_mut().for_each(|x| *x = u8::MAX - *x);
+                }
+                HeightMap::from_u8(w, h, v)
+            }
+            DynamicImage::ImageLuma16(b) if grey_pick => {
+                let mut v = b.into_raw();
+                if invert {
+                    v.iter_mut().for_each(|x| *x = u16::MAX - *x);
+                }
+                HeightMap::from_u16(w, h, v)
+            }
+            img => Self::from_image(&img, channel, invert, path),
+        }
     }
 }
 
@@ -356,19 +400,33 @@ fn check_channels(img: &DynamicImage, channel: Channel, path: &Path) -> Result<(
     Ok(())
 }
 
-/// One channel as heights, keeping the source's exact integer values.
+/// One channel as heights, keeping the source's exact integer values. A grey image's R, G and
+/// B are its grey; nothing is expanded to RGBA first.
 fn pick_channel(img: &DynamicImage, c: usize, sixteen: bool, invert: bool) -> Result<HeightMap> {
     let (w, h) = (img.width(), img.height());
+    let channels = img.color().channel_count() as usize;
+    // Grey(+alpha): R, G, B read the grey; A the alpha.
+    let c = if channels <= 2 { usize::from(c == 3) } else { c };
+    fn every<T: Copy>(v: &[T], first: usize, step: usize) -> Vec<T> {
+        v.iter().skip(first).step_by(step).copied().collect()
+    }
     if sixteen {
-        let buf = img.to_rgba16();
-        let mut v: Vec<u16> = buf.pixels().map(|p| p.0[c]).collect();
+        let raw: &[u16] = match img {
+            DynamicImage::ImageLuma16(b) => b.as_raw(),
+            DynamicImage::ImageLumaA16(b) => b.as_raw(),
+            DynamicImage::ImageRgb16(b) => b.as_raw(),
+            DynamicImage::ImageRgba16(b) => b.as_raw(),
+            _ => unreachable!("sixteen is set for 16-bit images only"),
+        };
+        let mut v = every(raw, c, channels);
         if invert {
             v.iter_mut().for_each(|x| *x = u16::MAX - *x);
         }
         HeightMap::from_u16(w, h, v)
     } else {
-        let buf = img.to_rgba8();
-        let mut v: Vec<u8> = buf.pixels().map(|p| p.0[c]).collect();
+        // 8-bit grey, grey+alpha, RGB or RGBA (check_channels refused the rest).
+        let raw = img.as_bytes();
+        let mut v = every(raw, c, channels);
         if invert {
             v.iter_mut().for_each(|x| *x = u8::MAX - *x);
         }
@@ -376,29 +434,36 @@ fn pick_channel(img: &DynamicImage, c: usize, sixteen: bool, invert: bool) -> Re
     }
 }
 
-/// Rec. 709 luma of the linearised colour, quantised to 16 bits.
+/// Rec. 709 luma of the linearised colour, quantised to 16 bits: a table per sample value
+/// (256 or 65,536 entries) instead of a `powf` per channel, rows in parallel, read straight from
+/// the image's own buffer.
 fn luma(img: &DynamicImage, sixteen: bool, invert: bool) -> Vec<u16> {
-    let lum =
-        |r: f32, g: f32, b: f32| 0.2126 * srgb_to_linear(r) + 0.7152 * srgb_to_linear(g) + 0.0722 * srgb_to_linear(b);
+    use rayon::prelude::*;
+    fn go<T: Copy + Into<usize> + Sync>(raw: &[T], channels: usize, lut: &[f32], invert: bool) -> Vec<u16> {
+        let mut out = vec![0u16; raw.len() / channels];
+        out.par_chunks_mut(1 << 14)
+            .zip(raw.par_chunks(channels << 14))
+            .for_each(|(o, px)| {
+                for (o, p) in o.iter_mut().zip(px.chunks_exact(channels)) {
+                    let [r, g, b] = [p[0], p[1], p[2]].map(|c| lut[c.into()]);
+                    let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+                    *o = quantize16(if invert { 1.0 - y } else { y });
+                }
+            });
+        out
+    }
+    let channels = img.color().channel_count() as usize;
     if sixteen {
-        img.to_rgb16()
-            .pixels()
-            .map(|p| {
-                let [r, g, b] = p.0.map(|c| c as f32 / 65535.0);
-                lum(r, g, b)
-            })
-            .map(|y| quantize16(if invert { 1.0 - y } else { y }))
-            .collect()
+        let lut: Vec<f32> = (0..=u16::MAX).map(|i| srgb_to_linear(i as f32 / 65535.0)).collect();
+        let raw: &[u16] = match img {
+            DynamicImage::ImageRgb16(b) => b.as_raw(),
+            DynamicImage::ImageRgba16(b) => b.as_raw(),
+            _ => unreachable!("luma of grey takes the grey"),
+        };
+        go(raw, channels, &lut, invert)
     } else {
         let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
-        img.to_rgb8()
-            .pixels()
-            .map(|p| {
-                let [r, g, b] = p.0.map(|c| lut[c as usize]);
-                0.2126 * r + 0.7152 * g + 0.0722 * b
-            })
-            .map(|y| quantize16(if invert { 1.0 - y } else { y }))
-            .collect()
+        go(img.as_bytes(), channels, &lut, invert)
     }
 }
 

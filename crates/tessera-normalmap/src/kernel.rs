@@ -388,6 +388,26 @@ pub fn normal_map_rgb16(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<u16>>
     })
 }
 
+/// The normal map as RGBA8 texels (alpha 255), ready for an `R8G8B8A8_UNORM` texture.
+pub fn normal_map_rgba8(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<[u8; 4]>> {
+    dispatch(h, opts, 1, |nx, ny, nz, out: &mut [[u8; 4]]| {
+        for (((o, &x), &y), &z) in out.iter_mut().zip(nx).zip(ny).zip(nz) {
+            let [r, g, b] = encode_rgb8([x, y, z]);
+            *o = [r, g, b, 255];
+        }
+    })
+}
+
+/// The normal map as RGBA16 texels (alpha 65535), ready for an `R16G16B16A16_UNORM` texture.
+pub fn normal_map_rgba16(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<[u16; 4]>> {
+    dispatch(h, opts, 1, |nx, ny, nz, out: &mut [[u16; 4]]| {
+        for (((o, &x), &y), &z) in out.iter_mut().zip(nx).zip(ny).zip(nz) {
+            let [r, g, b] = encode_rgb16([x, y, z]);
+            *o = [r, g, b, 65535];
+        }
+    })
+}
+
 /// An interleaved RGB image at 8 or 16 bits per channel.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RgbBuffer {

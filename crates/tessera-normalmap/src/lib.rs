@@ -35,7 +35,7 @@ pub use height::{Channel, HeightMap, HeightSamples, Limits, LoadedImage};
 pub use integrate::{height_from_normals, IntegrateOptions, Integrated, MIN_NZ};
 pub use kernel::{
     decode_normal_texels, decode_rgb16, decode_rgb8, encode_rgb16, encode_rgb8, normal_map_f32, normal_map_rgb,
-    normal_map_rgb16, normal_map_rgb8, roofline, Edge, Kernel, NormalOptions, RgbBuffer, MAX_STRENGTH,
-    MIN_TEXEL_LENGTH,
+    normal_map_rgb16, normal_map_rgb8, normal_map_rgba16, normal_map_rgba8, roofline, Edge, Kernel, NormalOptions,
+    RgbBuffer, MAX_STRENGTH, MIN_TEXEL_LENGTH,
 };
 pub use occlusion::{ambient_occlusion, OcclusionOptions};

@@ -23,19 +23,17 @@ fn halve<T: Send + Sync, U: Send>(src: &Level<T>, f: impl Fn([&T; 4]) -> U + Syn
     let (w, h) = ((src.width / 2).max(1), (src.height / 2).max(1));
     let sw = src.width as usize;
     let at = |x: u32, y: u32| &src.texels[(y.min(src.height - 1)) as usize * sw + x.min(src.width - 1) as usize];
-    let texels = (0..h)
+    // An indexed iterator: rayon collects it straight into one vector of the final size.
+    let texels = (0..w as usize * h as usize)
         .into_par_iter()
-        .flat_map_iter(|y| {
-            let at = &at;
-            let f = &f;
-            (0..w).map(move |x| {
-                f([
-                    at(2 * x, 2 * y),
-                    at(2 * x + 1, 2 * y),
-                    at(2 * x, 2 * y + 1),
-                    at(2 * x + 1, 2 * y + 1),
-                ])
-            })
+        .map(|i| {
+            let (x, y) = ((i % w as usize) as u32, (i / w as usize) as u32);
+            f([
+                at(2 * x, 2 * y),
+                at(2 * x + 1, 2 * y),
+                at(2 * x, 2 * y + 1),
+                at(2 * x + 1, 2 * y + 1),
+            ])
         })
         .collect();
     Level {
@@ -66,6 +64,48 @@ pub fn normal_chain(width: u32, height: u32, normals: Vec<[f32; 3]>) -> Vec<Leve
         let next = halve(levels.last().expect("non-empty"), |t| {
             renormalise(std::array::from_fn(|c| t[0][c] + t[1][c] + t[2][c] + t[3][c]))
         });
+        levels.push(next);
+    }
+    levels
+}
+
+/// The chain of an encoded RGBA8 normal map (level 0 as given, alpha 255): each level decodes
+/// the 2×2 block above it, averages, renormalises and re-encodes. Four bytes a texel are all it
+/// holds, where [`normal_chain`] holds twelve; the levels differ from an f32 chain's by at most
+/// the rounding of each parent level.
+pub fn normal_chain_rgba8(width: u32, height: u32, level0: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
+    let lut: [f32; 256] = std::array::from_fn(|i| i as f32 / 127.5 - 1.0);
+    encoded_normal_chain(width, height, level0, |t| {
+        let v = renormalise(std::array::from_fn(|c| t.iter().map(|p| lut[p[c] as usize]).sum()));
+        let [r, g, b] = encode_rgb8(v);
+        [r, g, b, 255]
+    })
+}
+
+/// [`normal_chain_rgba8`] at 16 bits (alpha 65535).
+pub fn normal_chain_rgba16(width: u32, height: u32, level0: Vec<[u16; 4]>) -> Vec<Level<[u16; 4]>> {
+    encoded_normal_chain(width, height, level0, |t| {
+        let v = renormalise(std::array::from_fn(|c| {
+            t.iter().map(|p| p[c] as f32 / 32767.5 - 1.0).sum()
+        }));
+        let [r, g, b] = encode_rgb16(v);
+        [r, g, b, 65535]
+    })
+}
+
+fn encoded_normal_chain<T: Copy + Send + Sync>(
+    width: u32,
+    height: u32,
+    level0: Vec<T>,
+    reduce: impl Fn([&T; 4]) -> T + Sync,
+) -> Vec<Level<T>> {
+    let mut levels = vec![Level {
+        width,
+        height,
+        texels: level0,
+    }];
+    while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
+        let next = halve(levels.last().expect("non-empty"), &reduce);
         levels.push(next);
     }
     levels
@@ -125,15 +165,63 @@ fn rgba8_chain(
 /// The chain of an sRGB RGBA8 image (alpha averaged linearly), level 0 first.
 pub fn srgb_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
     let lut: Vec<f32> = (0..256).map(|i| srgb_to_linear(i as f32 / 255.0)).collect();
+    let enc = SrgbEncoder::new();
     rgba8_chain(width, height, rgba, |t| {
         let mut out = [0u8; 4];
         for c in 0..3 {
             let lin = t.iter().map(|p| lut[p[c] as usize]).sum::<f32>() / 4.0;
-            out[c] = (linear_to_srgb(lin) * 255.0 + 0.5) as u8;
+            out[c] = enc.encode(lin);
         }
         out[3] = ((t.iter().map(|p| p[3] as u32).sum::<u32>() + 2) / 4) as u8;
         out
     })
+}
+
+/// Linear light to 8-bit sRGB, `round(linear_to_srgb(v) · 255)`, without a `powf` per channel:
+/// a 65,536-bin table gives the code at the start of `v`'s bin, and one comparison with the
+/// exact step above it corrects it (bins are narrower than the closest two steps, so a bin holds
+/// at most one step).
+const BINS: u32 = 65535;
+
+struct SrgbEncoder {
+    /// `steps[k]`: the smallest linear value that encodes to `k + 1` or more.
+    steps: [f32; 255],
+    /// The code of each bin's lowest value, `i / 65535`.
+    bins: Vec<u8>,
+}
+
+impl SrgbEncoder {
+    fn new() -> Self {
+        let exact = |v: f32| (linear_to_srgb(v) * 255.0 + 0.5) as u8;
+        let steps: [f32; 255] = std::array::from_fn(|k| {
+            // Bisect for the first linear value whose code exceeds k (monotone in v).
+            let (mut lo, mut hi) = (0.0f32, 1.0f32);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if exact(mid) > k as u8 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            hi
+        });
+        let bins = (0..=BINS)
+            .map(|i| steps.partition_point(|&s| s <= i as f32 / BINS as f32) as u8)
+            .collect();
+        SrgbEncoder { steps, bins }
+    }
+
+    #[inline]
+    fn encode(&self, v: f32) -> u8 {
+        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+        let c = self.bins[(v * BINS as f32) as usize];
+        if c < 255 && self.steps[c as usize] <= v {
+            c + 1
+        } else {
+            c
+        }
+    }
 }
 
 /// The chain of a linear RGBA8 data image (metallic-roughness, occlusion): every channel
@@ -147,6 +235,58 @@ pub fn linear_rgba8_chain(width: u32, height: u32, rgba: Vec<[u8; 4]>) -> Vec<Le
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_srgb_table_matches_powf_everywhere() {
+        let enc = SrgbEncoder::new();
+        // Every code's neighbourhood and a dense sweep: identical to the exact formula.
+        for i in 0..=1_000_000u32 {
+            let v = i as f32 / 1_000_000.0;
+            assert_eq!(enc.encode(v), (linear_to_srgb(v) * 255.0 + 0.5) as u8, "{v}");
+        }
+        for k in 0..255 {
+            let s = enc.steps[k];
+            for v in [s, f32::from_bits(s.to_bits() - 1)] {
+                assert_eq!(enc.encode(v), (linear_to_srgb(v) * 255.0 + 0.5) as u8, "{v}");
+            }
+        }
+        assert_eq!(enc.encode(-1.0), 0);
+        assert_eq!(enc.encode(2.0), 255);
+    }
+
+    #[test]
+    fn encoded_normal_chains_stay_within_a_code_of_the_f32_chain() {
+        // A bumpy field of unit normals, 37×23 (odd sizes), at both depths.
+        let n: Vec<[f32; 3]> = (0..37 * 23)
+            .map(|i| {
+                renormalise([
+                    ((i * 7) % 13) as f32 / 13.0 - 0.5,
+                    ((i * 3) % 11) as f32 / 11.0 - 0.5,
+                    1.0,
+                ])
+            })
+            .collect();
+        let f32_chain = encode_chain_rgba8(&normal_chain(37, 23, n.clone()));
+        let level0: Vec<[u8; 4]> = f32_chain[0].chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        let chain = normal_chain_rgba8(37, 23, level0);
+        assert_eq!(chain.len(), f32_chain.len());
+        for (a, b) in chain.iter().zip(&f32_chain) {
+            for (t, u) in a.texels.iter().zip(b.chunks_exact(4)) {
+                for c in 0..4 {
+                    assert!((t[c] as i32 - u[c] as i32).abs() <= 2, "{t:?} vs {u:?}");
+                }
+            }
+        }
+        let f16 = encode_chain_rgba16(&normal_chain(37, 23, n));
+        let level0: Vec<[u16; 4]> = f16[0].chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        for (a, b) in normal_chain_rgba16(37, 23, level0).iter().zip(&f16) {
+            for (t, u) in a.texels.iter().zip(b.chunks_exact(4)) {
+                for c in 0..4 {
+                    assert!((t[c] as i32 - u[c] as i32).abs() <= 8, "{t:?} vs {u:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn linear_chains_average_as_stored() {

@@ -12,5 +12,7 @@ mod cli;
 mod determinism;
 mod hostile;
 mod install;
+mod run;
 mod show;
+mod toolkit;
 mod xvfb;

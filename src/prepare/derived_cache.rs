@@ -1,0 +1,178 @@
+//! The on-disk cache of derived normal maps: a second preparation of the same material reads the
+//! finished mip chain instead of deriving it. Keyed by the height map's decoded samples and every
+//! derive setting (xxh3-128), so a changed file, kernel, strength, edge mode, bit depth or size
+//! is a different entry, and a renamed or re-encoded file with the same texels is the same one.
+//!
+//! An entry is the chain's raw texels behind a header (magic, version, size, depth, level
+//! count); anything that does not match is a miss. Writes go to a temporary file renamed into
+//! place, and a cache that cannot be written only logs a warning: it is an optimisation.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use tessera_normalmap::{mips::Level, HeightMap, HeightSamples, NormalOptions};
+
+use super::textures::NormalLevels;
+
+const MAGIC: &[u8; 8] = b"TSRNRM01";
+
+/// The cache key of a derived map: the height samples and every setting that shapes the result.
+pub fn key(h: &HeightMap, opts: &NormalOptions, carve: bool, bits: u8) -> u128 {
+    let mut x = xxhash_rust::xxh3::Xxh3::new();
+    x.update(MAGIC);
+    x.update(&h.width().to_le_bytes());
+    x.update(&h.height().to_le_bytes());
+    match h.samples() {
+        HeightSamples::U8(v) => {
+            x.update(&[8]);
+            x.update(v);
+        }
+        HeightSamples::U16(v) => {
+            x.update(&[16]);
+            x.update(bytemuck::cast_slice(v));
+        }
+    }
+    let settings = format!(
+        "{}|{:?}|{:?}|{}|{carve}|{bits}",
+        opts.kernel.name(),
+        opts.strength.map(f32::to_bits),
+        opts.edge,
+        opts.y_down
+    );
+    x.update(settings.as_bytes());
+    x.digest128()
+}
+
+fn path(dir: &Path, key: u128) -> PathBuf {
+    dir.join(format!("{key:032x}.nrm"))
+}
+
+/// The cached chain for `key`, if there is a whole, matching entry.
+pub fn load(dir: &Path, key: u128, width: u32, height: u32, bits: u8) -> Option<NormalLevels> {
+    let mut f = std::io::BufReader::new(std::fs::File::open(path(dir, key)).ok()?);
+    let mut header = [0u8; 8 + 4 + 4 + 1 + 1];
+    f.read_exact(&mut header).ok()?;
+    let u32_at = |o: usize| u32::from_le_bytes(header[o..o + 4].try_into().expect("4 bytes"));
+    if &header[..8] != MAGIC || u32_at(8) != width || u32_at(12) != height || header[16] != bits {
+        return None;
+    }
+    let count = header[17] as u32;
+    if count != mip_count(width, height) {
+        return None;
+    }
+    fn read_levels<T: bytemuck::Pod + Default>(f: &mut impl Read, w: u32, h: u32, n: u32) -> Option<Vec<Level<T>>> {
+        (0..n)
+            .map(|i| {
+                let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
+                let mut texels = vec![T::default(); (lw * lh) as usize];
+                f.read_exact(bytemuck::cast_slice_mut(&mut texels)).ok()?;
+                Some(Level {
+                    width: lw,
+                    height: lh,
+                    texels,
+                })
+            })
+            .collect()
+    }
+    let levels = if bits == 16 {
+        NormalLevels::U16(read_levels::<[u16; 4]>(&mut f, width, height, count)?)
+    } else {
+        NormalLevels::U8(read_levels::<[u8; 4]>(&mut f, width, height, count)?)
+    };
+    // Trailing bytes mean a different layout: not this entry.
+    f.read(&mut [0u8; 1]).ok().filter(|&n| n == 0)?;
+    Some(levels)
+}
+
+fn mip_count(w: u32, h: u32) -> u32 {
+    32 - w.max(h).leading_zeros()
+}
+
+/// Stores a chain under `key`; failures are logged, never returned.
+pub fn store(dir: &Path, key: u128, width: u32, height: u32, levels: &NormalLevels) {
+    let (bits, bytes) = (levels.bits(), levels.bytes());
+    let result = (|| -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let mut tmp = tempfile::Builder::new().prefix(".tessera-").tempfile_in(dir)?;
+        {
+            let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+            w.write_all(MAGIC)?;
+            w.write_all(&width.to_le_bytes())?;
+            w.write_all(&height.to_le_bytes())?;
+            w.write_all(&[bits, bytes.len() as u8])?;
+            for b in &bytes {
+                w.write_all(b)?;
+            }
+            w.flush()?;
+        }
+        tmp.persist(path(dir, key)).map_err(|e| e.error)?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        log::warn!("derived-map cache {}: cannot write an entry: {e}", dir.display());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tessera_normalmap::{mips, Edge, Kernel};
+
+    fn opts(strength: f32) -> NormalOptions {
+        NormalOptions {
+            kernel: Kernel::Sobel,
+            strength: [strength; 2],
+            edge: Edge::Wrap,
+            y_down: false,
+        }
+    }
+
+    #[test]
+    fn entries_round_trip_and_keys_follow_every_input() {
+        let h = HeightMap::from_fn(13, 7, |x, y| ((x * 3 + y * 5) % 11) as f32 / 11.0);
+        let n = tessera_normalmap::normal_map_rgba8(&h, &opts(4.0)).unwrap();
+        let levels = NormalLevels::U8(mips::normal_chain_rgba8(13, 7, n));
+        let d = tempfile::tempdir().unwrap();
+        let k = key(&h, &opts(4.0), false, 8);
+        assert!(load(d.path(), k, 13, 7, 8).is_none(), "empty cache");
+        store(d.path(), k, 13, 7, &levels);
+        let back = load(d.path(), k, 13, 7, 8).expect("a hit");
+        assert_eq!(back.bytes(), levels.bytes());
+        assert!(load(d.path(), k, 13, 7, 16).is_none(), "another depth is a miss");
+        // Every input changes the key.
+        let other = HeightMap::from_fn(13, 7, |x, y| ((x * 3 + y * 5) % 11) as f32 / 11.0 + 0.01);
+        for k2 in [
+            key(&other, &opts(4.0), false, 8),
+            key(&h, &opts(4.5), false, 8),
+            key(&h, &opts(4.0), true, 8),
+            key(&h, &opts(4.0), false, 16),
+            key(
+                &h,
+                &NormalOptions {
+                    edge: Edge::Clamp,
+                    ..opts(4.0)
+                },
+                false,
+                8,
+            ),
+            key(
+                &h,
+                &NormalOptions {
+                    kernel: Kernel::Scharr,
+                    ..opts(4.0)
+                },
+                false,
+                8,
+            ),
+        ] {
+            assert_ne!(k2, k);
+        }
+        // A truncated or padded entry is a miss, not a bad texture.
+        let p = path(d.path(), k);
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() - 1]).unwrap();
+        assert!(load(d.path(), k, 13, 7, 8).is_none());
+        std::fs::write(&p, [&bytes[..], &[0]].concat()).unwrap();
+        assert!(load(d.path(), k, 13, 7, 8).is_none());
+    }
+}
