@@ -175,6 +175,7 @@ fn main() {
     let flat = HighMesh::new(grid(1, |_, _| (0.0, Vec3::Z)), Vec::new()).unwrap();
     let t_flat = common::median_time(3, || drop(tessera_bake::bake(&flat, &low, &desc, &|_| {}).unwrap()));
     let (ours_mean, ours_max) = score(|c, r| baked.normals[(r * SIZE + c) as usize]);
+    let (t_rays, t_packets, t_parry) = rays_against_parry(&high, front, back);
 
     let mut md = String::new();
     writeln!(
@@ -226,5 +227,81 @@ fn main() {
         t_ours - t_build - t_flat
     )
     .unwrap();
+    writeln!(md, "\nThe bake's {SIZE}² rays alone (texel centres straight down, closest hits), Tessera's BVH against parry3d's `TriMesh`, the crate it replaced (median of 3, builds not counted):\n\n| caster | s | M rays/s |\n|---|---:|---:|").unwrap();
+    let m = (SIZE * SIZE) as f64 / 1e6;
+    writeln!(
+        md,
+        "| `tessera_bake::rays::Caster::cast` (one ray at a time) | {t_rays:.3} | {:.1} |",
+        m / t_rays
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| `Caster::cast4` (packets of four neighbours, as the bake casts) | {t_packets:.3} | {:.1} |",
+        m / t_packets
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| parry3d 0.31 `TriMesh::cast_local_ray_and_get_normal` | {t_parry:.3} | {:.1} |",
+        m / t_parry
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "\nTessera's BVH is {:.2}× parry3d's on these rays one at a time, {:.2}× in packets.",
+        t_parry / t_rays,
+        t_parry / t_packets
+    )
+    .unwrap();
     common::publish("bake-peer", &md);
+}
+
+/// Seconds to cast the bake's rays (one per texel centre, from `front` above, `front + back`
+/// long, in parallel rows) with Tessera's caster (single rays, then packets of four along a row)
+/// and with parry3d's; each checks every ray hits.
+fn rays_against_parry(high: &Mesh, front: f32, back: f32) -> (f64, f64, f64) {
+    use parry3d::math::Vector;
+    use parry3d::query::{Ray, RayCast};
+    use rayon::prelude::*;
+    let origin = |i: u32| {
+        let (c, r) = (i % SIZE, i / SIZE);
+        Vec3::new(
+            (c as f32 + 0.5) / SIZE as f32,
+            1.0 - (r as f32 + 0.5) / SIZE as f32,
+            front,
+        )
+    };
+    let ours = tessera_bake::rays::Caster::new(high, "high").unwrap();
+    let parry = tessera_bake::to_parry(high, "high").unwrap();
+    let t_ours = common::median_time(3, || {
+        let hits = (0..SIZE * SIZE)
+            .into_par_iter()
+            .filter(|&i| ours.cast(origin(i), -Vec3::Z, front + back).is_some())
+            .count();
+        assert_eq!(hits, (SIZE * SIZE) as usize);
+    });
+    let t_packets = common::median_time(3, || {
+        let hits: usize = (0..SIZE * SIZE / 4)
+            .into_par_iter()
+            .map(|g| {
+                let o = std::array::from_fn(|k| origin(4 * g + k as u32));
+                let hits = ours.cast4(o, [-Vec3::Z; 4], [front + back; 4]);
+                hits.iter().filter(|h| h.is_some()).count()
+            })
+            .sum();
+        assert_eq!(hits, (SIZE * SIZE) as usize);
+    });
+    let t_parry = common::median_time(3, || {
+        let hits = (0..SIZE * SIZE)
+            .into_par_iter()
+            .filter(|&i| {
+                let o = origin(i);
+                let ray = Ray::new(Vector::new(o.x, o.y, o.z), Vector::new(0.0, 0.0, -1.0));
+                parry.cast_local_ray_and_get_normal(&ray, front + back, false).is_some()
+            })
+            .count();
+        assert_eq!(hits, (SIZE * SIZE) as usize);
+    });
+    (t_ours, t_packets, t_parry)
 }

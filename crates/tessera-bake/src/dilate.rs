@@ -5,40 +5,18 @@ use glam::Vec4;
 
 /// Grows the `filled` texels of a `width × height` image by `passes` texels. Each pass gives every
 /// empty texel with a filled 8-neighbour the mean of those neighbours; `xyz` is renormalised
-/// (a normal) and `w` is kept as the mean (occlusion).
+/// (a normal) and `w` is kept as the mean (occlusion). Rows are worked in parallel; each pass
+/// reads only the previous pass's texels, so the result does not depend on the thread count.
 pub fn dilate(values: &mut [Vec4], filled: &mut [bool], width: usize, height: usize, passes: u32) {
+    use rayon::prelude::*;
     assert_eq!(values.len(), width * height);
     assert_eq!(filled.len(), width * height);
-    let mut next: Vec<(usize, Vec4)> = Vec::new();
     for _ in 0..passes {
-        next.clear();
-        for y in 0..height {
-            for x in 0..width {
-                let i = y * width + x;
-                if filled[i] {
-                    continue;
-                }
-                let (mut sum, mut n) = (Vec4::ZERO, 0u32);
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                        if (dx, dy) == (0, 0) || nx < 0 || ny < 0 || nx >= width as i64 || ny >= height as i64 {
-                            continue;
-                        }
-                        let j = ny as usize * width + nx as usize;
-                        if filled[j] {
-                            sum += values[j];
-                            n += 1;
-                        }
-                    }
-                }
-                if n > 0 {
-                    let mean = sum / n as f32;
-                    let xyz = mean.truncate().normalize_or(glam::Vec3::Z);
-                    next.push((i, xyz.extend(mean.w)));
-                }
-            }
-        }
+        let (v, f) = (&*values, &*filled);
+        let next: Vec<(usize, Vec4)> = (0..height)
+            .into_par_iter()
+            .flat_map_iter(|y| (0..width).filter_map(move |x| grown(v, f, width, height, x, y)))
+            .collect();
         if next.is_empty() {
             break;
         }
@@ -47,6 +25,28 @@ pub fn dilate(values: &mut [Vec4], filled: &mut [bool], width: usize, height: us
             filled[i] = true;
         }
     }
+}
+
+/// The value an empty texel `(x, y)` takes from its filled 8-neighbours, if it has any.
+fn grown(values: &[Vec4], filled: &[bool], width: usize, height: usize, x: usize, y: usize) -> Option<(usize, Vec4)> {
+    let i = y * width + x;
+    if filled[i] {
+        return None;
+    }
+    let (mut sum, mut n) = (Vec4::ZERO, 0u32);
+    for ny in y.saturating_sub(1)..(y + 2).min(height) {
+        for nx in x.saturating_sub(1)..(x + 2).min(width) {
+            let j = ny * width + nx;
+            if j != i && filled[j] {
+                sum += values[j];
+                n += 1;
+            }
+        }
+    }
+    (n > 0).then(|| {
+        let mean = sum / n as f32;
+        (i, mean.truncate().normalize_or(glam::Vec3::Z).extend(mean.w))
+    })
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //!   vertices and area-uniform surface points as Metro/MeshLab do.
 //! * [`bake()`]: for each texel the low mesh covers, rays along the interpolated low normal
 //!   (front and back, by default as far as [`measure_reach`] finds the high surface from the
-//!   low, or from a cage) hit the high mesh through parry3d's BVH; the high
+//!   low, or from a cage) hit the high mesh through its own BVH; the high
 //!   shading normal (perturbed by the high mesh's own normal map, if any) is expressed in the
 //!   low mesh's tangent frame, exactly the frame the renderer shades with. Misses keep
 //!   (0, 0, 1); [`dilate`] pads the islands; ambient occlusion comes from the same BVH.
@@ -25,12 +25,13 @@
 #![forbid(unsafe_code)]
 
 mod bake;
+mod bvh;
 pub mod dilate;
 mod error;
 pub mod glb;
 mod hausdorff;
 pub mod raster;
-mod rays;
+pub mod rays;
 mod reach;
 mod simplify;
 mod topology;

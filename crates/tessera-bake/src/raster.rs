@@ -53,25 +53,55 @@ fn top_left(a: Vec2, b: Vec2) -> bool {
 pub fn rasterize(mesh: &Mesh, size: u32) -> Coverage {
     use rayon::prelude::*;
     let n = size as usize;
-    let (setups, outside, degenerate) = setup_triangles(mesh, size as f32);
+    let r = Rasterizer::new(mesh, size);
     let mut texels = vec![None; n * n];
-    // Bands of rows in parallel; each band walks the triangles in index order, so the first
-    // triangle to cover a texel keeps it exactly as a serial walk would.
-    const BAND: usize = 32;
+    // Bands of rows in parallel, each exactly as a serial walk would fill it.
     let overlapping: usize = texels
         .par_chunks_mut(BAND * n)
         .enumerate()
-        .map(|(band, rows)| {
-            let (y_lo, y_hi) = (band * BAND, band * BAND + rows.len() / n);
-            setups.iter().map(|t| t.fill(rows, n, y_lo, y_hi)).sum::<usize>()
-        })
+        .map(|(band, rows)| r.band(rows, band * BAND))
         .sum();
     Coverage {
         size,
         texels,
         overlapping,
-        outside,
-        degenerate,
+        outside: r.outside,
+        degenerate: r.degenerate,
+    }
+}
+
+/// Rows per band in [`rasterize`] (a band's coverage of a 2048² map fits in the L2 cache).
+pub const BAND: usize = 16;
+
+/// A mesh's UV layout ready to rasterise a band of rows at a time, so that a caller can use
+/// each band's coverage while it is in cache instead of holding the whole map's.
+pub struct Rasterizer {
+    size: usize,
+    setups: Vec<TriSetup>,
+    /// Triangles that straddle a UV tile edge (see [`Coverage::outside`]).
+    pub outside: usize,
+    /// Triangles with no UV area.
+    pub degenerate: usize,
+}
+
+impl Rasterizer {
+    pub fn new(mesh: &Mesh, size: u32) -> Rasterizer {
+        let (setups, outside, degenerate) = setup_triangles(mesh, size as f32);
+        Rasterizer {
+            size: size as usize,
+            setups,
+            outside,
+            degenerate,
+        }
+    }
+
+    /// Fills `rows` (whole rows from row `y_lo`, all `None`) with the texels triangles cover,
+    /// walking the triangles in index order; returns how many texels a later triangle also
+    /// covered.
+    pub fn band(&self, rows: &mut [Option<Texel>], y_lo: usize) -> usize {
+        let n = self.size;
+        let y_hi = y_lo + rows.len() / n;
+        self.setups.iter().map(|t| t.fill(rows, n, y_lo, y_hi)).sum()
     }
 }
 
@@ -130,6 +160,42 @@ fn setup_triangles(mesh: &Mesh, s: f32) -> (Vec<TriSetup>, usize, usize) {
 }
 
 impl TriSetup {
+    /// The texel columns of row centre `py` worth testing: where the row's line crosses each
+    /// edge, widened against rounding by a texel plus the crossing's own error bound (large for
+    /// a nearly horizontal edge, where the span falls back to the triangle's bounds), within
+    /// those bounds. The edge test decides each texel; `None` where the row misses the triangle.
+    fn span(&self, py: f32) -> Option<(usize, usize)> {
+        let (mut lo, mut hi) = (self.x.0 as f32, self.x.1 as f32);
+        for k in 0..3 {
+            let (a, b) = (self.uv[(k + 1) % 3], self.uv[(k + 2) % 3]);
+            // Inside edge a→b (counter-clockwise): (b − a) ⊥· (p − a) ≥ 0, linear in p.x.
+            let d = b - a;
+            if d.y == 0.0 {
+                if d.x * (py - a.y) < 0.0 {
+                    return None;
+                }
+                continue;
+            }
+            let x = a.x + d.x * (py - a.y) / d.y - 0.5;
+            // f32 rounding of both this crossing and the edge test, in texels: about
+            // 2⁻²³ · magnitude · (1 + |dx / dy|), taken with a factor of 8 to spare.
+            let magnitude = a.abs().max(b.abs()).max_element() + py.abs() + 1.0;
+            let margin = 1.0 + (1.0 + d.x.abs() / d.y.abs()) * magnitude * 1e-6;
+            if d.y > 0.0 {
+                hi = hi.min(x + margin);
+            } else {
+                lo = lo.max(x - margin);
+            }
+        }
+        if lo > hi || lo.is_nan() || hi.is_nan() {
+            return None;
+        }
+        Some((
+            lo.ceil().max(self.x.0 as f32) as usize,
+            hi.floor().min(self.x.1 as f32) as usize,
+        ))
+    }
+
     /// Fills this triangle's texels in rows `y_lo..y_hi` (`rows` holds exactly those rows);
     /// returns how many were taken already.
     fn fill(&self, rows: &mut [Option<Texel>], n: usize, y_lo: usize, y_hi: usize) -> usize {
@@ -139,8 +205,10 @@ impl TriSetup {
             if y < y_lo || y >= y_hi {
                 continue;
             }
-            for x in self.x.0..=self.x.1 {
-                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let py = y as f32 + 0.5;
+            let Some((x0, x1)) = self.span(py) else { continue };
+            for x in x0..=x1 {
+                let p = Vec2::new(x as f32 + 0.5, py);
                 let w = [edge(uv[1], uv[2], p), edge(uv[2], uv[0], p), edge(uv[0], uv[1], p)];
                 if !(0..3).all(|k| w[k] > 0.0 || (w[k] == 0.0 && self.owns[k])) {
                     continue;
@@ -185,6 +253,65 @@ mod tests {
                 .sum();
             let want = Vec2::new((i % 64) as f32 + 0.5, (i / 64) as f32 + 0.5) / 64.0;
             assert!((uv - want).length() < 1e-5, "{uv} vs {want}");
+        }
+    }
+
+    /// Slivers, nearly horizontal edges and fans sharing a vertex: each row's span finds every
+    /// texel the bounds-wide scan found (the span only skips texels the edge test refuses).
+    #[test]
+    fn spans_lose_no_texel_of_thin_or_flat_triangles() {
+        let s = 97.0;
+        let cases = [
+            [
+                Vec2::new(0.5, 10.0),
+                Vec2::new(96.0, 10.0 + 1e-6),
+                Vec2::new(40.0, 10.00001),
+            ],
+            [Vec2::new(0.0, 0.0), Vec2::new(97.0, 0.3), Vec2::new(0.0, 0.31)],
+            [Vec2::new(3.3, 1.0), Vec2::new(3.31, 96.0), Vec2::new(3.35, 50.0)],
+            [Vec2::new(10.5, 10.5), Vec2::new(80.5, 11.5), Vec2::new(45.5, 90.5)],
+            [Vec2::new(48.5, 48.5), Vec2::new(96.9, 48.49), Vec2::new(48.5, 96.9)],
+        ];
+        for uv in cases {
+            check_spans(uv, s);
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn spans_lose_no_texel_of_random_triangles(c in proptest::array::uniform6(-5.0f32..70.0)) {
+            check_spans([Vec2::new(c[0], c[1]), Vec2::new(c[2], c[3]), Vec2::new(c[4], c[5])], 64.0);
+        }
+    }
+
+    fn check_spans(uv: [Vec2; 3], s: f32) {
+        let mut m = Mesh::default();
+        for p in uv {
+            m.positions.push(Vec3::new(p.x, p.y, 0.0));
+            m.normals.push(Vec3::Z);
+            m.uvs.push(p / s);
+        }
+        m.indices = vec![0, 1, 2];
+        let (setups, _, _) = setup_triangles(&m, s);
+        for t in &setups {
+            for y in t.y.0..=t.y.1 {
+                let py = y as f32 + 0.5;
+                let span = t.span(py);
+                for x in t.x.0..=t.x.1 {
+                    let p = Vec2::new(x as f32 + 0.5, py);
+                    let w = [
+                        edge(t.uv[1], t.uv[2], p),
+                        edge(t.uv[2], t.uv[0], p),
+                        edge(t.uv[0], t.uv[1], p),
+                    ];
+                    if (0..3).all(|k| w[k] > 0.0 || (w[k] == 0.0 && t.owns[k])) {
+                        assert!(
+                            span.is_some_and(|(a, b)| (a..=b).contains(&x)),
+                            "{uv:?}: texel {x},{y} outside {span:?}"
+                        );
+                    }
+                }
+            }
         }
     }
 

@@ -1,21 +1,20 @@
-//! Ray casts against the high mesh: parry3d's BVH over its triangles (`TriMesh`), built once
-//! per bake; closest hits, either side, for the normal rays, any hit for occlusion.
+//! Ray casts against the high mesh: Tessera's own BVH (`src/bvh/`) over its triangles,
+//! built once per bake; closest hits, either side, for the normal rays, any hit for occlusion.
 //!
-//! obvhs's eight-wide BVH was faster here (a 2048² bake of 101,250 triangles in 1.04 s against
-//! 1.20 s), but its builder makes trees deeper than its fixed traversal stack from some inputs
-//! (found by `tests/gpu/fuzz.rs`: its debug build asserts, and the traversal has no room), so it
-//! is not used: no input may crash a bake.
+//! Two crates were tried first and measured on the bake benchmark's 101,250-triangle pair at
+//! 2048² (2 threads): parry3d's `TriMesh` (a best-first traversal with generic ray–box tests:
+//! 1.20 s) and obvhs's eight-wide BVH (1.04 s, but its builder makes trees deeper than its fixed
+//! traversal stack from some inputs, found by `tests/gpu/fuzz.rs`, so a bake could crash). The
+//! BVH here bounds its depth by construction; `docs/measurements.md` has the numbers.
 
 use glam::Vec3;
-use parry3d::math::Vector;
-use parry3d::query::{Ray, RayCast};
-use parry3d::shape::TriMesh;
 
-use crate::Result;
+use crate::bvh::Bvh;
+use crate::{Error, Result};
 
 /// The BVH over the high mesh's triangles.
 pub struct Caster {
-    mesh: TriMesh,
+    bvh: Bvh,
 }
 
 /// The closest hit along a ray.
@@ -25,39 +24,57 @@ pub struct Hit {
     pub t: f32,
     /// Index of the triangle hit.
     pub triangle: usize,
+    /// The hit point's weights of that triangle's corners, in `mesh.triangles()` order.
+    pub bary: Vec3,
     /// The triangle's unit geometric normal, facing the ray's origin.
     pub normal: Vec3,
 }
 
-fn v(p: Vec3) -> Vector {
-    Vector::new(p.x, p.y, p.z)
-}
-
 impl Caster {
-    /// The BVH of `mesh` (validated, with at least one triangle: see [`crate::to_parry`]).
+    /// The BVH of `mesh`, which must validate and have at least one triangle (`what` names it
+    /// in the error).
     pub fn new(mesh: &tessera_mesh::Mesh, what: &str) -> Result<Caster> {
-        Ok(Caster {
-            mesh: crate::to_parry(mesh, what)?,
-        })
+        mesh.validate()?;
+        let tris: Vec<[Vec3; 3]> = mesh
+            .triangles()
+            .iter()
+            .map(|t| t.map(|i| mesh.positions[i as usize]))
+            .collect();
+        if tris.is_empty() {
+            return Err(Error::Invalid(format!(
+                "the {what} mesh has no triangles: export a triangle mesh (points and lines cannot be baked)"
+            )));
+        }
+        Ok(Caster { bvh: Bvh::new(&tris) })
     }
 
     /// The closest triangle within `t_max` of `origin` along `dir` (unit), either side.
     pub fn cast(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Option<Hit> {
-        let hit = self
-            .mesh
-            .cast_local_ray_and_get_normal(&Ray::new(v(origin), v(dir)), t_max, false)?;
+        let hit = self.bvh.closest(origin, dir, t_max)?;
         Some(Hit {
-            t: hit.time_of_impact,
-            triangle: hit.subshape as usize,
-            normal: Vec3::new(hit.normal.x, hit.normal.y, hit.normal.z),
+            t: hit.t,
+            triangle: hit.triangle as usize,
+            bary: hit.bary,
+            normal: hit.normal,
+        })
+    }
+
+    /// [`Caster::cast`] for four rays at once, faster where they are nearly parallel and
+    /// close together; a lane with `t_max < 0` is idle and gets `None`.
+    pub fn cast4(&self, origins: [Vec3; 4], dirs: [Vec3; 4], t_max: [f32; 4]) -> [Option<Hit>; 4] {
+        self.bvh.closest4(origins, dirs, t_max).map(|h| {
+            h.map(|hit| Hit {
+                t: hit.t,
+                triangle: hit.triangle as usize,
+                bary: hit.bary,
+                normal: hit.normal,
+            })
         })
     }
 
     /// Whether anything lies within `t_max` of `origin` along `dir` (unit).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-        self.mesh
-            .cast_local_ray(&Ray::new(v(origin), v(dir)), t_max, false)
-            .is_some()
+        self.bvh.any(origin, dir, t_max)
     }
 }
 

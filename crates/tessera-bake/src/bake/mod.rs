@@ -5,15 +5,21 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{Mat3, Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 use tessera_mesh::tangents::{self, Method};
 use tessera_mesh::Mesh;
 
-use crate::raster::{rasterize, Texel};
-use crate::rays::{Caster, Hit};
+use crate::raster::{Rasterizer, BAND};
+use crate::rays::Caster;
 use crate::reach::{measure_reach, Reach};
 use crate::{dilate, Error, Result};
+
+mod encode;
+mod texel;
+
+pub use encode::{encode_missed, encode_normals, encode_occlusion};
+use texel::{shading_frames, TexelBaker};
 
 /// The largest bake, per side.
 pub const MAX_SIZE: u32 = 8192;
@@ -120,32 +126,37 @@ impl HighMesh {
     }
 
     /// The shading normal at barycentric `b` of triangle `t`, perturbed by its normal map.
-    fn normal(&self, t: usize, b: Vec3) -> Vec3 {
+    /// Only its direction (any length) where `unit` is false and no normal map perturbs it: a
+    /// caller that normalises later skips a square root.
+    fn normal(&self, t: usize, b: Vec3, unit: bool) -> Vec3 {
         let tri = self.tris[t];
-        let lerp3 = |a: &[Vec3]| {
-            tri.iter()
-                .zip(b.to_array())
-                .map(|(&i, w)| a[i as usize] * w)
-                .sum::<Vec3>()
-        };
-        let n = lerp3(&self.mesh.normals).normalize_or(Vec3::Z);
-        let Some(mi) = self.tri_map[t] else { return n };
+        let n = lerp3(&self.mesh.normals, tri, b);
+        let mi = self.tri_map[t];
+        if !unit && mi.is_none() {
+            return if n.length_squared() > f32::MIN_POSITIVE {
+                n
+            } else {
+                Vec3::Z
+            };
+        }
+        let n = n.normalize_or(Vec3::Z);
+        let Some(mi) = mi else { return n };
         let map = &self.maps[mi as usize];
-        let uv: Vec2 = tri
-            .iter()
-            .zip(b.to_array())
-            .map(|(&i, w)| self.mesh.uvs[i as usize] * w)
-            .sum();
-        let t4: Vec4 = tri
-            .iter()
-            .zip(b.to_array())
-            .map(|(&i, w)| self.mesh.tangents[i as usize] * w)
-            .sum();
+        let uv = lerp3(&self.mesh.uvs, tri, b);
+        let t4 = lerp3(&self.mesh.tangents, tri, b);
         let tt = (t4.truncate() - n * n.dot(t4.truncate())).normalize_or(tangents::fallback_tangent(n));
         let bb = n.cross(tt) * if t4.w < 0.0 { -1.0 } else { 1.0 };
         let m = map.sample(uv);
         (tt * m.x * map.scale + bb * m.y * map.scale + n * m.z).normalize_or(n)
     }
+}
+
+/// `v` at weights `w` of triangle `tri`'s corners.
+fn lerp3<T>(v: &[T], tri: [u32; 3], w: Vec3) -> T
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    v[tri[0] as usize] * w.x + v[tri[1] as usize] * w.y + v[tri[2] as usize] * w.z
 }
 
 /// Where rays start and how far they go.
@@ -236,20 +247,6 @@ pub struct Baked {
     pub report: BakeReport,
 }
 
-/// Hemisphere directions around `n`, cosine-weighted, rotated per texel (Cranley–Patterson).
-fn ao_dirs(n: Vec3, count: u32, seed: u32) -> impl Iterator<Item = Vec3> {
-    let t = tangents::fallback_tangent(n);
-    let b = n.cross(t);
-    let h = seed.wrapping_mul(0x9E37_79B9) ^ (seed >> 13).wrapping_mul(0x85EB_CA6B);
-    let (r1, r2) = ((h & 0xFFFF) as f32 / 65536.0, (h >> 16) as f32 / 65536.0);
-    (0..count).map(move |k| {
-        let u = ((k as f32 + 0.5) / count as f32 + r1).fract();
-        let w = (k as f32 * 0.618_034 + r2).fract();
-        let (r, phi) = (u.sqrt(), std::f32::consts::TAU * w);
-        (t * r * phi.cos() + b * r * phi.sin() + n * (1.0 - u).max(0.0).sqrt()).normalize_or(n)
-    })
-}
-
 /// Bakes `high` into `low`'s UV layout. `progress` is called with the number of rows done.
 pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usize) + Sync)) -> Result<Baked> {
     let start = Instant::now();
@@ -262,7 +259,7 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
     let (lo, hi) = low.bounds().expect("validated non-empty");
     let diagonal = (hi - lo).length();
     let (front, back, cage, reach) = ray_limits(high, &low, desc)?;
-    let cov = rasterize(&low, desc.size);
+    let raster = Rasterizer::new(&low, desc.size);
     let cage_positions = match cage {
         None => None,
         Some(c) => Some(cage_positions_for(&low, c)?),
@@ -282,26 +279,37 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
     let size = desc.size as usize;
     let rows_done = AtomicUsize::new(0);
     let missed = AtomicUsize::new(0);
-    // Rows in parallel, each written in place: rays along a row are coherent in the BVH.
-    let mut texels = vec![(Vec3::Z, 1.0f32, false); size * size];
-    texels.par_chunks_mut(size).enumerate().for_each(|(y, row)| {
-        let mut row_missed = 0;
-        for (x, out) in row.iter_mut().enumerate() {
-            if let Some(t) = cov.texels[y * size + x] {
-                *out = texel_baker.texel(t, (y * size + x) as u32);
-                row_missed += usize::from(out.2);
+    // Bands of rows in parallel: each is rasterised, then baked while its coverage is in cache.
+    let mut values = vec![Vec4::new(0.0, 0.0, 1.0, 1.0); size * size];
+    let mut missed_mask = vec![false; size * size];
+    let mut covered = vec![false; size * size];
+    let overlapping = AtomicUsize::new(0);
+    values
+        .par_chunks_mut(BAND * size)
+        .zip(missed_mask.par_chunks_mut(BAND * size))
+        .zip(covered.par_chunks_mut(BAND * size))
+        .enumerate()
+        .for_each(|(band, ((out, band_missed), band_covered))| {
+            let mut cov = vec![None; out.len()];
+            overlapping.fetch_add(raster.band(&mut cov, band * BAND), Ordering::Relaxed);
+            for (c, t) in band_covered.iter_mut().zip(&cov) {
+                *c = t.is_some();
             }
-        }
-        missed.fetch_add(row_missed, Ordering::Relaxed);
-        progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
-    });
+            for r in 0..out.len() / size {
+                let rows = r * size..(r + 1) * size;
+                let y = band * BAND + r;
+                let m = texel_baker.row(&cov[rows.clone()], y, &mut out[rows.clone()], &mut band_missed[rows]);
+                missed.fetch_add(m, Ordering::Relaxed);
+                progress(rows_done.fetch_add(1, Ordering::Relaxed) + 1);
+            }
+        });
     let report = BakeReport {
         size: desc.size,
-        covered: cov.covered(),
+        covered: covered.iter().filter(|&&c| c).count(),
         missed: missed.into_inner(),
-        overlapping: cov.overlapping,
-        outside_triangles: cov.outside,
-        degenerate_uv_triangles: cov.degenerate,
+        overlapping: overlapping.into_inner(),
+        outside_triangles: raster.outside,
+        degenerate_uv_triangles: raster.degenerate,
         front,
         back,
         diagonal,
@@ -310,8 +318,7 @@ pub fn bake(high: &HighMesh, low: &Mesh, desc: &BakeDesc, progress: &(dyn Fn(usi
         tangents_supplied,
         reach,
     };
-    let covered: Vec<bool> = cov.texels.par_iter().map(Option::is_some).collect();
-    Ok(finish(texels, covered, desc, report))
+    Ok(finish(values, missed_mask, covered, desc, report))
 }
 
 /// Refuses a size out of range and a low mesh with no triangles or no UV layout.
@@ -357,126 +364,18 @@ fn ray_limits<'a>(high: &HighMesh, low: &Mesh, desc: &'a BakeDesc) -> Result<Ray
     Ok((front, back, cage, reach))
 }
 
-/// Per-vertex orthonormal frames, exactly as the vertex stage builds them (varyings.glsl): T
-/// Gram–Schmidt against N, B = sign(w) · N × T.
-fn shading_frames(low: &Mesh) -> Vec<Mat3> {
-    (0..low.positions.len())
-        .map(|i| {
-            let n = low.normals[i].normalize_or(Vec3::Z);
-            let t4 = low.tangents[i];
-            let t = (t4.truncate() - n * n.dot(t4.truncate())).normalize_or(tangents::fallback_tangent(n));
-            let b = n.cross(t) * if t4.w < 0.0 { -1.0 } else { 1.0 };
-            Mat3::from_cols(t, b, n)
-        })
-        .collect()
-}
-
 /// Ray limits: front, back, the cage, and the measured reach.
 type RayLimits<'a> = (f32, f32, Option<&'a Mesh>, Option<Reach>);
 
-/// What baking one texel reads.
-struct TexelBaker<'a> {
-    high: &'a HighMesh,
-    low: &'a Mesh,
-    tris: Vec<[u32; 3]>,
-    frames: Vec<Mat3>,
-    cage_positions: Option<Vec<Vec3>>,
-    front: f32,
-    back: f32,
-    diagonal: f32,
-    ao_distance: f32,
-    ao_rays: u32,
-}
-
-impl TexelBaker<'_> {
-    /// The tangent-space normal, occlusion and whether the ray missed, for a covered texel
-    /// (`index` seeds its occlusion rays).
-    fn texel(&self, Texel { triangle, bary }: Texel, index: u32) -> (Vec3, f32, bool) {
-        let tri = self.tris[triangle as usize];
-        let w = bary.to_array();
-        let p: Vec3 = tri
-            .iter()
-            .zip(w)
-            .map(|(&i, w)| self.low.positions[i as usize] * w)
-            .sum();
-        let frame = tri
-            .iter()
-            .zip(w)
-            .fold(Mat3::ZERO, |m, (&i, w)| m + self.frames[i as usize] * w);
-        let n = frame.z_axis.normalize_or(Vec3::Z);
-        let (origin, dir, t_max) = self.ray(tri, w, p, n);
-        let Some((origin, hit)) = self.cast_nudged(origin, dir, t_max, &frame) else {
-            return (Vec3::Z, 1.0, true);
-        };
-        let t = hit.triangle;
-        let h = origin + dir * hit.t;
-        let nh = self.high.normal(t, barycentric(self.high, t, h));
-        // The renderer rotates L and V by the interpolated frame, so the map must hold
-        // `frame⁻¹ · n` (MikkTSpace's rule: bake with the frame you shade with).
-        let ts = if frame.determinant().abs() > 1e-6 {
-            frame.inverse() * nh
-        } else {
-            frame.transpose() * nh
-        };
-        let ao = match self.ao_rays {
-            0 => 1.0,
-            _ => self.occlusion(h, nh, hit.normal, index),
-        };
-        (ts.normalize_or(Vec3::Z), ao, false)
-    }
-
-    /// The ray of a texel at `p` with normal `n`: from `front` above the surface down through
-    /// it, or from the cage through it.
-    fn ray(&self, tri: [u32; 3], w: [f32; 3], p: Vec3, n: Vec3) -> (Vec3, Vec3, f32) {
-        let Some(cp) = &self.cage_positions else {
-            return (p + n * self.front, -n, self.front + self.back);
-        };
-        let c: Vec3 = tri.iter().zip(w).map(|(&i, w)| cp[i as usize] * w).sum();
-        let d = p - c;
-        let len = d.length();
-        if len > 1e-12 {
-            (c, d / len, len + self.back)
-        } else {
-            (p + n * self.back, -n, 2.0 * self.back)
-        }
-    }
-
-    /// The first high-surface hit along the ray. A ray exactly along a shared edge of the high
-    /// mesh can slip between its two triangles (the test is not watertight): retry nudged by
-    /// 1e-5 of the diagonal across the surface before calling it a miss.
-    fn cast_nudged(&self, origin: Vec3, dir: Vec3, t_max: f32, frame: &Mat3) -> Option<(Vec3, Hit)> {
-        let nudge = self.diagonal * 1e-5;
-        let cast = |o: Vec3| self.high.caster.cast(o, dir, t_max);
-        cast(origin)
-            .map(|h| (origin, h))
-            .or_else(|| {
-                let o = origin + frame.x_axis.normalize_or(Vec3::X) * nudge;
-                cast(o).map(|h| (o, h))
-            })
-            .or_else(|| {
-                let o = origin + frame.y_axis.normalize_or(Vec3::Y) * nudge;
-                cast(o).map(|h| (o, h))
-            })
-    }
-
-    /// The fraction of `ao_rays` cosine-weighted rays from hit `h` that escape within
-    /// `ao_distance`.
-    fn occlusion(&self, h: Vec3, nh: Vec3, geo: Vec3, index: u32) -> f32 {
-        let geo = if geo.dot(nh) < 0.0 { -geo } else { geo };
-        let o = h + geo * (self.diagonal * 1e-4);
-        let blocked = ao_dirs(nh, self.ao_rays, index)
-            .filter(|d| self.high.caster.occluded(o, *d, self.ao_distance))
-            .count();
-        1.0 - blocked as f32 / self.ao_rays as f32
-    }
-}
-
 /// The baked maps: padded past the UV islands' edges, with the miss mask and occlusion.
-fn finish(texels: Vec<(Vec3, f32, bool)>, covered: Vec<bool>, desc: &BakeDesc, report: BakeReport) -> Baked {
+fn finish(
+    mut values: Vec<Vec4>,
+    missed_mask: Vec<bool>,
+    covered: Vec<bool>,
+    desc: &BakeDesc,
+    report: BakeReport,
+) -> Baked {
     let size = desc.size as usize;
-    let missed_mask: Vec<bool> = texels.par_iter().map(|t| t.2).collect();
-    let mut values: Vec<Vec4> = texels.par_iter().map(|(n, ao, _)| n.extend(*ao)).collect();
-    drop(texels);
     let mut filled = covered.clone();
     dilate::dilate(&mut values, &mut filled, size, size, desc.padding);
     Baked {
@@ -487,21 +386,6 @@ fn finish(texels: Vec<(Vec3, f32, bool)>, covered: Vec<bool>, desc: &BakeDesc, r
         occlusion: (desc.ao_rays > 0).then(|| values.iter().map(|v| v.w).collect()),
         report,
     }
-}
-
-/// Barycentric coordinates of `p` in high triangle `t`.
-fn barycentric(high: &HighMesh, t: usize, p: Vec3) -> Vec3 {
-    let [a, b, c] = high.tris[t].map(|i| high.mesh.positions[i as usize]);
-    let (v0, v1, v2) = (b - a, c - a, p - a);
-    let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
-    let (d20, d21) = (v2.dot(v0), v2.dot(v1));
-    let den = d00 * d11 - d01 * d01;
-    if den.abs() < f32::MIN_POSITIVE {
-        return Vec3::splat(1.0 / 3.0);
-    }
-    let y = (d11 * d20 - d01 * d21) / den;
-    let z = (d00 * d21 - d01 * d20) / den;
-    Vec3::new(1.0 - y - z, y, z)
 }
 
 /// The cage's positions per low vertex. Tangent generation may split low vertices, so cage
@@ -523,50 +407,4 @@ fn cage_positions_for(low: &Mesh, cage: &Mesh) -> Result<Vec<Vec3>> {
         }
     }
     Ok(out)
-}
-
-/// `(n + 1) / 2` per channel, rounded to nearest, as an 8- or 16-bit RGB image.
-pub fn encode_normals(b: &Baked, bits: u8) -> image::DynamicImage {
-    let s = b.size;
-    let enc = |c: f32, max: f32| (((c.clamp(-1.0, 1.0) + 1.0) * 0.5) * max).round();
-    if bits == 16 {
-        let data: Vec<u16> = b
-            .normals
-            .iter()
-            .flat_map(|n| n.to_array().map(|c| enc(c, 65535.0) as u16))
-            .collect();
-        image::DynamicImage::ImageRgb16(image::ImageBuffer::from_raw(s, s, data).expect("sized"))
-    } else {
-        let data: Vec<u8> = b
-            .normals
-            .iter()
-            .flat_map(|n| n.to_array().map(|c| enc(c, 255.0) as u8))
-            .collect();
-        image::DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(s, s, data).expect("sized"))
-    }
-}
-
-/// Where rays missed, as an 8-bit grey image the size of the map: white where a covered texel
-/// found no high surface, mid grey where one did, black outside the UV layout.
-pub fn encode_missed(b: &Baked) -> image::DynamicImage {
-    let data: Vec<u8> = b
-        .covered
-        .iter()
-        .zip(&b.missed)
-        .map(|(&c, &m)| match (c, m) {
-            (_, true) => 255,
-            (true, false) => 96,
-            (false, false) => 0,
-        })
-        .collect();
-    image::DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(b.size, b.size, data).expect("sized"))
-}
-
-/// Occlusion as an 8-bit grey image (white: open).
-pub fn encode_occlusion(b: &Baked) -> Option<image::DynamicImage> {
-    let ao = b.occlusion.as_ref()?;
-    let data: Vec<u8> = ao.iter().map(|&a| (a.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
-    Some(image::DynamicImage::ImageLuma8(
-        image::ImageBuffer::from_raw(b.size, b.size, data).expect("sized"),
-    ))
 }
