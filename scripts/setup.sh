@@ -13,9 +13,10 @@
 #   libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6
 #                           what winit loads at run time to open an X11 window
 # With BENCH=1 it also installs the benchmarks' peers:
-#   libnvtt-bin             nvcompress, the peer `benches/normalmap.rs` measures against
-#   blender python3-numpy   Cycles' bake, the peer `benches/bake.rs` measures against (its glTF
-#                           importer needs numpy); large, so never part of `make test`
+#   libnvtt-bin             nvcompress, the peer crates/tessera-cli/benches/{normalmap,toolkit}.rs
+#                           measure against
+#   blender python3-numpy   Cycles' bake, the peer crates/tessera-bake/benches/peer.rs measures
+#                           against (numpy for Blender's Python); large, so never part of `make test`
 set -eu
 
 PKGS="mesa-vulkan-drivers libvulkan1 vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools"

@@ -128,6 +128,7 @@ impl HighMesh {
     /// The shading normal at barycentric `b` of triangle `t`, perturbed by its normal map.
     /// Only its direction (any length) where `unit` is false and no normal map perturbs it: a
     /// caller that normalises later skips a square root.
+    #[inline]
     fn normal(&self, t: usize, b: Vec3, unit: bool) -> Vec3 {
         let tri = self.tris[t];
         let n = lerp3(&self.mesh.normals, tri, b);
@@ -152,6 +153,7 @@ impl HighMesh {
 }
 
 /// `v` at weights `w` of triangle `tri`'s corners.
+#[inline(always)]
 fn lerp3<T>(v: &[T], tri: [u32; 3], w: Vec3) -> T
 where
     T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
