@@ -98,9 +98,13 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
     // Per texture slot s (SLOT_*), rows 2s and 2s + 1 of its UV transform: (a, b, tx, set) and
     // (c, d, ty, 0), so uv' = (a u + b v + tx, c u + d v + ty) in UV set `set` (glTF texCoord and
     // KHR_texture_transform). Read only where TEXTURE_TRANSFORM is on.
-    vec4 uv_xform[10];
+    vec4 uv_xform[20];
     vec4 normal_uv_frame;  // the normal map's x (xy) and y (zw) axes in the untransformed UVs' tangent frame
     vec4 back_face;        // rgb: the flat colour back faces show (`back_face_color`); w: 1 where set
+    // glTF KHR_materials_ior and KHR_materials_specular: rgb: the dielectric's F0 (((ior − 1)/
+    // (ior + 1))² times the specular colour factor); w: the specular weight. Core: (0.04, 1).
+    vec4 specular_ext;
+    vec4 clearcoat;        // KHR_materials_clearcoat: x: strength; y: roughness; z: normal map scale
 } material;
 
 #define SLOT_ALBEDO 0u
@@ -108,6 +112,11 @@ layout(set = 1, binding = 0, std140) uniform MaterialBlock {
 #define SLOT_EMISSIVE 2u
 #define SLOT_METAL_ROUGH 3u
 #define SLOT_OCCLUSION 4u
+#define SLOT_CLEARCOAT 5u
+#define SLOT_CLEARCOAT_ROUGHNESS 6u
+#define SLOT_CLEARCOAT_NORMAL 7u
+#define SLOT_SPECULAR 8u
+#define SLOT_SPECULAR_COLOR 9u
 
 layout(set = 1, binding = 1) uniform sampler2D albedo_tex;
 layout(set = 1, binding = 2) uniform sampler2D normal_tex;
@@ -115,6 +124,11 @@ layout(set = 1, binding = 3) uniform sampler2D height_tex;
 layout(set = 1, binding = 4) uniform sampler2D emissive_tex;
 layout(set = 1, binding = 5) uniform sampler2D metal_rough_tex;  // glTF: B metallic, G roughness (linear)
 layout(set = 1, binding = 6) uniform sampler2D occlusion_tex;    // glTF: R occlusion (linear)
+layout(set = 1, binding = 7) uniform sampler2D clearcoat_tex;           // R: coat strength (linear)
+layout(set = 1, binding = 8) uniform sampler2D clearcoat_roughness_tex; // G: coat roughness (linear)
+layout(set = 1, binding = 9) uniform sampler2D clearcoat_normal_tex;    // the coat's tangent-space normals
+layout(set = 1, binding = 10) uniform sampler2D specular_tex;           // A: specular weight (linear)
+layout(set = 1, binding = 11) uniform sampler2D specular_color_tex;     // RGB: F0 tint (sRGB)
 
 // Normalises v, or returns `fallback` where v has (almost) no length. normalize(0) is NaN (v times
 // inversesqrt(0) = 0 · ∞), and one NaN vertex drops its triangles while one NaN varying reaches a

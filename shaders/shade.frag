@@ -26,6 +26,17 @@ layout(constant_id = 15) const bool TEXTURE_TRANSFORM = false;
 // Alpha-to-coverage (MASK on a multisampled target): instead of discarding, the alpha around
 // the cutoff is sharpened to about one pixel's width and the hardware turns it into coverage.
 layout(constant_id = 16) const bool ALPHA_TO_COVERAGE = false;
+// glTF shading extensions (PbrExtensions::bits): unlit, the clearcoat layer and its three
+// textures, the specular textures, and a tangent-space variant without a base normal map.
+layout(constant_id = 18) const uint PBR_EXT = 0u;
+const bool UNLIT = (PBR_EXT & 1u) != 0u;
+const bool CLEARCOAT = (PBR_EXT & 2u) != 0u;
+const bool HAS_CLEARCOAT_TEX = (PBR_EXT & 4u) != 0u;
+const bool HAS_CLEARCOAT_ROUGHNESS_TEX = (PBR_EXT & 8u) != 0u;
+const bool HAS_CLEARCOAT_NORMAL_TEX = (PBR_EXT & 16u) != 0u;
+const bool HAS_SPECULAR_TEX = (PBR_EXT & 32u) != 0u;
+const bool HAS_SPECULAR_COLOR_TEX = (PBR_EXT & 64u) != 0u;
+const bool NO_BASE_NORMAL_TEX = (PBR_EXT & 128u) != 0u;
 
 layout(location = 0) out vec4 out_color;
 
@@ -144,6 +155,11 @@ void main() {
     } else if (ALPHA_MODE == 1u && alpha < material.params.z) {
         discard;
     }
+    if (UNLIT) {
+        // KHR_materials_unlit: base colour (times COLOR_0 and the texture) as it is.
+        out_color = vec4(tone_map(material.diffuse.rgb * albedo), ALPHA_MODE == 2u || ALPHA_TO_COVERAGE ? alpha : 1.0);
+        return;
+    }
     vec3 md = material.diffuse.rgb * albedo;
     vec3 ma = material.ambient.rgb * albedo;
     vec3 ms = material.specular.rgb;
@@ -152,16 +168,26 @@ void main() {
 #if NM == NM_TANGENT
     // (n + 1) / 2 decoded; params.y flips green for DirectX-style maps; the glTF normal scale
     // tilts x and y only.
-    vec3 n = SAMPLE(normal_tex, SLOT_NORMAL).xyz * 2.0 - 1.0;
-    n.y *= material.params.y;
-    if (TEXTURE_TRANSFORM) {
-        // The map's axes follow the transformed UVs; the frame follows the untransformed ones.
-        vec4 f = material.normal_uv_frame;
-        n.xy = n.x * f.xy + n.y * f.zw;
+    vec3 n = vec3(0.0, 0.0, 1.0);
+    if (!NO_BASE_NORMAL_TEX) {
+        n = SAMPLE(normal_tex, SLOT_NORMAL).xyz * 2.0 - 1.0;
+        n.y *= material.params.y;
+        if (TEXTURE_TRANSFORM) {
+            // The map's axes follow the transformed UVs; the frame follows the untransformed ones.
+            vec4 f = material.normal_uv_frame;
+            n.xy = n.x * f.xy + n.y * f.zw;
+        }
+        // Guard: filtering between opposing texels averages to zero (texels with no length are
+        // read as flat on the CPU: tessera_normalmap::decode_normal_texels).
+        n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
     }
-    // Guard: filtering between opposing texels averages to zero (texels with no length are
-    // read as flat on the CPU: tessera_normalmap::decode_normal_texels).
-    n = safe_normalize(vec3(n.xy * material.params.x, n.z), vec3(0.0, 0.0, 1.0));
+    // The coat's normal: its own map, else the surface's (the frame's +z), not the base's map.
+    vec3 n_coat = vec3(0.0, 0.0, 1.0);
+    if (CLEARCOAT && HAS_CLEARCOAT_NORMAL_TEX) {
+        vec3 c = SAMPLE(clearcoat_normal_tex, SLOT_CLEARCOAT_NORMAL).xyz * 2.0 - 1.0;
+        // Guard: filtering between opposing texels averages to zero.
+        n_coat = safe_normalize(vec3(c.xy * material.clearcoat.z, c.z), vec3(0.0, 0.0, 1.0));
+    }
     // Guard: the eye on the surface (tests/hard_cases/eye_grazing.toml).
     vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
 #elif NM == NM_OBJECT
@@ -170,15 +196,19 @@ void main() {
     vec3 n = safe_normalize(mat3(objects[v_object].normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
     // Guard: the eye on the surface.
     vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
+    // This variant carries no surface normal: the coat follows the map.
+    vec3 n_coat = n;
 #else
     // Guard: vertex normals that face opposite ways cancel between them.
     vec3 n = safe_normalize(v_world_normal, vec3(0.0, 1.0, 0.0));
     // Guard: the eye on the surface.
     vec3 v = safe_normalize(frame.camera_pos.xyz - v_world_pos, n);
+    vec3 n_coat = n;
 #endif
 
     if (DOUBLE_SIDED && !gl_FrontFacing) {
         n = -n;
+        n_coat = -n_coat;
     }
     vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex, SLOT_EMISSIVE).rgb : vec3(1.0));
     // A sky/ground hemisphere needs world up where n lives (tangent space for a tangent map).
@@ -196,21 +226,48 @@ void main() {
     vec3 pbr_base = md;
     float metallic = material.pbr.x;
     float roughness = material.pbr.y;
+    // KHR_materials_ior / _specular: the dielectric's F0 and weight (core: 0.04 and 1).
+    vec3 f0_d = material.specular_ext.rgb;
+    float spec_w = material.specular_ext.w;
+    // KHR_materials_clearcoat: strength and roughness (0 strength: no coat).
+    float coat = 0.0;
+    float coat_rough = 0.03;
+    vec3 coat_color = vec3(0.0);
     if (PBR) {
         if (HAS_METAL_ROUGH_TEX) {
             vec4 mr = SAMPLE(metal_rough_tex, SLOT_METAL_ROUGH);
             metallic *= mr.b;
             roughness *= mr.g;
         }
+        if (HAS_SPECULAR_TEX) {
+            spec_w *= SAMPLE(specular_tex, SLOT_SPECULAR).a;
+        }
+        if (HAS_SPECULAR_COLOR_TEX) {
+            f0_d *= SAMPLE(specular_color_tex, SLOT_SPECULAR_COLOR).rgb;
+        }
+        f0_d = min(f0_d, vec3(1.0));
         // Guard: GGX is undefined at roughness 0 (a mirror's delta lobe).
         roughness = clamp(roughness, 0.03, 1.0);
         metallic = clamp(metallic, 0.0, 1.0);
+        if (CLEARCOAT) {
+            coat = material.clearcoat.x * (HAS_CLEARCOAT_TEX ? SAMPLE(clearcoat_tex, SLOT_CLEARCOAT).r : 1.0);
+            float cr = material.clearcoat.y * (HAS_CLEARCOAT_ROUGHNESS_TEX ? SAMPLE(clearcoat_roughness_tex, SLOT_CLEARCOAT_ROUGHNESS).g : 1.0);
+            // Guard: as the base's, the coat's GGX needs roughness > 0.
+            coat_rough = clamp(cr, 0.03, 1.0);
+        }
         float ao = HAS_OCCLUSION_TEX ? 1.0 + material.pbr.z * (SAMPLE(occlusion_tex, SLOT_OCCLUSION).r - 1.0) : 1.0;
         if (hemi) {
-            float r_up = dot(reflect(-v, n), safe_normalize(up, n));
-            color = ao * gltf_brdf_hemisphere(n, v, pbr_base, metallic, roughness, n_up, r_up) + emissive;
+            vec3 up_n = safe_normalize(up, n);
+            float r_up = dot(reflect(-v, n), up_n);
+            color = ao * gltf_brdf_hemisphere(n, v, pbr_base, metallic, roughness, f0_d, spec_w, n_up, r_up) + emissive;
+            if (CLEARCOAT) {
+                coat_color = ao * clearcoat_env(n_coat, v, coat_rough) * hemisphere(dot(reflect(-v, n_coat), up_n), coat_rough);
+            }
         } else {
-            color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, frame.ambient_light.rgb) + emissive;
+            color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, f0_d, spec_w, frame.ambient_light.rgb) + emissive;
+            if (CLEARCOAT) {
+                coat_color = ao * clearcoat_env(n_coat, v, coat_rough) * frame.ambient_light.rgb;
+            }
         }
     }
     uint count = min(frame.counts.x, uint(MAX_LIGHTS));
@@ -230,10 +287,18 @@ void main() {
         }
 #endif
         if (PBR) {
-            color += gltf_brdf_light(n, l, v, pbr_base, metallic, roughness, falloff * lit * frame.light_diffuse[i].rgb);
+            vec3 e = falloff * lit * frame.light_diffuse[i].rgb;
+            color += gltf_brdf_light(n, l, v, pbr_base, metallic, roughness, f0_d, spec_w, e);
+            if (CLEARCOAT) {
+                coat_color += clearcoat_light(n_coat, l, v, coat_rough, e);
+            }
         } else {
             color += falloff * lit * phong(n, l, v, md, ms, sh, frame.light_diffuse[i].rgb, frame.light_specular[i].rgb);
         }
+    }
+    if (CLEARCOAT) {
+        // The coat over everything beneath: what it reflects is taken off the rest.
+        color = color * (1.0 - coat * clearcoat_env(n_coat, v, coat_rough)) + coat * coat_color;
     }
     out_color = vec4(tone_map(color), ALPHA_MODE == 2u || ALPHA_TO_COVERAGE ? alpha : 1.0);
 }

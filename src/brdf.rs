@@ -31,8 +31,37 @@ pub fn smith_v(ndl: f32, ndv: f32, a: f32) -> f32 {
     }
 }
 
-/// The BRDF times `n·l` for one light of irradiance `e` (what `gltf_brdf_light` returns).
+/// The dielectric part of a glTF material: its F0 (`KHR_materials_ior`, tinted by
+/// `KHR_materials_specular`'s colour) and its specular weight (`KHR_materials_specular`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dielectric {
+    pub f0: Vec3,
+    pub weight: f32,
+}
+
+impl Dielectric {
+    /// The core model: IOR 1.5 (F0 0.04), full weight.
+    pub const CORE: Dielectric = Dielectric {
+        f0: Vec3::splat(0.04),
+        weight: 1.0,
+    };
+}
+
+fn dielectric_fresnel(d: &Dielectric, x: f32) -> Vec3 {
+    d.weight * (d.f0 + (Vec3::ONE - d.f0) * x)
+}
+
+/// The BRDF times `n·l` for one light of irradiance `e` (what `gltf_brdf_light` returns),
+/// for the core model.
 pub fn light(n: Vec3, l: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32, e: Vec3) -> Vec3 {
+    light_ext(n, l, v, c, metallic, roughness, &Dielectric::CORE, e)
+}
+
+/// [`light`] with the dielectric of `KHR_materials_ior` and `KHR_materials_specular`: the mix
+/// of a dielectric (diffuse under what its lobe reflects, `1 − max(F_d)`) and a metal (Fresnel
+/// tinted by `c`) by metallic, as the extensions define it.
+#[allow(clippy::too_many_arguments)]
+pub fn light_ext(n: Vec3, l: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32, d: &Dielectric, e: Vec3) -> Vec3 {
     let ndl = n.dot(l);
     if ndl <= 0.0 {
         return Vec3::ZERO;
@@ -40,10 +69,10 @@ pub fn light(n: Vec3, l: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32, 
     let ndv = n.dot(v).max(1e-4);
     let h = (l + v).try_normalize().unwrap_or(n);
     let a = roughness * roughness;
-    let f0 = Vec3::splat(0.04).lerp(c, metallic);
-    let f = fresnel_schlick(f0, v.dot(h));
-    let c_diff = c.lerp(Vec3::ZERO, metallic);
-    let diffuse = (Vec3::ONE - f) * c_diff / PI;
+    let x = (1.0 - v.dot(h).clamp(0.0, 1.0)).powi(5);
+    let f_d = dielectric_fresnel(d, x);
+    let f = f_d.lerp(c + (Vec3::ONE - c) * x, metallic);
+    let diffuse = (1.0 - metallic) * (1.0 - f_d.max_element()) * c / PI;
     let specular = f * ggx_d(n.dot(h).max(0.0), a) * smith_v(ndl, ndv, a);
     (diffuse + specular) * e * ndl
 }
@@ -57,14 +86,24 @@ pub fn env_brdf(ndv: f32, r: f32) -> (f32, f32) {
     (-1.04 * a004 + q[2], 1.04 * a004 + q[3])
 }
 
+/// The dielectric's and the metal's directional albedo (`env_lobes` in `brdf.glsl`).
+fn env_lobes(n: Vec3, v: Vec3, c: Vec3, roughness: f32, d: &Dielectric) -> (Vec3, Vec3) {
+    let ndv = n.dot(v).clamp(1e-4, 1.0);
+    let (x, y) = env_brdf(ndv, roughness);
+    let e_d = (d.weight * (d.f0 * x + Vec3::splat(y))).clamp(Vec3::ZERO, Vec3::ONE);
+    let e_m = (c * x + Vec3::splat(y)).clamp(Vec3::ZERO, Vec3::ONE);
+    (e_d, e_m)
+}
+
 /// Outgoing radiance under a uniform environment `l_env` (what `gltf_brdf_environment` returns).
 pub fn environment(n: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32, l_env: Vec3) -> Vec3 {
-    let ndv = n.dot(v).clamp(1e-4, 1.0);
-    let f0 = Vec3::splat(0.04).lerp(c, metallic);
-    let (x, y) = env_brdf(ndv, roughness);
-    let spec = (f0 * x + Vec3::splat(y)).clamp(Vec3::ZERO, Vec3::ONE);
-    let c_diff = c.lerp(Vec3::ZERO, metallic);
-    (c_diff * (Vec3::ONE - spec) + spec) * l_env
+    environment_ext(n, v, c, metallic, roughness, &Dielectric::CORE, l_env)
+}
+
+/// [`environment`] with the extensions' dielectric.
+pub fn environment_ext(n: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32, d: &Dielectric, l_env: Vec3) -> Vec3 {
+    let (e_d, e_m) = env_lobes(n, v, c, roughness, d);
+    ((1.0 - metallic) * c * (1.0 - e_d.max_element()) + e_d.lerp(e_m, metallic)) * l_env
 }
 
 /// A sky/ground hemisphere around +y seen over a lobe about a direction with up component `dy`
@@ -87,13 +126,38 @@ pub fn environment_hemisphere(
     sky: Vec3,
     ground: Vec3,
 ) -> Vec3 {
-    let ndv = n.dot(v).clamp(1e-4, 1.0);
-    let f0 = Vec3::splat(0.04).lerp(c, metallic);
-    let (x, y) = env_brdf(ndv, roughness);
-    let spec = (f0 * x + Vec3::splat(y)).clamp(Vec3::ZERO, Vec3::ONE);
-    let c_diff = c.lerp(Vec3::ZERO, metallic);
+    let (e_d, e_m) = env_lobes(n, v, c, roughness, &Dielectric::CORE);
     let r = 2.0 * n.dot(v) * n - v;
-    c_diff * (Vec3::ONE - spec) * hemisphere(n.y, 1.0, sky, ground) + spec * hemisphere(r.y, roughness, sky, ground)
+    (1.0 - metallic) * c * (1.0 - e_d.max_element()) * hemisphere(n.y, 1.0, sky, ground)
+        + e_d.lerp(e_m, metallic) * hemisphere(r.y, roughness, sky, ground)
+}
+
+/// The coat's specular lobe for one light, Fresnel included (`clearcoat_light`).
+pub fn clearcoat_light(nc: Vec3, l: Vec3, v: Vec3, roughness: f32, e: Vec3) -> Vec3 {
+    let ndl = nc.dot(l);
+    if ndl <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let ndv = nc.dot(v).max(1e-4);
+    let h = (l + v).try_normalize().unwrap_or(nc);
+    let a = roughness * roughness;
+    let f = 0.04 + 0.96 * (1.0 - v.dot(h).clamp(0.0, 1.0)).powi(5);
+    f * ggx_d(nc.dot(h).max(0.0), a) * smith_v(ndl, ndv, a) * e * ndl
+}
+
+/// The coat's directional albedo under a uniform environment (`clearcoat_env`).
+pub fn clearcoat_env(nc: Vec3, v: Vec3, roughness: f32) -> f32 {
+    let (x, y) = env_brdf(nc.dot(v).clamp(1e-4, 1.0), roughness);
+    (0.04 * x + y).clamp(0.0, 1.0)
+}
+
+/// The coat over what lies beneath (`base`, emission included): the coat's directional albedo
+/// along `v` (what it reflects of light from everywhere, so what cannot pass it) is taken off
+/// the base and the coat's own reflection (`coat_color`) added, by strength `coat`. Schlick's
+/// F(n·v) alone, as some viewers take off, lets a white furnace exceed 1 by 1.2% under a
+/// smooth coat (the test below found it).
+pub fn coated(base: Vec3, coat: f32, nc: Vec3, v: Vec3, roughness: f32, coat_color: Vec3) -> Vec3 {
+    base * (1.0 - coat * clearcoat_env(nc, v, roughness)) + coat * coat_color
 }
 
 #[cfg(test)]
@@ -266,5 +330,96 @@ mod tests {
         assert!((e / gold).min_element() > 0.7, "{e}");
         // Light from behind the surface adds nothing.
         assert_eq!(light(n, -n, n, gold, 1.0, 0.4, Vec3::ONE), Vec3::ZERO);
+    }
+
+    /// The extensions' defaults are the core model, and the core's dielectric mix is the
+    /// specification's: for a dielectric, diffuse times 1 − F; for a metal, no diffuse.
+    #[test]
+    fn extension_defaults_are_the_core_model() {
+        let n = Vec3::Z;
+        let v = Vec3::new(0.3, 0.1, 0.9).normalize();
+        let l = Vec3::new(-0.5, 0.2, 0.8).normalize();
+        let c = Vec3::new(0.8, 0.4, 0.2);
+        for m in [0.0, 1.0] {
+            let core = light(n, l, v, c, m, 0.5, Vec3::ONE);
+            let h = (l + v).normalize();
+            let f0 = Vec3::splat(0.04).lerp(c, m);
+            let f = fresnel_schlick(f0, v.dot(h));
+            let a = 0.25;
+            let want = ((Vec3::ONE - f) * c * (1.0 - m) / PI + f * ggx_d(n.dot(h), a) * smith_v(n.dot(l), n.dot(v), a))
+                * n.dot(l);
+            assert!((core - want).abs().max_element() < 1e-6, "m {m}: {core} vs {want}");
+        }
+        assert!((crate::prepare::materials::ior_f0(1.5) - 0.04).abs() < 1e-7);
+    }
+
+    /// IOR 1 (F0 0) or a specular weight of 0 leaves a dielectric with no specular lobe: what
+    /// it returns is its Lambertian diffuse alone, under lights and environments.
+    #[test]
+    fn ior_one_and_zero_specular_weight_remove_the_dielectric_lobe() {
+        let n = Vec3::Z;
+        let v = Vec3::new(0.2, 0.0, 1.0).normalize();
+        let l = Vec3::new(-0.2, 0.0, 1.0).normalize();
+        let c = Vec3::new(0.5, 0.6, 0.7);
+        for d in [
+            Dielectric {
+                f0: Vec3::splat(crate::prepare::materials::ior_f0(1.0)),
+                weight: 1.0,
+            },
+            Dielectric {
+                f0: Vec3::splat(0.04),
+                weight: 0.0,
+            },
+        ] {
+            let out = light_ext(n, l, v, c, 0.0, 0.1, &d, Vec3::ONE);
+            let diffuse = c / PI * n.dot(l);
+            // IOR 1 keeps Schlick's grazing term, small at these angles.
+            assert!(
+                (out - diffuse).abs().max_element() < 1e-3 * d.weight + 1e-7,
+                "{d:?}: {out} vs {diffuse}"
+            );
+            let env = environment_ext(n, v, c, 0.0, 0.5, &d, Vec3::ONE);
+            assert!(env.max_element() <= c.max_element() + 0.02, "{d:?}: {env}");
+        }
+        // A higher index reflects more head-on.
+        let f = |ior: f32| {
+            let d = Dielectric {
+                f0: Vec3::splat(crate::prepare::materials::ior_f0(ior)),
+                weight: 1.0,
+            };
+            light_ext(n, n, n, Vec3::ZERO, 0.0, 0.3, &d, Vec3::ONE).x
+        };
+        assert!(f(1.0) < f(1.5) && f(1.5) < f(2.4), "{} {} {}", f(1.0), f(1.5), f(2.4));
+    }
+
+    /// A white furnace with the coat on: a white dielectric under a clear coat of any
+    /// roughness reflects at most what arrives; with strength 0 the coat changes nothing.
+    #[test]
+    fn a_coated_white_furnace_stays_at_or_below_one() {
+        let n = Vec3::Z;
+        for rc in [0.03f32, 0.3, 1.0] {
+            for ndv in [0.05f32, 0.5, 1.0] {
+                let v = Vec3::new((1.0 - ndv * ndv).sqrt(), 0.0, ndv);
+                let base = environment(n, v, Vec3::ONE, 0.0, 0.6, Vec3::ONE);
+                let out = coated(base, 1.0, n, v, rc, Vec3::splat(clearcoat_env(n, v, rc)));
+                assert!(out.max_element() <= 1.0 + 1e-5, "rc {rc} n·v {ndv}: {out}");
+                assert_eq!(coated(base, 0.0, n, v, rc, Vec3::ONE), base);
+            }
+        }
+        // The coat's own lobe is a GGX lobe with Fresnel: at most F0 ≈ 0.04 of what arrives,
+        // integrated over the hemisphere at normal view, for a rough coat.
+        let (nt, np) = (256, 128);
+        let mut sum = Vec3::ZERO;
+        for i in 0..nt {
+            let theta = (i as f32 + 0.5) / nt as f32 * std::f32::consts::FRAC_PI_2;
+            for j in 0..np {
+                let phi = (j as f32 + 0.5) / np as f32 * 2.0 * PI;
+                let l = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+                let dw = theta.sin() * (std::f32::consts::FRAC_PI_2 / nt as f32) * (2.0 * PI / np as f32);
+                sum += clearcoat_light(n, l, n, 0.5, Vec3::ONE) * dw;
+            }
+        }
+        let env = clearcoat_env(n, n, 0.5);
+        assert!((sum.x - env).abs() < 0.01, "∫ = {sum}, split-sum {env}");
     }
 }

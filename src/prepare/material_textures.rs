@@ -31,6 +31,9 @@ pub(crate) struct MaterialNeeds {
     pub emissive: bool,
     pub metal_rough: bool,
     pub occlusion: bool,
+    /// glTF extensions' maps: clearcoat, clearcoat roughness, clearcoat normal, specular,
+    /// specular colour.
+    pub ext: [bool; EXT_MAPS],
     /// World metres per UV unit of the first part using it (for derived normal strength).
     pub texel_world: Option<f32>,
 }
@@ -44,7 +47,17 @@ pub(crate) fn material_needs(p: &Parts) -> Vec<MaterialNeeds> {
         n.emissive |= e.emissive_texture;
         n.metal_rough |= e.metal_rough_texture;
         n.occlusion |= e.occlusion_texture;
-        n.normal |= e.normal_map != NormalMap::None;
+        n.normal |= e.normal_map != NormalMap::None && !e.pbr_ext.no_base_normal_texture;
+        let x = e.pbr_ext;
+        for (need, on) in n.ext.iter_mut().zip([
+            x.clearcoat_texture,
+            x.clearcoat_roughness_texture,
+            x.clearcoat_normal_texture,
+            x.specular_texture,
+            x.specular_color_texture,
+        ]) {
+            *need |= on;
+        }
         let subdivision_displaces = e.subdivision.is_some() && part.object_data.displacement[0] != 0.0;
         n.height |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some() || subdivision_displaces;
         n.height_mips |= e.parallax.is_some_and(|p| p.precomputed_lod);
@@ -53,6 +66,35 @@ pub(crate) fn material_needs(p: &Parts) -> Vec<MaterialNeeds> {
         }
     }
     needs
+}
+
+/// The glTF extensions' texture slots, in [`MaterialNeeds::ext`] order.
+const EXT_MAPS: usize = 5;
+const EXT_SLOTS: [TextureSlot; EXT_MAPS] = [
+    TextureSlot::Clearcoat,
+    TextureSlot::ClearcoatRoughness,
+    TextureSlot::ClearcoatNormal,
+    TextureSlot::Specular,
+    TextureSlot::SpecularColor,
+];
+const EXT_NAMES: [&str; EXT_MAPS] = [
+    "clearcoat",
+    "clearcoat_roughness",
+    "clearcoat_normal",
+    "specular",
+    "specular_color",
+];
+
+/// A material's extension maps, in [`EXT_SLOTS`] order.
+fn ext_maps(m: &MatDesc) -> [Option<TexSrc>; EXT_MAPS] {
+    let c = m.clearcoat.as_ref();
+    [
+        c.and_then(|c| c.map.clone()),
+        c.and_then(|c| c.roughness_map.clone()),
+        c.and_then(|c| c.normal_map.clone()),
+        m.specular_map.clone(),
+        m.specular_color_map.clone(),
+    ]
 }
 
 /// The view and sampler bound at each texture slot of one material's set.
@@ -75,6 +117,8 @@ const OWN_NORMAL: usize = 1;
 const OWN_EMISSIVE: usize = 2;
 const OWN_METAL_ROUGH: usize = 3;
 const OWN_OCCLUSION: usize = 4;
+/// The first extension slot (then in [`EXT_SLOTS`] order).
+const OWN_EXT: usize = 5;
 
 /// Decodes and uploads every texture the materials need; unused slots get the dummy texture.
 /// `opts.testing.anisotropic_height_sampler` is the crack tests' positive control (see [`PrepareOptions`]).
@@ -139,6 +183,11 @@ fn wanted_images(materials: &[MatDesc], needs: &[MaterialNeeds]) -> Vec<(String,
         ] {
             if let (true, Some(s)) = (need, src) {
                 wanted.push((m.key.clone(), s.clone()));
+            }
+        }
+        for (need, src) in n.ext.iter().zip(ext_maps(m)) {
+            if let (true, Some(s)) = (*need, src) {
+                wanted.push((m.key.clone(), s));
             }
         }
     }
@@ -229,6 +278,25 @@ impl Uploader<'_> {
                 };
                 self.phases.load_ms += ms_since(t);
                 slots[slot as usize] = (self.keep(uploaded), self.sampler(&m, own, filter)?);
+            }
+        }
+        for (i, src) in ext_maps(&m).into_iter().enumerate() {
+            if n.ext[i] {
+                let src = src.expect("the effect implies a texture");
+                let t = Instant::now();
+                let name = format!("{}.{}", m.key, EXT_NAMES[i]);
+                let uploaded = match EXT_SLOTS[i] {
+                    TextureSlot::SpecularColor => upload_color(self.up, &mut self.decoded, &name, &src)?,
+                    // The coat's normals are data: averaged, not renormalised, in their mips.
+                    _ => upload_data(self.up, &mut self.decoded, &name, &src)?,
+                };
+                self.phases.load_ms += ms_since(t);
+                let filter = if EXT_SLOTS[i] == TextureSlot::ClearcoatNormal {
+                    m.normal_filter
+                } else {
+                    filter
+                };
+                slots[EXT_SLOTS[i] as usize] = (self.keep(uploaded), self.sampler(&m, OWN_EXT + i, filter)?);
             }
         }
         if n.albedo {

@@ -9,12 +9,15 @@ use tessera_pipelines::NormalMap;
 use tessera_vk::AddressMode;
 
 use crate::scene::{NormalSource, Strength};
+use tessera_mesh::gltf::material_ext::spec_gloss_to_metal_rough;
 
 /// Where a texture's encoded bytes come from.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum TexSrc {
     File(PathBuf),
     Bytes(Arc<Vec<u8>>, String),
+    /// A specular-glossiness material's textures converted to metallic-roughness.
+    SpecGloss(Arc<super::spec_gloss::SpecGlossSrc>),
 }
 
 impl TexSrc {
@@ -23,6 +26,7 @@ impl TexSrc {
         match self {
             TexSrc::File(p) => p.display().to_string(),
             TexSrc::Bytes(_, n) => n.clone(),
+            TexSrc::SpecGloss(s) => s.name(),
         }
     }
 }
@@ -73,9 +77,9 @@ pub struct MatDesc {
     /// factor's alpha.
     pub alpha_mode: tessera_mesh::gltf::AlphaMode,
     pub alpha: f32,
-    /// A glTF texture's own sampler (wrap along u and v, filter) per slot: albedo, normal,
-    /// emissive, metallic-roughness, occlusion; `None` uses `address` and the default filters.
-    pub samplers: [Option<SamplerState>; 5],
+    /// A glTF texture's own sampler (wrap along u and v, filter) per slot, in [`UvSlot`] order
+    /// (`tessera_pipelines::gpu::UV_SLOTS`); `None` uses `address` and the default filters.
+    pub samplers: [Option<SamplerState>; UV_SLOTS],
     /// glTF metallic-roughness: factors, maps (linear) and the occlusion strength. Scene
     /// materials shaded with `shading = "pbr"` get metallic 0 and roughness 0.5.
     pub metallic: f32,
@@ -91,6 +95,38 @@ pub struct MatDesc {
     /// Whether the material came from a glTF file (shaded with the glTF BRDF unless the object
     /// says `shading = "phong"`).
     pub gltf: bool,
+    /// `KHR_materials_unlit`: the base colour as it is.
+    pub unlit: bool,
+    /// The dielectric's F0 (`KHR_materials_ior` times `KHR_materials_specular`'s colour
+    /// factor) and the specular weight; the core model's 0.04 and 1 without the extensions.
+    pub dielectric_f0: Vec3,
+    pub specular_weight: f32,
+    /// `KHR_materials_specular`'s textures: A the weight, RGB (sRGB) the F0 tint.
+    pub specular_map: Option<TexSrc>,
+    pub specular_color_map: Option<TexSrc>,
+    pub clearcoat: Option<CoatDesc>,
+}
+
+/// `KHR_materials_clearcoat` with its textures resolved.
+#[derive(Debug, Clone)]
+pub struct CoatDesc {
+    pub factor: f32,
+    pub roughness: f32,
+    /// R = strength, G = roughness, and the coat's own tangent-space normals.
+    pub map: Option<TexSrc>,
+    pub roughness_map: Option<TexSrc>,
+    pub normal_map: Option<TexSrc>,
+    pub normal_scale: f32,
+}
+
+/// The dielectric F0 of an index of refraction (glTF `KHR_materials_ior`; 0 stands for an
+/// infinite index, F0 = 1).
+pub fn ior_f0(ior: f32) -> f32 {
+    if ior == 0.0 {
+        return 1.0;
+    }
+    let r = (ior - 1.0) / (ior + 1.0);
+    r * r
 }
 
 /// Texture slots with their own UV set and transform, in `MaterialBlock.uv_xform` order.
@@ -178,7 +214,7 @@ impl MatDesc {
             parallax: m.parallax,
             alpha_mode: tessera_mesh::gltf::AlphaMode::Opaque,
             alpha: 1.0,
-            samplers: [None; 5],
+            samplers: [None; UV_SLOTS],
             metallic: m.metallic,
             roughness: m.roughness,
             metal_rough_map: None,
@@ -187,6 +223,12 @@ impl MatDesc {
             uv: [UvSlot::default(); UV_SLOTS],
             height_uv: UvSlot::default(),
             gltf: false,
+            unlit: false,
+            dielectric_f0: Vec3::splat(0.04),
+            specular_weight: 1.0,
+            specular_map: None,
+            specular_color_map: None,
+            clearcoat: None,
         }
     }
 
@@ -207,8 +249,60 @@ impl MatDesc {
                 }
             })
         };
+        let mut desc = Self::from_gltf_core(file, index, m, &tex);
+        desc.unlit = m.unlit;
+        let sp = m.specular;
+        desc.dielectric_f0 = (Vec3::splat(ior_f0(m.ior)) * Vec3::from(sp.color_factor)).min(Vec3::ONE);
+        desc.specular_weight = sp.factor;
+        desc.specular_map = tex(sp.texture);
+        desc.specular_color_map = tex(sp.color_texture);
+        desc.clearcoat = m.clearcoat.map(|c| CoatDesc {
+            factor: c.factor,
+            roughness: c.roughness_factor,
+            map: tex(c.texture),
+            roughness_map: tex(c.roughness_texture),
+            normal_map: tex(c.normal_texture),
+            normal_scale: c.normal_scale,
+        });
+        let ext = [
+            m.clearcoat.and_then(|c| c.texture),
+            m.clearcoat.and_then(|c| c.roughness_texture),
+            m.clearcoat.and_then(|c| c.normal_texture),
+            sp.texture,
+            sp.color_texture,
+        ];
+        for (i, t) in ext.into_iter().enumerate() {
+            desc.samplers[5 + i] = t.as_ref().map(map_sampler);
+            desc.uv[5 + i] = UvSlot::of(t);
+        }
+        if let Some(g) = m.spec_gloss {
+            desc.apply_spec_gloss(&g, &tex);
+        }
+        desc
+    }
+
+    /// The core metallic-roughness material.
+    fn from_gltf_core(
+        file: &Path,
+        index: Option<usize>,
+        m: &tessera_mesh::gltf::Material,
+        tex: &dyn Fn(Option<tessera_mesh::gltf::TextureRef>) -> Option<TexSrc>,
+    ) -> MatDesc {
         let bc = m.base_color_factor;
         let normal = tex(m.normal_texture);
+        let core = [
+            m.base_color_texture,
+            m.normal_texture,
+            m.emissive_texture,
+            m.metallic_roughness_texture,
+            m.occlusion_texture,
+        ];
+        let mut samplers = [None; UV_SLOTS];
+        let mut uv = [UvSlot::default(); UV_SLOTS];
+        for (i, t) in core.into_iter().enumerate() {
+            samplers[i] = t.as_ref().map(map_sampler);
+            uv[i] = UvSlot::of(t);
+        }
         MatDesc {
             key: format!(
                 "{}#material{}",
@@ -250,30 +344,56 @@ impl MatDesc {
             parallax: None,
             alpha_mode: m.alpha_mode,
             alpha: bc[3],
-            samplers: [
-                m.base_color_texture,
-                m.normal_texture,
-                m.emissive_texture,
-                m.metallic_roughness_texture,
-                m.occlusion_texture,
-            ]
-            .map(|t| t.as_ref().map(map_sampler)),
+            samplers,
             metallic: m.metallic_factor,
             roughness: m.roughness_factor,
             metal_rough_map: tex(m.metallic_roughness_texture),
             occlusion_map: tex(m.occlusion_texture),
             occlusion_strength: m.occlusion_strength,
-            uv: [
-                m.base_color_texture,
-                m.normal_texture,
-                m.emissive_texture,
-                m.metallic_roughness_texture,
-                m.occlusion_texture,
-            ]
-            .map(UvSlot::of),
+            uv,
             height_uv: UvSlot::of(m.displacement.map(|d| d.texture)),
             gltf: true,
+            unlit: false,
+            dielectric_f0: Vec3::splat(0.04),
+            specular_weight: 1.0,
+            specular_map: None,
+            specular_color_map: None,
+            clearcoat: None,
         }
+    }
+
+    /// `KHR_materials_pbrSpecularGlossiness` in place of the core factors and textures
+    /// (docs/scene-format.md, "glTF materials", gives the conversion). Without textures the
+    /// factors convert once; with either texture both maps are converted texel by texel
+    /// (`spec_gloss::decode`) and the factors are folded into them.
+    fn apply_spec_gloss(
+        &mut self,
+        g: &tessera_mesh::gltf::SpecGloss,
+        tex: &dyn Fn(Option<tessera_mesh::gltf::TextureRef>) -> Option<TexSrc>,
+    ) {
+        let (d, s) = (tex(g.diffuse_texture), tex(g.texture));
+        self.alpha = g.diffuse_factor[3];
+        if d.is_none() && s.is_none() {
+            let df = g.diffuse_factor;
+            let (base, metallic, roughness) =
+                spec_gloss_to_metal_rough([df[0], df[1], df[2]], g.specular_factor, g.glossiness_factor);
+            self.diffuse = Vec3::from(base);
+            (self.metallic, self.roughness) = (metallic, roughness);
+            self.albedo = None;
+            self.metal_rough_map = None;
+        } else {
+            let (bc, mr) = super::spec_gloss::sources(g, d, s);
+            self.albedo = Some(bc);
+            self.metal_rough_map = Some(mr);
+            (self.diffuse, self.metallic, self.roughness) = (Vec3::ONE, 1.0, 1.0);
+            // Both maps read where the diffuse texture reads (else the other one).
+            let t = g.diffuse_texture.or(g.texture);
+            for slot in [0, 3] {
+                self.samplers[slot] = t.as_ref().map(map_sampler);
+                self.uv[slot] = UvSlot::of(t);
+            }
+        }
+        self.ambient = self.diffuse;
     }
 }
 
@@ -301,6 +421,12 @@ pub fn material_uniforms(m: &MatDesc) -> MaterialUniforms {
         uv: uv_rows(&m.uv),
         normal_uv_frame: m.uv[1].transform.unwrap_or_default().normal_frame(),
         back_face: m.back_face.map(|c| c.extend(1.0).to_array()).unwrap_or([0.0; 4]),
+        specular_ext: m.dielectric_f0.extend(m.specular_weight).to_array(),
+        clearcoat: m
+            .clearcoat
+            .as_ref()
+            .map(|c| [c.factor, c.roughness, c.normal_scale, 0.0])
+            .unwrap_or([0.0; 4]),
         parallax_options: match m.parallax {
             Some(p) => [
                 p.relief_steps as f32,

@@ -11,6 +11,7 @@ mod material_textures;
 pub(crate) mod materials;
 mod meshes;
 mod parts;
+mod spec_gloss;
 mod subdivision;
 pub(crate) mod textures;
 

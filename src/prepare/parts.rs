@@ -10,7 +10,7 @@ use tessera_mesh::watertight_gpu::Compact;
 use tessera_mesh::{tangents, Mesh};
 use tessera_pipelines::draw::PatchDraw;
 use tessera_pipelines::gpu::ObjectData;
-use tessera_pipelines::{EffectSet, NormalMap, Parallax, Tessellation, Wireframe};
+use tessera_pipelines::{EffectSet, NormalMap, Parallax, PbrExtensions, Tessellation, Wireframe};
 
 use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::meshes::{build_mesh, tessellation_data, world_bounds};
@@ -502,29 +502,54 @@ fn displaces(m: &MatDesc) -> bool {
     m.displace && m.height.is_some() && m.height_scale != 0.0
 }
 
+/// The glTF shading extensions a lit PBR part runs: only the layers and maps its material has.
+fn pbr_extensions(m: &MatDesc, pbr: bool, unlit: bool, has_normal: bool) -> PbrExtensions {
+    if !pbr {
+        return PbrExtensions::default();
+    }
+    let lit = !unlit;
+    let coat = m.clearcoat.as_ref().filter(|c| lit && c.factor > 0.0);
+    let coat_normal = coat.is_some_and(|c| c.normal_map.is_some()) && m.normal_space == NormalMap::Tangent;
+    PbrExtensions {
+        unlit,
+        clearcoat: coat.is_some(),
+        clearcoat_texture: coat.is_some_and(|c| c.map.is_some()),
+        clearcoat_roughness_texture: coat.is_some_and(|c| c.roughness_map.is_some()),
+        clearcoat_normal_texture: coat_normal,
+        specular_texture: lit && m.specular_map.is_some(),
+        specular_color_texture: lit && m.specular_color_map.is_some(),
+        no_base_normal_texture: coat_normal && !has_normal,
+    }
+}
+
 /// The effects a part of `obj` with material `m` runs: only what its material and object ask
 /// for, and nothing a wireframe-only object cannot show.
 fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
     let wire_only = obj.wireframe == Wireframe::Only;
-    let has_normal = !wire_only && !matches!(m.normal, NormalDesc::None);
+    let pbr = !wire_only
+        && obj
+            .shading
+            .unwrap_or(if m.gltf { Shading::Pbr } else { Shading::Phong })
+            == Shading::Pbr;
+    // KHR_materials_unlit reads the base colour only.
+    let unlit = pbr && m.unlit;
+    let has_normal = !wire_only && !unlit && !matches!(m.normal, NormalDesc::None);
+    let pbr_ext = pbr_extensions(m, pbr, unlit, has_normal);
     let tess = obj.tessellation.as_ref().map(|t| Tessellation {
         domain: t.domain,
         spacing: t.spacing,
         mode: t.mode,
         displace: displaces(m),
     });
-    let pbr = !wire_only
-        && obj
-            .shading
-            .unwrap_or(if m.gltf { Shading::Pbr } else { Shading::Phong })
-            == Shading::Pbr;
+    let lit = pbr && !unlit;
     let mut effects = EffectSet {
         albedo_texture: !wire_only && m.albedo.is_some(),
-        emissive_texture: !wire_only && m.emissive_map.is_some(),
+        emissive_texture: !wire_only && !unlit && m.emissive_map.is_some(),
         pbr,
         // Maps only where the BRDF that reads them runs.
-        metal_rough_texture: pbr && m.metal_rough_map.is_some(),
-        occlusion_texture: pbr && m.occlusion_map.is_some(),
+        metal_rough_texture: lit && m.metal_rough_map.is_some(),
+        occlusion_texture: lit && m.occlusion_map.is_some(),
+        pbr_ext,
         uv_transform: false,
         uv1: false,
         alpha: match m.alpha_mode {
@@ -535,7 +560,12 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         },
         // Not with parallax (parallax needs a normal map and no tessellation).
         vertex_color: !(wire_only || mesh.colors.is_empty() || has_normal && m.parallax.is_some() && tess.is_none()),
-        normal_map: if has_normal { m.normal_space } else { NormalMap::None },
+        normal_map: match (has_normal, pbr_ext.no_base_normal_texture) {
+            (true, _) => m.normal_space,
+            // The coat's normal map alone still needs the tangent frame.
+            (false, true) => NormalMap::Tangent,
+            (false, false) => NormalMap::None,
+        },
         tessellation: tess,
         wireframe: obj.wireframe,
         specular: !wire_only && m.specular.max_element() > 0.0,
@@ -551,12 +581,18 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         }),
     };
     // Per-slot UV sets and transforms, only where a slot that is read needs them.
+    let x = effects.pbr_ext;
     let read = [
         effects.albedo_texture,
-        effects.normal_map != NormalMap::None,
+        has_normal,
         effects.emissive_texture,
         effects.metal_rough_texture,
         effects.occlusion_texture,
+        x.clearcoat_texture,
+        x.clearcoat_roughness_texture,
+        x.clearcoat_normal_texture,
+        x.specular_texture,
+        x.specular_color_texture,
     ];
     let slots = || m.uv.iter().zip(read).filter(|(_, r)| *r).map(|(s, _)| s);
     effects.uv_transform = slots().any(|s| !s.is_plain());

@@ -29,6 +29,7 @@ pub fn decode_image(owner: &str, src: &TexSrc, limits: Limits) -> Result<image::
             .map(|l| l.image)
             .map_err(Error::from),
         TexSrc::Bytes(b, name) => decode_embedded(b, name, limits),
+        TexSrc::SpecGloss(s) => super::spec_gloss::decode(owner, s, limits),
     }
 }
 
@@ -110,7 +111,7 @@ impl Decoded {
 pub fn load_height(src: &TexSrc, limits: Limits) -> Result<HeightMap> {
     match src {
         TexSrc::File(p) => HeightMap::load(p, tessera_normalmap::Channel::Luma, false, limits).map_err(Error::from),
-        TexSrc::Bytes(..) => {
+        TexSrc::Bytes(..) | TexSrc::SpecGloss(..) => {
             let img = decode_image(&src.name(), src, limits)?;
             HeightMap::from_image(&img, tessera_normalmap::Channel::Luma, false, Path::new(&src.name()))
                 .map_err(Error::from)

@@ -13,6 +13,7 @@ mod embed;
 mod fuzz;
 mod gltf_alpha_coverage;
 mod gltf_equivalence;
+mod gltf_extensions;
 mod gltf_uv_slots;
 mod gltf_view;
 mod golden;

@@ -74,15 +74,17 @@ pub struct SpecData {
     pub alpha_to_coverage: vk::Bool32,
     /// Debug pipelines: the material's normal map kind ([`NormalMap::index`]).
     pub normal_map_kind: u32,
+    /// glTF shading extensions ([`crate::PbrExtensions::bits`]).
+    pub pbr_ext: u32,
     /// The leaf draw: the tree's depth (`DEPTH` in `cbt.glsl`, constant 30; 0 elsewhere).
     pub cbt_depth: u32,
 }
 
 /// The `constant_id` of each [`SpecData`] field, in field order (3 is unused).
-pub const SPEC_IDS: [u32; 18] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 30];
+pub const SPEC_IDS: [u32; 19] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 30];
 
 impl SpecData {
-    pub fn values(&self) -> [u32; 18] {
+    pub fn values(&self) -> [u32; 19] {
         [
             self.albedo,
             self.specular,
@@ -101,6 +103,7 @@ impl SpecData {
             self.texture_transform,
             self.alpha_to_coverage,
             self.normal_map_kind,
+            self.pbr_ext,
             self.cbt_depth,
         ]
     }
@@ -250,6 +253,7 @@ fn spec(key: &PipelineKey) -> SpecData {
         texture_transform: on(key.uv_transform),
         alpha_to_coverage: key.alpha_to_coverage() as u32,
         normal_map_kind: if debug { key.normal_map.index() } else { 0 },
+        pbr_ext: if wire || !key.pbr { 0 } else { key.pbr_ext.bits() },
         cbt_depth: key.subdivision.map_or(0, u32::from),
     }
 }

@@ -135,6 +135,63 @@ impl Alpha {
     }
 }
 
+/// The glTF shading extensions a material uses; all off is the core metallic-roughness BRDF
+/// (`KHR_materials_ior` and `KHR_materials_specular`'s factors are uniforms and need no
+/// variant; only their textures do).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct PbrExtensions {
+    /// `KHR_materials_unlit`: the base colour as it is.
+    pub unlit: bool,
+    /// `KHR_materials_clearcoat`'s layer, and which of its three textures it reads.
+    pub clearcoat: bool,
+    pub clearcoat_texture: bool,
+    pub clearcoat_roughness_texture: bool,
+    pub clearcoat_normal_texture: bool,
+    /// `KHR_materials_specular`'s textures.
+    pub specular_texture: bool,
+    pub specular_color_texture: bool,
+    /// The tangent-space variant was chosen for the clearcoat's normal map alone: the base
+    /// surface reads no normal map (its normal is the frame's +z).
+    pub no_base_normal_texture: bool,
+}
+
+impl PbrExtensions {
+    /// The specialization constant (`PBR_EXT` in `shade.frag`): one bit per flag, in field order.
+    pub fn bits(&self) -> u32 {
+        [
+            self.unlit,
+            self.clearcoat,
+            self.clearcoat_texture,
+            self.clearcoat_roughness_texture,
+            self.clearcoat_normal_texture,
+            self.specular_texture,
+            self.specular_color_texture,
+            self.no_base_normal_texture,
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, &b)| (b as u32) << i)
+        .sum()
+    }
+
+    /// Short names of what is on (`--stats`, pipeline labels).
+    pub fn names(&self) -> Vec<&'static str> {
+        [
+            (self.unlit, "unlit"),
+            (self.clearcoat, "clearcoat"),
+            (self.clearcoat_texture, "clearcoat_texture"),
+            (self.clearcoat_roughness_texture, "clearcoat_roughness_texture"),
+            (self.clearcoat_normal_texture, "clearcoat_normal_texture"),
+            (self.specular_texture, "specular_texture"),
+            (self.specular_color_texture, "specular_color_texture"),
+            (self.no_base_normal_texture, "no_base_normal_texture"),
+        ]
+        .into_iter()
+        .filter_map(|(on, n)| on.then_some(n))
+        .collect()
+    }
+}
+
 /// The effects one object needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct EffectSet {
@@ -153,6 +210,8 @@ pub struct EffectSet {
     pub pbr: bool,
     pub metal_rough_texture: bool,
     pub occlusion_texture: bool,
+    /// glTF shading extensions (with `pbr` only).
+    pub pbr_ext: PbrExtensions,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -199,6 +258,7 @@ impl EffectSet {
             if self.occlusion_texture {
                 v.push("occlusion_texture".into());
             }
+            v.extend(self.pbr_ext.names().into_iter().map(String::from));
             match self.normal_map {
                 NormalMap::None => {}
                 NormalMap::Tangent => v.push("normal_map_tangent".into()),
@@ -265,6 +325,7 @@ impl EffectSet {
             pbr: self.pbr,
             metal_rough_texture: self.metal_rough_texture,
             occlusion_texture: self.occlusion_texture,
+            pbr_ext: self.pbr_ext,
             specular: self.specular,
             tessellation: tess,
             subdivision: self.subdivision,
@@ -284,6 +345,7 @@ impl EffectSet {
             pbr: false,
             metal_rough_texture: false,
             occlusion_texture: false,
+            pbr_ext: PbrExtensions::default(),
             specular: false,
             parallax: None,
             ..shaded
@@ -338,6 +400,7 @@ pub struct PipelineKey {
     pub pbr: bool,
     pub metal_rough_texture: bool,
     pub occlusion_texture: bool,
+    pub pbr_ext: PbrExtensions,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     /// The depth of the tree whose leaves `cbt.vert` draws (no vertex buffers).
@@ -433,6 +496,10 @@ impl PipelineKey {
             }
             if self.occlusion_texture {
                 s += "/occlusion_texture";
+            }
+            for n in self.pbr_ext.names() {
+                s += "/";
+                s += n;
             }
             if self.specular {
                 s += "/specular";
@@ -534,6 +601,7 @@ mod tests {
             pbr: false,
             metal_rough_texture: false,
             occlusion_texture: false,
+            pbr_ext: PbrExtensions::default(),
             debug_view: false,
             subdivision: None,
         };

@@ -376,7 +376,7 @@ pub struct MaterialUniforms {
     pub parallax_options: [f32; 4],
     /// glTF metallic-roughness: metallic, roughness, occlusion strength.
     pub pbr: [f32; 4],
-    /// Per texture slot (albedo, normal, emissive, metallic-roughness, occlusion), two rows of
+    /// Per texture slot ([`UV_SLOTS`]), two rows of
     /// its UV transform: `(a, b, tx, set)` and `(c, d, ty, 0)`; read only with the
     /// `texture_transform` effect.
     pub uv: [[f32; 4]; 2 * UV_SLOTS],
@@ -384,10 +384,18 @@ pub struct MaterialUniforms {
     pub normal_uv_frame: [f32; 4],
     /// rgb: the flat colour of back faces (`back_face_color`); w: 1 where set, else 0.
     pub back_face: [f32; 4],
+    /// glTF `KHR_materials_ior` and `KHR_materials_specular`: rgb = the dielectric's F0
+    /// (((ior − 1)/(ior + 1))² times the specular colour factor, at most 1); w = the specular
+    /// weight. The core model's values: (0.04, 0.04, 0.04, 1).
+    pub specular_ext: [f32; 4],
+    /// `KHR_materials_clearcoat`: x = strength, y = roughness, z = the coat normal map's scale.
+    pub clearcoat: [f32; 4],
 }
 
-/// Texture slots in [`MaterialUniforms::uv`], in order.
-pub const UV_SLOTS: usize = 5;
+/// Texture slots in [`MaterialUniforms::uv`], in order: albedo, normal, emissive,
+/// metallic-roughness, occlusion, clearcoat, clearcoat roughness, clearcoat normal, specular,
+/// specular colour.
+pub const UV_SLOTS: usize = 10;
 
 #[cfg(test)]
 mod tests {
@@ -412,10 +420,12 @@ mod tests {
         assert_eq!(size_of::<ObjectData>(), 192);
         assert_eq!(size_of::<ObjectData>() % 16, 0, "std430 array stride");
         assert_eq!(offset_of!(ObjectData, misc), 176);
-        assert_eq!(size_of::<MaterialUniforms>(), 128 + 192);
-        assert_eq!(offset_of!(MaterialUniforms, back_face), 304);
+        assert_eq!(size_of::<MaterialUniforms>(), 128 + 320 + 64);
+        assert_eq!(offset_of!(MaterialUniforms, back_face), 464);
         assert_eq!(offset_of!(MaterialUniforms, uv), 128);
-        assert_eq!(offset_of!(MaterialUniforms, normal_uv_frame), 288);
+        assert_eq!(offset_of!(MaterialUniforms, normal_uv_frame), 448);
+        assert_eq!(offset_of!(MaterialUniforms, specular_ext), 480);
+        assert_eq!(offset_of!(MaterialUniforms, clearcoat), 496);
         assert_eq!(offset_of!(MaterialUniforms, parallax), 80);
     }
 

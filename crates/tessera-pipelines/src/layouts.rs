@@ -6,9 +6,10 @@ use tessera_vk::{vk, Context};
 
 use crate::error::Result;
 
-/// Texture slots in set 1: albedo, normal, height, emissive, metallic-roughness, occlusion
-/// (bindings 1..=6; [`TextureSlot`] names them).
-pub const MATERIAL_TEXTURES: usize = 6;
+/// Texture slots in set 1: albedo, normal, height, emissive, metallic-roughness, occlusion,
+/// then the glTF extensions' clearcoat, clearcoat roughness, clearcoat normal, specular and
+/// specular colour (bindings 1..=11; [`TextureSlot`] names them).
+pub const MATERIAL_TEXTURES: usize = 11;
 
 /// A texture slot of set 1, in binding order: binding = slot + 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,6 +20,16 @@ pub enum TextureSlot {
     Emissive = 3,
     MetallicRoughness = 4,
     Occlusion = 5,
+    /// `KHR_materials_clearcoat`: R = strength.
+    Clearcoat = 6,
+    /// G = the coat's roughness.
+    ClearcoatRoughness = 7,
+    /// The coat's own tangent-space normal map.
+    ClearcoatNormal = 8,
+    /// `KHR_materials_specular`: A = specular weight.
+    Specular = 9,
+    /// RGB (sRGB) = the dielectric F0's tint.
+    SpecularColor = 10,
 }
 
 /// The push constants every pipeline takes (`PushBlock` in the shaders).
@@ -109,6 +120,11 @@ pub const MATERIAL_SET: [BindingDesc; 1 + MATERIAL_TEXTURES] = [
     texture(4),
     texture(5),
     texture(6),
+    texture(7),
+    texture(8),
+    texture(9),
+    texture(10),
+    texture(11),
 ];
 
 /// The Vulkan binding for a table row.
@@ -170,7 +186,8 @@ pub fn pool_sizes(sets: &[(&[BindingDesc], u32)]) -> Vec<vk::DescriptorPoolSize>
 ///   displaced meshes in compact form, read by the evaluation stage only; see
 ///   `tessera_mesh::watertight_gpu`).
 /// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height
-///   map, 4 = emissive map, 5 = metallic-roughness map, 6 = occlusion map.
+///   map, 4 = emissive map, 5 = metallic-roughness map, 6 = occlusion map, 7 = clearcoat, 8 =
+///   clearcoat roughness, 9 = clearcoat normal, 10 = specular, 11 = specular colour.
 /// * push constant (8 bytes): the object's index into `ObjectBlock`, and the index in
 ///   `VertexRecordBlock` of the draw's mesh's first vertex ([`PUSH_CONSTANT_BYTES`]).
 pub struct Layouts {

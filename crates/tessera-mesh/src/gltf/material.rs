@@ -1,8 +1,12 @@
 //! glTF materials as Tessera reads them: the metallic-roughness model with every texture slot,
 //! its `texCoord`, sampler (wrap and filters) and `KHR_texture_transform`; emissive strength
-//! (`KHR_materials_emissive_strength`); alpha modes; the draft `KHR_materials_displacement`.
+//! (`KHR_materials_emissive_strength`); alpha modes; the draft `KHR_materials_displacement`;
+//! the shading extensions of `material_ext`.
 
 use serde_json::Value;
+
+use super::material_ext;
+pub use super::material_ext::{Clearcoat, SpecGloss, Specular};
 
 /// Texture wrap mode of a glTF sampler.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -157,6 +161,14 @@ pub struct Material {
     pub alpha_mode: AlphaMode,
     pub double_sided: bool,
     pub displacement: Option<Displacement>,
+    /// `KHR_materials_unlit`: base colour (times `COLOR_0`) as it is, no lighting.
+    pub unlit: bool,
+    /// `KHR_materials_ior` (1.5 without it; 0: F0 = 1).
+    pub ior: f32,
+    pub specular: Specular,
+    pub clearcoat: Option<Clearcoat>,
+    /// `KHR_materials_pbrSpecularGlossiness`, converted to metallic-roughness at preparation.
+    pub spec_gloss: Option<SpecGloss>,
 }
 
 impl Default for Material {
@@ -178,6 +190,11 @@ impl Default for Material {
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
             displacement: None,
+            unlit: false,
+            ior: 1.5,
+            specular: Specular::default(),
+            clearcoat: None,
+            spec_gloss: None,
         }
     }
 }
@@ -192,8 +209,16 @@ impl Material {
             self.occlusion_texture,
             self.emissive_texture,
             self.displacement.map(|d| d.texture),
+            self.specular.texture,
+            self.specular.color_texture,
         ]
         .into_iter()
+        .chain(
+            self.clearcoat
+                .iter()
+                .flat_map(|c| [c.texture, c.roughness_texture, c.normal_texture]),
+        )
+        .chain(self.spec_gloss.iter().flat_map(|g| [g.diffuse_texture, g.texture]))
         .flatten()
     }
 }
@@ -224,7 +249,7 @@ fn filter(s: &gltf::texture::Sampler<'_>) -> TexFilter {
     }
 }
 
-fn tex_ref(t: gltf::texture::Texture<'_>, texcoord: u32, transform: Option<&Value>) -> TextureRef {
+pub(crate) fn tex_ref(t: gltf::texture::Texture<'_>, texcoord: u32, transform: Option<&Value>) -> TextureRef {
     let s = t.sampler();
     let transform = transform.map(UvTransform::from_json);
     TextureRef {
@@ -295,6 +320,11 @@ pub fn read(m: gltf::Material<'_>, document: &gltf::Document) -> Material {
         },
         double_sided: m.double_sided(),
         displacement,
+        unlit: material_ext::unlit(&m),
+        ior: material_ext::ior(&m),
+        specular: material_ext::specular(&m, document),
+        clearcoat: material_ext::clearcoat(&m, document),
+        spec_gloss: material_ext::spec_gloss(&m, document),
     }
 }
 

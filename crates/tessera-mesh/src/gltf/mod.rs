@@ -21,6 +21,7 @@ mod document;
 mod graph;
 pub mod lights;
 pub mod material;
+pub mod material_ext;
 mod primitive;
 mod walk;
 
@@ -74,7 +75,9 @@ pub enum ImageSource {
     Bytes { data: Vec<u8>, mime: Option<String> },
 }
 
-pub use material::{AlphaMode, Displacement, Material, TexFilter, TextureRef, UvTransform, Wrap};
+pub use material::{
+    AlphaMode, Clearcoat, Displacement, Material, SpecGloss, Specular, TexFilter, TextureRef, UvTransform, Wrap,
+};
 
 /// An imported file: one flattened mesh, its materials and undecoded images.
 #[derive(Debug, Clone)]
@@ -98,6 +101,11 @@ pub const SUPPORTED_REQUIRED: &[&str] = &[
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "EXT_mesh_gpu_instancing",
+    "KHR_materials_unlit",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_clearcoat",
+    "KHR_materials_pbrSpecularGlossiness",
 ];
 
 /// Extensions Tessera reads when a file uses them (the required ones, lights, and the draft
@@ -107,6 +115,11 @@ pub const UNDERSTOOD: &[&str] = &[
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "EXT_mesh_gpu_instancing",
+    "KHR_materials_unlit",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_clearcoat",
+    "KHR_materials_pbrSpecularGlossiness",
     "KHR_lights_punctual",
     "KHR_materials_displacement",
 ];
@@ -366,10 +379,11 @@ fn read_instance(
     Ok(())
 }
 
-/// MikkTSpace tangents for a primitive whose material has a normal texture, in that texture's
-/// own UV set (glTF); the UV transform's rotation is compensated per pixel (shade.frag).
+/// MikkTSpace tangents for a primitive whose material has a normal texture (its own, else its
+/// clearcoat's), in that texture's own UV set (glTF); the UV transform's rotation is
+/// compensated per pixel (shade.frag).
 fn generate_tangents(part: &mut Mesh, material: Option<&Material>) -> Option<tangents::Report> {
-    let t = material.and_then(|m| m.normal_texture)?;
+    let t = material.and_then(|m| m.normal_texture.or(m.clearcoat.and_then(|c| c.normal_texture)))?;
     let swap = t.texcoord == 1;
     if swap {
         std::mem::swap(&mut part.uvs, &mut part.uvs1);
