@@ -33,6 +33,10 @@
 #ifndef UV1
 #define UV1 0
 #endif
+// Image-based lighting (`[render] environment`): the fragment stage reads set 3.
+#ifndef ENVIRONMENT
+#define ENVIRONMENT 0
+#endif
 // The patch stages carry both COLOR_0 and TEXCOORD_1 (one variant, for either or both).
 #ifndef PATCH_EXTRAS
 #define PATCH_EXTRAS 0
@@ -129,6 +133,17 @@ layout(set = 1, binding = 8) uniform sampler2D clearcoat_roughness_tex; // G: co
 layout(set = 1, binding = 9) uniform sampler2D clearcoat_normal_tex;    // the coat's tangent-space normals
 layout(set = 1, binding = 10) uniform sampler2D specular_tex;           // A: specular weight (linear)
 layout(set = 1, binding = 11) uniform sampler2D specular_color_tex;     // RGB: F0 tint (sRGB)
+
+#if ENVIRONMENT
+// Set 3: the environment (tessera-ibl's precomputation). Directions are looked up in the
+// environment's frame: world rotated about +y by params.yz (cos, sin).
+layout(set = 3, binding = 0, std140) uniform EnvironmentBlock {
+    vec4 sh[9];     // rgb: E(n)/π = Σ sh[i] Y_i(n)
+    vec4 params;    // x: intensity; y, z: cos, sin of the rotation; w: the cube's last mip
+} environment;
+layout(set = 3, binding = 1) uniform samplerCube env_specular;  // GGX-prefiltered, roughness i/w at mip i
+layout(set = 3, binding = 2) uniform sampler2D env_brdf_table;  // (A, B) at (n·v, roughness)
+#endif
 
 // Normalises v, or returns `fallback` where v has (almost) no length. normalize(0) is NaN (v times
 // inversesqrt(0) = 0 · ∞), and one NaN vertex drops its triangles while one NaN varying reaches a

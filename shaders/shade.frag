@@ -114,6 +114,63 @@ vec2 slot_grad(uint s, vec2 g) {
     return vec2(dot(material.uv_xform[2u * s].xy, g), dot(material.uv_xform[2u * s + 1u].xy, g));
 }
 
+// A direction from the shading frame (tangent space for a tangent map) to world space, unit
+// length. Guard: the interpolated frame cannot lose all length for a unit d, but d may be 0.
+vec3 to_world(vec3 d) {
+#if NM == NM_TANGENT
+    return safe_normalize(vec3(dot(v_x_ts, d), dot(v_up_ts, d), dot(v_z_ts, d)), vec3(0.0, 1.0, 0.0));
+#else
+    return d;
+#endif
+}
+
+#if ENVIRONMENT
+// A world direction in the environment's frame (turned about +y by its rotation).
+vec3 env_dir(vec3 d) {
+    float c = environment.params.y;
+    float s = environment.params.z;
+    return vec3(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
+}
+
+// The prefiltered radiance along world direction d for roughness r, times the intensity.
+vec3 env_radiance(vec3 d, float r) {
+    return textureLod(env_specular, env_dir(d), r * environment.params.w).rgb * environment.params.x;
+}
+
+// E(n)/π from the nine SH coefficients (Ramamoorthi & Hanrahan), times the intensity.
+vec3 env_irradiance(vec3 d) {
+    vec3 e = env_dir(d);
+    vec3 c = environment.sh[0].rgb * 0.282095
+        + environment.sh[1].rgb * (0.488603 * e.y) + environment.sh[2].rgb * (0.488603 * e.z)
+        + environment.sh[3].rgb * (0.488603 * e.x) + environment.sh[4].rgb * (1.092548 * e.x * e.y)
+        + environment.sh[5].rgb * (1.092548 * e.y * e.z) + environment.sh[6].rgb * (0.315392 * (3.0 * e.z * e.z - 1.0))
+        + environment.sh[7].rgb * (1.092548 * e.x * e.z) + environment.sh[8].rgb * (0.546274 * (e.x * e.x - e.y * e.y));
+    // Guard: nine coefficients ring below zero opposite a bright sun; radiance cannot.
+    return max(c, vec3(0.0)) * environment.params.x;
+}
+
+// The direction a GGX lobe's reflected radiance mostly comes from: toward n from the mirror
+// direction as roughness grows (Lagarde and de Rousiers 2014, "Moving Frostbite to PBR",
+// getSpecularDominantDir), since the split sum's prefiltered lobe assumes n = v = r.
+vec3 dominant_dir(vec3 n, vec3 v, float r) {
+    float a = r * r;
+    vec3 mirror = reflect(-v, n);
+    // Guard: n and the mirror direction are unit and never opposite, but keep the lerp safe.
+    return safe_normalize(mix(n, mirror, (1.0 - a) * (sqrt(1.0 - a) + a)), mirror);
+}
+
+// The split sum under the environment: the diffuse sees the irradiance about n, the specular
+// lobes the prefiltered radiance about r at the material's roughness, scaled by the BRDF
+// table's (A, B) (src/brdf.rs: environment_ibl mirrors it).
+vec3 gltf_brdf_ibl(vec3 n, vec3 v, vec3 n_world, vec3 c, float m, float r, vec3 f0_d, float w) {
+    vec2 ab = texture(env_brdf_table, vec2(clamp(dot(n, v), 1e-4, 1.0), r)).rg;
+    vec3 e_d = clamp(w * (f0_d * ab.x + ab.y), 0.0, 1.0);
+    vec3 e_m = clamp(c * ab.x + ab.y, 0.0, 1.0);
+    vec3 diffuse = (1.0 - m) * c * (1.0 - max3(e_d)) * env_irradiance(n_world);
+    return diffuse + mix(e_d, e_m, m) * env_radiance(to_world(dominant_dir(n, v, r)), r);
+}
+#endif
+
 void main() {
     // `back_face_color`: back faces flat and unlit (a crack probe: inside a closed surface that
     // only moves outward, a visible back face is a hole). gl_FrontFacing is uniform per primitive,
@@ -211,15 +268,11 @@ void main() {
         n_coat = -n_coat;
     }
     vec3 emissive = material.emissive.rgb * (HAS_EMISSIVE_TEX ? SAMPLE(emissive_tex, SLOT_EMISSIVE).rgb : vec3(1.0));
-    // A sky/ground hemisphere needs world up where n lives (tangent space for a tangent map).
+    // A sky/ground hemisphere and an environment map look up world directions (n lives in
+    // tangent space for a tangent map).
     bool hemi = frame.ground_light.w > 0.5;
-#if NM == NM_TANGENT
-    vec3 up = v_up_ts;
-#else
-    vec3 up = vec3(0.0, 1.0, 0.0);
-#endif
-    // Guard: up interpolated between opposite tangent frames can vanish; then n reads as facing the sky.
-    float n_up = dot(n, safe_normalize(up, n));
+    vec3 n_world = to_world(n);
+    float n_up = n_world.y;
     vec3 color = (hemi ? hemisphere(n_up, 1.0) : frame.ambient_light.rgb) * ma + emissive;
     // glTF metallic-roughness: base colour, metallic (B) and roughness (G) times their factors,
     // occlusion (R) on the environment term only, as glTF defines it.
@@ -233,6 +286,8 @@ void main() {
     float coat = 0.0;
     float coat_rough = 0.03;
     vec3 coat_color = vec3(0.0);
+    // What the coat reflects of light from everywhere (and so takes off what lies beneath).
+    float coat_albedo = 0.0;
     if (PBR) {
         if (HAS_METAL_ROUGH_TEX) {
             vec4 mr = SAMPLE(metal_rough_tex, SLOT_METAL_ROUGH);
@@ -254,14 +309,24 @@ void main() {
             float cr = material.clearcoat.y * (HAS_CLEARCOAT_ROUGHNESS_TEX ? SAMPLE(clearcoat_roughness_tex, SLOT_CLEARCOAT_ROUGHNESS).g : 1.0);
             // Guard: as the base's, the coat's GGX needs roughness > 0.
             coat_rough = clamp(cr, 0.03, 1.0);
+            coat_albedo = clearcoat_env(n_coat, v, coat_rough);
         }
         float ao = HAS_OCCLUSION_TEX ? 1.0 + material.pbr.z * (SAMPLE(occlusion_tex, SLOT_OCCLUSION).r - 1.0) : 1.0;
+#if ENVIRONMENT
+        if (true) {
+            color = ao * gltf_brdf_ibl(n, v, n_world, pbr_base, metallic, roughness, f0_d, spec_w) + emissive;
+            if (CLEARCOAT) {
+                vec2 ab = texture(env_brdf_table, vec2(clamp(dot(n_coat, v), 1e-4, 1.0), coat_rough)).rg;
+                coat_albedo = clamp(0.04 * ab.x + ab.y, 0.0, 1.0);
+                coat_color = ao * coat_albedo * env_radiance(to_world(dominant_dir(n_coat, v, coat_rough)), coat_rough);
+            }
+        } else
+#endif
         if (hemi) {
-            vec3 up_n = safe_normalize(up, n);
-            float r_up = dot(reflect(-v, n), up_n);
+            float r_up = to_world(reflect(-v, n)).y;
             color = ao * gltf_brdf_hemisphere(n, v, pbr_base, metallic, roughness, f0_d, spec_w, n_up, r_up) + emissive;
             if (CLEARCOAT) {
-                coat_color = ao * clearcoat_env(n_coat, v, coat_rough) * hemisphere(dot(reflect(-v, n_coat), up_n), coat_rough);
+                coat_color = ao * clearcoat_env(n_coat, v, coat_rough) * hemisphere(to_world(reflect(-v, n_coat)).y, coat_rough);
             }
         } else {
             color = ao * gltf_brdf_environment(n, v, pbr_base, metallic, roughness, f0_d, spec_w, frame.ambient_light.rgb) + emissive;
@@ -298,7 +363,7 @@ void main() {
     }
     if (CLEARCOAT) {
         // The coat over everything beneath: what it reflects is taken off the rest.
-        color = color * (1.0 - coat * clearcoat_env(n_coat, v, coat_rough)) + coat * coat_color;
+        color = color * (1.0 - coat * coat_albedo) + coat * coat_color;
     }
     out_color = vec4(tone_map(color), ALPHA_MODE == 2u || ALPHA_TO_COVERAGE ? alpha : 1.0);
 }

@@ -19,9 +19,11 @@ layout(location = 0) VARY vec2 v_uv;
 layout(location = 1) VARY vec3 v_view_ts;
 layout(location = 2) VARY vec3 v_light_ts[MAX_LIGHTS];
 layout(location = 2 + MAX_LIGHTS) VARY vec3 v_world_pos;
-// World up (+y) in tangent space, for a sky/ground hemisphere environment; after every other
-// variant's locations.
+// World up (+y) in tangent space, for a sky/ground hemisphere environment, and world +x and +z,
+// for an environment map's lookups; after every other variant's locations.
 layout(location = 14) VARY vec3 v_up_ts;
+layout(location = 15) VARY vec3 v_x_ts;
+layout(location = 16) VARY vec3 v_z_ts;
 #elif NM != NM_WIRE && NM != NM_DEBUG
 layout(location = 1) VARY vec3 v_world_pos;
 #endif
@@ -64,6 +66,8 @@ void write_varyings(vec3 p, vec3 n, vec4 t, vec2 uv, uint object_index) {
     mat3 to_tangent = transpose(mat3(tt, b, n));
     v_view_ts = to_tangent * (frame.camera_pos.xyz - p);
     v_up_ts = to_tangent * vec3(0.0, 1.0, 0.0);
+    v_x_ts = to_tangent * vec3(1.0, 0.0, 0.0);
+    v_z_ts = to_tangent * vec3(0.0, 0.0, 1.0);
     for (uint i = 0u; i < uint(MAX_LIGHTS); ++i) {
         // Every slot is rotated, the unused ones too (they are never read): masking them with a
         // select on frame.counts leaks host memory on lavapipe, as in to_light.

@@ -106,6 +106,44 @@ pub fn environment_ext(n: Vec3, v: Vec3, c: Vec3, metallic: f32, roughness: f32,
     ((1.0 - metallic) * c * (1.0 - e_d.max_element()) + e_d.lerp(e_m, metallic)) * l_env
 }
 
+/// Outgoing radiance under an environment map by the split sum (what `gltf_brdf_ibl` in
+/// `shade.frag` returns): `irradiance` is E(n)/π (the SH term), `prefiltered` the GGX-filtered
+/// radiance along the reflected direction at this roughness, `(a, b)` the BRDF table's entry
+/// at (n·v, roughness).
+#[allow(clippy::too_many_arguments)]
+pub fn environment_ibl(
+    c: Vec3,
+    metallic: f32,
+    d: &Dielectric,
+    irradiance: Vec3,
+    prefiltered: Vec3,
+    (a, b): (f32, f32),
+) -> Vec3 {
+    let e_d = (d.weight * (d.f0 * a + Vec3::splat(b))).clamp(Vec3::ZERO, Vec3::ONE);
+    let e_m = (c * a + Vec3::splat(b)).clamp(Vec3::ZERO, Vec3::ONE);
+    (1.0 - metallic) * c * (1.0 - e_d.max_element()) * irradiance + e_d.lerp(e_m, metallic) * prefiltered
+}
+
+/// Where a GGX lobe's reflected radiance mostly comes from (`dominant_dir` in `shade.frag`):
+/// from the mirror direction toward `n` as roughness grows (Lagarde and de Rousiers 2014). On
+/// a rough metal seen 28° off its normal, looking up along the mirror direction instead read
+/// 26% less than a quadrature of the BRDF (`tests/gpu/environment.rs`).
+pub fn dominant_dir(n: Vec3, v: Vec3, roughness: f32) -> Vec3 {
+    let a = roughness * roughness;
+    let mirror = 2.0 * n.dot(v) * n - v;
+    n.lerp(mirror, (1.0 - a) * ((1.0 - a).sqrt() + a))
+        .try_normalize()
+        .unwrap_or(mirror)
+}
+
+/// A world direction in an environment's frame, the map turned `rotation_deg` about +y
+/// (`env_dir` in `shade.frag`; counter-clockwise seen from above).
+pub fn environment_dir(d: Vec3, rotation_deg: f32) -> Vec3 {
+    let t = (-rotation_deg).to_radians();
+    let (s, c) = t.sin_cos();
+    Vec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)
+}
+
 /// A sky/ground hemisphere around +y seen over a lobe about a direction with up component `dy`
 /// (what `hemisphere` in `common.glsl` returns): width 1 is the cosine lobe, for which this is
 /// the exact irradiance over π; narrower widths approach the sharp horizon a mirror sees.
@@ -421,5 +459,34 @@ mod tests {
         }
         let env = clearcoat_env(n, n, 0.5);
         assert!((sum.x - env).abs() < 0.01, "∫ = {sum}, split-sum {env}");
+    }
+
+    /// The split sum's white furnace: a white dielectric of any roughness under a uniform
+    /// environment (irradiance = prefiltered = 1), with the BRDF table of `tessera-ibl`,
+    /// returns at most 1 and at least 0.9, from every view.
+    #[test]
+    fn the_split_sum_white_furnace_stays_at_or_below_one() {
+        let table = tessera_ibl::brdf_lut(32, 256);
+        for r in [0.05f32, 0.3, 0.6, 1.0] {
+            for ndv in [0.05f32, 0.3, 0.7, 1.0] {
+                let x = ((ndv * 32.0 - 0.5).round() as usize).min(31);
+                let y = ((r * 32.0 - 0.5).round() as usize).min(31);
+                let [a, b] = table[y * 32 + x];
+                let out = environment_ibl(Vec3::ONE, 0.0, &Dielectric::CORE, Vec3::ONE, Vec3::ONE, (a, b));
+                assert!(
+                    out.max_element() <= 1.0 + 1e-5 && out.min_element() >= 0.9,
+                    "r {r} n·v {ndv}: {out}"
+                );
+                // A metal reflects what its lobe's albedo says, never more than arrives.
+                let m = environment_ibl(Vec3::ONE, 1.0, &Dielectric::CORE, Vec3::ONE, Vec3::ONE, (a, b));
+                assert!(m.max_element() <= 1.0 + 1e-5, "{m}");
+            }
+        }
+        // Rotation: a quarter turn counter-clockwise from above takes the map's +x to world −z
+        // (world −z looks up the map's +x), and the opposite turn undoes it.
+        let d = environment_dir(Vec3::new(0.0, 0.0, -1.0), 90.0);
+        assert!((d - Vec3::X).length() < 1e-6, "{d}");
+        let back = environment_dir(environment_dir(Vec3::new(0.3, 0.4, 0.5), 37.0), -37.0);
+        assert!((back - Vec3::new(0.3, 0.4, 0.5)).length() < 1e-6);
     }
 }

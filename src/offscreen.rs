@@ -31,6 +31,8 @@ pub struct RenderOptions {
     pub samples: Option<u32>,
     /// See [`crate::PrepareOptions::derived_cache`].
     pub derived_cache: Option<std::path::PathBuf>,
+    /// See [`crate::PrepareOptions::environment_cache`].
+    pub environment_cache: Option<std::path::PathBuf>,
 }
 
 impl Default for RenderOptions {
@@ -44,6 +46,7 @@ impl Default for RenderOptions {
             testing: TestKnobs::default(),
             samples: None,
             derived_cache: None,
+            environment_cache: None,
         }
     }
 }

@@ -272,6 +272,12 @@ impl GpuScene {
                 &[],
             )
         };
+        if let Some(e) = &self.environment {
+            // SAFETY: the set matches set 3 of the shared layout and lives as long as the scene.
+            unsafe {
+                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layouts.pipeline, 3, &[e.set], &[])
+            };
+        }
         draw::record(&self.ctx, cmd, layouts, &self.scratch, self.max_evaluations_per_draw)
     }
 }

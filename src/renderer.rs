@@ -201,6 +201,7 @@ impl Renderer {
             static_view_proj: Some(params.proj * params.view),
             static_origin: params.origin,
             derived_cache: opts.derived_cache.clone(),
+            environment_cache: opts.environment_cache.clone(),
             testing: opts.testing,
         };
         let t = OffscreenTarget::with_samples(&ctx, width, height, opts.format, opts.samples.unwrap_or(scene.samples))?;

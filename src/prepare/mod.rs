@@ -5,6 +5,7 @@
 mod derived_cache;
 mod descriptors;
 mod draws;
+mod environment;
 mod geometry;
 mod live;
 mod material_textures;
@@ -30,6 +31,8 @@ use crate::scene::Scene;
 use crate::{ms_since, Error, Result};
 use descriptors::build_descriptors;
 use draws::{build_draws, PartBindings};
+pub use environment::EnvironmentStats;
+use environment::{prepare_environment, GpuEnvironment};
 use geometry::upload_geometry;
 use material_textures::{material_needs, upload_textures};
 use parts::Part;
@@ -55,6 +58,10 @@ pub struct PrepareOptions {
     /// and the derive settings), or `None` to derive every time. A second preparation of the
     /// same material then reads the finished mip chain instead of deriving it.
     pub derived_cache: Option<std::path::PathBuf>,
+    /// A folder for precomputed environments (`[render] environment`: the prefiltered cube, SH
+    /// and BRDF table, keyed by the source file's bytes and the settings), or `None` to
+    /// precompute every time.
+    pub environment_cache: Option<std::path::PathBuf>,
     /// Knobs that break things on purpose, for the tests that prove a check sees what it
     /// checks for. Never set otherwise.
     #[doc(hidden)]
@@ -81,6 +88,7 @@ impl Default for PrepareOptions {
             static_view_proj: None,
             static_origin: DVec3::ZERO,
             derived_cache: None,
+            environment_cache: None,
             testing: TestKnobs::default(),
         }
     }
@@ -136,6 +144,8 @@ pub struct PreparedStats {
     /// Derived normal maps read from [`PrepareOptions::derived_cache`], and derived and stored.
     pub derived_cache_hits: u32,
     pub derived_cache_misses: u32,
+    /// The environment (`[render] environment`), where the scene has one.
+    pub environment: Option<EnvironmentStats>,
     pub warnings: Vec<String>,
     pub phases: PhaseTimes,
 }
@@ -166,6 +176,8 @@ pub struct GpuScene {
     // Field order is drop order.
     /// Compute subdivision's trees (empty where nothing subdivides).
     pub(crate) trees: Trees,
+    /// Set 3 and what it binds, where the scene has an environment.
+    pub(crate) environment: Option<GpuEnvironment>,
     pub(crate) slots: Vec<Slot>,
     // Held, never read: they own the GPU objects the recorded draws use.
     #[allow(dead_code)]
@@ -269,6 +281,15 @@ impl GpuScene {
         warn_if_unlit(scene, &p, &mut warnings);
         let needs = material_needs(&p);
         let tex = upload_textures(&shared, opts, &mut p, &needs, up, &mut warnings, &mut phases)?;
+        // Only where a part reads it: a scene of Phong materials loads no environment.
+        let environment = match &scene.environment {
+            Some(e) if p.parts.iter().any(|q| q.effects.environment) => {
+                let env = prepare_environment(&shared, e, opts.environment_cache.as_deref(), up)?;
+                phases.load_ms += env.stats.precompute_ms;
+                Some(env)
+            }
+            _ => None,
+        };
         let t = Instant::now();
         let trees = build_trees(&shared, opts.frames_in_flight, &p, &tex.views, up)?;
         let geometry = upload_geometry(&p, up)?;
@@ -292,12 +313,20 @@ impl GpuScene {
         let draws = build_draws(&shared, target, opts, &p, &geometry, &bind, &mut warnings)?;
         phases.pipelines_ms += ms_since(t);
         phases.total_ms = ms_since(start);
-        let stats = prepared_stats(draws.pipelines_built, &geometry, &tex, &trees, warnings, phases);
+        let mut stats = prepared_stats(draws.pipelines_built, &geometry, &tex, &trees, warnings, phases);
+        if let Some(e) = &environment {
+            stats.texture_bytes += e.stats.texture_bytes;
+            stats
+                .textures
+                .extend(["environment.specular".to_string(), "environment.brdf_table".to_string()]);
+            stats.environment = Some(e.stats.clone());
+        }
         let draw_count: usize = draws.part_draws.iter().map(|d| d.draws.len()).sum();
         let mut buffers = geometry.buffers;
         buffers.extend(sets.buffers);
         Ok(GpuScene {
             trees,
+            environment,
             slots: sets.slots,
             pool: sets.pool,
             buffers,
@@ -439,6 +468,7 @@ fn prepared_stats(
         subdivision_heap_bytes: trees.heap_bytes(),
         derived_cache_hits: tex.cache_hits,
         derived_cache_misses: tex.cache_misses,
+        environment: None,
         warnings,
         phases,
     }

@@ -105,6 +105,7 @@ pub(crate) fn build(
         phases,
         limits: scene.limits,
         debug_view: scene.debug_view,
+        environment: scene.environment.is_some(),
         file: scene.file.clone(),
         patches: 0,
     };
@@ -145,6 +146,8 @@ struct Builder<'a> {
     limits: crate::scene::Budget,
     /// `[render] debug_view`: debug pipelines instead of shaded ones.
     debug_view: Option<tessera_pipelines::gpu::DebugView>,
+    /// `[render] environment` is set: lit PBR parts read it.
+    environment: bool,
     file: std::path::PathBuf,
     /// Tessellation patches counted so far, against `limits.max_patches`.
     patches: u64,
@@ -394,6 +397,8 @@ impl Builder<'_> {
         let m = &self.out.materials[sp.material];
         let mut effects = effects(obj, m, mesh);
         effects.debug_view = self.debug_view.is_some() && obj.wireframe != Wireframe::Only;
+        // Image-based lighting for lit PBR parts; parallax keeps the uniform ambient.
+        effects.environment = self.environment && effects.pbr && !effects.pbr_ext.unlit && effects.parallax.is_none();
         if pi == 0 {
             warn_unsupported(self.warnings, obj, m);
         }
@@ -550,6 +555,8 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         metal_rough_texture: lit && m.metal_rough_map.is_some(),
         occlusion_texture: lit && m.occlusion_map.is_some(),
         pbr_ext,
+        // Set by the builder where the scene has an environment.
+        environment: false,
         uv_transform: false,
         uv1: false,
         alpha: match m.alpha_mode {

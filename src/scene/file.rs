@@ -57,6 +57,10 @@ pub(crate) struct FileRender {
     pub(crate) ambient_ground: Option<[f32; 3]>,
     /// "none" (default), or a debug view shown instead of shading.
     pub(crate) debug_view: Option<String>,
+    /// Image-based lighting: a Radiance `.hdr` (equirectangular) or "procedural".
+    pub(crate) environment: Option<String>,
+    pub(crate) environment_intensity: Option<f32>,
+    pub(crate) environment_rotation_deg: Option<f32>,
 }
 
 impl Default for FileRender {
@@ -72,6 +76,9 @@ impl Default for FileRender {
             exposure: None,
             ambient_ground: None,
             debug_view: None,
+            environment: None,
+            environment_intensity: None,
+            environment_rotation_deg: None,
         }
     }
 }

@@ -115,12 +115,33 @@ pub struct Scene {
     pub exposure: f32,
     /// `[render] debug_view`: shown instead of shading (`None`: shaded).
     pub debug_view: Option<tessera_pipelines::gpu::DebugView>,
+    /// `[render] environment`: image-based lighting for PBR materials (`None`: `ambient`).
+    pub environment: Option<Environment>,
     pub camera: Camera,
     pub lights: Vec<tessera_pipelines::gpu::Light>,
     pub materials: BTreeMap<String, Material>,
     pub objects: Vec<Object>,
     /// The work budget: defaults, then `[limits]`, then `--limit` overrides.
     pub limits: Budget,
+}
+
+/// Image-based lighting (`[render] environment`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Environment {
+    pub source: EnvSource,
+    /// Times the map's radiance (`environment_intensity`, default 1).
+    pub intensity: f32,
+    /// Turns the map about +y, counter-clockwise seen from above (`environment_rotation_deg`).
+    pub rotation_deg: f32,
+}
+
+/// Where an environment's radiance comes from.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum EnvSource {
+    /// The built-in sky, ground and sun (`tessera_ibl::Equirect::procedural`).
+    Procedural,
+    /// An equirectangular Radiance HDR file.
+    File(PathBuf),
 }
 
 /// The scene's camera (`[camera]`). Positions are kept in double precision: a scene far from

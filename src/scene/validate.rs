@@ -147,7 +147,9 @@ impl Validator<'_> {
         }
         let (tone_map, exposure) = self.tone(r)?;
         let debug_view = self.debug_view(r)?;
+        let environment = self.environment(r)?;
         Ok(Scene {
+            environment,
             debug_view,
             tone_map,
             exposure,
@@ -218,6 +220,48 @@ impl Validator<'_> {
                 self.choice("render.debug_view", v, &choices).map(Some)
             }
         }
+    }
+
+    /// `render.environment` with its intensity and rotation (which mean nothing without it).
+    fn environment(&self, r: &FileRender) -> Result<Option<super::Environment>, SceneError> {
+        let Some(e) = r.environment.as_deref() else {
+            for (k, v) in [
+                ("render.environment_intensity", r.environment_intensity),
+                ("render.environment_rotation_deg", r.environment_rotation_deg),
+            ] {
+                if v.is_some() {
+                    return Err(self.err(
+                        k,
+                        "there is no environment to adjust; set render.environment (a .hdr file or \"procedural\") or remove this key",
+                    ));
+                }
+            }
+            return Ok(None);
+        };
+        let source = match e {
+            "none" => return Ok(None),
+            "procedural" => super::EnvSource::Procedural,
+            file => super::EnvSource::File(self.path("render.environment", file)?),
+        };
+        let intensity = r.environment_intensity.unwrap_or(1.0);
+        if !(intensity.is_finite() && intensity >= 0.0) {
+            return Err(self.err(
+                "render.environment_intensity",
+                format!("{intensity} must be a finite scale ≥ 0"),
+            ));
+        }
+        let rotation_deg = r.environment_rotation_deg.unwrap_or(0.0);
+        if !rotation_deg.is_finite() {
+            return Err(self.err(
+                "render.environment_rotation_deg",
+                format!("{rotation_deg} must be a finite angle in degrees"),
+            ));
+        }
+        Ok(Some(super::Environment {
+            source,
+            intensity,
+            rotation_deg,
+        }))
     }
 
     /// `render.tone_map` and `render.exposure`.

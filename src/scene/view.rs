@@ -9,8 +9,20 @@ use std::path::Path;
 
 use super::{Scene, SceneError};
 
+/// The light a viewed model's PBR materials see besides the three directional lights.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum ViewEnvironment {
+    /// The uniform `ambient` (the look before image-based lighting).
+    None,
+    /// The built-in sky, ground and sun (the default).
+    #[default]
+    Procedural,
+    /// An equirectangular Radiance HDR file (absolute, or relative to the working folder).
+    File(std::path::PathBuf),
+}
+
 /// What `tessera view` and `[camera] frame = "all"` scenes start from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ViewDesc {
     pub width: u32,
     pub height: u32,
@@ -25,6 +37,8 @@ pub struct ViewDesc {
     pub limits: super::Budget,
     /// `--debug-view`: shown instead of shading.
     pub debug_view: Option<tessera_pipelines::gpu::DebugView>,
+    /// `--environment`: image-based lighting (default: the procedural sky).
+    pub environment: ViewEnvironment,
 }
 
 impl Default for ViewDesc {
@@ -37,6 +51,7 @@ impl Default for ViewDesc {
             camera: None,
             limits: super::Budget::default(),
             debug_view: None,
+            environment: ViewEnvironment::default(),
         }
     }
 }
@@ -64,7 +79,7 @@ width = {w}
 height = {h}
 background = [0.16, 0.17, 0.19]
 ambient = [0.3, 0.3, 0.32]
-tone_map = "khronos_neutral"{debug}
+tone_map = "khronos_neutral"{debug}{environment}
 
 [camera]
 position = {eye}
@@ -98,6 +113,17 @@ path = {path}
             .debug_view
             .map(|v| format!("\ndebug_view = \"{}\"", v.name()))
             .unwrap_or_default(),
+        environment = match &d.environment {
+            ViewEnvironment::None => String::new(),
+            ViewEnvironment::Procedural => "\nenvironment = \"procedural\"".to_string(),
+            ViewEnvironment::File(p) => {
+                let p = std::path::absolute(p).unwrap_or_else(|_| p.clone());
+                format!(
+                    "\nenvironment = {}",
+                    serde_json::to_string(&p.display().to_string()).expect("a string serialises")
+                )
+            }
+        },
         eye = v(eye),
         key = v(key),
         fill = v(fill),

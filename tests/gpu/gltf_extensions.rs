@@ -18,6 +18,7 @@ fn view(gpu: &mut Gpu, rel: &str) -> Option<Frame> {
         height: 240,
         azimuth_deg: 0.0,
         elevation_deg: 0.0,
+        environment: tessera::scene::view::ViewEnvironment::None,
         ..Default::default()
     };
     let scene = tessera::scene::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{rel}: {e}"));

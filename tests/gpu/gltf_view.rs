@@ -70,6 +70,9 @@ fn shared_models_render_as_their_authors_meant() {
             camera: None,
             limits: Default::default(),
             debug_view: None,
+            // These goldens keep the uniform ambient (the look before image-based lighting);
+            // tests/gpu/environment.rs has the helmet under `view`'s default sky.
+            environment: tessera::scene::view::ViewEnvironment::None,
         };
         let scene = tessera::scene::Scene::view(&path, &desc).unwrap_or_else(|e| panic!("{e}"));
         let f = gpu.render(&scene, &RenderOptions::default());

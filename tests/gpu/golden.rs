@@ -196,3 +196,31 @@ fn the_public_harness_renders_and_compares_a_scene_file() {
     .expect_err("a missing scene is an error");
     assert!(e.to_string().contains("missing.toml"), "{e}");
 }
+
+/// The README's before and after: a normal-mapped metal under the uniform ambient, and under
+/// the built-in sky, whose reflections show the bumps where the light does not reach.
+#[test]
+fn an_environment_shows_a_metals_normal_map() {
+    let mut gpu = Gpu::new();
+    let flat = check(&mut gpu, "metal_bricks_ambient", "metal_bricks_ambient");
+    let lit = check(&mut gpu, "metal_bricks_environment", "metal_bricks_environment");
+    assert!(flat.stats.prepared.environment.is_none());
+    assert!(common::pipelines_used(&lit).iter().all(|p| p.contains("/environment")));
+    // Away from the light, the flat metal is one grey: its reflections carry no relief. The
+    // environment's vary with the bumps (the spread of luma over the far-right column).
+    let spread = |f: &tessera::Frame| {
+        let img = common::srgb(f);
+        let l: Vec<f32> = (40..320)
+            .map(|y| {
+                let p = img.get_pixel(380, y).0;
+                0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32
+            })
+            .collect();
+        let m = l.iter().sum::<f32>() / l.len() as f32;
+        (l.iter().map(|v| (v - m) * (v - m)).sum::<f32>() / l.len() as f32).sqrt()
+    };
+    let (a, b) = (spread(&flat), spread(&lit));
+    println!("luma spread away from the light: ambient {a:.1}, environment {b:.1}");
+    assert!(b > 1.5 * a, "ambient {a}, environment {b}");
+    gpu.finish();
+}

@@ -10,6 +10,7 @@ mod crack_sweep;
 mod debug_views;
 mod docs;
 mod embed;
+mod environment;
 mod fuzz;
 mod gltf_alpha_coverage;
 mod gltf_equivalence;

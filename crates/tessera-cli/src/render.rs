@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use clap::Args;
 use tessera::pipeline_cache::PipelineCacheFile;
+use tessera::scene::view::ViewEnvironment;
 use tessera::scene::{valid_image_size, Scene, MAX_IMAGE_SIZE};
 use tessera::Renderer;
 use tessera::{Frame, Pixels, RenderOptions};
@@ -60,6 +61,11 @@ pub struct ViewArgs {
     /// bitangent or tess_level.
     #[arg(long, value_name = "VIEW", value_parser = parse_debug_view)]
     pub debug_view: Option<tessera_pipelines::gpu::DebugView>,
+    /// Light PBR materials with an environment too: `procedural` (the default: a sky, ground
+    /// and sun made at load), `none` (the uniform ambient only), or a Radiance .hdr file
+    /// (equirectangular).
+    #[arg(long, value_name = "ENV", default_value = "procedural")]
+    pub environment: String,
     /// Write GPU time, pipeline statistics and effects as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
@@ -110,6 +116,11 @@ pub fn view(a: ViewArgs) -> Result<(), Failure> {
         camera: a.camera,
         limits: limits_over_default(&a.limit)?,
         debug_view: a.debug_view,
+        environment: match a.environment.as_str() {
+            "none" => ViewEnvironment::None,
+            "procedural" => ViewEnvironment::Procedural,
+            file => ViewEnvironment::File(PathBuf::from(file)),
+        },
     };
     let s = Scene::view(&a.model, &desc).map_err(tessera::Error::from)?;
     let parse_ms = ms_since(parse);
@@ -175,17 +186,31 @@ pub(crate) fn derived_cache_dir() -> Option<PathBuf> {
     cache_dir_from_env("TESSERA_DERIVED_CACHE", "derived")
 }
 
+/// `TESSERA_ENV_CACHE`: on (the default: `environment/` in the user's cache folder), `off`, or
+/// a folder: precomputed environments are kept there, keyed by their source's bytes.
+pub(crate) fn environment_cache_dir() -> Option<PathBuf> {
+    if std::env::var_os("TESSERA_ENV_CACHE").is_none() {
+        return user_cache("environment");
+    }
+    cache_dir_from_env("TESSERA_ENV_CACHE", "environment")
+}
+
+/// `sub` in `$XDG_CACHE_HOME/tessera`, else `~/.cache/tessera`.
+fn user_cache(sub: &str) -> Option<PathBuf> {
+    Some(
+        std::env::var_os("XDG_CACHE_HOME")
+            .map(PathBuf::from)
+            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?
+            .join("tessera")
+            .join(sub),
+    )
+}
+
 fn cache_dir_from_env(var: &str, sub: &str) -> Option<PathBuf> {
     let v = std::env::var(var).ok()?;
     match v.to_ascii_lowercase().as_str() {
         "" | "off" | "0" | "no" | "false" => None,
-        "on" | "1" | "yes" | "true" => Some(
-            std::env::var_os("XDG_CACHE_HOME")
-                .map(PathBuf::from)
-                .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?
-                .join("tessera")
-                .join(sub),
-        ),
+        "on" | "1" | "yes" | "true" => user_cache(sub),
         _ => Some(PathBuf::from(v)),
     }
 }
@@ -211,6 +236,7 @@ fn render_to_files(
         height,
         frames,
         derived_cache: derived_cache_dir(),
+        environment_cache: environment_cache_dir(),
         ..RenderOptions::default()
     };
     let mut frame = r.render(s, &opts)?;

@@ -76,6 +76,15 @@ pub fn to_json(s: &Stats) -> Value {
         "texture_bytes": s.prepared.texture_bytes,
         // TESSERA_DERIVED_CACHE: derived normal maps read back, and derived and stored.
         "derived_cache": { "hits": s.prepared.derived_cache_hits, "misses": s.prepared.derived_cache_misses },
+        // [render] environment: what image-based lighting cost (null: none, nothing loaded).
+        "environment": s.prepared.environment.as_ref().map(|e| serde_json::json!({
+            "source": e.source,
+            "cache_hit": e.cache_hit,
+            "precompute_ms": e.precompute_ms,
+            "texture_bytes": e.texture_bytes,
+            "cube_size": e.cube_size,
+            "levels": e.levels,
+        })),
         "watertight_bytes": s.prepared.watertight_bytes,
         "textures": s.prepared.textures,
         "warnings": s.prepared.warnings,

@@ -220,6 +220,8 @@ fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
     }
     let frag = match (nm, parallax) {
         (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
+        (Some(nm), None) if key.environment && patch_extra => n::shade_env_frag(nm, true, true),
+        (Some(nm), None) if key.environment => n::shade_env_frag(nm, color, uv1),
         (Some(nm), None) if extra => n::shade_extra_frag(nm, color, uv1),
         (Some(nm), None) if patch_extra => n::shade_extra_frag(nm, true, true),
         (Some(nm), None) => n::shade_frag(nm),

@@ -212,6 +212,9 @@ pub struct EffectSet {
     pub occlusion_texture: bool,
     /// glTF shading extensions (with `pbr` only).
     pub pbr_ext: PbrExtensions,
+    /// Image-based lighting (`[render] environment`): lit PBR parts without parallax read the
+    /// prefiltered cube, the irradiance and the BRDF table (set 3) instead of `ambient`.
+    pub environment: bool,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -259,6 +262,9 @@ impl EffectSet {
                 v.push("occlusion_texture".into());
             }
             v.extend(self.pbr_ext.names().into_iter().map(String::from));
+            if self.environment {
+                v.push("environment".into());
+            }
             match self.normal_map {
                 NormalMap::None => {}
                 NormalMap::Tangent => v.push("normal_map_tangent".into()),
@@ -326,6 +332,7 @@ impl EffectSet {
             metal_rough_texture: self.metal_rough_texture,
             occlusion_texture: self.occlusion_texture,
             pbr_ext: self.pbr_ext,
+            environment: self.environment,
             specular: self.specular,
             tessellation: tess,
             subdivision: self.subdivision,
@@ -346,6 +353,7 @@ impl EffectSet {
             metal_rough_texture: false,
             occlusion_texture: false,
             pbr_ext: PbrExtensions::default(),
+            environment: false,
             specular: false,
             parallax: None,
             ..shaded
@@ -401,6 +409,8 @@ pub struct PipelineKey {
     pub metal_rough_texture: bool,
     pub occlusion_texture: bool,
     pub pbr_ext: PbrExtensions,
+    /// The fragment stage reads set 3 (the environment).
+    pub environment: bool,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     /// The depth of the tree whose leaves `cbt.vert` draws (no vertex buffers).
@@ -500,6 +510,9 @@ impl PipelineKey {
             for n in self.pbr_ext.names() {
                 s += "/";
                 s += n;
+            }
+            if self.environment {
+                s += "/environment";
             }
             if self.specular {
                 s += "/specular";
@@ -602,6 +615,7 @@ mod tests {
             metal_rough_texture: false,
             occlusion_texture: false,
             pbr_ext: PbrExtensions::default(),
+            environment: false,
             debug_view: false,
             subdivision: None,
         };

@@ -392,6 +392,17 @@ pub struct MaterialUniforms {
     pub clearcoat: [f32; 4],
 }
 
+/// `EnvironmentBlock`: set 3, binding 0 (std140).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct EnvironmentUniforms {
+    /// `E(n)/π = Σ sh[i].rgb Y_i(n)` in the environment's own frame (`tessera_ibl::eval_sh9`).
+    pub sh: [[f32; 4]; 9],
+    /// x: intensity; y, z: cos and sin of the rotation about +y (world → environment);
+    /// w: the prefiltered cube's last mip level (roughness 1).
+    pub params: [f32; 4],
+}
+
 /// Texture slots in [`MaterialUniforms::uv`], in order: albedo, normal, emissive,
 /// metallic-roughness, occlusion, clearcoat, clearcoat roughness, clearcoat normal, specular,
 /// specular colour.
@@ -426,6 +437,7 @@ mod tests {
         assert_eq!(offset_of!(MaterialUniforms, normal_uv_frame), 448);
         assert_eq!(offset_of!(MaterialUniforms, specular_ext), 480);
         assert_eq!(offset_of!(MaterialUniforms, clearcoat), 496);
+        assert_eq!(offset_of!(EnvironmentUniforms, params), 144);
         assert_eq!(offset_of!(MaterialUniforms, parallax), 80);
     }
 

@@ -127,6 +127,30 @@ pub const MATERIAL_SET: [BindingDesc; 1 + MATERIAL_TEXTURES] = [
     texture(11),
 ];
 
+/// Set 3 of a shaded pipeline that reads an environment (`[render] environment`): its
+/// uniforms (irradiance as nine SH coefficients, intensity, rotation), the GGX-prefiltered
+/// cube and the split-sum table. Scenes without an environment never allocate or bind it.
+pub const ENVIRONMENT_SET: [BindingDesc; 3] = [
+    BindingDesc {
+        binding: 0,
+        ty: vk::DescriptorType::UNIFORM_BUFFER,
+        count: 1,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    BindingDesc {
+        binding: 1,
+        ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        count: 1,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+    BindingDesc {
+        binding: 2,
+        ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        count: 1,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    },
+];
+
 /// The Vulkan binding for a table row.
 /// Set 2 of a subdivided object's draw (`shaders/cbt.vert`): the tree's live bits, its sums,
 /// and the bits again where `cbt.glsl` decodes from (the draw reads the tree as it stands).
@@ -188,6 +212,7 @@ pub fn pool_sizes(sets: &[(&[BindingDesc], u32)]) -> Vec<vk::DescriptorPoolSize>
 /// * set 1 (per material): 0 = `MaterialBlock` uniform, 1 = albedo, 2 = normal map, 3 = height
 ///   map, 4 = emissive map, 5 = metallic-roughness map, 6 = occlusion map, 7 = clearcoat, 8 =
 ///   clearcoat roughness, 9 = clearcoat normal, 10 = specular, 11 = specular colour.
+/// * set 2: a subdivided object's tree; set 3: the environment ([`ENVIRONMENT_SET`]).
 /// * push constant (8 bytes): the object's index into `ObjectBlock`, and the index in
 ///   `VertexRecordBlock` of the draw's mesh's first vertex ([`PUSH_CONSTANT_BYTES`]).
 pub struct Layouts {
@@ -196,6 +221,8 @@ pub struct Layouts {
     pub material: vk::DescriptorSetLayout,
     /// Set 2: a subdivided object's tree, read by `shaders/cbt.vert`.
     pub subdivision: vk::DescriptorSetLayout,
+    /// Set 3: the environment ([`ENVIRONMENT_SET`]).
+    pub environment: vk::DescriptorSetLayout,
     pub pipeline: vk::PipelineLayout,
 }
 
@@ -235,7 +262,13 @@ impl Layouts {
         let frame = set_layout(ctx, &FRAME_SET, "tessera.layout.frame", &[])?;
         let material = set_layout(ctx, &MATERIAL_SET, "tessera.layout.material", &[frame])?;
         let subdivision = set_layout(ctx, &SUBDIVISION_SET, "tessera.layout.subdivision", &[frame, material])?;
-        let sets = [frame, material, subdivision];
+        let environment = set_layout(
+            ctx,
+            &ENVIRONMENT_SET,
+            "tessera.layout.environment",
+            &[frame, material, subdivision],
+        )?;
+        let sets = [frame, material, subdivision, environment];
         let push = [vk::PushConstantRange::default()
             .stage_flags(GEOMETRY)
             .offset(0)
@@ -264,8 +297,48 @@ impl Layouts {
             frame,
             material,
             subdivision,
+            environment,
             pipeline,
         })
+    }
+
+    /// Writes set 3: the environment's uniforms, its prefiltered cube and its BRDF table.
+    pub fn write_environment_set(
+        &self,
+        set: vk::DescriptorSet,
+        uniforms: vk::Buffer,
+        cube: (vk::ImageView, vk::Sampler),
+        table: (vk::ImageView, vk::Sampler),
+    ) {
+        let ub = [vk::DescriptorBufferInfo::default()
+            .buffer(uniforms)
+            .range(vk::WHOLE_SIZE)];
+        let image = |(view, sampler): (vk::ImageView, vk::Sampler)| {
+            [vk::DescriptorImageInfo::default()
+                .image_view(view)
+                .sampler(sampler)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+        };
+        let (ci, ti) = (image(cube), image(table));
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&ub),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(1)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&ci),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(2)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&ti),
+        ];
+        // SAFETY: the set and resources are live; the types match ENVIRONMENT_SET.
+        unsafe { self.ctx.device().update_descriptor_sets(&writes, &[]) };
     }
 
     /// Writes set 0: the frame uniforms, the object array, the vertex records and the seam
@@ -357,6 +430,8 @@ impl Drop for Layouts {
         let d = self.ctx.device();
         // SAFETY: the owner guarantees no pipeline using these layouts is in flight.
         unsafe { d.destroy_pipeline_layout(self.pipeline, None) };
+        // SAFETY: as above.
+        unsafe { d.destroy_descriptor_set_layout(self.environment, None) };
         // SAFETY: as above.
         unsafe { d.destroy_descriptor_set_layout(self.subdivision, None) };
         // SAFETY: as above.

@@ -38,6 +38,11 @@ pub fn mesh_extra_vert(nm: NormalMap, color: bool, uv1: bool) -> String {
 pub fn shade_extra_frag(nm: NormalMap, color: bool, uv1: bool) -> String {
     v::shade_extra_frag(nm_name(Some(nm)), color, uv1)
 }
+/// The fragment stage that lights PBR materials by an environment (set 3), with or without
+/// vertex colours and the second UV set.
+pub fn shade_env_frag(nm: NormalMap, color: bool, uv1: bool) -> String {
+    v::shade_env_frag(nm_name(Some(nm)), color, uv1)
+}
 /// The patch stages; `extra`: they also carry COLOR_0 and TEXCOORD_1 (shaded passes only).
 pub fn patch_vert(nm: Option<NormalMap>, extra: bool) -> String {
     v::patch_vert(tan(nm), extra)
@@ -112,6 +117,9 @@ mod tests {
             for (c, u) in [(true, false), (false, true), (true, true)] {
                 names.push(mesh_extra_vert(nm, c, u));
                 names.push(shade_extra_frag(nm, c, u));
+            }
+            for (c, u) in [(false, false), (true, false), (false, true), (true, true)] {
+                names.push(shade_env_frag(nm, c, u));
             }
         }
         for n in &names {

@@ -54,6 +54,11 @@ pub fn shade_frag(nm: &str) -> String {
 pub fn shade_extra_frag(nm: &str, color: bool, uv1: bool) -> String {
     format!("shade.{nm}{}.frag", extras(color, uv1))
 }
+/// The fragment stage that also reads an environment (`ENVIRONMENT`: set 3), with or without
+/// the extra streams.
+pub fn shade_env_frag(nm: &str, color: bool, uv1: bool) -> String {
+    format!("shade.{nm}{}e.frag", extras(color, uv1))
+}
 /// The static-mesh vertex stage that also hands on what parallax needs (the object index;
 /// the world position is there in every tangent-space variant).
 pub const MESH_PARALLAX_VERT: &str = "mesh.nm1p.vert";
@@ -124,6 +129,20 @@ pub fn permutations(file: &str) -> Vec<(String, Macros)> {
                 .map(|(n, nv)| (shade_frag(n), vec![("NM", *nv)]))
                 .collect();
             extra_variants(&mut v, shade_extra_frag);
+            for (n, nv) in &NORMAL_MAPS[..3] {
+                for (color, uv1) in [(false, false), (true, false), (false, true), (true, true)] {
+                    let on = |b: bool| if b { "1" } else { "0" };
+                    v.push((
+                        shade_env_frag(n, color, uv1),
+                        vec![
+                            ("NM", *nv),
+                            ("VERTEX_COLOR", on(color)),
+                            ("UV1", on(uv1)),
+                            ("ENVIRONMENT", "1"),
+                        ],
+                    ));
+                }
+            }
             v.push((shade_parallax_frag(false), vec![("NM", "1"), ("PARALLAX", "1")]));
             v.push((
                 shade_parallax_frag(true),

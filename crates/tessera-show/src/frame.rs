@@ -128,6 +128,7 @@ impl Frames {
                         usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
                         mip_levels: 1,
                         samples,
+                        cube: false,
                     },
                 )?)
             };

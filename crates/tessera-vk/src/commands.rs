@@ -40,7 +40,7 @@ pub fn image_barrier(ctx: &Context, cmd: vk::CommandBuffer, barriers: &[ImageBar
                         .base_mip_level(0)
                         .level_count(b.mip_levels.max(1))
                         .base_array_layer(0)
-                        .layer_count(1),
+                        .layer_count(vk::REMAINING_ARRAY_LAYERS),
                 )
         })
         .collect();

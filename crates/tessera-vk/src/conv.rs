@@ -22,6 +22,10 @@ pub enum TextureFormat {
     Rgba8Unorm,
     Rgba8Srgb,
     Rgba16Unorm,
+    /// Half floats (HDR: environment maps).
+    Rgba16Float,
+    /// Single floats (tables).
+    Rgba32Float,
 }
 
 pub fn map_color_format(f: ColorFormat) -> vk::Format {
@@ -129,6 +133,8 @@ pub fn map_texture_format(f: TextureFormat) -> vk::Format {
         TextureFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
         TextureFormat::Rgba8Srgb => vk::Format::R8G8B8A8_SRGB,
         TextureFormat::Rgba16Unorm => vk::Format::R16G16B16A16_UNORM,
+        TextureFormat::Rgba16Float => vk::Format::R16G16B16A16_SFLOAT,
+        TextureFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
     }
 }
 

@@ -149,6 +149,8 @@ pub struct ImageDesc<'a> {
     pub mip_levels: u32,
     /// Samples per pixel (MSAA); `TYPE_1` for textures and resolved targets.
     pub samples: vk::SampleCountFlags,
+    /// Six square layers viewed as a cube (`width == height`), for environment maps.
+    pub cube: bool,
 }
 
 /// A 2D image, its memory and a view of all its levels. Freed on drop.
@@ -212,7 +214,11 @@ impl Image {
         }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(if desc.cube {
+                vk::ImageViewType::CUBE
+            } else {
+                vk::ImageViewType::TYPE_2D
+            })
             .format(desc.format)
             .subresource_range(
                 vk::ImageSubresourceRange::default()
@@ -220,7 +226,7 @@ impl Image {
                     .base_mip_level(0)
                     .level_count(mip_levels)
                     .base_array_layer(0)
-                    .layer_count(1),
+                    .layer_count(map_layers(desc.cube)),
             );
         // SAFETY: raw is bound to memory; the view covers existing subresources.
         image.view = unsafe { device.create_image_view(&view_info, None) }.call("vkCreateImageView")?;
@@ -271,6 +277,7 @@ impl Image {
                 usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 mip_levels: 1,
                 samples: vk::SampleCountFlags::TYPE_1,
+                cube: false,
             },
         )
     }
@@ -295,6 +302,7 @@ impl Image {
                 usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
                 mip_levels: 1,
                 samples,
+                cube: false,
             },
         )
     }
@@ -329,6 +337,7 @@ impl Image {
                     },
                 mip_levels: 1,
                 samples,
+                cube: false,
             },
         )
     }
@@ -607,8 +616,22 @@ impl Drop for DescriptorPool {
 }
 
 /// The create info of a 2D, optimally tiled, exclusive image of `desc` with `mip_levels`.
+/// Array layers of an image: six for a cube, else one.
+pub fn map_layers(cube: bool) -> u32 {
+    if cube {
+        6
+    } else {
+        1
+    }
+}
+
 fn map_image_info(desc: &ImageDesc<'_>, mip_levels: u32) -> vk::ImageCreateInfo<'static> {
     vk::ImageCreateInfo::default()
+        .flags(if desc.cube {
+            vk::ImageCreateFlags::CUBE_COMPATIBLE
+        } else {
+            vk::ImageCreateFlags::empty()
+        })
         .image_type(vk::ImageType::TYPE_2D)
         .format(desc.format)
         .extent(vk::Extent3D {
@@ -617,7 +640,7 @@ fn map_image_info(desc: &ImageDesc<'_>, mip_levels: u32) -> vk::ImageCreateInfo<
             depth: 1,
         })
         .mip_levels(mip_levels)
-        .array_layers(1)
+        .array_layers(map_layers(desc.cube))
         .samples(if desc.samples.is_empty() {
             vk::SampleCountFlags::TYPE_1
         } else {

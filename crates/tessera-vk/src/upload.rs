@@ -110,6 +110,31 @@ impl Uploads {
         height: u32,
         levels: &[&[u8]],
     ) -> Result<Image> {
+        self.layered(name, format, width, height, false, levels)
+    }
+
+    /// A cube texture (`samplerCube`): each level holds its six faces one after another, in
+    /// Vulkan's order (+X, −X, +Y, −Y, +Z, −Z), each `size >> level` square and tightly packed.
+    pub fn cube_texture(
+        &mut self,
+        name: &str,
+        format: conv::TextureFormat,
+        size: u32,
+        levels: &[&[u8]],
+    ) -> Result<Image> {
+        self.layered(name, format, size, size, true, levels)
+    }
+
+    fn layered(
+        &mut self,
+        name: &str,
+        format: conv::TextureFormat,
+        width: u32,
+        height: u32,
+        cube: bool,
+        levels: &[&[u8]],
+    ) -> Result<Image> {
+        let layers = crate::resources::map_layers(cube) as u64;
         let vk_format = conv::map_texture_format(format);
         let texel = conv::format_texel_size(vk_format).unwrap_or(4) as u64;
         if levels.is_empty() || levels.len() as u32 > conv::mip_level_count(width, height) {
@@ -122,10 +147,14 @@ impl Uploads {
         let mut total = 0u64;
         for (i, l) in levels.iter().enumerate() {
             let (w, h) = ((width >> i).max(1) as u64, (height >> i).max(1) as u64);
-            if l.len() as u64 != w * h * texel {
+            if l.len() as u64 != layers * w * h * texel {
                 return Err(Error::Invalid {
                     what: format!("texture {name:?} level {i}"),
-                    why: format!("{} bytes given, {} expected for {w}x{h}", l.len(), w * h * texel),
+                    why: format!(
+                        "{} bytes given, {} expected for {layers} layer(s) of {w}x{h}",
+                        l.len(),
+                        layers * w * h * texel
+                    ),
                 });
             }
             // Copies need texel-aligned offsets; 16 covers every format here.
@@ -147,6 +176,7 @@ impl Uploads {
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                 mip_levels: levels.len() as u32,
                 samples: vk::SampleCountFlags::TYPE_1,
+                cube,
             },
         )?;
         let regions = offsets
@@ -160,7 +190,7 @@ impl Uploads {
                             .aspect_mask(vk::ImageAspectFlags::COLOR)
                             .mip_level(i as u32)
                             .base_array_layer(0)
-                            .layer_count(1),
+                            .layer_count(layers as u32),
                     )
                     .image_extent(vk::Extent3D {
                         width: (width >> i).max(1),

@@ -32,6 +32,7 @@ fn clear_and_read(ctx: &Arc<Context>, format: ColorFormat, value: [f32; 4]) -> I
             usage: vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
             mip_levels: 1,
             samples: vk::SampleCountFlags::TYPE_1,
+            cube: false,
         },
     )
     .unwrap();
