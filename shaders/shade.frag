@@ -37,6 +37,11 @@ const bool HAS_CLEARCOAT_NORMAL_TEX = (PBR_EXT & 16u) != 0u;
 const bool HAS_SPECULAR_TEX = (PBR_EXT & 32u) != 0u;
 const bool HAS_SPECULAR_COLOR_TEX = (PBR_EXT & 64u) != 0u;
 const bool NO_BASE_NORMAL_TEX = (PBR_EXT & 128u) != 0u;
+// Specular anti-aliasing (SpecularAa::bits): Toksvig's factor from the normal map's mip lengths
+// (alpha), and screen-space geometric widening from the normal's derivatives.
+layout(constant_id = 19) const uint SPECULAR_AA = 0u;
+const bool AA_TOKSVIG = (SPECULAR_AA & 1u) != 0u;
+const bool AA_GEOMETRIC = (SPECULAR_AA & 2u) != 0u;
 
 layout(location = 0) out vec4 out_color;
 
@@ -112,6 +117,35 @@ vec2 slot_grad(uint s, vec2 g) {
         return g;
     }
     return vec2(dot(material.uv_xform[2u * s].xy, g), dot(material.uv_xform[2u * s + 1u].xy, g));
+}
+
+// Toksvig (2005, "Mipmapping Normal Maps"): an averaged normal of length |n̄| < 1 stands for a
+// spread of normals; a Blinn-Phong lobe of exponent s then widens to s·ft with ft = |n̄| / (|n̄| +
+// s(1 − |n̄|)). GGX's α² maps to s = 2/α² − 2 (Walter et al. 2007) and back.
+float toksvig_alpha2(float a2, float len) {
+    float s = 2.0 / max(a2, 1e-6) - 2.0;
+    // Guard: a length of 0 (opposing normals averaged away) is the widest lobe.
+    float ft = len / max(len + s * (1.0 - len), 1e-6);
+    return 2.0 / (ft * s + 2.0);
+}
+
+// Tokuyoshi and Kaplanyan (2019, "Improved Geometric Specular Antialiasing"): the normal's
+// screen-space variance, σ² (|∂n/∂x|² + |∂n/∂y|²) with σ² = 0.15, widens α² by up to κ = 0.2
+// (the defaults Filament ships).
+float geometric_alpha2(float a2, vec3 dx, vec3 dy) {
+    float variance = 0.15 * (dot(dx, dx) + dot(dy, dy));
+    return clamp(a2 + min(2.0 * variance, 0.2), 0.0, 1.0);
+}
+
+// α² after the material's specular anti-aliasing (`specular_aa`).
+float filtered_alpha2(float a2, float len, vec3 dx, vec3 dy) {
+    if (AA_TOKSVIG) {
+        a2 = toksvig_alpha2(a2, clamp(len, 0.0, 1.0));
+    }
+    if (AA_GEOMETRIC) {
+        a2 = geometric_alpha2(a2, dx, dy);
+    }
+    return a2;
 }
 
 // A direction from the shading frame (tangent space for a tangent map) to world space, unit
@@ -221,13 +255,20 @@ void main() {
     vec3 ma = material.ambient.rgb * albedo;
     vec3 ms = material.specular.rgb;
     float sh = material.specular.w;
+    // The length of the averaged normal under this pixel: each mip's alpha is its texels' mean
+    // unit-normal length (tessera_normalmap::mips), filtered like the mips. The decoded RGB's own
+    // length is not used: 8-bit rounding alone shortens it by up to 0.4%, which Toksvig reads as
+    // a spread wide enough to blur a roughness-0.12 mirror to 0.35.
+    float normal_len = 1.0;
 
 #if NM == NM_TANGENT
     // (n + 1) / 2 decoded; params.y flips green for DirectX-style maps; the glTF normal scale
     // tilts x and y only.
     vec3 n = vec3(0.0, 0.0, 1.0);
     if (!NO_BASE_NORMAL_TEX) {
-        n = SAMPLE(normal_tex, SLOT_NORMAL).xyz * 2.0 - 1.0;
+        vec4 nt = SAMPLE(normal_tex, SLOT_NORMAL);
+        n = nt.xyz * 2.0 - 1.0;
+        normal_len = nt.a;
         n.y *= material.params.y;
         if (TEXTURE_TRANSFORM) {
             // The map's axes follow the transformed UVs; the frame follows the untransformed ones.
@@ -248,7 +289,9 @@ void main() {
     // Guard: the eye on the surface (tests/hard_cases/eye_grazing.toml).
     vec3 v = safe_normalize(v_view_ts, vec3(0.0, 0.0, 1.0));
 #elif NM == NM_OBJECT
-    vec3 n_obj = SAMPLE(normal_tex, SLOT_NORMAL).xyz * 2.0 - 1.0;
+    vec4 nt = SAMPLE(normal_tex, SLOT_NORMAL);
+    vec3 n_obj = nt.xyz * 2.0 - 1.0;
+    normal_len = nt.a;
     // Guard: filtering between opposing texels averages to zero.
     vec3 n = safe_normalize(mat3(objects[v_object].normal_matrix) * n_obj, vec3(0.0, 1.0, 0.0));
     // Guard: the eye on the surface.
@@ -273,6 +316,13 @@ void main() {
     bool hemi = frame.ground_light.w > 0.5;
     vec3 n_world = to_world(n);
     float n_up = n_world.y;
+    // Derivatives in uniform control flow, before any branch on the material.
+    vec3 n_dx = dFdx(n_world);
+    vec3 n_dy = dFdy(n_world);
+    if (!PBR && SPECULAR_AA != 0u) {
+        // Phong's exponent as a GGX width and back: α² = 2 / (s_h + 2).
+        sh = max(2.0 / filtered_alpha2(2.0 / (sh + 2.0), normal_len, n_dx, n_dy) - 2.0, 1.0);
+    }
     vec3 color = (hemi ? hemisphere(n_up, 1.0) : frame.ambient_light.rgb) * ma + emissive;
     // glTF metallic-roughness: base colour, metallic (B) and roughness (G) times their factors,
     // occlusion (R) on the environment term only, as glTF defines it.
@@ -303,6 +353,11 @@ void main() {
         f0_d = min(f0_d, vec3(1.0));
         // Guard: GGX is undefined at roughness 0 (a mirror's delta lobe).
         roughness = clamp(roughness, 0.03, 1.0);
+        if (SPECULAR_AA != 0u) {
+            // α = roughness², filtered as α², back to roughness.
+            float a2 = filtered_alpha2(roughness * roughness * roughness * roughness, normal_len, n_dx, n_dy);
+            roughness = clamp(sqrt(sqrt(a2)), 0.03, 1.0);
+        }
         metallic = clamp(metallic, 0.0, 1.0);
         if (CLEARCOAT) {
             coat = material.clearcoat.x * (HAS_CLEARCOAT_TEX ? SAMPLE(clearcoat_tex, SLOT_CLEARCOAT).r : 1.0);

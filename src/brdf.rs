@@ -136,6 +136,25 @@ pub fn dominant_dir(n: Vec3, v: Vec3, roughness: f32) -> Vec3 {
         .unwrap_or(mirror)
 }
 
+/// Toksvig's factor on GGX's α² (`toksvig_alpha2` in `shade.frag`): an averaged normal of
+/// length `len` < 1 widens a Blinn-Phong lobe of exponent s to s·|n̄| / (|n̄| + s(1 − |n̄|))
+/// (Toksvig 2005), with s = 2/α² − 2 (Walter et al. 2007).
+pub fn toksvig_alpha2(a2: f32, len: f32) -> f32 {
+    let s = 2.0 / a2.max(1e-6) - 2.0;
+    // A length that is no number reads as a unit normal (no widening).
+    let len = if len.is_finite() { len.clamp(0.0, 1.0) } else { 1.0 };
+    let ft = len / (len + s * (1.0 - len)).max(1e-6);
+    2.0 / (ft * s + 2.0)
+}
+
+/// Geometric specular anti-aliasing on α² (`geometric_alpha2`): the screen-space variance of
+/// the normal, 0.15 (|∂n/∂x|² + |∂n/∂y|²), widens α² by twice it, at most 0.2 (Tokuyoshi and
+/// Kaplanyan 2019, with Filament's constants).
+pub fn geometric_alpha2(a2: f32, dx: Vec3, dy: Vec3) -> f32 {
+    let variance = 0.15 * (dx.length_squared() + dy.length_squared());
+    (a2 + (2.0 * variance).min(0.2)).clamp(0.0, 1.0)
+}
+
 /// A world direction in an environment's frame, the map turned `rotation_deg` about +y
 /// (`env_dir` in `shade.frag`; counter-clockwise seen from above).
 pub fn environment_dir(d: Vec3, rotation_deg: f32) -> Vec3 {
@@ -488,5 +507,28 @@ mod tests {
         assert!((d - Vec3::X).length() < 1e-6, "{d}");
         let back = environment_dir(environment_dir(Vec3::new(0.3, 0.4, 0.5), 37.0), -37.0);
         assert!((back - Vec3::new(0.3, 0.4, 0.5)).length() < 1e-6);
+    }
+
+    /// Toksvig leaves a unit normal's lobe alone, widens it as the averaged normal shortens and
+    /// reaches the widest lobe (α² = 1) at length 0; geometric AA adds nothing on a flat surface
+    /// and at most 0.2. Both are finite for any input.
+    #[test]
+    fn specular_aa_widens_the_lobe_only_where_normals_spread() {
+        for a2 in [1e-4f32, 0.01, 0.1, 0.5] {
+            assert!((toksvig_alpha2(a2, 1.0) - a2).abs() < 1e-5 * a2.max(1e-3), "{a2}");
+            let mut last = a2;
+            for len in [0.999f32, 0.99, 0.95, 0.8, 0.5, 0.1] {
+                let w = toksvig_alpha2(a2, len);
+                assert!(w >= last - 1e-6 && w <= 1.0, "{a2} {len}: {w}");
+                last = w;
+            }
+            assert!((toksvig_alpha2(a2, 0.0) - 1.0).abs() < 1e-6);
+            assert_eq!(geometric_alpha2(a2, Vec3::ZERO, Vec3::ZERO), a2);
+            assert!((geometric_alpha2(a2, Vec3::splat(10.0), Vec3::ZERO) - (a2 + 0.2).min(1.0)).abs() < 1e-6);
+        }
+        for bad in [f32::NAN, f32::INFINITY, -1.0, 2.0] {
+            assert!(toksvig_alpha2(0.1, bad).is_finite(), "{bad}");
+        }
+        assert!(toksvig_alpha2(0.0, 0.5).is_finite());
     }
 }

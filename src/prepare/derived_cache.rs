@@ -14,7 +14,8 @@ use tessera_normalmap::{mips::Level, HeightMap, HeightSamples, NormalOptions};
 
 use super::textures::NormalLevels;
 
-const MAGIC: &[u8; 8] = b"TSRNRM01";
+// 02: the levels' alpha holds the mean unit-normal length (01 entries had 255).
+const MAGIC: &[u8; 8] = b"TSRNRM02";
 
 /// The cache key of a derived map: the height samples and every setting that shapes the result.
 pub fn key(h: &HeightMap, opts: &NormalOptions, carve: bool, bits: u8) -> u128 {

@@ -105,6 +105,8 @@ pub struct MatDesc {
     pub specular_map: Option<TexSrc>,
     pub specular_color_map: Option<TexSrc>,
     pub clearcoat: Option<CoatDesc>,
+    /// `specular_aa` (scene materials; glTF objects set it on the object).
+    pub specular_aa: tessera_pipelines::SpecularAa,
 }
 
 /// `KHR_materials_clearcoat` with its textures resolved.
@@ -229,6 +231,7 @@ impl MatDesc {
             specular_map: None,
             specular_color_map: None,
             clearcoat: None,
+            specular_aa: m.specular_aa,
         }
     }
 
@@ -359,6 +362,7 @@ impl MatDesc {
             specular_map: None,
             specular_color_map: None,
             clearcoat: None,
+            specular_aa: tessera_pipelines::SpecularAa::None,
         }
     }
 

@@ -557,6 +557,13 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         pbr_ext,
         // Set by the builder where the scene has an environment.
         environment: false,
+        specular_aa: match obj.specular_aa.unwrap_or(m.specular_aa) {
+            // Toksvig reads the normal map's mip lengths: nothing to read without one.
+            tessera_pipelines::SpecularAa::Toksvig if !has_normal => tessera_pipelines::SpecularAa::None,
+            tessera_pipelines::SpecularAa::Both if !has_normal => tessera_pipelines::SpecularAa::Geometric,
+            _ if wire_only || unlit => tessera_pipelines::SpecularAa::None,
+            aa => aa,
+        },
         uv_transform: false,
         uv1: false,
         alpha: match m.alpha_mode {

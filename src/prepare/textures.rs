@@ -476,15 +476,19 @@ pub fn upload_normal_map(
     h: u32,
     normals: Vec<[f32; 3]>,
 ) -> Result<(Image, u64)> {
+    // Alpha: each level's mean unit-normal length, for Toksvig's specular anti-aliasing.
+    let lengths = mips::mean_lengths(w, h, &normals);
     let chain = mips::normal_chain(w, h, normals);
     let name = format!("{}.normal", m.key);
     if m.normal_bits == 16 {
-        let levels = mips::encode_chain_rgba16(&chain);
+        let mut levels = mips::encode_chain_rgba16(&chain);
+        mips::set_alpha_rgba16(&mut levels, &lengths);
         let bytes: Vec<&[u8]> = levels.iter().map(|l| bytemuck::cast_slice::<u16, u8>(l)).collect();
         let total = bytes.iter().map(|b| b.len() as u64).sum();
         Ok((up.texture(&name, TextureFormat::Rgba16Unorm, w, h, &bytes)?, total))
     } else {
-        let levels = mips::encode_chain_rgba8(&chain);
+        let mut levels = mips::encode_chain_rgba8(&chain);
+        mips::set_alpha_rgba8(&mut levels, &lengths);
         let bytes: Vec<&[u8]> = levels.iter().map(|l| &l[..]).collect();
         let total = bytes.iter().map(|b| b.len() as u64).sum();
         Ok((up.texture(&name, TextureFormat::Rgba8Unorm, w, h, &bytes)?, total))

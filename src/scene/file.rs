@@ -169,6 +169,8 @@ pub(crate) enum FileStrength {
 #[serde(deny_unknown_fields)]
 pub(crate) struct FileMaterial {
     pub(crate) albedo: Option<String>,
+    /// "none" (default), "toksvig", "geometric" or "both": specular anti-aliasing.
+    pub(crate) specular_aa: Option<String>,
     #[serde(default = "ones")]
     pub(crate) diffuse: [f32; 3],
     #[serde(default = "default_specular")]
@@ -257,6 +259,8 @@ pub(crate) struct FileObject {
     pub(crate) wireframe: Option<String>,
     /// "phong" or "pbr" (default: pbr for glTF materials, phong for the scene's).
     pub(crate) shading: Option<String>,
+    /// Overrides the materials' `specular_aa` (glTF objects have no scene material).
+    pub(crate) specular_aa: Option<String>,
     pub(crate) tessellation: Option<FileTessellation>,
     /// Compute subdivision (`tessera-subdivide`): `{ mode = "cbt", target_px, max_depth }`.
     pub(crate) subdivision: Option<FileSubdivision>,

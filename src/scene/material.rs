@@ -61,6 +61,7 @@ impl Validator<'_> {
         self.unused_material_keys(name, m, matches!(normal, NormalSource::File(_)))?;
         let parallax = self.parallax(name, m, height.is_some(), &normal, normal_space)?;
         Ok(Material {
+            specular_aa: self.specular_aa(&k("specular_aa"), m.specular_aa.as_deref())?,
             normal_green_up,
             parallax,
             name: name.to_string(),

@@ -255,6 +255,8 @@ pub struct Material {
     pub normal_green_up: bool,
     /// Per-pixel ray marching in the height map instead of (never with) displacement.
     pub parallax: Option<ParallaxSpec>,
+    /// `specular_aa`: the normal map's detail filtered into the specular lobe (docs/scene-format.md).
+    pub specular_aa: tessera_pipelines::SpecularAa,
 }
 
 /// A material's parallax mapping (`parallax = …` and the `parallax_*` keys).
@@ -368,6 +370,8 @@ pub struct Object {
     pub normal_green_up: Option<bool>,
     /// `shading = "phong" | "pbr"`; `None`: pbr for glTF materials, phong for the scene's.
     pub shading: Option<Shading>,
+    /// `specular_aa` on the object: overrides its materials' (glTF objects' only way to set it).
+    pub specular_aa: Option<tessera_pipelines::SpecularAa>,
     /// `height = "…"` on a glTF object that uses the file's materials: displacement for all of
     /// them (height map, scale in metres, midlevel).
     pub gltf_height: Option<(PathBuf, f32, f32)>,

@@ -49,6 +49,11 @@ impl Validator<'_> {
             ));
         }
         Ok(Object {
+            specular_aa: o
+                .specular_aa
+                .as_deref()
+                .map(|v| self.specular_aa(&format!("objects[{i}].specular_aa"), Some(v)))
+                .transpose()?,
             gltf_height,
             shading,
             normal_green_up,

@@ -264,6 +264,24 @@ impl Validator<'_> {
         }))
     }
 
+    /// A `specular_aa` value.
+    pub(super) fn specular_aa(&self, key: &str, v: Option<&str>) -> Result<tessera_pipelines::SpecularAa, SceneError> {
+        use tessera_pipelines::SpecularAa;
+        match v {
+            None => Ok(SpecularAa::None),
+            Some(s) => self.choice(
+                key,
+                s,
+                &[
+                    ("none", SpecularAa::None),
+                    ("toksvig", SpecularAa::Toksvig),
+                    ("geometric", SpecularAa::Geometric),
+                    ("both", SpecularAa::Both),
+                ],
+            ),
+        }
+    }
+
     /// `render.tone_map` and `render.exposure`.
     fn tone(&self, r: &FileRender) -> Result<(tessera_pipelines::gpu::ToneMap, f32), SceneError> {
         use tessera_pipelines::gpu::ToneMap;

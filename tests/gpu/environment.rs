@@ -261,3 +261,56 @@ fn the_procedural_sky_lights_the_sample_models() {
     common::golden("view_damaged_helmet_environment", common::srgb(&f), GOLDEN);
     gpu.finish();
 }
+
+/// `specular_aa` runs only what it can: Toksvig needs a normal map (without one it is dropped
+/// from the effects, "both" keeps the geometric half), and on the receding glossy floor each
+/// setting changes the far field where bumps share pixels and leaves no NaN.
+#[test]
+fn specular_aa_filters_only_where_it_can() {
+    let mut gpu = Gpu::new();
+    let base = common::load("assets/scenes/glossy_receding.toml");
+    let mut frames = Vec::new();
+    for aa in ["none", "toksvig", "geometric", "both"] {
+        let mut s = base.clone();
+        s.width = 160;
+        s.height = 90;
+        for m in s.materials.values_mut() {
+            m.specular_aa = tessera::scene::Scene::parse(
+                &common::repo().join("assets/scenes/x.toml"),
+                &format!("[camera]\nposition = [0, 0, 1]\ntarget = [0, 0, 0]\n[materials.m]\nspecular_aa = \"{aa}\"\n[[objects]]\nmesh = \"quad\"\nmaterial = \"m\"\n"),
+            )
+            .unwrap()
+            .materials["m"]
+            .specular_aa;
+        }
+        let f = gpu.render(&s, &RenderOptions::default());
+        let names = &f.stats.objects[0].effects;
+        assert_eq!(
+            names.iter().any(|e| e.starts_with("specular_aa")),
+            aa != "none",
+            "{aa}: {names:?}"
+        );
+        frames.push(common::srgb(&f).clone());
+    }
+    for (i, aa) in ["toksvig", "geometric", "both"].iter().enumerate() {
+        let d = tessera::accuracy::flip_mean(&frames[0], &frames[i + 1]);
+        assert!(d > 0.005, "{aa} changes nothing: FLIP {d}");
+    }
+    // Without a normal map: Toksvig has nothing to read; "both" is the geometric half.
+    let plain = |aa: &str| {
+        format!(
+            "[render]\nwidth = 16\nheight = 16\n[camera]\nposition = [0, 0, 3]\ntarget = [0, 0, 0]\n[[lights]]\ntype = \"directional\"\ndirection = [0, 0, -1]\n[materials.m]\nmetallic = 1\nroughness = 0.2\nspecular_aa = \"{aa}\"\n[[objects]]\nmesh = \"sphere\"\nmaterial = \"m\"\nshading = \"pbr\"\n"
+        )
+    };
+    for (aa, want) in [("toksvig", None), ("both", Some("specular_aa_geometric"))] {
+        let s = tessera::scene::Scene::parse(&common::repo().join("assets/scenes/x.toml"), &plain(aa)).unwrap();
+        let f = gpu.render(&s, &RenderOptions::default());
+        let got = f.stats.objects[0]
+            .effects
+            .iter()
+            .find(|e| e.starts_with("specular_aa"))
+            .map(String::as_str);
+        assert_eq!(got, want, "{aa}");
+    }
+    gpu.finish();
+}

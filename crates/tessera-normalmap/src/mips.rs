@@ -43,6 +43,10 @@ fn halve<T: Send + Sync, U: Send>(src: &Level<T>, f: impl Fn([&T; 4]) -> U + Syn
     }
 }
 
+fn length(v: [f32; 3]) -> f32 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
 fn renormalise(v: [f32; 3]) -> [f32; 3] {
     let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     if l2 > 1e-12 && l2.is_finite() {
@@ -69,8 +73,54 @@ pub fn normal_chain(width: u32, height: u32, normals: Vec<[f32; 3]>) -> Vec<Leve
     levels
 }
 
+/// Each level's mean unit-normal length (Toksvig's |n̄|, what the normal maps' alpha holds): 1
+/// at level 0, then the length of the average of the level-0 unit normals a texel covers. The
+/// directions are renormalised level by level ([`normal_chain`]); this keeps what they lose.
+pub fn mean_lengths(width: u32, height: u32, level0: &[[f32; 3]]) -> Vec<Vec<f32>> {
+    let mut means = vec![Level {
+        width,
+        height,
+        texels: level0.iter().map(|&v| renormalise(v)).collect::<Vec<[f32; 3]>>(),
+    }];
+    while means.last().is_some_and(|l| l.width > 1 || l.height > 1) {
+        let next = halve(means.last().expect("non-empty"), |t| {
+            std::array::from_fn(|c| 0.25 * (t[0][c] + t[1][c] + t[2][c] + t[3][c]))
+        });
+        means.push(next);
+    }
+    means
+        .iter()
+        .map(|l| {
+            l.texels
+                .iter()
+                .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().min(1.0))
+                .collect()
+        })
+        .collect()
+}
+
+/// Writes `lengths` ([`mean_lengths`]) into the alpha of an encoded RGBA8 chain.
+pub fn set_alpha_rgba8(levels: &mut [Vec<u8>], lengths: &[Vec<f32>]) {
+    for (l, len) in levels.iter_mut().zip(lengths) {
+        for (t, &a) in l.chunks_exact_mut(4).zip(len) {
+            t[3] = (a * 255.0).round() as u8;
+        }
+    }
+}
+
+/// [`set_alpha_rgba8`] at 16 bits.
+pub fn set_alpha_rgba16(levels: &mut [Vec<u16>], lengths: &[Vec<f32>]) {
+    for (l, len) in levels.iter_mut().zip(lengths) {
+        for (t, &a) in l.chunks_exact_mut(4).zip(len) {
+            t[3] = (a * 65535.0).round() as u16;
+        }
+    }
+}
+
 /// The chain of an encoded RGBA8 normal map (level 0 as given, alpha 255): each level decodes
-/// the 2×2 block above it, averages, renormalises and re-encodes. Four bytes a texel are all it
+/// the 2×2 block above it, averages, renormalises and re-encodes. Alpha carries the mean
+/// unit-normal length, from the children's directions weighted by their own lengths (the
+/// mean vector, up to the rounding of each level's direction). Four bytes a texel are all it
 /// holds, where [`normal_chain`] holds twelve; the levels differ from an f32 chain's by at most
 /// the rounding of each parent level.
 pub fn normal_chain_rgba8(width: u32, height: u32, level0: Vec<[u8; 4]>) -> Vec<Level<[u8; 4]>> {
@@ -78,18 +128,30 @@ pub fn normal_chain_rgba8(width: u32, height: u32, level0: Vec<[u8; 4]>) -> Vec<
     encoded_normal_chain(width, height, level0, |t| {
         let v = renormalise(std::array::from_fn(|c| t.iter().map(|p| lut[p[c] as usize]).sum()));
         let [r, g, b] = encode_rgb8(v);
-        [r, g, b, 255]
+        let mean: [f32; 3] = std::array::from_fn(|c| {
+            t.iter()
+                .map(|p| lut[p[c] as usize] * (p[3] as f32 / 255.0))
+                .sum::<f32>()
+                * 0.25
+        });
+        [r, g, b, (length(mean).min(1.0) * 255.0).round() as u8]
     })
 }
 
-/// [`normal_chain_rgba8`] at 16 bits (alpha 65535).
+/// [`normal_chain_rgba8`] at 16 bits (level 0's alpha 65535).
 pub fn normal_chain_rgba16(width: u32, height: u32, level0: Vec<[u16; 4]>) -> Vec<Level<[u16; 4]>> {
     encoded_normal_chain(width, height, level0, |t| {
         let v = renormalise(std::array::from_fn(|c| {
             t.iter().map(|p| p[c] as f32 / 32767.5 - 1.0).sum()
         }));
         let [r, g, b] = encode_rgb16(v);
-        [r, g, b, 65535]
+        let mean: [f32; 3] = std::array::from_fn(|c| {
+            t.iter()
+                .map(|p| (p[c] as f32 / 32767.5 - 1.0) * (p[3] as f32 / 65535.0))
+                .sum::<f32>()
+                * 0.25
+        });
+        [r, g, b, (length(mean).min(1.0) * 65535.0).round() as u16]
     })
 }
 
@@ -266,7 +328,17 @@ mod tests {
                 ])
             })
             .collect();
-        let f32_chain = encode_chain_rgba8(&normal_chain(37, 23, n.clone()));
+        // Alpha: the mean unit-normal length, exact on the f32 side, carried level by level on
+        // the encoded side.
+        let lengths = mean_lengths(37, 23, &n);
+        assert!(lengths[0].iter().all(|&l| (l - 1.0).abs() < 1e-6));
+        assert!(
+            lengths.last().unwrap()[0] < 0.99,
+            "the field's normals spread: {:?}",
+            lengths.last()
+        );
+        let mut f32_chain = encode_chain_rgba8(&normal_chain(37, 23, n.clone()));
+        set_alpha_rgba8(&mut f32_chain, &lengths);
         let level0: Vec<[u8; 4]> = f32_chain[0].chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         let chain = normal_chain_rgba8(37, 23, level0);
         assert_eq!(chain.len(), f32_chain.len());
@@ -277,7 +349,8 @@ mod tests {
                 }
             }
         }
-        let f16 = encode_chain_rgba16(&normal_chain(37, 23, n));
+        let mut f16 = encode_chain_rgba16(&normal_chain(37, 23, n));
+        set_alpha_rgba16(&mut f16, &lengths);
         let level0: Vec<[u16; 4]> = f16[0].chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
         for (a, b) in normal_chain_rgba16(37, 23, level0).iter().zip(&f16) {
             for (t, u) in a.texels.iter().zip(b.chunks_exact(4)) {

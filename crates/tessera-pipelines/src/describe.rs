@@ -76,15 +76,17 @@ pub struct SpecData {
     pub normal_map_kind: u32,
     /// glTF shading extensions ([`crate::PbrExtensions::bits`]).
     pub pbr_ext: u32,
+    /// Specular anti-aliasing ([`crate::SpecularAa::bits`]).
+    pub specular_aa: u32,
     /// The leaf draw: the tree's depth (`DEPTH` in `cbt.glsl`, constant 30; 0 elsewhere).
     pub cbt_depth: u32,
 }
 
 /// The `constant_id` of each [`SpecData`] field, in field order (3 is unused).
-pub const SPEC_IDS: [u32; 19] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 30];
+pub const SPEC_IDS: [u32; 20] = [0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 30];
 
 impl SpecData {
-    pub fn values(&self) -> [u32; 19] {
+    pub fn values(&self) -> [u32; 20] {
         [
             self.albedo,
             self.specular,
@@ -104,6 +106,7 @@ impl SpecData {
             self.alpha_to_coverage,
             self.normal_map_kind,
             self.pbr_ext,
+            self.specular_aa,
             self.cbt_depth,
         ]
     }
@@ -256,6 +259,7 @@ fn spec(key: &PipelineKey) -> SpecData {
         alpha_to_coverage: key.alpha_to_coverage() as u32,
         normal_map_kind: if debug { key.normal_map.index() } else { 0 },
         pbr_ext: if wire || !key.pbr { 0 } else { key.pbr_ext.bits() },
+        specular_aa: if wire { 0 } else { key.specular_aa.bits() },
         cbt_depth: key.subdivision.map_or(0, u32::from),
     }
 }

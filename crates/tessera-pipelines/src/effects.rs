@@ -192,6 +192,39 @@ impl PbrExtensions {
     }
 }
 
+/// Filtering the normal map's detail into the specular lobe against specular aliasing
+/// (`specular_aa`): Toksvig's factor from the mips' averaged-normal length, screen-space
+/// geometric widening from the normal's derivatives, or both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SpecularAa {
+    #[default]
+    None,
+    Toksvig,
+    Geometric,
+    Both,
+}
+
+impl SpecularAa {
+    /// The specialization constant (`SPECULAR_AA` in `shade.frag`): bit 0 Toksvig, bit 1 geometric.
+    pub fn bits(self) -> u32 {
+        match self {
+            SpecularAa::None => 0,
+            SpecularAa::Toksvig => 1,
+            SpecularAa::Geometric => 2,
+            SpecularAa::Both => 3,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SpecularAa::None => "none",
+            SpecularAa::Toksvig => "toksvig",
+            SpecularAa::Geometric => "geometric",
+            SpecularAa::Both => "both",
+        }
+    }
+}
+
 /// The effects one object needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct EffectSet {
@@ -215,6 +248,8 @@ pub struct EffectSet {
     /// Image-based lighting (`[render] environment`): lit PBR parts without parallax read the
     /// prefiltered cube, the irradiance and the BRDF table (set 3) instead of `ambient`.
     pub environment: bool,
+    /// Specular anti-aliasing (Toksvig only where a normal map is read).
+    pub specular_aa: SpecularAa,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -264,6 +299,9 @@ impl EffectSet {
             v.extend(self.pbr_ext.names().into_iter().map(String::from));
             if self.environment {
                 v.push("environment".into());
+            }
+            if self.specular_aa != SpecularAa::None {
+                v.push(format!("specular_aa_{}", self.specular_aa.name()));
             }
             match self.normal_map {
                 NormalMap::None => {}
@@ -333,6 +371,7 @@ impl EffectSet {
             occlusion_texture: self.occlusion_texture,
             pbr_ext: self.pbr_ext,
             environment: self.environment,
+            specular_aa: self.specular_aa,
             specular: self.specular,
             tessellation: tess,
             subdivision: self.subdivision,
@@ -354,6 +393,7 @@ impl EffectSet {
             occlusion_texture: false,
             pbr_ext: PbrExtensions::default(),
             environment: false,
+            specular_aa: SpecularAa::None,
             specular: false,
             parallax: None,
             ..shaded
@@ -411,6 +451,7 @@ pub struct PipelineKey {
     pub pbr_ext: PbrExtensions,
     /// The fragment stage reads set 3 (the environment).
     pub environment: bool,
+    pub specular_aa: SpecularAa,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     /// The depth of the tree whose leaves `cbt.vert` draws (no vertex buffers).
@@ -514,6 +555,10 @@ impl PipelineKey {
             if self.environment {
                 s += "/environment";
             }
+            if self.specular_aa != SpecularAa::None {
+                s += "/specular_aa_";
+                s += self.specular_aa.name();
+            }
             if self.specular {
                 s += "/specular";
             }
@@ -616,6 +661,7 @@ mod tests {
             occlusion_texture: false,
             pbr_ext: PbrExtensions::default(),
             environment: false,
+            specular_aa: SpecularAa::None,
             debug_view: false,
             subdivision: None,
         };

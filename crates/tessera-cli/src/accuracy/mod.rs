@@ -27,6 +27,7 @@ pub const SWEEPS: &[&str] = &[
     "filter",
     "normalmap-vs-geometry",
     "parallax",
+    "specular-aa",
     "bake",
     "terrain",
     "terrain-4km",
@@ -43,7 +44,7 @@ pub struct AccuracyArgs {
     #[arg(long, default_value = "accuracy")]
     pub out: PathBuf,
     /// Comma-separated subset of: level, spacing, adaptive, aa, kernel, resolution, filter,
-    /// normalmap-vs-geometry, parallax, bake, terrain, terrain-4km ("kernel" and "resolution"
+    /// normalmap-vs-geometry, parallax, specular-aa, bake, terrain, terrain-4km ("kernel" and "resolution"
     /// are one sweep, kernel × map size).
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Option<Vec<String>>,
@@ -68,6 +69,10 @@ pub struct Row {
     pub knee: bool,
     pub width: u32,
     pub height: u32,
+    /// Temporal shimmer (sweeps in `run::SHIMMER`): the mean absolute change of the image over
+    /// a small camera move, this setting's and the reference's, and the change the reference
+    /// does not have (the mean absolute change of the difference from it: aliasing's share).
+    pub shimmer: Option<(f64, f64, f64)>,
 }
 
 /// A sweep: a reference scene (rendered at 2× with MSAA, downsampled) and its settings.
@@ -99,6 +104,9 @@ pub const COLUMNS: &[&str] = &[
     "knee",
     "width",
     "height",
+    "shimmer",
+    "reference_shimmer",
+    "excess_shimmer",
     "frames",
     "device",
     "driver",

@@ -40,6 +40,9 @@ pub fn csv(rows: &[Row], device: &str, driver: &str, frames: u32) -> String {
             r.knee.to_string(),
             r.width.to_string(),
             r.height.to_string(),
+            opt(r.shimmer.map(|s| s.0)),
+            opt(r.shimmer.map(|s| s.1)),
+            opt(r.shimmer.map(|s| s.2)),
             frames.to_string(),
             quote(device),
             quote(driver),
@@ -158,10 +161,17 @@ pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_sa
         if geo {
             let _ = write!(md, " geometric RMS (m) | RMS / height_scale | p99 (m) |");
         }
+        let shimmer = s.iter().any(|r| r.shimmer.is_some());
+        if shimmer {
+            let _ = write!(md, " shimmer (reference) | excess shimmer |");
+        }
         let _ = writeln!(md, " GPU ms | triangles | MiB | |");
         let _ = write!(md, "|---|---:|");
         if geo {
             let _ = write!(md, "---:|---:|---:|");
+        }
+        if shimmer {
+            let _ = write!(md, "---:|---:|");
         }
         let _ = writeln!(md, "---:|---:|---:|---|");
         for r in &s {
@@ -175,6 +185,9 @@ pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_sa
                         let _ = write!(md, " – | – | – |");
                     }
                 }
+            }
+            if let Some((own, reference, excess)) = r.shimmer {
+                let _ = write!(md, " {own:.4} ({reference:.4}) | {excess:.4} |");
             }
             let mark = match (r.pareto, r.knee) {
                 (_, true) => "★ **knee**",

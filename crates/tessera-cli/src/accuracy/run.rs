@@ -15,6 +15,79 @@ use crate::{user, Failure};
 
 /// Sweeps whose error includes the geometric error of a displaced grid.
 const GEOMETRIC: &[&str] = &["level", "spacing", "adaptive", "terrain", "terrain-4km"];
+/// Sweeps whose reference is supersampled in shading, 4×4 shaded samples per pixel (rendered
+/// at 4× the size with one sample per pixel and box-filtered down), not only by MSAA, which
+/// shades once per pixel and so keeps a shading alias.
+const SHADING_SUPERSAMPLED: &[&str] = &["specular-aa"];
+/// Sweeps that measure temporal shimmer: each row and the reference again after the camera
+/// moves [`SHIMMER_MOVE`], and the mean absolute change of the 8-bit image (0..1).
+const SHIMMER: &[&str] = &["specular-aa"];
+/// The shimmer's camera move: 1 mm sideways and 2 mm forward, about a third of a pixel's
+/// footprint on the floor 2 m from the camera (so near pixels barely change) and many bumps'
+/// width far away, where aliasing flickers.
+const SHIMMER_MOVE: glam::DVec3 = glam::DVec3::new(0.001, 0.0, -0.002);
+
+/// `s` seen from a camera moved by [`SHIMMER_MOVE`].
+fn moved(s: &Scene) -> Scene {
+    let mut m = s.clone();
+    m.camera.position += SHIMMER_MOVE;
+    m.camera.target += SHIMMER_MOVE;
+    m
+}
+
+/// The mean absolute difference of two 8-bit images, over every colour channel, in 0..1.
+fn mean_change(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let sum: u64 = a
+        .pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| {
+            (0..3)
+                .map(|c| (p.0[c] as i64 - q.0[c] as i64).unsigned_abs())
+                .sum::<u64>()
+        })
+        .sum();
+    sum as f64 / (3.0 * 255.0 * a.pixels().len().max(1) as f64)
+}
+
+/// The mean absolute change, over every colour channel in 0..1, of `a`'s difference from `r`
+/// between two frames: what changes in `a` and not in the reference (aliasing's flicker).
+fn excess_change(a0: &image::RgbaImage, a1: &image::RgbaImage, r0: &image::RgbaImage, r1: &image::RgbaImage) -> f64 {
+    let mut sum = 0i64;
+    for (((p0, p1), q0), q1) in a0.pixels().zip(a1.pixels()).zip(r0.pixels()).zip(r1.pixels()) {
+        for c in 0..3 {
+            let d = (p1.0[c] as i64 - p0.0[c] as i64) - (q1.0[c] as i64 - q0.0[c] as i64);
+            sum += d.abs();
+        }
+    }
+    sum as f64 / (3.0 * 255.0 * a0.pixels().len().max(1) as f64)
+}
+
+/// The sweep's reference image at `w × h`: the reference scene at 2× with the most MSAA, or
+/// (shading-supersampled sweeps) at 4× with one sample, box-filtered down.
+fn reference_image(
+    r: &mut Renderer,
+    scene: &Scene,
+    name: &str,
+    w: u32,
+    h: u32,
+    max_samples: u32,
+) -> Result<image::RgbaImage, Failure> {
+    let (k, samples) = if SHADING_SUPERSAMPLED.contains(&name) {
+        (4, 1)
+    } else {
+        (2, max_samples)
+    };
+    let big = r.render(
+        scene,
+        &RenderOptions {
+            width: Some(k * w),
+            height: Some(k * h),
+            samples: Some(samples),
+            ..Default::default()
+        },
+    )?;
+    Ok(accuracy::downsample(big.pixels.as_srgb8().expect("sRGB"), k))
+}
 
 fn depth_of(r: &Renderer, scene: &Scene, w: u32, h: u32) -> tessera::Result<(Vec<f32>, glam::Mat4, f32)> {
     let ctx = r.context().clone();
@@ -173,17 +246,20 @@ fn run_sweep(
     rows: &mut Vec<Row>,
 ) -> Result<(), Failure> {
     let (w, h) = size_for(&sweep.reference, a.quick);
-    // The reference: the highest setting at 2× the size with the most MSAA, box-filtered down.
-    let big = r.render(
-        &sweep.reference,
-        &RenderOptions {
-            width: Some(2 * w),
-            height: Some(2 * h),
-            samples: Some(max_samples),
-            ..Default::default()
-        },
-    )?;
-    let reference = accuracy::downsample(big.pixels.as_srgb8().expect("sRGB"), 2);
+    let reference = reference_image(r, &sweep.reference, sweep.name, w, h, max_samples)?;
+    let shimmer = SHIMMER.contains(&sweep.name);
+    let reference_moved = if shimmer {
+        Some(reference_image(
+            r,
+            &moved(&sweep.reference),
+            sweep.name,
+            w,
+            h,
+            max_samples,
+        )?)
+    } else {
+        None
+    };
     bar.inc(1);
     let grid = GEOMETRIC
         .contains(&sweep.name)
@@ -211,6 +287,23 @@ fn run_sweep(
         let timing = Timing::from_frames(f.stats.gpu_ms.get(1..).unwrap_or(&[]))
             .ok_or_else(|| user("this device's queue has no timestamps: GPU time cannot be measured"))?;
         let flip = accuracy::flip_mean(&reference, f.pixels.as_srgb8().expect("sRGB"));
+        let own_shimmer = match &reference_moved {
+            Some(r1) => {
+                let size = RenderOptions {
+                    width: Some(w),
+                    height: Some(h),
+                    ..Default::default()
+                };
+                let m = r.render(&moved(scene), &size)?;
+                let (a0, a1) = (f.pixels.as_srgb8().expect("sRGB"), m.pixels.as_srgb8().expect("sRGB"));
+                Some((
+                    mean_change(a0, a1),
+                    mean_change(&reference, r1),
+                    excess_change(a0, a1, &reference, r1),
+                ))
+            }
+            None => None,
+        };
         let geometric: Option<GeometricError> = match &grid {
             Some((map, size, repeat, scale, mid, model)) => {
                 let (depth, vp, far) = depth_of(r, scene, w, h)?;
@@ -241,6 +334,7 @@ fn run_sweep(
             knee: false,
             width: w,
             height: h,
+            shimmer: own_shimmer,
         });
         bar.inc(1);
     }

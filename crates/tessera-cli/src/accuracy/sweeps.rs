@@ -122,6 +122,9 @@ pub fn sweeps(
     if builtin && want("parallax") {
         out.push(super::scenes::parallax(quick)?);
     }
+    if builtin && want("specular-aa") {
+        out.push(specular_aa(load("assets/scenes/glossy_receding.toml")?));
+    }
     if builtin && want("bake") {
         out.push(super::scenes::bake(quick, bake_dir)?);
     }
@@ -298,6 +301,31 @@ fn filter(far_ground: &Scene) -> Sweep {
                 (tessera::scene::filter_name(f).to_string(), s)
             })
             .collect(),
+    }
+}
+
+/// Specular anti-aliasing on a glossy, normal-mapped floor receding to the horizon: every
+/// setting at one sample per pixel, against the same floor with none, shaded 16 times per pixel
+/// (`run::SHADING_SUPERSAMPLED`).
+fn specular_aa(floor: Scene) -> Sweep {
+    use tessera_pipelines::SpecularAa;
+    Sweep {
+        name: "specular-aa",
+        scene_name: name_of(&floor),
+        reference: floor.clone(),
+        configs: [
+            SpecularAa::None,
+            SpecularAa::Toksvig,
+            SpecularAa::Geometric,
+            SpecularAa::Both,
+        ]
+        .iter()
+        .map(|&aa| {
+            let mut s = floor.clone();
+            materials_mut(&mut s, |m| m.specular_aa = aa);
+            (aa.name().to_string(), s)
+        })
+        .collect(),
     }
 }
 

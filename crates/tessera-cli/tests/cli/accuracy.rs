@@ -9,7 +9,7 @@ use std::process::Command;
 use common::{parse, srgb, Gpu};
 use tessera::RenderOptions;
 
-const COLUMNS: &str = "sweep,scene,setting,flip_mean,geo_rms_m,geo_rms_rel,geo_p99_m,geo_max_m,gpu_ms_median,gpu_ms_min,gpu_ms_max,spread,noisy,triangles,bytes,pareto,knee,width,height,frames,device,driver";
+const COLUMNS: &str = "sweep,scene,setting,flip_mean,geo_rms_m,geo_rms_rel,geo_p99_m,geo_max_m,gpu_ms_median,gpu_ms_min,gpu_ms_max,spread,noisy,triangles,bytes,pareto,knee,width,height,shimmer,reference_shimmer,excess_shimmer,frames,device,driver";
 
 /// Splits a CSV line (fields may be quoted).
 fn fields(line: &str) -> Vec<String> {
@@ -106,6 +106,49 @@ fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
     }
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(report.contains("## level") && report.contains("## aa") && report.contains("★"));
+}
+
+/// The specular anti-aliasing sweep: one row per setting against a reference shaded 16 times
+/// per pixel, each with its temporal shimmer and the reference's; Toksvig's filtering (alone
+/// and with the geometric term) flickers less than no filtering under the same camera move.
+#[test]
+fn the_specular_aa_sweep_measures_error_time_and_shimmer() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["bench", "accuracy", "--quick", "--sweeps", "specular-aa", "--out"])
+        .arg(dir.path())
+        .env("TESSERA_VALIDATION", "1")
+        .env("TESSERA_PIPELINE_CACHE", "off")
+        .env("TESSERA_ENV_CACHE", dir.path().join("env"))
+        .current_dir(common::repo())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("vulkan:"), "validation messages: {err}");
+    let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    let col = |name: &str| COLUMNS.split(',').position(|c| c == name).unwrap();
+    let rows: Vec<Vec<String>> = csv.lines().skip(1).map(fields).collect();
+    let settings: Vec<&str> = rows.iter().map(|r| r[col("setting")].as_str()).collect();
+    assert_eq!(settings, ["none", "toksvig", "geometric", "both"]);
+    let num = |r: &Vec<String>, c: &str| -> f64 { r[col(c)].parse().unwrap_or_else(|_| panic!("{c} in {r:?}")) };
+    for r in &rows {
+        for c in [
+            "flip_mean",
+            "shimmer",
+            "reference_shimmer",
+            "excess_shimmer",
+            "gpu_ms_median",
+        ] {
+            assert!(num(r, c).is_finite() && num(r, c) >= 0.0, "{c} in {r:?}");
+        }
+        assert_eq!(num(r, "reference_shimmer"), num(&rows[0], "reference_shimmer"));
+    }
+    assert!(rows.iter().any(|r| r[col("pareto")] == "true"));
+    let shimmer = |i: usize| num(&rows[i], "shimmer");
+    assert!(shimmer(1) < shimmer(0) && shimmer(3) < shimmer(0), "{rows:?}");
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("## specular-aa") && report.contains("shimmer (reference)"));
 }
 
 #[test]
