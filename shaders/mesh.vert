@@ -57,4 +57,7 @@ void main() {
     // or not, any shading), so two pipelines that place a vertex alike rasterise it alike.
     precise vec4 clip = frame.view_proj * p;
     gl_Position = clip;
+    // A glTF file's POINTS are one pixel across (Vulkan needs the size written for point lists;
+    // other topologies ignore it).
+    gl_PointSize = 1.0;
 }

@@ -150,7 +150,8 @@ fn eye_of(view_proj: Mat4) -> Option<Vec3> {
 /// back-face culling leaves nothing of it.
 fn faces_away(mesh: &tessera_mesh::Mesh, q: &Part, view_proj: Mat4, origin: DVec3) -> bool {
     let e = &q.effects;
-    if e.tessellation.is_some() || e.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
+    let faced = e.primitive == tessera_pipelines::Primitive::Triangles;
+    if !faced || e.tessellation.is_some() || e.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
         return false;
     }
     let Some(eye) = eye_of(view_proj) else { return false };

@@ -428,7 +428,7 @@ impl GpuScene {
                 expected = None;
                 continue;
             }
-            if p.patch.is_none() && !culled {
+            if p.patch.is_none() && !culled && p.effects.primitive == tessera_pipelines::Primitive::Triangles {
                 static_triangles += (p.index_count / 3) as u64;
             }
             expected = match (expected, p.patch, p.expected_triangles) {

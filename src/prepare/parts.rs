@@ -116,7 +116,7 @@ pub(crate) fn build(
     for obj in &scene.objects {
         let load = Instant::now();
         b.precount(obj)?;
-        let (mut mesh, subparts) = b.load(obj)?;
+        let (mut mesh, subparts, strokes) = b.load(obj)?;
         b.phases.load_ms += crate::ms_since(load);
         b.count_patches(obj, &mesh)?;
         b.add_tangents(obj, &mut mesh, &subparts);
@@ -131,10 +131,21 @@ pub(crate) fn build(
             let part = b.part(obj, &mesh, pi, *sp, &facts, max_level)?;
             b.out.parts.push(part);
         }
-        b.out.meshes.push(mesh);
+        // A glTF file of points and lines alone has no triangle mesh to upload.
+        if !mesh.positions.is_empty() {
+            b.out.meshes.push(mesh);
+        }
+        for (si, (stroke, material)) in strokes.into_iter().enumerate() {
+            let part = b.stroke_part(obj, &stroke, subparts.len() + si, material);
+            b.out.parts.push(part);
+            b.out.meshes.push(stroke);
+        }
     }
     Ok(b.out)
 }
+
+/// An object's mesh, its parts, and a glTF file's points and lines with their materials.
+type Loaded = (Mesh, Vec<SubPart>, Vec<(Mesh, usize)>);
 
 /// Builds [`Parts`] object by object.
 struct Builder<'a> {
@@ -242,8 +253,9 @@ impl Builder<'_> {
         )
     }
 
-    /// The object's mesh, loaded or generated, and its parts.
-    fn load(&mut self, obj: &Object) -> Result<(Mesh, Vec<SubPart>)> {
+    /// The object's mesh, loaded or generated, and its parts; a glTF file's points and lines
+    /// apart, each with its material.
+    fn load(&mut self, obj: &Object) -> Result<Loaded> {
         let MeshSpec::Gltf { path } = &obj.mesh else {
             let mi = self.material_index[obj
                 .material
@@ -263,6 +275,7 @@ impl Builder<'_> {
                     count,
                     material: mi,
                 }],
+                Vec::new(),
             ));
         };
         let g = tessera_mesh::gltf::load(path, self.limits.gltf())?;
@@ -282,7 +295,53 @@ impl Builder<'_> {
                 material,
             });
         }
-        Ok((g.mesh, sub))
+        let mut strokes = Vec::with_capacity(g.strokes.len());
+        for m in &g.strokes {
+            let index = m.submeshes.first().and_then(|s| s.material);
+            let material = match &obj.material {
+                Some(n) => self.material_index[n],
+                None => self.gltf_material(obj, path, index, &g),
+            };
+            strokes.push((m.clone(), material));
+        }
+        Ok((g.mesh, sub, strokes))
+    }
+
+    /// A glTF file's points or lines: drawn as the glTF sample viewer draws them, unlit, base
+    /// colour times COLOR_0, one pixel wide, never tessellated or normal-mapped.
+    fn stroke_part(&mut self, obj: &Object, mesh: &Mesh, pi: usize, material: usize) -> Part {
+        let effects = EffectSet {
+            pbr: true,
+            pbr_ext: PbrExtensions {
+                unlit: true,
+                ..Default::default()
+            },
+            vertex_color: !mesh.colors.is_empty(),
+            primitive: match mesh.topology {
+                tessera_mesh::Topology::Points => tessera_pipelines::Primitive::Points,
+                _ => tessera_pipelines::Primitive::Lines,
+            },
+            ..Default::default()
+        };
+        Part {
+            object: obj.index,
+            part: pi,
+            mesh_index: self.out.meshes.len(),
+            first_index: 0,
+            index_count: mesh.indices.len() as u32,
+            material,
+            effects,
+            object_data: ObjectData::from_model(obj.transform.as_mat4()),
+            patch: None,
+            expected_triangles: None,
+            model: obj.transform,
+            local_bounds: mesh.bounds(),
+            pad: 0.0,
+            pad_per_scale: 0.0,
+            world_per_uv: None,
+            patch_base: 0,
+            subdivision: None,
+        }
     }
 
     /// The index of a glTF file's material `index` as this object sees it (its normal
@@ -557,6 +616,7 @@ fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
         pbr_ext,
         // Set by the builder where the scene has an environment.
         environment: false,
+        primitive: tessera_pipelines::Primitive::Triangles,
         specular_aa: match obj.specular_aa.unwrap_or(m.specular_aa) {
             // Toksvig reads the normal map's mip lengths: nothing to read without one.
             tessera_pipelines::SpecularAa::Toksvig if !has_normal => tessera_pipelines::SpecularAa::None,

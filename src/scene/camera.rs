@@ -177,8 +177,13 @@ impl Validator<'_> {
             MeshSpec::Gltf { path } => {
                 let g = tessera_mesh::gltf::load(path, self.limits.gltf())
                     .map_err(|e| self.err(format!("objects[{}].path", o.index), e.to_string()))?;
-                // The import applied the file's node transforms already.
-                g.mesh.bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO))
+                // The import applied the file's node transforms already; points and lines count.
+                g.strokes
+                    .iter()
+                    .filter_map(|s| s.bounds())
+                    .chain(g.mesh.bounds())
+                    .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+                    .unwrap_or((Vec3::ZERO, Vec3::ZERO))
             }
         })
     }

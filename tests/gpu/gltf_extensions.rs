@@ -253,3 +253,90 @@ fn spec_gloss_factors_shade_as_their_metal_rough_equivalent() {
     }
     gpu.finish();
 }
+
+/// A unit square's corners as one primitive of `mode` (glTF: 0 points, 1 lines, 2 line loop,
+/// 3 line strip), coloured by COLOR_0 and a red base colour factor.
+fn square_strokes(mode: u32) -> String {
+    let pos: [f32; 12] = [-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0];
+    let col: [f32; 16] = [1.0; 16];
+    gltf(
+        &[(bytes(&pos, F32), None), (bytes(&col, F32), None)],
+        &format!(
+            r#""accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,-1,0],"max":[1,1,0]}},
+            {{"bufferView":1,"componentType":5126,"count":4,"type":"VEC4"}}],
+            "materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[1,0,0,1]}}}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"COLOR_0":1}},"mode":{mode},"material":0}}]}}],
+            "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0"#
+        ),
+    )
+}
+
+/// Points and lines as the specification defines them: one pixel each, unlit base colour ×
+/// COLOR_0; a line loop closes, a strip does not, LINES pairs its indices; and
+/// MeshPrimitiveModes draws all seven of its primitives.
+#[test]
+fn points_and_lines_draw_as_the_spec_defines_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut gpu = Gpu::new();
+    let render = |gpu: &mut Gpu, mode: u32| {
+        std::fs::write(dir.path().join("s.gltf"), square_strokes(mode)).unwrap();
+        let text = "[render]\nwidth = 64\nheight = 64\nbackground = [0, 0, 0]\n[camera]\nposition = [0, 0, 4]\ntarget = [0, 0, 0]\nfov_y_deg = 40\n[[lights]]\ntype = \"directional\"\ndirection = [0, 0, -1]\n[[objects]]\nmesh = \"gltf\"\npath = \"s.gltf\"\n";
+        let scene = tessera::scene::Scene::parse(&dir.path().join("s.toml"), text).unwrap();
+        let f = gpu.render(&scene, &RenderOptions::default());
+        (common::srgb(&f).clone(), f.stats.objects.clone())
+    };
+    let red = |img: &image::RgbaImage| {
+        img.pixels()
+            .filter(|p| p.0[0] > 200 && p.0[1] < 30 && p.0[2] < 30)
+            .count()
+    };
+    // The left edge (x = −1) is the loop's closing segment: column 32·(1 − 1/(4·tan 20°)) ≈ 10.
+    let left_edge = |img: &image::RgbaImage| {
+        (20..44)
+            .filter(|&y| (6..15).any(|x| img.get_pixel(x, y).0[0] > 200))
+            .count()
+    };
+    let (points, e) = render(&mut gpu, 0);
+    assert!(
+        e[0].effects.contains(&"points".to_string()) && e[0].effects.contains(&"unlit".to_string()),
+        "{e:?}"
+    );
+    assert!(
+        (4..=16).contains(&red(&points)),
+        "four one-pixel points: {}",
+        red(&points)
+    );
+    let (lines, _) = render(&mut gpu, 1);
+    let (strip, _) = render(&mut gpu, 3);
+    let (looped, e) = render(&mut gpu, 2);
+    assert!(e[0].effects.contains(&"lines".to_string()));
+    assert!(left_edge(&looped) > 15, "the loop closes: {}", left_edge(&looped));
+    assert_eq!(left_edge(&strip), 0, "a strip does not close");
+    // LINES pairs (0, 1) and (2, 3): the bottom and top edges only.
+    assert_eq!(left_edge(&lines), 0);
+    assert!(
+        red(&lines) < red(&strip) && red(&strip) < red(&looped),
+        "{} {} {}",
+        red(&lines),
+        red(&strip),
+        red(&looped)
+    );
+    if let Some(f) = view(&mut gpu, "MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf") {
+        let prims: Vec<&str> = f
+            .stats
+            .objects
+            .iter()
+            .map(|o| {
+                ["points", "lines"]
+                    .into_iter()
+                    .find(|k| o.effects.iter().any(|e| e == k))
+                    .unwrap_or("triangles")
+            })
+            .collect();
+        assert_eq!(prims.iter().filter(|p| **p == "points").count(), 1, "{prims:?}");
+        assert_eq!(prims.iter().filter(|p| **p == "lines").count(), 3, "{prims:?}");
+        assert_eq!(prims.len(), 7, "{prims:?}");
+        golden("gltf_mesh_primitive_modes", common::srgb(&f), GOLDEN);
+    }
+    gpu.finish();
+}

@@ -49,6 +49,10 @@ pub enum Topology {
     QuadPatches,
     /// Three indices per patch, counter-clockwise from the front.
     TrianglePatches,
+    /// Two indices per line segment (glTF LINES; LINE_STRIP and LINE_LOOP expanded).
+    Lines,
+    /// One index per point (glTF POINTS).
+    Points,
 }
 
 impl Topology {
@@ -56,7 +60,14 @@ impl Topology {
         match self {
             Topology::Triangles | Topology::TrianglePatches => 3,
             Topology::QuadPatches => 4,
+            Topology::Lines => 2,
+            Topology::Points => 1,
         }
+    }
+
+    /// Whether primitives have faces (winding, normals, tangents).
+    pub fn has_faces(self) -> bool {
+        !matches!(self, Topology::Lines | Topology::Points)
     }
 }
 
@@ -164,7 +175,9 @@ impl Mesh {
             let d = (m3 * t.truncate()).normalize_or(t.truncate());
             *t = d.extend(t.w * flip);
         }
-        if det < 0.0 && self.topology != Topology::QuadPatches {
+        if !self.topology.has_faces() {
+            // Lines and points have no winding to keep.
+        } else if det < 0.0 && self.topology != Topology::QuadPatches {
             // A mirror reverses winding; swap two corners to keep front faces counter-clockwise.
             for tri in self.indices.chunks_exact_mut(3) {
                 tri.swap(1, 2);
@@ -210,6 +223,7 @@ impl Mesh {
                 .chunks_exact(4)
                 .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
                 .collect(),
+            Topology::Lines | Topology::Points => Vec::new(),
         }
     }
 }

@@ -173,6 +173,8 @@ fn corner_slots(m: &Mesh) -> Vec<[usize; 3]> {
         Topology::QuadPatches => (0..m.indices.len() / 4)
             .flat_map(|q| [[4 * q, 4 * q + 1, 4 * q + 2], [4 * q, 4 * q + 2, 4 * q + 3]])
             .collect(),
+        // No faces, no tangent frames.
+        Topology::Lines | Topology::Points => Vec::new(),
     }
 }
 

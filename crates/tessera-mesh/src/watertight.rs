@@ -58,6 +58,7 @@ pub fn patch_edges(topology: Topology) -> &'static [(usize, usize)] {
     match topology {
         Topology::QuadPatches => &[(0, 1), (3, 2), (0, 3), (1, 2)],
         Topology::Triangles | Topology::TrianglePatches => &[(1, 2), (0, 2), (0, 1)],
+        Topology::Lines | Topology::Points => &[],
     }
 }
 

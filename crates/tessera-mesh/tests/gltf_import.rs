@@ -190,8 +190,12 @@ fn strips_and_fans_become_lists() {
         mode: 1,
         ..Quad::default()
     };
-    let e = load(&lines.write_data_uri(d.path()), Limits::default()).unwrap_err();
-    assert!(e.to_string().contains("no triangle primitives"), "{e}");
+    // Lines alone load: no triangles, the segments apart.
+    let m = load(&lines.write_data_uri(d.path()), Limits::default()).unwrap();
+    assert!(m.mesh.positions.is_empty());
+    assert_eq!(m.strokes.len(), 1);
+    assert_eq!(m.strokes[0].topology, tessera_mesh::Topology::Lines);
+    assert_eq!(m.strokes[0].indices.len() % 2, 0);
 }
 
 #[test]

@@ -6,7 +6,7 @@
 use tessera_vk::vk;
 
 use crate::conv::{map_or_equal, map_reversed, map_stencil_format};
-use crate::effects::{Alpha, NormalMap, Pass, PipelineKey};
+use crate::effects::{Alpha, NormalMap, Pass, PipelineKey, Primitive};
 use crate::error::{Error, Result};
 use crate::shader_names as n;
 use crate::vertex::{ATTRIBUTES, COLOR_LOCATION, COLOR_STRIDE, UV1_LOCATION, UV1_STRIDE, VERTEX_STRIDE};
@@ -120,6 +120,8 @@ pub struct PipelineDesc {
     pub spec: SpecData,
     /// Control points per patch (0 without tessellation).
     pub patch_control_points: u32,
+    /// What the indices list without tessellation.
+    pub primitive: Primitive,
     pub polygon_mode: vk::PolygonMode,
     pub cull_mode: vk::CullModeFlags,
     /// Constant and slope depth bias (0 for none): overlay lines pulled toward the eye.
@@ -144,9 +146,12 @@ impl PipelineDesc {
 
     pub fn topology(&self) -> vk::PrimitiveTopology {
         if self.patch_control_points > 0 {
-            vk::PrimitiveTopology::PATCH_LIST
-        } else {
-            vk::PrimitiveTopology::TRIANGLE_LIST
+            return vk::PrimitiveTopology::PATCH_LIST;
+        }
+        match self.primitive {
+            Primitive::Triangles => vk::PrimitiveTopology::TRIANGLE_LIST,
+            Primitive::Lines => vk::PrimitiveTopology::LINE_LIST,
+            Primitive::Points => vk::PrimitiveTopology::POINT_LIST,
         }
     }
 }
@@ -278,6 +283,7 @@ pub fn describe(key: &PipelineKey) -> Result<PipelineDesc> {
         stages: stages(key)?,
         spec: spec(key),
         patch_control_points: key.tessellation.map(|t| t.domain.control_points()).unwrap_or(0),
+        primitive: key.primitive,
         polygon_mode: if wire {
             vk::PolygonMode::LINE
         } else {

@@ -225,6 +225,17 @@ impl SpecularAa {
     }
 }
 
+/// What a draw's indices list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Primitive {
+    #[default]
+    Triangles,
+    /// Line segments, one pixel wide (glTF LINES, LINE_STRIP and LINE_LOOP).
+    Lines,
+    /// Points, one pixel across (glTF POINTS).
+    Points,
+}
+
 /// The effects one object needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct EffectSet {
@@ -250,6 +261,8 @@ pub struct EffectSet {
     pub environment: bool,
     /// Specular anti-aliasing (Toksvig only where a normal map is read).
     pub specular_aa: SpecularAa,
+    /// Triangles, or a glTF file's points or lines (drawn unlit: base colour × COLOR_0).
+    pub primitive: Primitive,
     pub normal_map: NormalMap,
     pub tessellation: Option<Tessellation>,
     pub wireframe: Wireframe,
@@ -302,6 +315,11 @@ impl EffectSet {
             }
             if self.specular_aa != SpecularAa::None {
                 v.push(format!("specular_aa_{}", self.specular_aa.name()));
+            }
+            match self.primitive {
+                Primitive::Triangles => {}
+                Primitive::Lines => v.push("lines".into()),
+                Primitive::Points => v.push("points".into()),
             }
             match self.normal_map {
                 NormalMap::None => {}
@@ -372,6 +390,7 @@ impl EffectSet {
             pbr_ext: self.pbr_ext,
             environment: self.environment,
             specular_aa: self.specular_aa,
+            primitive: self.primitive,
             specular: self.specular,
             tessellation: tess,
             subdivision: self.subdivision,
@@ -452,6 +471,7 @@ pub struct PipelineKey {
     /// The fragment stage reads set 3 (the environment).
     pub environment: bool,
     pub specular_aa: SpecularAa,
+    pub primitive: Primitive,
     pub specular: bool,
     pub tessellation: Option<TessKey>,
     /// The depth of the tree whose leaves `cbt.vert` draws (no vertex buffers).
@@ -559,6 +579,11 @@ impl PipelineKey {
                 s += "/specular_aa_";
                 s += self.specular_aa.name();
             }
+            match self.primitive {
+                Primitive::Triangles => {}
+                Primitive::Lines => s += "/lines",
+                Primitive::Points => s += "/points",
+            }
             if self.specular {
                 s += "/specular";
             }
@@ -662,6 +687,7 @@ mod tests {
             pbr_ext: PbrExtensions::default(),
             environment: false,
             specular_aa: SpecularAa::None,
+            primitive: Primitive::Triangles,
             debug_view: false,
             subdivision: None,
         };

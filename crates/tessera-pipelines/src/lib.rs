@@ -39,8 +39,8 @@ pub mod vertex;
 pub use conv::{map_or_equal, map_reversed, map_stencil_format};
 pub use describe::{describe, PipelineDesc};
 pub use effects::{
-    Alpha, EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PbrExtensions, PipelineKey, SpecularAa,
-    TargetDesc, TessKey, Tessellation, Wireframe,
+    Alpha, EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PbrExtensions, PipelineKey, Primitive,
+    SpecularAa, TargetDesc, TessKey, Tessellation, Wireframe,
 };
 pub use error::{Error, Result};
 pub use layouts::{Layouts, PushConstants, TextureSlot, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};

@@ -8,7 +8,8 @@
 //!   normals and its TANGENT is ignored (glTF spec). Missing tangents are generated with
 //!   MikkTSpace when the primitive's material has a normal texture (as glTF asks); otherwise
 //!   they are only filled with cheap fallback frames, and only if another primitive has real ones.
-//! * Triangle strips and fans are converted to lists; points and lines are skipped with a warning.
+//! * Triangle strips and fans are converted to lists; points and lines are read apart
+//!   ([`Model::strokes`]): POSITION and COLOR_0, line strips and loops (closed) as segments.
 //! * Images are returned undecoded ([`ImageSource`]) so that only the ones a render needs are
 //!   decoded.
 //! * Before any accessor is read, its byte range is checked against its buffer view and the view
@@ -35,7 +36,7 @@ use crate::tangents::{self, Method};
 use crate::{Mesh, Submesh};
 use deform::Deform;
 use document::{open_document, percent_decode, read_bytes, Source};
-use primitive::read_primitive;
+use primitive::{read_primitive, Read};
 use walk::{walk, Instance, Walk, Warnings};
 
 pub use document::check_glb_header;
@@ -91,6 +92,9 @@ pub struct Model {
     pub generated: Vec<tangents::Report>,
     /// What the file asks for that Tessera ignores, one line per feature with its count.
     pub warnings: Vec<String>,
+    /// POINTS and LINES primitives (strips and loops expanded), placed in the world like the
+    /// mesh, one each with its material: [`crate::Topology::Points`] or [`crate::Topology::Lines`].
+    pub strokes: Vec<Mesh>,
 }
 
 pub use crate::MAX_COORDINATE;
@@ -158,10 +162,10 @@ pub fn load(path: &Path, limits: Limits) -> Result<Model> {
     let any_tangents = read.parts.iter().any(|(p, _)| !p.tangents.is_empty());
     let all_supplied = read.parts.iter().all(|(_, supplied)| *supplied);
     let mesh = merge(read.parts, any_tangents);
-    if mesh.positions.is_empty() {
+    if mesh.positions.is_empty() && read.strokes.is_empty() {
         return Err(Error::Gltf {
             path: path.to_path_buf(),
-            msg: "no triangle primitives in the default scene".into(),
+            msg: "no triangle primitives (nor points or lines) in the default scene".into(),
         });
     }
     Ok(Model {
@@ -171,6 +175,7 @@ pub fn load(path: &Path, limits: Limits) -> Result<Model> {
         tangents_supplied: all_supplied && any_tangents,
         generated: read.generated,
         warnings: warn.lines(),
+        strokes: read.strokes,
     })
 }
 
@@ -315,6 +320,7 @@ fn check_triangles(ctx: &Source<'_>, document: &gltf::Document, walked: &Walk, l
 #[derive(Default)]
 struct Primitives {
     parts: Vec<(Mesh, bool)>,
+    strokes: Vec<Mesh>,
     generated: Vec<tangents::Report>,
 }
 
@@ -353,8 +359,13 @@ fn read_instance(
             mesh.name().unwrap_or(""),
             prim.index()
         );
-        let Some((mut part, supplied)) = read_primitive(ctx, &where_, &prim, materials, &deform, warn)? else {
-            continue;
+        let (mut part, supplied) = match read_primitive(ctx, &where_, &prim, materials, &deform, warn)? {
+            Read::Triangles(m, supplied) => (m, supplied),
+            Read::Strokes(mut m) => {
+                m.transform(inst.world);
+                out.strokes.push(m);
+                continue;
+            }
         };
         if part.positions.len() as u64 > limits.max_vertices {
             return Err(Error::TooLarge {

@@ -42,8 +42,15 @@ pub(crate) fn declared_triangles(prim: &gltf::Primitive<'_>) -> u64 {
     }
 }
 
-/// Reads a triangle primitive into a mesh of its own with one submesh, and whether it supplied
-/// its own tangents; `None` for points and lines, which are skipped with a warning.
+/// What one primitive reads as.
+pub(crate) enum Read {
+    /// A triangle mesh with one submesh, and whether it supplied its own tangents.
+    Triangles(Mesh, bool),
+    /// Points or line segments ([`Topology::Points`], [`Topology::Lines`]) with one submesh.
+    Strokes(Mesh),
+}
+
+/// Reads a primitive into a mesh of its own with one submesh.
 pub(crate) fn read_primitive(
     ctx: &Source<'_>,
     where_: &str,
@@ -51,13 +58,11 @@ pub(crate) fn read_primitive(
     materials: &[Material],
     deform: &Deform,
     warn: &mut Warnings,
-) -> Result<Option<(Mesh, bool)>> {
+) -> Result<Read> {
     use gltf::mesh::Mode;
     let mode = prim.mode();
     if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-        log::warn!("{}: {where_}: {mode:?} primitives are skipped", ctx.path.display());
-        warn.add(format!("{mode:?} primitives are skipped (Tessera draws triangles)"));
-        return Ok(None);
+        return read_strokes(ctx, where_, prim, deform, warn).map(Read::Strokes);
     }
     let material = prim.material().index();
     let sets = uv_sets(ctx, where_, material.and_then(|i| materials.get(i)))?;
@@ -65,7 +70,65 @@ pub(crate) fn read_primitive(
     let mut a = read_attributes(ctx, where_, prim, &pos_acc, sets)?;
     apply_deform(ctx, where_, prim, deform, &mut a)?;
     let indices = read_indices(ctx, where_, prim, a.positions.len(), mode)?;
-    Ok(Some(assemble(a, indices, material)))
+    let (mesh, supplied) = assemble(a, indices, material);
+    Ok(Read::Triangles(mesh, supplied))
+}
+
+/// A points or lines primitive: POSITION and COLOR_0 (textures, normals and morph targets mean
+/// nothing to what the spec leaves unlit), strips and loops as segment lists, the loop closed.
+fn read_strokes(
+    ctx: &Source<'_>,
+    where_: &str,
+    prim: &gltf::Primitive<'_>,
+    deform: &Deform,
+    warn: &mut Warnings,
+) -> Result<Mesh> {
+    use gltf::mesh::Mode;
+    let pos_acc = check_accessors(ctx, where_, prim, [false, false])?;
+    let mut a = read_attributes(ctx, where_, prim, &pos_acc, [false, false])?;
+    if deform.joints.is_some() || prim.morph_targets().len() > 0 {
+        warn.add(
+            "points and lines are drawn at their base positions (skins and morph targets are not applied to them)"
+                .into(),
+        );
+    }
+    let n = a.positions.len();
+    let mode = prim.mode();
+    let list = read_raw_indices(ctx, where_, prim, n)?;
+    let (indices, topology) = match mode {
+        Mode::Points => (list, Topology::Points),
+        Mode::Lines => (list.chunks_exact(2).flatten().copied().collect(), Topology::Lines),
+        Mode::LineStrip => (list.windows(2).flatten().copied().collect(), Topology::Lines),
+        _ => {
+            // LINE_LOOP: the strip, then the last vertex back to the first.
+            let mut v: Vec<u32> = list.windows(2).flatten().copied().collect();
+            if list.len() > 1 {
+                v.extend([list[list.len() - 1], list[0]]);
+            }
+            (v, Topology::Lines)
+        }
+    };
+    let uvs = if a.uvs.len() == n {
+        std::mem::take(&mut a.uvs)
+    } else {
+        vec![Vec2::ZERO; n]
+    };
+    let count = indices.len() as u32;
+    Ok(Mesh {
+        positions: a.positions,
+        normals: vec![Vec3::Z; n],
+        uvs,
+        uvs1: Vec::new(),
+        tangents: Vec::new(),
+        colors: a.colors,
+        indices,
+        topology,
+        submeshes: vec![Submesh {
+            first_index: 0,
+            index_count: count,
+            material: prim.material().index(),
+        }],
+    })
 }
 
 /// Checks every accessor the primitive reads against its buffers and POSITION's count;
@@ -224,15 +287,9 @@ fn apply_deform(
     Ok(())
 }
 
-/// The primitive's triangles as a list (strips and fans converted), each index in range.
-fn read_indices(
-    ctx: &Source<'_>,
-    where_: &str,
-    prim: &gltf::Primitive<'_>,
-    n: usize,
-    mode: gltf::mesh::Mode,
-) -> Result<Vec<u32>> {
-    use gltf::mesh::Mode;
+/// The primitive's indices as the file gives them (0..n without an accessor), each checked
+/// against its type and the vertex count.
+fn read_raw_indices(ctx: &Source<'_>, where_: &str, prim: &gltf::Primitive<'_>, n: usize) -> Result<Vec<u32>> {
     // The gltf crate reaches `unreachable!()` for indices of another component type.
     if let Some(a) = prim.indices() {
         use gltf::accessor::{DataType, Dimensions};
@@ -258,6 +315,19 @@ fn read_indices(
     if let Some((k, &v)) = raw.iter().enumerate().find(|(_, &v)| v as usize >= n) {
         return Err(ctx.prim_err(where_, format!("index {k} is {v}, out of range for {n} vertices")));
     }
+    Ok(raw)
+}
+
+/// The primitive's triangles as a list (strips and fans converted), each index in range.
+fn read_indices(
+    ctx: &Source<'_>,
+    where_: &str,
+    prim: &gltf::Primitive<'_>,
+    n: usize,
+    mode: gltf::mesh::Mode,
+) -> Result<Vec<u32>> {
+    use gltf::mesh::Mode;
+    let raw = read_raw_indices(ctx, where_, prim, n)?;
     Ok(match mode {
         Mode::Triangles => raw.chunks_exact(3).flatten().copied().collect(),
         Mode::TriangleStrip => (2..raw.len())
