@@ -17,8 +17,12 @@ use tessera_vk::{Context, ContextDesc, Validation};
 const SCENE: &str = "assets/scenes/paved_ground.toml";
 
 fn run(o: EngineOptions) -> EngineReport {
+    run_scene(SCENE, o)
+}
+
+fn run_scene(scene: &str, o: EngineOptions) -> EngineReport {
     let _ = env_logger::builder().is_test(true).try_init();
-    let r = example::run(&common::repo().join(SCENE), &o).unwrap_or_else(|e| panic!("engine: {e}"));
+    let r = example::run(&common::repo().join(scene), &o).unwrap_or_else(|e| panic!("engine: {e}"));
     assert!(
         r.messages.is_empty(),
         "the engine's messenger saw {} message(s):\n{}",
@@ -30,6 +34,10 @@ fn run(o: EngineOptions) -> EngineReport {
 
 /// `tessera render` of the scene from each of the engine's cameras, at the engine's size.
 fn offscreen(r: &EngineReport, o: &EngineOptions) -> Vec<image::RgbaImage> {
+    offscreen_scene(SCENE, r, o)
+}
+
+fn offscreen_scene(scene: &str, r: &EngineReport, o: &EngineOptions) -> Vec<image::RgbaImage> {
     let ctx = Arc::new(
         Context::new(&ContextDesc {
             validation: Validation::On,
@@ -39,7 +47,7 @@ fn offscreen(r: &EngineReport, o: &EngineOptions) -> Vec<image::RgbaImage> {
     );
     let log = ctx.message_log();
     let mut renderer = tessera::Renderer::new(&ctx).unwrap();
-    let base = common::load(SCENE);
+    let base = common::load(scene);
     let frames = r
         .cameras
         .iter()
@@ -98,6 +106,31 @@ fn engine_frames_equal_tessera_render_and_later_frames_create_nothing() {
         first.allocations > 0 && first.objects > 0 && first.upload_bytes > 0,
         "{first:?}"
     );
+}
+
+/// Image-based lighting through the embedding API: the engine's frames of a scene with an
+/// environment (set 3 bound inside `GpuScene::record`, the engine's own state rebound after)
+/// equal `tessera render`'s, with the engine's messenger silent.
+#[test]
+fn an_environment_lights_the_engines_frames_as_it_lights_tessera_render() {
+    let scene = "assets/scenes/metal_bricks_environment.toml";
+    let o = EngineOptions {
+        own_object: true,
+        frames: 2,
+        ..Default::default()
+    };
+    let r = run_scene(scene, o);
+    let plain = EngineOptions { own_object: false, ..o };
+    let r2 = run_scene(scene, plain);
+    for (i, (engine, reference)) in r2.frames.iter().zip(offscreen_scene(scene, &r2, &plain)).enumerate() {
+        assert!(
+            engine.as_raw() == reference.as_raw(),
+            "frame {i}: the engine's image differs from tessera render's ({:?})",
+            tessera::testing::flip_stats(&reference, engine, 0.99)
+        );
+    }
+    // With its own box drawn in the same pass, the engine's messenger stays silent too.
+    assert_eq!(r.frames.len(), 2);
 }
 
 #[test]

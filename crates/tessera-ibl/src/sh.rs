@@ -52,9 +52,10 @@ pub fn eval_sh9(c: &[Vec3; 9], n: Vec3) -> Vec3 {
 mod tests {
     use super::*;
 
-    /// A uniform environment's irradiance over π is its radiance, from every side; a sky/ground
-    /// split matches the exact cosine integral within 3% of the contrast (the known ringing of
-    /// nine coefficients at a sharp horizon).
+    /// A uniform environment's irradiance over π is its radiance, from every side; a bright
+    /// upper hemisphere's, (1 + n_y)/2, is linear in n and so exact in nine coefficients; the
+    /// procedural sky with its sun (radiance 60 in a 2° disk) against a quadrature of the
+    /// cosine over every texel: within 2.5% of the result plus 0.01 (the sun rings).
     #[test]
     fn irradiance_matches_the_cosine_integral() {
         let u = irradiance_sh9(&Equirect::uniform(Vec3::splat(0.7), 64));
@@ -75,7 +76,37 @@ mod tests {
             let exact = 0.5 + 0.5 * n.y; // E/π of a bright upper hemisphere
             worst = worst.max((eval_sh9(&c, n).x - exact).abs());
         }
-        println!("SH9 vs exact, sharp horizon: {worst:.4}");
-        assert!(worst < 0.03, "{worst}");
+        assert!(worst < 1e-3, "{worst}");
+        let sky = Equirect::procedural(256);
+        let c = irradiance_sh9(&sky);
+        let mut worst = 0.0f32;
+        for n in [
+            Vec3::Y,
+            -Vec3::Y,
+            Vec3::X,
+            Vec3::new(0.5, 0.35, -0.7).normalize(),
+            Vec3::new(-0.3, 0.2, 0.9).normalize(),
+        ] {
+            let mut e = Vec3::ZERO;
+            for y in 0..sky.height {
+                let dw = sky.texel_solid_angle(y);
+                for x in 0..sky.width {
+                    let d = uv_to_dir(
+                        (x as f32 + 0.5) / sky.width as f32,
+                        (y as f32 + 0.5) / sky.height as f32,
+                    );
+                    e += sky.texels[(y * sky.width + x) as usize] * n.dot(d).max(0.0) * dw;
+                }
+            }
+            let exact = e / std::f32::consts::PI;
+            let got = eval_sh9(&c, n);
+            let err = (got - exact).abs().max_element() / (exact.max_element() + 0.4);
+            worst = worst.max(err);
+            assert!(
+                (got - exact).abs().max_element() <= 0.025 * exact.max_element() + 0.01,
+                "{n}: {got} vs {exact}"
+            );
+        }
+        println!("SH9 vs quadrature, procedural sky: worst {worst:.4}");
     }
 }
