@@ -11,25 +11,9 @@ pub fn fresnel_schlick(f0: Vec3, vdh: f32) -> Vec3 {
     f0 + (Vec3::ONE - f0) * (1.0 - vdh.clamp(0.0, 1.0)).powi(5)
 }
 
-/// GGX distribution, `a = roughness²`.
-pub fn ggx_d(ndh: f32, a: f32) -> f32 {
-    let a2 = a * a;
-    let f = ndh * ndh * (a2 - 1.0) + 1.0;
-    a2 / (PI * f * f)
-}
-
-/// Height-correlated Smith visibility `V = G / (4 |n·l| |n·v|)`.
-pub fn smith_v(ndl: f32, ndv: f32, a: f32) -> f32 {
-    let a2 = a * a;
-    let gl = ndv * (ndl * ndl * (1.0 - a2) + a2).sqrt();
-    let gv = ndl * (ndv * ndv * (1.0 - a2) + a2).sqrt();
-    let s = gl + gv;
-    if s > 0.0 {
-        0.5 / s
-    } else {
-        0.0
-    }
-}
+/// GGX distribution and height-correlated Smith visibility: one definition, shared with the
+/// environment precomputation that integrates them.
+pub use tessera_ibl::{ggx_d, smith_v};
 
 /// The dielectric part of a glTF material: its F0 (`KHR_materials_ior`, tinted by
 /// `KHR_materials_specular`'s colour) and its specular weight (`KHR_materials_specular`).

@@ -6,8 +6,10 @@
 //! device memory is host memory, so the textures themselves (1×) and their staging copies (1×,
 //! until the upload's one submit) are in the process; the decoded image, the height map and
 //! the mip chains being built are the rest. Measured on lavapipe (Mesa 22.3) with the `tessera`
-//! binary: 1.51 GB peak for 716 MB of textures.
+//! binary: 1.51 GB peak for 716 MB of textures; in this test, 1.54 GB (1.65× over its start).
 
+#[path = "../benches/common/mod.rs"]
+mod bench;
 mod common;
 
 use std::io::Write as _;
@@ -21,59 +23,19 @@ fn peak_rss_bytes() -> u64 {
         * 1024
 }
 
-/// A colour image with relief in every channel: smooth waves and a fine grain, deterministic.
-fn albedo(size: u32) -> image::RgbImage {
-    image::RgbImage::from_fn(size, size, |x, y| {
-        let (fx, fy) = (x as f32, y as f32);
-        let grain = ((x.wrapping_mul(2_654_435_761) ^ y.wrapping_mul(40_503)) >> 27) as f32;
-        image::Rgb([
-            (128.0 + 60.0 * (fx / 37.0).sin() + 40.0 * (fy / 23.0).cos() + grain) as u8,
-            (120.0 + 50.0 * ((fx + fy) / 51.0).sin() + grain) as u8,
-            (100.0 + 40.0 * ((fx - fy) / 29.0).cos() + grain) as u8,
-        ])
-    })
-}
-
 #[test]
 fn preparing_an_8192_derived_material_peaks_within_two_and_a_half_times_its_texture_bytes() {
     const SIZE: u32 = 8192;
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("albedo.png");
     let encoded = tessera_png::encode(
-        &image::DynamicImage::ImageRgb8(albedo(SIZE)),
+        &image::DynamicImage::ImageRgb8(bench::relief_albedo(SIZE)),
         tessera_png::Compression::Fast,
     )
     .unwrap();
     std::fs::write(&png, encoded).unwrap();
     let scene_path = dir.path().join("scene.toml");
-    let text = r#"
-[render]
-width = 64
-height = 64
-
-[camera]
-position = [0.0, 3.0, 3.0]
-target = [0.0, 0.0, 0.0]
-fov_y_deg = 45
-
-[[lights]]
-position = [-3.0, 3.0, 3.5]
-intensity = 30.0
-
-[materials.m]
-albedo = "albedo.png"
-height = "albedo.png"
-height_scale = 0.05
-normal_map = "derive"
-
-[limits]
-max_texels = 100000000
-
-[[objects]]
-mesh = "grid"
-size = [4.0, 4.0]
-material = "m"
-"#;
+    let text = bench::DERIVED_MATERIAL_SCENE;
     std::fs::File::create(&scene_path)
         .unwrap()
         .write_all(text.as_bytes())

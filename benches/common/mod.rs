@@ -53,3 +53,49 @@ pub fn publish(name: &str, md: &str) {
     let _ = std::fs::create_dir_all(&dir);
     let _ = std::fs::write(dir.join(format!("{name}.md")), md);
 }
+
+/// A colour image with relief in every channel, smooth waves and a fine grain, deterministic:
+/// the albedo that is also the height map of the large derived material (the prepare benchmark
+/// and `tests/prepare_memory.rs`).
+pub fn relief_albedo(size: u32) -> image::RgbImage {
+    image::RgbImage::from_fn(size, size, |x, y| {
+        let (fx, fy) = (x as f32, y as f32);
+        let grain = ((x.wrapping_mul(2_654_435_761) ^ y.wrapping_mul(40_503)) >> 27) as f32;
+        image::Rgb([
+            (128.0 + 60.0 * (fx / 37.0).sin() + 40.0 * (fy / 23.0).cos() + grain) as u8,
+            (120.0 + 50.0 * ((fx + fy) / 51.0).sin() + grain) as u8,
+            (100.0 + 40.0 * ((fx - fy) / 29.0).cos() + grain) as u8,
+        ])
+    })
+}
+
+/// The scene of the large derived material: `albedo.png` as both albedo and height map, its
+/// normal map derived, on a grid rendered at 64×64.
+pub const DERIVED_MATERIAL_SCENE: &str = r#"
+[render]
+width = 64
+height = 64
+
+[camera]
+position = [0.0, 3.0, 3.0]
+target = [0.0, 0.0, 0.0]
+fov_y_deg = 45
+
+[[lights]]
+position = [-3.0, 3.0, 3.5]
+intensity = 30.0
+
+[materials.m]
+albedo = "albedo.png"
+height = "albedo.png"
+height_scale = 0.05
+normal_map = "derive"
+
+[limits]
+max_texels = 300000000
+
+[[objects]]
+mesh = "grid"
+size = [4.0, 4.0]
+material = "m"
+"#;

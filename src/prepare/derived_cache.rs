@@ -10,9 +10,7 @@
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use tessera_normalmap::{mips::Level, HeightMap, HeightSamples, NormalOptions};
-
-use super::textures::NormalLevels;
+use tessera_normalmap::{HeightMap, HeightSamples, NormalOptions};
 
 // 02: the levels' alpha holds the mean unit-normal length (01 entries had 255).
 const MAGIC: &[u8; 8] = b"TSRNRM02";
@@ -49,49 +47,38 @@ fn path(dir: &Path, key: u128) -> PathBuf {
 }
 
 /// The cached chain for `key`, if there is a whole, matching entry.
-pub fn load(dir: &Path, key: u128, width: u32, height: u32, bits: u8) -> Option<NormalLevels> {
-    let mut f = std::io::BufReader::new(std::fs::File::open(path(dir, key)).ok()?);
-    let mut header = [0u8; 8 + 4 + 4 + 1 + 1];
-    f.read_exact(&mut header).ok()?;
-    let u32_at = |o: usize| u32::from_le_bytes(header[o..o + 4].try_into().expect("4 bytes"));
-    if &header[..8] != MAGIC || u32_at(8) != width || u32_at(12) != height || header[16] != bits {
-        return None;
-    }
-    let count = header[17] as u32;
-    if count != mip_count(width, height) {
-        return None;
-    }
-    fn read_levels<T: bytemuck::Pod + Default>(f: &mut impl Read, w: u32, h: u32, n: u32) -> Option<Vec<Level<T>>> {
-        (0..n)
-            .map(|i| {
-                let (lw, lh) = ((w >> i).max(1), (h >> i).max(1));
-                let mut texels = vec![T::default(); (lw * lh) as usize];
-                f.read_exact(bytemuck::cast_slice_mut(&mut texels)).ok()?;
-                Some(Level {
-                    width: lw,
-                    height: lh,
-                    texels,
-                })
-            })
-            .collect()
-    }
-    let levels = if bits == 16 {
-        NormalLevels::U16(read_levels::<[u16; 4]>(&mut f, width, height, count)?)
-    } else {
-        NormalLevels::U8(read_levels::<[u8; 4]>(&mut f, width, height, count)?)
+/// Reads the entry of `key` into `levels` (a `width` × `height` chain at `bits`, laid out as the
+/// texture's levels); false on a miss or on an entry that does not match, in which case
+/// `levels` may hold part of it and must be written anew.
+pub fn load_into(dir: &Path, key: u128, width: u32, height: u32, bits: u8, levels: &mut [&mut [u8]]) -> bool {
+    let mut read = || -> Option<()> {
+        let mut f = std::io::BufReader::new(std::fs::File::open(path(dir, key)).ok()?);
+        let mut header = [0u8; 8 + 4 + 4 + 1 + 1];
+        f.read_exact(&mut header).ok()?;
+        let u32_at = |o: usize| u32::from_le_bytes(header[o..o + 4].try_into().expect("4 bytes"));
+        if &header[..8] != MAGIC || u32_at(8) != width || u32_at(12) != height || header[16] != bits {
+            return None;
+        }
+        if header[17] as u32 != mip_count(width, height) || levels.len() != header[17] as usize {
+            return None;
+        }
+        for l in levels.iter_mut() {
+            f.read_exact(l).ok()?;
+        }
+        f.read(&mut [0u8; 1]).ok().filter(|&n| n == 0)?;
+        Some(())
     };
-    // Trailing bytes mean a different layout: not this entry.
-    f.read(&mut [0u8; 1]).ok().filter(|&n| n == 0)?;
-    Some(levels)
+    read().is_some()
 }
 
 fn mip_count(w: u32, h: u32) -> u32 {
     32 - w.max(h).leading_zeros()
 }
 
-/// Stores a chain under `key`; failures are logged, never returned.
-pub fn store(dir: &Path, key: u128, width: u32, height: u32, levels: &NormalLevels) {
-    let (bits, bytes) = (levels.bits(), levels.bytes());
+/// Writes `levels` (the chain's bytes at `bits`, level 0 first) as the entry of `key`: to a
+/// temporary file renamed into place, so a reader never sees half an entry. A failure is
+/// logged, not returned: the cache is an optimisation.
+pub fn store(dir: &Path, key: u128, width: u32, height: u32, bits: u8, levels: &[&mut [u8]]) {
     let result = (|| -> std::io::Result<()> {
         std::fs::create_dir_all(dir)?;
         let mut tmp = tempfile::Builder::new().prefix(".tessera-").tempfile_in(dir)?;
@@ -100,8 +87,8 @@ pub fn store(dir: &Path, key: u128, width: u32, height: u32, levels: &NormalLeve
             w.write_all(MAGIC)?;
             w.write_all(&width.to_le_bytes())?;
             w.write_all(&height.to_le_bytes())?;
-            w.write_all(&[bits, bytes.len() as u8])?;
-            for b in &bytes {
+            w.write_all(&[bits, levels.len() as u8])?;
+            for b in levels {
                 w.write_all(b)?;
             }
             w.flush()?;
@@ -128,18 +115,32 @@ mod tests {
         }
     }
 
+    fn as_slices(v: &mut [Vec<u8>]) -> Vec<&mut [u8]> {
+        v.iter_mut().map(|b| &mut b[..]).collect()
+    }
+
     #[test]
     fn entries_round_trip_and_keys_follow_every_input() {
         let h = HeightMap::from_fn(13, 7, |x, y| ((x * 3 + y * 5) % 11) as f32 / 11.0);
         let n = tessera_normalmap::normal_map_rgba8(&h, &opts(4.0)).unwrap();
-        let levels = NormalLevels::U8(mips::normal_chain_rgba8(13, 7, n));
+        let chain = mips::normal_chain_rgba8(13, 7, n);
+        let mut bytes: Vec<Vec<u8>> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels).to_vec()).collect();
+        let want = bytes.clone();
+        let levels: Vec<&mut [u8]> = bytes.iter_mut().map(|b| &mut b[..]).collect();
+        let mut back: Vec<Vec<u8>> = want.iter().map(|b| vec![0; b.len()]).collect();
         let d = tempfile::tempdir().unwrap();
         let k = key(&h, &opts(4.0), false, 8);
-        assert!(load(d.path(), k, 13, 7, 8).is_none(), "empty cache");
-        store(d.path(), k, 13, 7, &levels);
-        let back = load(d.path(), k, 13, 7, 8).expect("a hit");
-        assert_eq!(back.bytes(), levels.bytes());
-        assert!(load(d.path(), k, 13, 7, 16).is_none(), "another depth is a miss");
+        assert!(
+            !load_into(d.path(), k, 13, 7, 8, &mut as_slices(&mut back)),
+            "empty cache"
+        );
+        store(d.path(), k, 13, 7, 8, &levels);
+        assert!(load_into(d.path(), k, 13, 7, 8, &mut as_slices(&mut back)), "a hit");
+        assert_eq!(back, want);
+        assert!(
+            !load_into(d.path(), k, 13, 7, 16, &mut as_slices(&mut back)),
+            "another depth is a miss"
+        );
         // Every input changes the key.
         let other = HeightMap::from_fn(13, 7, |x, y| ((x * 3 + y * 5) % 11) as f32 / 11.0 + 0.01);
         for k2 in [
@@ -172,8 +173,8 @@ mod tests {
         let p = path(d.path(), k);
         let bytes = std::fs::read(&p).unwrap();
         std::fs::write(&p, &bytes[..bytes.len() - 1]).unwrap();
-        assert!(load(d.path(), k, 13, 7, 8).is_none());
+        assert!(!load_into(d.path(), k, 13, 7, 8, &mut as_slices(&mut back)));
         std::fs::write(&p, [&bytes[..], &[0]].concat()).unwrap();
-        assert!(load(d.path(), k, 13, 7, 8).is_none());
+        assert!(!load_into(d.path(), k, 13, 7, 8, &mut as_slices(&mut back)));
     }
 }

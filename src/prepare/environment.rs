@@ -109,15 +109,9 @@ pub fn map_uniforms(ibl: &Ibl, env: &Environment) -> EnvironmentUniforms {
 }
 
 /// Precomputes (or reads) and uploads `env`, and writes its set.
-pub(crate) fn prepare_environment(
-    shared: &Shared,
-    env: &Environment,
-    cache: Option<&Path>,
-    up: &mut Uploads,
-) -> Result<GpuEnvironment> {
-    let t = Instant::now();
-    let (ibl, cache_hit) = precompute(env, cache)?;
-    let precompute_ms = ms_since(t);
+/// Stages the prefiltered cube (RGBA16F, six faces a level) and the split-sum table (RGBA32F),
+/// and says how many bytes they hold.
+fn upload_ibl(up: &mut Uploads, ibl: &Ibl) -> Result<(Image, Image, u64)> {
     let halves: Vec<Vec<u8>> = ibl
         .cube
         .levels
@@ -149,7 +143,20 @@ pub(crate) fn prepare_environment(
         ibl.lut_size,
         &[&table],
     )?;
-    let texture_bytes = halves.iter().map(|h| h.len() as u64).sum::<u64>() + table.len() as u64;
+    let bytes = halves.iter().map(|h| h.len() as u64).sum::<u64>() + table.len() as u64;
+    Ok((cube, lut, bytes))
+}
+
+pub(crate) fn prepare_environment(
+    shared: &Shared,
+    env: &Environment,
+    cache: Option<&Path>,
+    up: &mut Uploads,
+) -> Result<GpuEnvironment> {
+    let t = Instant::now();
+    let (ibl, cache_hit) = precompute(env, cache)?;
+    let precompute_ms = ms_since(t);
+    let (cube, lut, texture_bytes) = upload_ibl(up, &ibl)?;
     let u = map_uniforms(&ibl, env);
     let buffer = up.buffer(
         &BufferDesc {
@@ -187,15 +194,12 @@ pub(crate) fn prepare_environment(
         cube_size: ibl.cube.size,
         levels: ibl.cube.levels.len() as u32,
     };
-    log::info!(
-        "environment {}: {} in {precompute_ms:.0} ms",
-        stats.source,
-        if cache_hit {
-            "read from the cache"
-        } else {
-            "precomputed"
-        }
-    );
+    let how = if cache_hit {
+        "read from the cache"
+    } else {
+        "precomputed"
+    };
+    log::info!("environment {}: {how} in {precompute_ms:.0} ms", stats.source);
     Ok(GpuEnvironment {
         set,
         pool,

@@ -13,8 +13,8 @@ use tessera_vk::{vk, AddressMode, Image, Uploads};
 use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::parts::Parts;
 use super::textures::{
-    bake_object_space, cached_height, derived_normal_levels, height_texture_levels, normal_vectors, upload_color,
-    upload_data, upload_normal_levels, upload_normal_map, Decoded,
+    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_color, upload_data,
+    upload_derived_normal, upload_normal_map, Decoded,
 };
 use super::{PhaseTimes, PrepareOptions};
 use crate::renderer::Shared;
@@ -226,7 +226,7 @@ impl Uploader<'_> {
     }
 
     /// One material's slots, uploading in a fixed order: emissive, metallic-roughness,
-    /// occlusion, albedo, normal, height.
+    /// occlusion, the extension maps, albedo, normal, height.
     fn material(
         &mut self,
         p: &mut Parts,
@@ -244,7 +244,43 @@ impl Uploader<'_> {
             self.shared.sampler(AddressMode::Repeat, Filter::Trilinear),
         );
         let mut slots = [dummy; MATERIAL_TEXTURES];
-        let filter = m.texture_filter;
+        self.surface_maps(&m, n, &mut slots)?;
+        self.extension_maps(&m, n, &mut slots)?;
+        if n.albedo {
+            let src = m.albedo.as_ref().expect("albedo effect implies a texture");
+            let view = self.albedo(&m.key, src)?;
+            slots[TextureSlot::Albedo as usize] = (view, self.sampler(&m, OWN_ALBEDO, m.texture_filter)?);
+        }
+        if n.normal {
+            let t = Instant::now();
+            let view = self.normal_map(p, mi, n.texel_world, warnings)?;
+            self.phases.derive_ms += ms_since(t);
+            slots[TextureSlot::Normal as usize] = (view, self.sampler(&m, OWN_NORMAL, m.normal_filter)?);
+        }
+        if n.height {
+            let t = Instant::now();
+            let view = self.height_map(p, &m, n.height_mips)?;
+            self.phases.load_ms += ms_since(t);
+            slots[TextureSlot::Height as usize] = (view, self.shared.sampler(m.address, height_filter));
+        }
+        Ok(slots)
+    }
+
+    /// Uploads and keeps one colour (sRGB) or data (linear) map, timed as load.
+    fn map_slot(&mut self, m: &MatDesc, src: &TexSrc, what: &str, color: bool) -> Result<vk::ImageView> {
+        let t = Instant::now();
+        let name = format!("{}.{what}", m.key);
+        let uploaded = if color {
+            upload_color(self.up, &mut self.decoded, &name, src)?
+        } else {
+            upload_data(self.up, &mut self.decoded, &name, src)?
+        };
+        self.phases.load_ms += ms_since(t);
+        Ok(self.keep(uploaded))
+    }
+
+    /// Emissive (sRGB), metallic-roughness and occlusion (data), where the material needs them.
+    fn surface_maps(&mut self, m: &MatDesc, n: &MaterialNeeds, slots: &mut SlotViews) -> Result<()> {
         for (need, src, what, slot, own) in [
             (
                 n.emissive,
@@ -270,53 +306,30 @@ impl Uploader<'_> {
         ] {
             if need {
                 let src = src.as_ref().expect("the effect implies a texture");
-                let t = Instant::now();
-                let name = format!("{}.{what}", m.key);
-                let uploaded = match slot {
-                    TextureSlot::Emissive => upload_color(self.up, &mut self.decoded, &name, src)?,
-                    _ => upload_data(self.up, &mut self.decoded, &name, src)?,
-                };
-                self.phases.load_ms += ms_since(t);
-                slots[slot as usize] = (self.keep(uploaded), self.sampler(&m, own, filter)?);
+                let view = self.map_slot(m, src, what, slot == TextureSlot::Emissive)?;
+                slots[slot as usize] = (view, self.sampler(m, own, m.texture_filter)?);
             }
         }
-        for (i, src) in ext_maps(&m).into_iter().enumerate() {
+        Ok(())
+    }
+
+    /// The extension maps (specular, clearcoat) the material needs, in [`EXT_SLOTS`] order.
+    fn extension_maps(&mut self, m: &MatDesc, n: &MaterialNeeds, slots: &mut SlotViews) -> Result<()> {
+        for (i, src) in ext_maps(m).into_iter().enumerate() {
             if n.ext[i] {
                 let src = src.expect("the effect implies a texture");
-                let t = Instant::now();
-                let name = format!("{}.{}", m.key, EXT_NAMES[i]);
-                let uploaded = match EXT_SLOTS[i] {
-                    TextureSlot::SpecularColor => upload_color(self.up, &mut self.decoded, &name, &src)?,
-                    // The coat's normals are data: averaged, not renormalised, in their mips.
-                    _ => upload_data(self.up, &mut self.decoded, &name, &src)?,
-                };
-                self.phases.load_ms += ms_since(t);
+                // The specular colour is sRGB; the coat's normals are data: averaged, not
+                // renormalised, in their mips.
+                let view = self.map_slot(m, &src, EXT_NAMES[i], EXT_SLOTS[i] == TextureSlot::SpecularColor)?;
                 let filter = if EXT_SLOTS[i] == TextureSlot::ClearcoatNormal {
                     m.normal_filter
                 } else {
-                    filter
+                    m.texture_filter
                 };
-                slots[EXT_SLOTS[i] as usize] = (self.keep(uploaded), self.sampler(&m, OWN_EXT + i, filter)?);
+                slots[EXT_SLOTS[i] as usize] = (view, self.sampler(m, OWN_EXT + i, filter)?);
             }
         }
-        if n.albedo {
-            let src = m.albedo.as_ref().expect("albedo effect implies a texture");
-            let view = self.albedo(&m.key, src)?;
-            slots[TextureSlot::Albedo as usize] = (view, self.sampler(&m, OWN_ALBEDO, filter)?);
-        }
-        if n.normal {
-            let t = Instant::now();
-            let view = self.normal_map(p, mi, n.texel_world, warnings)?;
-            self.phases.derive_ms += ms_since(t);
-            slots[TextureSlot::Normal as usize] = (view, self.sampler(&m, OWN_NORMAL, m.normal_filter)?);
-        }
-        if n.height {
-            let t = Instant::now();
-            let view = self.height_map(p, &m, n.height_mips)?;
-            self.phases.load_ms += ms_since(t);
-            slots[TextureSlot::Height as usize] = (view, self.shared.sampler(m.address, height_filter));
-        }
-        Ok(slots)
+        Ok(())
     }
 
     /// The albedo texture of `src`, uploaded once however many materials use it.
@@ -342,15 +355,14 @@ impl Uploader<'_> {
     ) -> Result<vk::ImageView> {
         let m = &p.materials[mi];
         if m.normal_space != NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {
-            let (w, h, levels, hit) =
-                derived_normal_levels(m, texel_world, &mut p.heights, self.derived_cache, warnings)?;
+            let (image, bytes, hit) =
+                upload_derived_normal(self.up, m, texel_world, &mut p.heights, self.derived_cache, warnings)?;
             match hit {
                 Some(true) => self.cache_hits += 1,
                 Some(false) => self.cache_misses += 1,
                 None => {}
             }
-            let uploaded = upload_normal_levels(self.up, m, w, h, &levels)?;
-            return Ok(self.keep(uploaded));
+            return Ok(self.keep((image, bytes)));
         }
         let (w, h, normals) = normal_vectors(m, texel_world, &mut p.heights, &mut self.decoded, warnings)?;
         let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {

@@ -150,6 +150,16 @@ pub struct PreparedStats {
     pub phases: PhaseTimes,
 }
 
+impl PreparedStats {
+    /// Counts the environment's two textures and keeps its stats.
+    fn add_environment(&mut self, e: &EnvironmentStats) {
+        self.texture_bytes += e.texture_bytes;
+        self.textures
+            .extend(["environment.specular".to_string(), "environment.brdf_table".to_string()]);
+        self.environment = Some(e.clone());
+    }
+}
+
 /// Per-frame-in-flight data: the frame block, the object array and the set 0 that binds them.
 pub(crate) struct Slot {
     pub frame: Buffer,
@@ -281,15 +291,7 @@ impl GpuScene {
         warn_if_unlit(scene, &p, &mut warnings);
         let needs = material_needs(&p);
         let tex = upload_textures(&shared, opts, &mut p, &needs, up, &mut warnings, &mut phases)?;
-        // Only where a part reads it: a scene of Phong materials loads no environment.
-        let environment = match &scene.environment {
-            Some(e) if p.parts.iter().any(|q| q.effects.environment) => {
-                let env = prepare_environment(&shared, e, opts.environment_cache.as_deref(), up)?;
-                phases.load_ms += env.stats.precompute_ms;
-                Some(env)
-            }
-            _ => None,
-        };
+        let environment = scene_environment(&shared, scene, &p, opts, up, &mut phases)?;
         let t = Instant::now();
         let trees = build_trees(&shared, opts.frames_in_flight, &p, &tex.views, up)?;
         let geometry = upload_geometry(&p, up)?;
@@ -315,11 +317,7 @@ impl GpuScene {
         phases.total_ms = ms_since(start);
         let mut stats = prepared_stats(draws.pipelines_built, &geometry, &tex, &trees, warnings, phases);
         if let Some(e) = &environment {
-            stats.texture_bytes += e.stats.texture_bytes;
-            stats
-                .textures
-                .extend(["environment.specular".to_string(), "environment.brdf_table".to_string()]);
-            stats.environment = Some(e.stats.clone());
+            stats.add_environment(&e.stats);
         }
         let draw_count: usize = draws.part_draws.iter().map(|d| d.draws.len()).sum();
         let mut buffers = geometry.buffers;
@@ -493,5 +491,25 @@ fn warn_if_unlit(scene: &Scene, p: &parts::Parts, warnings: &mut Vec<String>) {
             "{}: the scene has no [[lights]], so it is lit by the ambient term alone; add a [[lights]] table",
             scene.file.display()
         ));
+    }
+}
+
+/// The scene's environment, prepared only where a part reads it: a scene of Phong materials
+/// loads none. Its precomputation counts as load.
+fn scene_environment(
+    shared: &Shared,
+    scene: &Scene,
+    p: &parts::Parts,
+    opts: &PrepareOptions,
+    up: &mut Uploads,
+    phases: &mut PhaseTimes,
+) -> Result<Option<GpuEnvironment>> {
+    match &scene.environment {
+        Some(e) if p.parts.iter().any(|q| q.effects.environment) => {
+            let env = prepare_environment(shared, e, opts.environment_cache.as_deref(), up)?;
+            phases.load_ms += env.stats.precompute_ms;
+            Ok(Some(env))
+        }
+        _ => Ok(None),
     }
 }

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use tessera_mesh::gltf::material_ext::spec_gloss_to_metal_rough;
-use tessera_normalmap::Limits;
+use tessera_normalmap::{linear_to_srgb, srgb_to_linear, Limits};
 
 use super::materials::TexSrc;
 use crate::Result;
@@ -53,22 +53,6 @@ impl SpecGlossSrc {
             SpecGlossOut::MetalRough => "metallic_roughness",
         };
         format!("{}#spec_gloss.{what}", of.map(TexSrc::name).unwrap_or_default())
-    }
-}
-
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-fn linear_to_srgb(c: f32) -> f32 {
-    if c <= 0.0031308 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
     }
 }
 

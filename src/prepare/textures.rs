@@ -241,49 +241,90 @@ pub fn bake_object_space(mesh: &Mesh, w: u32, h: u32, tangent: &[[f32; 3]]) -> V
     out
 }
 
-/// An image's texels as RGBA8 (alpha 255 where it has none): RGB8 is expanded in parallel, the
-/// rest through `image`'s conversions.
-fn rgba8_texels(img: &image::DynamicImage) -> Vec<[u8; 4]> {
+/// An image's texels written into `out` as RGBA8 (alpha 255 where it has none), rows in
+/// parallel; formats other than 8-bit grey, RGB and RGBA go through `image`'s conversion.
+fn rgba8_into(img: &image::DynamicImage, out: &mut [[u8; 4]]) {
+    use image::DynamicImage as D;
     use rayon::prelude::*;
-    match img {
-        image::DynamicImage::ImageRgba8(b) => bytemuck::cast_slice(b.as_raw()).to_vec(),
-        image::DynamicImage::ImageRgb8(b) => b
-            .as_raw()
-            .par_chunks_exact(3)
-            .map(|p| [p[0], p[1], p[2], 255])
-            .collect(),
-        other => bytemuck::allocation::cast_vec(other.to_rgba8().into_raw()),
+    let w = img.width() as usize;
+    fn rows<const N: usize>(src: &[u8], w: usize, out: &mut [[u8; 4]], f: impl Fn(&[u8]) -> [u8; 4] + Sync) {
+        out.par_chunks_mut(w)
+            .zip(src.par_chunks(w * N))
+            .for_each(|(o, i)| o.iter_mut().zip(i.chunks_exact(N)).for_each(|(o, p)| *o = f(p)));
     }
+    match img {
+        D::ImageRgba8(b) => rows::<4>(b.as_raw(), w, out, |p| [p[0], p[1], p[2], p[3]]),
+        D::ImageRgb8(b) => rows::<3>(b.as_raw(), w, out, |p| [p[0], p[1], p[2], 255]),
+        D::ImageLuma8(b) => rows::<1>(b.as_raw(), w, out, |p| [p[0], p[0], p[0], 255]),
+        D::ImageLumaA8(b) => rows::<2>(b.as_raw(), w, out, |p| [p[0], p[0], p[0], p[1]]),
+        other => out.copy_from_slice(bytemuck::cast_slice(other.to_rgba8().as_raw())),
+    }
+}
+
+/// A staging level's bytes as texels of `T` (the staging memory is aligned for every format).
+fn texels_mut<'a, T: bytemuck::Pod>(name: &str, level: &'a mut [u8]) -> Result<&'a mut [T]> {
+    bytemuck::try_cast_slice_mut(level).map_err(|e| {
+        Error::Vk(tessera_vk::Error::Invalid {
+            what: format!("texture {name:?}'s staging memory"),
+            why: format!("{e:?}"),
+        })
+    })
+}
+
+/// Every level of a staged texture as texels of `T`.
+fn levels_mut<'a, T: bytemuck::Pod>(name: &str, levels: &'a mut [&mut [u8]]) -> Result<Vec<&'a mut [T]>> {
+    levels.iter_mut().map(|l| texels_mut(name, l)).collect()
+}
+
+/// Uploads an 8-bit RGBA texture with its full mip chain, built by `chain` straight in the
+/// staging memory from the decoded image.
+fn upload_rgba8(
+    up: &mut Uploads,
+    dec: &mut Decoded,
+    name: &str,
+    src: &TexSrc,
+    format: TextureFormat,
+    chain: fn(u32, u32, &mut [&mut [[u8; 4]]]),
+) -> Result<(Image, u64)> {
+    let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
+    let img = dec.get(key, src)?;
+    let (w, h) = (img.width(), img.height());
+    let sizes = mips::level_texels(w, h);
+    let mut mips_ms = 0.0;
+    let image = up.texture_with(name, format, w, h, sizes.len() as u32, |levels| -> Result<()> {
+        let mut levels = levels_mut::<[u8; 4]>(name, levels)?;
+        rgba8_into(&img, levels[0]);
+        let t = std::time::Instant::now();
+        chain(w, h, &mut levels);
+        mips_ms = crate::ms_since(t);
+        Ok(())
+    })??;
+    dec.mips_ms += mips_ms;
+    Ok((image, sizes.iter().sum::<usize>() as u64 * 4))
 }
 
 /// Uploads a data texture (linear RGBA8: metallic-roughness, occlusion) with its mip chain.
 pub fn upload_data(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
-    let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
-    let img = dec.get(key, src)?;
-    let (w, h) = (img.width(), img.height());
-    let texels = rgba8_texels(&img);
-    let t = std::time::Instant::now();
-    let chain = mips::linear_rgba8_chain(w, h, texels);
-    dec.mips_ms += crate::ms_since(t);
-    let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
-    let bytes = levels.iter().map(|l| l.len() as u64).sum();
-    let image = up.texture(name, TextureFormat::Rgba8Unorm, w, h, &levels)?;
-    Ok((image, bytes))
+    upload_rgba8(
+        up,
+        dec,
+        name,
+        src,
+        TextureFormat::Rgba8Unorm,
+        mips::linear_rgba8_chain_into,
+    )
 }
 
 /// Uploads a colour texture (sRGB, with its mip chain averaged in linear light) named `name`.
 pub fn upload_color(up: &mut Uploads, dec: &mut Decoded, name: &str, src: &TexSrc) -> Result<(Image, u64)> {
-    let key = name.rsplit_once('.').map(|(k, _)| k).unwrap_or(name);
-    let img = dec.get(key, src)?;
-    let (w, h) = (img.width(), img.height());
-    let texels = rgba8_texels(&img);
-    let t = std::time::Instant::now();
-    let chain = mips::srgb_rgba8_chain(w, h, texels);
-    dec.mips_ms += crate::ms_since(t);
-    let levels: Vec<&[u8]> = chain.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect();
-    let bytes = levels.iter().map(|l| l.len() as u64).sum();
-    let image = up.texture(name, TextureFormat::Rgba8Srgb, w, h, &levels)?;
-    Ok((image, bytes))
+    upload_rgba8(
+        up,
+        dec,
+        name,
+        src,
+        TextureFormat::Rgba8Srgb,
+        mips::srgb_rgba8_chain_into,
+    )
 }
 
 /// The height map a derived normal map comes from (resampled to `normal_map_size`), the kernel's
@@ -329,96 +370,77 @@ fn derive_setup(
     Ok((hm, opts, strength[0] < 0.0))
 }
 
-/// A normal map's mip chain as it is uploaded: RGBA8 or RGBA16 texels.
-pub enum NormalLevels {
-    U8(Vec<mips::Level<[u8; 4]>>),
-    U16(Vec<mips::Level<[u16; 4]>>),
-}
-
-impl NormalLevels {
-    fn format(&self) -> TextureFormat {
-        match self {
-            NormalLevels::U8(_) => TextureFormat::Rgba8Unorm,
-            NormalLevels::U16(_) => TextureFormat::Rgba16Unorm,
-        }
-    }
-
-    /// 8 or 16 bits a channel.
-    pub fn bits(&self) -> u8 {
-        match self {
-            NormalLevels::U8(_) => 8,
-            NormalLevels::U16(_) => 16,
-        }
-    }
-
-    pub fn bytes(&self) -> Vec<&[u8]> {
-        match self {
-            NormalLevels::U8(l) => l.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect(),
-            NormalLevels::U16(l) => l.iter().map(|l| bytemuck::cast_slice(&l.texels)).collect(),
-        }
-    }
-}
-
-/// A tangent-space normal map derived from the material's height map straight into the texture
-/// format (no f32 copy of the map), with its chain built from the encoded levels; read from
-/// and stored in `cache` where one is given. The last value says whether the cache had it
-/// (`None` without a cache).
-pub fn derived_normal_levels(
+/// Uploads a tangent-space normal map derived from the material's height map, made straight
+/// in the staging memory in its texture format (RGBA8 or RGBA16: no f32 copy of the map), its
+/// chain built from the encoded levels; read from and stored in `cache` where one is given.
+/// The last value says whether the cache had it (`None` without a cache).
+pub fn upload_derived_normal(
+    up: &mut Uploads,
     m: &MatDesc,
     world_per_uv: Option<f32>,
     heights: &mut HeightCache,
     cache: Option<&Path>,
     warnings: &mut Vec<String>,
-) -> Result<(u32, u32, NormalLevels, Option<bool>)> {
+) -> Result<(Image, u64, Option<bool>)> {
     let (hm, opts, carve) = derive_setup(m, world_per_uv, heights, warnings)?;
     let (w, h) = (hm.width(), hm.height());
     let bits = if m.normal_bits == 16 { 16 } else { 8 };
-    let key = cache.map(|_| super::derived_cache::key(&hm, &opts, carve, bits));
-    if let (Some(dir), Some(k)) = (cache, key) {
-        if let Some(levels) = super::derived_cache::load(dir, k, w, h, bits) {
-            return Ok((w, h, levels, Some(true)));
+    let (format, texel) = if bits == 16 {
+        (TextureFormat::Rgba16Unorm, 8)
+    } else {
+        (TextureFormat::Rgba8Unorm, 4)
+    };
+    let cached = cache.map(|dir| (dir, super::derived_cache::key(&hm, &opts, carve, bits)));
+    let sizes = mips::level_texels(w, h);
+    let name = format!("{}.normal", m.key);
+    let mut hit = None;
+    let image = up.texture_with(&name, format, w, h, sizes.len() as u32, |levels| -> Result<()> {
+        if let Some((dir, k)) = cached {
+            let found = super::derived_cache::load_into(dir, k, w, h, bits, levels);
+            hit = Some(found);
+            if found {
+                return Ok(());
+            }
         }
-    }
-    let levels = derive_levels(&hm, &opts, carve, bits)?;
-    if let (Some(dir), Some(k)) = (cache, key) {
-        super::derived_cache::store(dir, k, w, h, &levels);
-    }
-    Ok((w, h, levels, cache.map(|_| false)))
+        derive_into(&name, &hm, &opts, carve, bits, levels)?;
+        if let Some((dir, k)) = cached {
+            super::derived_cache::store(dir, k, w, h, bits, levels);
+        }
+        Ok(())
+    })??;
+    Ok((image, sizes.iter().sum::<usize>() as u64 * texel, hit))
 }
 
-/// The derived chain at `bits` (8 or 16).
-fn derive_levels(hm: &HeightMap, opts: &NormalOptions, carve: bool, bits: u8) -> Result<NormalLevels> {
+/// The derived chain at `bits` (8 or 16) into `levels`, level 0 by the kernel.
+fn derive_into(
+    name: &str,
+    hm: &HeightMap,
+    opts: &NormalOptions,
+    carve: bool,
+    bits: u8,
+    levels: &mut [&mut [u8]],
+) -> Result<()> {
+    use rayon::prelude::*;
     let (w, h) = (hm.width(), hm.height());
     // Carving flips x and y: the code of -c is 255 - code (65535 - code), ties aside.
-    Ok(if bits == 16 {
-        let mut t = tessera_normalmap::normal_map_rgba16(hm, opts)?;
+    if bits == 16 {
+        let mut l = levels_mut::<[u16; 4]>(name, levels)?;
+        tessera_normalmap::normal_map_rgba16_into(hm, opts, l[0])?;
         if carve {
-            t.iter_mut().for_each(|p| [p[0], p[1]] = [65535 - p[0], 65535 - p[1]]);
+            l[0].par_iter_mut()
+                .for_each(|p| [p[0], p[1]] = [65535 - p[0], 65535 - p[1]]);
         }
-        NormalLevels::U16(mips::normal_chain_rgba16(w, h, t))
+        mips::normal_chain_rgba16_into(w, h, &mut l);
     } else {
-        let mut t = tessera_normalmap::normal_map_rgba8(hm, opts)?;
+        let mut l = levels_mut::<[u8; 4]>(name, levels)?;
+        tessera_normalmap::normal_map_rgba8_into(hm, opts, l[0])?;
         if carve {
-            t.iter_mut().for_each(|p| [p[0], p[1]] = [255 - p[0], 255 - p[1]]);
+            l[0].par_iter_mut()
+                .for_each(|p| [p[0], p[1]] = [255 - p[0], 255 - p[1]]);
         }
-        NormalLevels::U8(mips::normal_chain_rgba8(w, h, t))
-    })
-}
-
-/// Uploads a normal map's chain.
-pub fn upload_normal_levels(
-    up: &mut Uploads,
-    m: &MatDesc,
-    w: u32,
-    h: u32,
-    levels: &NormalLevels,
-) -> Result<(Image, u64)> {
-    let bytes = levels.bytes();
-    let total = bytes.iter().map(|b| b.len() as u64).sum();
-    Ok((
-        up.texture(&format!("{}.normal", m.key), levels.format(), w, h, &bytes)?,
-        total,
-    ))
+        mips::normal_chain_rgba8_into(w, h, &mut l);
+    }
+    Ok(())
 }
 
 /// A material's tangent-space normals: derived from its height map, or decoded from its file.

@@ -23,6 +23,12 @@ mod stats_json;
 use clap::{Parser, Subcommand};
 use tessera_vk::{Context, ContextDesc};
 
+/// Large blocks (decoded images, mip chains, meshes) get transparent huge pages: their first
+/// touch is a fault per 2 MiB instead of per 4 KiB (docs/measurements.md, "Preparing a large
+/// derived material").
+#[global_allocator]
+static ALLOC: tessera_hugepages::HugePages = tessera_hugepages::HugePages;
+
 #[derive(Parser)]
 #[command(
     name = "tessera",

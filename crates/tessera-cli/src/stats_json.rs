@@ -5,6 +5,18 @@ use serde_json::{json, Map, Value};
 
 use tessera::Stats;
 
+/// The process's peak resident set (`VmHWM` in `/proc/self/status`), where the system says.
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb = status.lines().find_map(|l| l.strip_prefix("VmHWM:"))?;
+    kb.trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .map(|k| k * 1024)
+}
+
 /// The `--stats` JSON of a render.
 pub fn to_json(s: &Stats) -> Value {
     let mut ps = Map::new();
@@ -37,6 +49,8 @@ pub fn to_json(s: &Stats) -> Value {
             "frames": s.gpu_compute_ms,
         },
         "prepare_ms": s.prepare_ms,
+        // The process's peak resident memory so far (Linux's VmHWM; null elsewhere).
+        "peak_rss_bytes": peak_rss_bytes(),
         "phases_ms": {
             "parse": s.phases_ms.parse,
             "load": s.prepared.phases.load_ms,

@@ -52,6 +52,15 @@ pub enum Error {
     #[error("--channel {0:?}: unknown channel; use luma, r, g, b or a")]
     UnknownChannel(String),
 
+    /// A caller's output buffer of the wrong size (an embedding bug, not bad input).
+    #[error("the output holds {given} values; a {width}x{height} map needs {needed}")]
+    OutputSize {
+        given: usize,
+        needed: usize,
+        width: u32,
+        height: u32,
+    },
+
     #[error("{what}: {width}x{height} is empty")]
     EmptyMap {
         what: &'static str,

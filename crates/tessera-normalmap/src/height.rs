@@ -158,7 +158,7 @@ fn check_size(path: &Path, width: u32, height: u32, limits: Limits) -> Result<()
 }
 
 /// sRGB transfer function, decode direction.
-pub(crate) fn srgb_to_linear(c: f32) -> f32 {
+pub fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.04045 {
         c / 12.92
     } else {
@@ -166,7 +166,8 @@ pub(crate) fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-pub(crate) fn linear_to_srgb(c: f32) -> f32 {
+/// sRGB transfer function, encode direction (clamped to 0..=1 first).
+pub fn linear_to_srgb(c: f32) -> f32 {
     let c = c.clamp(0.0, 1.0);
     if c <= 0.003_130_8 {
         c * 12.92

@@ -286,21 +286,41 @@ fn dispatch<P: Send + Copy + Default>(
     per_pixel: usize,
     emit: impl Fn(&[f32], &[f32], &[f32], &mut [P]) + Sync,
 ) -> Result<Vec<P>> {
+    let mut out = vec![P::default(); h.width() as usize * h.height() as usize * per_pixel];
+    dispatch_into(h, opts, per_pixel, &mut out, emit)?;
+    Ok(out)
+}
+
+/// [`dispatch`] into `out`, which must hold the map's texels × `per_pixel` values.
+fn dispatch_into<P: Send + Copy>(
+    h: &HeightMap,
+    opts: &NormalOptions,
+    per_pixel: usize,
+    out: &mut [P],
+    emit: impl Fn(&[f32], &[f32], &[f32], &mut [P]) + Sync,
+) -> Result<()> {
     opts.validate()?;
     let (w, hh) = (h.width() as usize, h.height() as usize);
-    let mut out = vec![P::default(); w * hh * per_pixel];
+    if out.len() != w * hh * per_pixel {
+        return Err(Error::OutputSize {
+            given: out.len(),
+            needed: w * hh * per_pixel,
+            width: w as u32,
+            height: hh as u32,
+        });
+    }
     let ysign = if opts.y_down { -1.0 } else { 1.0 };
     match h.samples() {
         HeightSamples::U8(d) => {
             let k = [opts.strength[0] * u8::SCALE, opts.strength[1] * u8::SCALE * ysign];
-            run(w, hh, d, opts, k, per_pixel, &mut out, emit);
+            run(w, hh, d, opts, k, per_pixel, out, emit);
         }
         HeightSamples::U16(d) => {
             let k = [opts.strength[0] * u16::SCALE, opts.strength[1] * u16::SCALE * ysign];
-            run(w, hh, d, opts, k, per_pixel, &mut out, emit);
+            run(w, hh, d, opts, k, per_pixel, out, emit);
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Unit normals, row-major, before any quantisation.
@@ -390,22 +410,37 @@ pub fn normal_map_rgb16(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<u16>>
 
 /// The normal map as RGBA8 texels (alpha 255), ready for an `R8G8B8A8_UNORM` texture.
 pub fn normal_map_rgba8(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<[u8; 4]>> {
-    dispatch(h, opts, 1, |nx, ny, nz, out: &mut [[u8; 4]]| {
-        for (((o, &x), &y), &z) in out.iter_mut().zip(nx).zip(ny).zip(nz) {
-            let [r, g, b] = encode_rgb8([x, y, z]);
-            *o = [r, g, b, 255];
-        }
-    })
+    dispatch(h, opts, 1, emit_rgba8)
+}
+
+/// [`normal_map_rgba8`] into `out` (one texel per height sample), such as a mapped staging
+/// buffer: no allocation of the map's size.
+pub fn normal_map_rgba8_into(h: &HeightMap, opts: &NormalOptions, out: &mut [[u8; 4]]) -> Result<()> {
+    dispatch_into(h, opts, 1, out, emit_rgba8)
+}
+
+fn emit_rgba8(nx: &[f32], ny: &[f32], nz: &[f32], out: &mut [[u8; 4]]) {
+    for (((o, &x), &y), &z) in out.iter_mut().zip(nx).zip(ny).zip(nz) {
+        let [r, g, b] = encode_rgb8([x, y, z]);
+        *o = [r, g, b, 255];
+    }
 }
 
 /// The normal map as RGBA16 texels (alpha 65535), ready for an `R16G16B16A16_UNORM` texture.
 pub fn normal_map_rgba16(h: &HeightMap, opts: &NormalOptions) -> Result<Vec<[u16; 4]>> {
-    dispatch(h, opts, 1, |nx, ny, nz, out: &mut [[u16; 4]]| {
-        for (((o, &x), &y), &z) in out.iter_mut().zip(nx).zip(ny).zip(nz) {
-            let [r, g, b] = encode_rgb16([x, y, z]);
-            *o = [r, g, b, 65535];
-        }
-    })
+    dispatch(h, opts, 1, emit_rgba16)
+}
+
+/// [`normal_map_rgba16`] into `out` (one texel per height sample).
+pub fn normal_map_rgba16_into(h: &HeightMap, opts: &NormalOptions, out: &mut [[u16; 4]]) -> Result<()> {
+    dispatch_into(h, opts, 1, out, emit_rgba16)
+}
+
+fn emit_rgba16(nx: &[f32], ny: &[f32], nz: &[f32], out: &mut [[u16; 4]]) {
+    for (((o, &x), &y), &z) in out.iter_mut().zip(nx).zip(ny).zip(nz) {
+        let [r, g, b] = encode_rgb16([x, y, z]);
+        *o = [r, g, b, 65535];
+    }
 }
 
 /// An interleaved RGB image at 8 or 16 bits per channel.

@@ -2,8 +2,9 @@
 
 use proptest::prelude::*;
 use tessera_normalmap::{
-    decode_rgb16, decode_rgb8, encode_rgb16, encode_rgb8, normal_map_f32, normal_map_rgb16, normal_map_rgb8, Edge,
-    Error, HeightMap, Kernel, NormalOptions, MAX_STRENGTH,
+    decode_rgb16, decode_rgb8, encode_rgb16, encode_rgb8, normal_map_f32, normal_map_rgb16, normal_map_rgb8,
+    normal_map_rgba16, normal_map_rgba16_into, normal_map_rgba8, normal_map_rgba8_into, Edge, Error, HeightMap, Kernel,
+    NormalOptions, MAX_STRENGTH,
 };
 
 fn opts(kernel: Kernel, s: f32, edge: Edge) -> NormalOptions {
@@ -50,6 +51,24 @@ fn tiny_and_odd_sizes() {
                 assert_unit(&n, &format!("{w}x{h} {k:?} {edge:?}"));
             }
         }
+    }
+    // The in-place forms write exactly what the allocating ones return, and refuse a buffer of
+    // the wrong size with an error, not a panic.
+    for (w, h) in [(1, 1), (3, 5), (17, 4)] {
+        let data: Vec<u16> = (0..w * h).map(|i| (i * 7919 % 65536) as u16).collect();
+        let map = HeightMap::from_u16(w, h, data).unwrap();
+        let o = opts(Kernel::Sobel, 3.0, Edge::Clamp);
+        let mut out8 = vec![[0u8; 4]; (w * h) as usize];
+        normal_map_rgba8_into(&map, &o, &mut out8).unwrap();
+        assert_eq!(out8, normal_map_rgba8(&map, &o).unwrap());
+        let mut out16 = vec![[0u16; 4]; (w * h) as usize];
+        normal_map_rgba16_into(&map, &o, &mut out16).unwrap();
+        assert_eq!(out16, normal_map_rgba16(&map, &o).unwrap());
+        let mut short = vec![[0u8; 4]; (w * h) as usize - 1];
+        assert!(matches!(
+            normal_map_rgba8_into(&map, &o, &mut short),
+            Err(Error::OutputSize { .. })
+        ));
     }
     // A 1-pixel image has no slope at all.
     let one = HeightMap::from_u8(1, 1, vec![200]).unwrap();

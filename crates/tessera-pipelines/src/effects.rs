@@ -277,94 +277,67 @@ pub struct EffectSet {
     pub subdivision: Option<u8>,
 }
 
+/// Pushes `name` where `on`.
+fn flag(v: &mut Vec<String>, on: bool, name: &str) {
+    if on {
+        v.push(name.into());
+    }
+}
+
 impl EffectSet {
     /// Short names of what is on, for `--stats` and logs.
     pub fn names(&self) -> Vec<String> {
         let mut v = Vec::new();
         if self.wireframe != Wireframe::Only {
-            v.push(if self.pbr { "pbr" } else { "phong" }.to_string());
-            if self.albedo_texture {
-                v.push("albedo_texture".into());
-            }
-            if self.emissive_texture {
-                v.push("emissive_texture".into());
-            }
-            if self.vertex_color {
-                v.push("vertex_color".into());
-            }
-            if self.uv_transform {
-                v.push("texture_transform".into());
-            }
-            if self.uv1 {
-                v.push("texcoord_1".into());
-            }
-            match self.alpha {
-                Alpha::Opaque => {}
-                Alpha::Mask => v.push("alpha_mask".into()),
-                Alpha::Blend => v.push("alpha_blend".into()),
-            }
-            if self.metal_rough_texture {
-                v.push("metallic_roughness_texture".into());
-            }
-            if self.occlusion_texture {
-                v.push("occlusion_texture".into());
-            }
-            v.extend(self.pbr_ext.names().into_iter().map(String::from));
-            if self.environment {
-                v.push("environment".into());
-            }
-            if self.specular_aa != SpecularAa::None {
-                v.push(format!("specular_aa_{}", self.specular_aa.name()));
-            }
-            match self.primitive {
-                Primitive::Triangles => {}
-                Primitive::Lines => v.push("lines".into()),
-                Primitive::Points => v.push("points".into()),
-            }
-            match self.normal_map {
-                NormalMap::None => {}
-                NormalMap::Tangent => v.push("normal_map_tangent".into()),
-                NormalMap::Object => v.push("normal_map_object".into()),
-            }
-            if self.specular {
-                v.push("specular".into());
-            }
-            if let Some(p) = self.parallax {
-                v.push(format!("parallax_{}", p.method.name()));
-                if p.shadows {
-                    v.push("parallax_shadows".into());
-                }
-                if p.depth {
-                    v.push("parallax_depth".into());
-                }
-            }
+            self.shading_names(&mut v);
         }
         if let Some(t) = self.tessellation {
-            v.push(format!(
-                "tessellation_{}_{}_{}",
-                t.domain.name(),
-                t.spacing.name(),
-                match t.mode {
-                    LevelMode::Fixed => "fixed",
-                    LevelMode::Adaptive => "adaptive",
-                }
-            ));
+            let mode = match t.mode {
+                LevelMode::Fixed => "fixed",
+                LevelMode::Adaptive => "adaptive",
+            };
+            v.push(format!("tessellation_{}_{}_{mode}", t.domain.name(), t.spacing.name()));
             if t.displace {
                 v.push("displacement".into());
             }
         }
-        if self.subdivision.is_some() {
-            v.push("subdivision_cbt".into());
-        }
-        if self.debug_view {
-            v.push("debug_view".into());
-        }
+        flag(&mut v, self.subdivision.is_some(), "subdivision_cbt");
+        flag(&mut v, self.debug_view, "debug_view");
         match self.wireframe {
             Wireframe::Off => {}
             Wireframe::Only => v.push("wireframe".into()),
             Wireframe::Overlay => v.push("wireframe_overlay".into()),
         }
         v
+    }
+
+    /// The shading effects' part of [`EffectSet::names`], in their fixed order.
+    fn shading_names(&self, v: &mut Vec<String>) {
+        v.push(if self.pbr { "pbr" } else { "phong" }.to_string());
+        flag(v, self.albedo_texture, "albedo_texture");
+        flag(v, self.emissive_texture, "emissive_texture");
+        flag(v, self.vertex_color, "vertex_color");
+        flag(v, self.uv_transform, "texture_transform");
+        flag(v, self.uv1, "texcoord_1");
+        flag(v, self.alpha == Alpha::Mask, "alpha_mask");
+        flag(v, self.alpha == Alpha::Blend, "alpha_blend");
+        flag(v, self.metal_rough_texture, "metallic_roughness_texture");
+        flag(v, self.occlusion_texture, "occlusion_texture");
+        v.extend(self.pbr_ext.names().into_iter().map(String::from));
+        flag(v, self.environment, "environment");
+        if self.specular_aa != SpecularAa::None {
+            v.push(format!("specular_aa_{}", self.specular_aa.name()));
+        }
+        flag(v, self.primitive == Primitive::Lines, "lines");
+        flag(v, self.primitive == Primitive::Points, "points");
+        flag(v, self.normal_map == NormalMap::Tangent, "normal_map_tangent");
+        flag(v, self.normal_map == NormalMap::Object, "normal_map_object");
+        flag(v, self.specular, "specular");
+        if let Some(p) = self.parallax {
+            v.push(format!("parallax_{}", p.method.name()));
+            flag(v, p.shadows, "parallax_shadows");
+            flag(v, p.depth, "parallax_depth");
+        }
     }
 
     /// The pipelines drawing this object into `target` needs, in drawing order.
@@ -538,92 +511,81 @@ impl PipelineKey {
             };
         }
         if self.pass == Pass::Shaded {
-            if self.albedo_texture {
-                s += "/albedo_texture";
-            }
-            if self.emissive_texture {
-                s += "/emissive_texture";
-            }
-            if self.vertex_color {
-                s += "/vertex_color";
-            }
-            if self.uv_transform {
-                s += "/texture_transform";
-            }
-            if self.uv1 {
-                s += "/texcoord_1";
-            }
-            match self.alpha {
-                Alpha::Opaque => {}
-                Alpha::Mask if self.alpha_to_coverage() => s += "/alpha_mask/alpha_to_coverage",
-                Alpha::Mask => s += "/alpha_mask",
-                Alpha::Blend => s += "/alpha_blend",
-            }
-            if self.pbr {
-                s += "/pbr";
-            }
-            if self.metal_rough_texture {
-                s += "/metallic_roughness_texture";
-            }
-            if self.occlusion_texture {
-                s += "/occlusion_texture";
-            }
-            for n in self.pbr_ext.names() {
-                s += "/";
-                s += n;
-            }
-            if self.environment {
-                s += "/environment";
-            }
-            if self.specular_aa != SpecularAa::None {
-                s += "/specular_aa_";
-                s += self.specular_aa.name();
-            }
-            match self.primitive {
-                Primitive::Triangles => {}
-                Primitive::Lines => s += "/lines",
-                Primitive::Points => s += "/points",
-            }
-            if self.specular {
-                s += "/specular";
-            }
-            if let Some(p) = self.parallax {
-                s += &format!("/parallax_{}", p.method.name());
-                if p.shadows {
-                    s += "_shadows";
-                }
-                if p.depth {
-                    s += "_depth";
-                }
-                if p.debug_uv {
-                    s += "_debug_uv";
-                }
-                if p.precomputed_lod {
-                    s += "_lod";
-                }
-            }
+            self.push_shading(&mut s);
         }
-        match self.tessellation {
-            None if self.subdivision.is_some() => {
-                s += &format!("/subdivided_cbt_d{}", self.subdivision.unwrap_or_default())
-            }
-            None => s += "/static_mesh",
-            Some(t) => {
-                s += &format!(
-                    "/tessellated_{}_{}_{}",
-                    t.domain.name(),
-                    t.spacing.name(),
-                    if t.adaptive { "adaptive" } else { "fixed" }
-                );
-                if t.displace {
-                    s += "_displaced";
-                }
-            }
-        }
+        self.push_geometry(&mut s);
         if self.double_sided {
             s += "/double_sided";
         }
         s
+    }
+
+    /// The shaded pass's parts of [`PipelineKey::label`], in their fixed order.
+    fn push_shading(&self, s: &mut String) {
+        let flag = |s: &mut String, on: bool, name: &str| {
+            if on {
+                s.push_str(name);
+            }
+        };
+        flag(s, self.albedo_texture, "/albedo_texture");
+        flag(s, self.emissive_texture, "/emissive_texture");
+        flag(s, self.vertex_color, "/vertex_color");
+        flag(s, self.uv_transform, "/texture_transform");
+        flag(s, self.uv1, "/texcoord_1");
+        match self.alpha {
+            Alpha::Opaque => {}
+            Alpha::Mask if self.alpha_to_coverage() => s.push_str("/alpha_mask/alpha_to_coverage"),
+            Alpha::Mask => s.push_str("/alpha_mask"),
+            Alpha::Blend => s.push_str("/alpha_blend"),
+        }
+        flag(s, self.pbr, "/pbr");
+        flag(s, self.metal_rough_texture, "/metallic_roughness_texture");
+        flag(s, self.occlusion_texture, "/occlusion_texture");
+        for n in self.pbr_ext.names() {
+            s.push('/');
+            s.push_str(n);
+        }
+        flag(s, self.environment, "/environment");
+        if self.specular_aa != SpecularAa::None {
+            s.push_str("/specular_aa_");
+            s.push_str(self.specular_aa.name());
+        }
+        match self.primitive {
+            Primitive::Triangles => {}
+            Primitive::Lines => s.push_str("/lines"),
+            Primitive::Points => s.push_str("/points"),
+        }
+        flag(s, self.specular, "/specular");
+        if let Some(p) = self.parallax {
+            s.push_str("/parallax_");
+            s.push_str(p.method.name());
+            flag(s, p.shadows, "_shadows");
+            flag(s, p.depth, "_depth");
+            flag(s, p.debug_uv, "_debug_uv");
+            flag(s, p.precomputed_lod, "_lod");
+        }
+    }
+
+    /// How the geometry is made: static, tessellated (domain, spacing, adaptivity,
+    /// displacement) or subdivided by the tree.
+    fn push_geometry(&self, s: &mut String) {
+        match self.tessellation {
+            None if self.subdivision.is_some() => {
+                s.push_str(&format!("/subdivided_cbt_d{}", self.subdivision.unwrap_or_default()))
+            }
+            None => s.push_str("/static_mesh"),
+            Some(t) => {
+                s.push_str(&format!(
+                    "/tessellated_{}_{}_{}",
+                    t.domain.name(),
+                    t.spacing.name(),
+                    if t.adaptive { "adaptive" } else { "fixed" }
+                ));
+                if t.displace {
+                    s.push_str("_displaced");
+                }
+            }
+        }
     }
 
     /// Whether this pipeline has hull and domain stages.
@@ -646,6 +608,62 @@ impl PipelineKey {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn labels_name_every_shading_part_in_a_fixed_order() {
+        let plain = EffectSet {
+            specular: true,
+            ..Default::default()
+        };
+        let mut k = plain.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT))[0];
+        k.normal_map = NormalMap::Tangent;
+        (
+            k.albedo_texture,
+            k.emissive_texture,
+            k.vertex_color,
+            k.uv_transform,
+            k.uv1,
+        ) = (true, true, true, true, true);
+        k.alpha = Alpha::Blend;
+        (k.pbr, k.metal_rough_texture, k.occlusion_texture, k.environment) = (true, true, true, true);
+        k.pbr_ext.clearcoat = true;
+        k.specular_aa = SpecularAa::Both;
+        k.primitive = Primitive::Lines;
+        k.parallax = Some(Parallax {
+            method: ParallaxMethod::Occlusion,
+            shadows: true,
+            depth: true,
+            debug_uv: false,
+            precomputed_lod: true,
+        });
+        k.double_sided = true;
+        let ext: String = k.pbr_ext.names().iter().map(|n| format!("/{n}")).collect();
+        assert_eq!(
+            k.label(),
+            format!(
+                "shaded/normal_map_tangent/albedo_texture/emissive_texture/vertex_color/texture_transform/texcoord_1\
+                 /alpha_blend/pbr/metallic_roughness_texture/occlusion_texture{ext}/environment/specular_aa_{}/lines\
+                 /specular/parallax_{}_shadows_depth_lod/static_mesh/double_sided",
+                SpecularAa::Both.name(),
+                ParallaxMethod::Occlusion.name()
+            )
+        );
+        k.pass = Pass::Wire;
+        k.tessellation = Some(TessKey {
+            domain: Domain::Quads,
+            spacing: Spacing::Equal,
+            adaptive: true,
+            displace: true,
+        });
+        assert_eq!(
+            k.label(),
+            format!(
+                "wire/tessellated_{}_{}_adaptive_displaced/double_sided",
+                Domain::Quads.name(),
+                Spacing::Equal.name()
+            )
+        );
+    }
 
     #[test]
     fn only_requested_effects_appear() {

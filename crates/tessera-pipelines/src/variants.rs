@@ -113,43 +113,8 @@ fn extra_variants(v: &mut Vec<(String, Macros)>, name: fn(&str, bool, bool) -> S
 /// interfaces or layout qualifiers, which specialization constants cannot).
 pub fn permutations(file: &str) -> Vec<(String, Macros)> {
     match file {
-        "mesh.vert" => {
-            let mut v: Vec<_> = NORMAL_MAPS
-                .iter()
-                .map(|(n, nv)| (mesh_vert(n), vec![("NM", *nv)]))
-                .collect();
-            v.push((MESH_PARALLAX_VERT.to_string(), vec![("NM", "1"), ("PARALLAX", "1")]));
-            v.push((DEBUG_VERT.to_string(), vec![("NM", NM_DEBUG)]));
-            extra_variants(&mut v, mesh_extra_vert);
-            v
-        }
-        "shade.frag" => {
-            let mut v: Vec<_> = NORMAL_MAPS[..3]
-                .iter()
-                .map(|(n, nv)| (shade_frag(n), vec![("NM", *nv)]))
-                .collect();
-            extra_variants(&mut v, shade_extra_frag);
-            for (n, nv) in &NORMAL_MAPS[..3] {
-                for (color, uv1) in [(false, false), (true, false), (false, true), (true, true)] {
-                    let on = |b: bool| if b { "1" } else { "0" };
-                    v.push((
-                        shade_env_frag(n, color, uv1),
-                        vec![
-                            ("NM", *nv),
-                            ("VERTEX_COLOR", on(color)),
-                            ("UV1", on(uv1)),
-                            ("ENVIRONMENT", "1"),
-                        ],
-                    ));
-                }
-            }
-            v.push((shade_parallax_frag(false), vec![("NM", "1"), ("PARALLAX", "1")]));
-            v.push((
-                shade_parallax_frag(true),
-                vec![("NM", "1"), ("PARALLAX", "1"), ("PARALLAX_DEPTH", "1")],
-            ));
-            v
-        }
+        "mesh.vert" => mesh_vert_permutations(),
+        "shade.frag" => shade_frag_permutations(),
         "cbt.vert" => {
             let mut v: Vec<_> = NORMAL_MAPS
                 .iter()
@@ -167,42 +132,83 @@ pub fn permutations(file: &str) -> Vec<(String, Macros)> {
                 ]
             })
             .collect(),
-        "patch.tesc" => {
-            let mut v = Vec::new();
-            for (d, dm) in DOMAINS {
-                for (t, tv) in TANGENTS {
-                    v.push((patch_tesc(d, t, false), vec![(dm, "1"), ("TANGENT", tv)]));
-                    v.push((
-                        patch_tesc(d, t, true),
-                        vec![(dm, "1"), ("TANGENT", tv), ("PATCH_EXTRAS", "1")],
-                    ));
-                }
-            }
-            v
-        }
-        "patch.tese" => {
-            let mut v = Vec::new();
-            for (d, dm) in DOMAINS {
-                for (s, sm) in SPACINGS {
-                    v.push((debug_tese(d, s), vec![(dm, "1"), ("SPACING", sm), ("NM", NM_DEBUG)]));
-                    for (n, nv) in NORMAL_MAPS {
-                        v.push((patch_tese(d, s, n, false), vec![(dm, "1"), ("SPACING", sm), ("NM", nv)]));
-                        if n != "wire" {
-                            let macros = vec![
-                                (dm, "1"),
-                                ("SPACING", sm),
-                                ("NM", nv),
-                                ("PATCH_EXTRAS", "1"),
-                                ("VERTEX_COLOR", "1"),
-                                ("UV1", "1"),
-                            ];
-                            v.push((patch_tese(d, s, n, true), macros));
-                        }
-                    }
-                }
-            }
-            v
-        }
+        "patch.tesc" => patch_tesc_permutations(),
+        "patch.tese" => patch_tese_permutations(),
         _ => vec![(file.to_string(), vec![])],
     }
+}
+
+fn mesh_vert_permutations() -> Vec<(String, Macros)> {
+    let mut v: Vec<_> = NORMAL_MAPS
+        .iter()
+        .map(|(n, nv)| (mesh_vert(n), vec![("NM", *nv)]))
+        .collect();
+    v.push((MESH_PARALLAX_VERT.to_string(), vec![("NM", "1"), ("PARALLAX", "1")]));
+    v.push((DEBUG_VERT.to_string(), vec![("NM", NM_DEBUG)]));
+    extra_variants(&mut v, mesh_extra_vert);
+    v
+}
+
+fn shade_frag_permutations() -> Vec<(String, Macros)> {
+    let mut v: Vec<_> = NORMAL_MAPS[..3]
+        .iter()
+        .map(|(n, nv)| (shade_frag(n), vec![("NM", *nv)]))
+        .collect();
+    extra_variants(&mut v, shade_extra_frag);
+    let on = |b: bool| if b { "1" } else { "0" };
+    for (n, nv) in &NORMAL_MAPS[..3] {
+        for (color, uv1) in [(false, false), (true, false), (false, true), (true, true)] {
+            let macros = vec![
+                ("NM", *nv),
+                ("VERTEX_COLOR", on(color)),
+                ("UV1", on(uv1)),
+                ("ENVIRONMENT", "1"),
+            ];
+            v.push((shade_env_frag(n, color, uv1), macros));
+        }
+    }
+    v.push((shade_parallax_frag(false), vec![("NM", "1"), ("PARALLAX", "1")]));
+    v.push((
+        shade_parallax_frag(true),
+        vec![("NM", "1"), ("PARALLAX", "1"), ("PARALLAX_DEPTH", "1")],
+    ));
+    v
+}
+
+fn patch_tesc_permutations() -> Vec<(String, Macros)> {
+    let mut v = Vec::new();
+    for (d, dm) in DOMAINS {
+        for (t, tv) in TANGENTS {
+            v.push((patch_tesc(d, t, false), vec![(dm, "1"), ("TANGENT", tv)]));
+            v.push((
+                patch_tesc(d, t, true),
+                vec![(dm, "1"), ("TANGENT", tv), ("PATCH_EXTRAS", "1")],
+            ));
+        }
+    }
+    v
+}
+
+fn patch_tese_permutations() -> Vec<(String, Macros)> {
+    let mut v = Vec::new();
+    for (d, dm) in DOMAINS {
+        for (s, sm) in SPACINGS {
+            v.push((debug_tese(d, s), vec![(dm, "1"), ("SPACING", sm), ("NM", NM_DEBUG)]));
+            for (n, nv) in NORMAL_MAPS {
+                v.push((patch_tese(d, s, n, false), vec![(dm, "1"), ("SPACING", sm), ("NM", nv)]));
+                if n != "wire" {
+                    let macros = vec![
+                        (dm, "1"),
+                        ("SPACING", sm),
+                        ("NM", nv),
+                        ("PATCH_EXTRAS", "1"),
+                        ("VERTEX_COLOR", "1"),
+                        ("UV1", "1"),
+                    ];
+                    v.push((patch_tese(d, s, n, true), macros));
+                }
+            }
+        }
+    }
+    v
 }

@@ -29,6 +29,15 @@ pub struct Buffer {
     name: String,
 }
 
+/// Host-mapped device memory (all of it on lavapipe, where device memory is host memory) is
+/// backed by transparent huge pages where it is large: it is written once, whole, right after
+/// it is made, and 4 KiB faults on that first touch cost more than the copy. No-op elsewhere.
+fn advise_huge_pages(a: &Allocation) {
+    if let Some(p) = a.mapped_ptr() {
+        tessera_hugepages::advise(p.as_ptr() as *const u8, a.size() as usize);
+    }
+}
+
 impl Buffer {
     pub fn new(ctx: &Arc<Context>, desc: &BufferDesc<'_>) -> Result<Self> {
         if desc.size == 0 {
@@ -72,6 +81,7 @@ impl Buffer {
             name: desc.name.into(),
         };
         let a = buffer.allocation.as_ref().expect("just set");
+        advise_huge_pages(a);
         // SAFETY: the allocation satisfies raw's requirements and is not bound elsewhere.
         unsafe { device.bind_buffer_memory(raw, a.memory(), a.offset()) }.call("vkBindBufferMemory")?;
         ctx.set_name(raw, desc.name);
@@ -111,6 +121,19 @@ impl Buffer {
             })?;
         slice[offset as usize..end as usize].copy_from_slice(data);
         Ok(())
+    }
+
+    /// A host-visible buffer's memory, to be written in place.
+    pub fn mapped_mut(&mut self) -> Result<&mut [u8]> {
+        let (name, size) = (&self.name, self.size as usize);
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .map(|s| &mut s[..size])
+            .ok_or_else(|| Error::Invalid {
+                what: format!("buffer {name:?}"),
+                why: "not host-visible".into(),
+            })
     }
 
     /// The contents of a host-visible buffer.
@@ -247,7 +270,10 @@ impl Image {
             linear: false,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         }) {
-            Ok(a) => Ok(a),
+            Ok(a) => {
+                advise_huge_pages(&a);
+                Ok(a)
+            }
             Err(source) => {
                 // SAFETY: raw has no memory and is unused.
                 unsafe { device.destroy_image(raw, None) };

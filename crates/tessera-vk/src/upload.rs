@@ -110,7 +110,7 @@ impl Uploads {
         height: u32,
         levels: &[&[u8]],
     ) -> Result<Image> {
-        self.layered(name, format, width, height, false, levels)
+        self.staged_copy(&Shape::new(name, format, width, height, false), levels)
     }
 
     /// A cube texture (`samplerCube`): each level holds its six faces one after another, in
@@ -122,63 +122,82 @@ impl Uploads {
         size: u32,
         levels: &[&[u8]],
     ) -> Result<Image> {
-        self.layered(name, format, size, size, true, levels)
+        self.staged_copy(&Shape::new(name, format, size, size, true), levels)
     }
 
-    fn layered(
+    /// A sampled texture of `mip_levels` levels whose texels `fill` writes straight into the
+    /// staging memory: one tightly packed slice per level, level 0 first, each `width >> i` ×
+    /// `height >> i` (at least 1) texels of `format`. Nothing of the image's size is allocated
+    /// or copied on the CPU besides what `fill` itself does; the staging memory is new, so
+    /// `fill` must write every byte it is given. An error from `fill` frees the staging memory
+    /// and makes no image.
+    pub fn texture_with<E>(
         &mut self,
         name: &str,
         format: conv::TextureFormat,
         width: u32,
         height: u32,
-        cube: bool,
-        levels: &[&[u8]],
-    ) -> Result<Image> {
-        let layers = crate::resources::map_layers(cube) as u64;
-        let vk_format = conv::map_texture_format(format);
-        let texel = conv::format_texel_size(vk_format).unwrap_or(4) as u64;
-        if levels.is_empty() || levels.len() as u32 > conv::mip_level_count(width, height) {
-            return Err(Error::Invalid {
-                what: format!("texture {name:?}"),
-                why: format!("{} mip levels for a {width}x{height} image", levels.len()),
-            });
+        mip_levels: u32,
+        fill: impl FnOnce(&mut [&mut [u8]]) -> Result<(), E>,
+    ) -> Result<Result<Image, E>> {
+        let shape = Shape::new(name, format, width, height, false);
+        let lens = shape.level_bytes(mip_levels as usize);
+        let (offsets, total) = shape.plan(&lens)?;
+        let si = self.stage(name, total)?;
+        let filled = {
+            let mapped = self.staging[si].mapped_mut()?;
+            let mut levels = split_levels(mapped, &offsets, &lens);
+            fill(&mut levels)
+        };
+        if let Err(e) = filled {
+            self.staging.pop();
+            return Ok(Err(e));
         }
-        let mut offsets = Vec::with_capacity(levels.len());
-        let mut total = 0u64;
-        for (i, l) in levels.iter().enumerate() {
-            let (w, h) = ((width >> i).max(1) as u64, (height >> i).max(1) as u64);
-            if l.len() as u64 != layers * w * h * texel {
+        self.finish(&shape, si, offsets, total).map(Ok)
+    }
+
+    /// Copies `levels` (checked against the shape) into new staging memory and queues them.
+    fn staged_copy(&mut self, shape: &Shape<'_>, levels: &[&[u8]]) -> Result<Image> {
+        let lens = shape.level_bytes(levels.len());
+        for (i, (l, &want)) in levels.iter().zip(&lens).enumerate() {
+            if l.len() as u64 != want {
                 return Err(Error::Invalid {
-                    what: format!("texture {name:?} level {i}"),
+                    what: format!("texture {:?} level {i}", shape.name),
                     why: format!(
-                        "{} bytes given, {} expected for {layers} layer(s) of {w}x{h}",
+                        "{} bytes given, {want} expected for {} layer(s) of {}x{}",
                         l.len(),
-                        layers * w * h * texel
+                        crate::resources::map_layers(shape.cube),
+                        shape.width.checked_shr(i as u32).unwrap_or(0).max(1),
+                        shape.height.checked_shr(i as u32).unwrap_or(0).max(1)
                     ),
                 });
             }
-            // Copies need texel-aligned offsets; 16 covers every format here.
-            total = total.div_ceil(16) * 16;
-            offsets.push(total);
-            total += l.len() as u64;
         }
-        let si = self.stage(name, total)?;
+        let (offsets, total) = shape.plan(&lens)?;
+        let si = self.stage(shape.name, total)?;
         for (l, &o) in levels.iter().zip(&offsets) {
             self.staging[si].write(o, l)?;
         }
+        self.finish(shape, si, offsets, total)
+    }
+
+    /// Makes the image of a staged texture and queues its copy from staging buffer `si`.
+    fn finish(&mut self, shape: &Shape<'_>, si: usize, offsets: Vec<u64>, total: u64) -> Result<Image> {
+        let (width, height) = (shape.width, shape.height);
         let image = Image::new(
             &self.ctx,
             &ImageDesc {
-                name,
+                name: shape.name,
                 width,
                 height,
-                format: vk_format,
+                format: conv::map_texture_format(shape.format),
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                mip_levels: levels.len() as u32,
+                mip_levels: offsets.len() as u32,
                 samples: vk::SampleCountFlags::TYPE_1,
-                cube,
+                cube: shape.cube,
             },
         )?;
+        let layers = crate::resources::map_layers(shape.cube);
         let regions = offsets
             .iter()
             .enumerate()
@@ -190,7 +209,7 @@ impl Uploads {
                             .aspect_mask(vk::ImageAspectFlags::COLOR)
                             .mip_level(i as u32)
                             .base_array_layer(0)
-                            .layer_count(layers as u32),
+                            .layer_count(layers),
                     )
                     .image_extent(vk::Extent3D {
                         width: (width >> i).max(1),
@@ -303,6 +322,74 @@ impl Uploads {
             Ok(())
         })
     }
+}
+
+/// What a staged texture is: its name, format, size and whether it is a cube.
+struct Shape<'a> {
+    name: &'a str,
+    format: conv::TextureFormat,
+    width: u32,
+    height: u32,
+    cube: bool,
+}
+
+impl<'a> Shape<'a> {
+    fn new(name: &'a str, format: conv::TextureFormat, width: u32, height: u32, cube: bool) -> Self {
+        Shape {
+            name,
+            format,
+            width,
+            height,
+            cube,
+        }
+    }
+
+    /// The tightly packed bytes of each of the first `levels` levels (all layers).
+    fn level_bytes(&self, levels: usize) -> Vec<u64> {
+        let texel = conv::format_texel_size(conv::map_texture_format(self.format)).unwrap_or(4) as u64;
+        let layers = crate::resources::map_layers(self.cube) as u64;
+        (0..levels)
+            .map(|i| {
+                // Past level 31 (refused by `plan`) a shift would overflow: those levels are 1×1.
+                let side = |n: u32| n.checked_shr(i as u32).unwrap_or(0).max(1) as u64;
+                layers * side(self.width) * side(self.height) * texel
+            })
+            .collect()
+    }
+
+    /// Each level's offset in one staging buffer (texel-aligned) and the buffer's size.
+    fn plan(&self, lens: &[u64]) -> Result<(Vec<u64>, u64)> {
+        if lens.is_empty() || lens.len() as u32 > conv::mip_level_count(self.width, self.height) {
+            return Err(Error::Invalid {
+                what: format!("texture {:?}", self.name),
+                why: format!("{} mip levels for a {}x{} image", lens.len(), self.width, self.height),
+            });
+        }
+        let mut offsets = Vec::with_capacity(lens.len());
+        let mut total = 0u64;
+        for l in lens {
+            // Copies need texel-aligned offsets; 16 covers every format here.
+            total = total.div_ceil(16) * 16;
+            offsets.push(total);
+            total += l;
+        }
+        Ok((offsets, total))
+    }
+}
+
+/// `mapped` cut into one slice per level at `offsets`, each `lens` bytes long.
+fn split_levels<'a>(mapped: &'a mut [u8], offsets: &[u64], lens: &[u64]) -> Vec<&'a mut [u8]> {
+    let mut levels = Vec::with_capacity(offsets.len());
+    let mut rest = mapped;
+    let mut at = 0u64;
+    for (&o, &l) in offsets.iter().zip(lens) {
+        let (_, r) = rest.split_at_mut((o - at) as usize);
+        let (level, r) = r.split_at_mut(l as usize);
+        levels.push(level);
+        rest = r;
+        at = o + l;
+    }
+    levels
 }
 
 // The synchronous helpers of the resource types: one upload, submitted and waited for.

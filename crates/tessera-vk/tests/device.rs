@@ -187,6 +187,54 @@ fn textures_buffers_samplers_queries_upload_and_free() {
 }
 
 #[test]
+fn textures_filled_in_staging_memory_get_every_level_and_a_failed_fill_makes_nothing() {
+    let ctx = context();
+    let mut up = tessera_vk::Uploads::new(&ctx);
+    // 5×3 RGBA16: levels of 5×3, 2×1 and 1×1 texels, 8 bytes each.
+    let mut seen = Vec::new();
+    let tex = up
+        .texture_with("test.filled", TextureFormat::Rgba16Unorm, 5, 3, 3, |levels| {
+            seen = levels.iter().map(|l| l.len()).collect();
+            levels.iter_mut().for_each(|l| l.fill(0x5a));
+            Ok::<(), ()>(())
+        })
+        .unwrap()
+        .unwrap();
+    assert_eq!(seen, [5 * 3 * 8, 2 * 8, 8]);
+    assert_eq!(tex.mip_levels(), 3);
+    let bytes = up.bytes();
+    let failed = up
+        .texture_with("test.failed", TextureFormat::Rgba8Unorm, 4, 4, 1, |_| Err("no texels"))
+        .unwrap();
+    assert_eq!(failed.err(), Some("no texels"));
+    assert_eq!(up.bytes(), bytes, "a failed fill queues no copy");
+    assert!(
+        up.texture_with("test.levels", TextureFormat::Rgba8Unorm, 4, 4, 4, |_| Ok::<(), ()>(()))
+            .is_err(),
+        "more levels than a 4×4 image has"
+    );
+    up.submit_and_wait("test.filled.upload").unwrap();
+    // Large host-visible memory (advised to use huge pages) keeps what is written to it.
+    let mut big = Buffer::new(
+        &ctx,
+        &BufferDesc {
+            name: "test.big",
+            size: 9 << 20,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        },
+    )
+    .unwrap();
+    let pattern: Vec<u8> = (0..9u32 << 20).map(|i| (i * 7 + (i >> 12)) as u8).collect();
+    big.mapped_mut().unwrap().copy_from_slice(&pattern);
+    assert!(big.read().unwrap() == &pattern[..]);
+    drop((tex, big));
+    let log = ctx.message_log();
+    drop(ctx);
+    assert_clean(&log);
+}
+
+#[test]
 fn leaked_object_is_reported_by_the_layer() {
     // Proves the leak check works: a buffer destroyed by nobody shows up at device destruction.
     let ctx = context();

@@ -112,17 +112,18 @@ fn depth_of(r: &Renderer, scene: &Scene, w: u32, h: u32) -> tessera::Result<(Vec
     Ok((depth, vp, far))
 }
 
-/// The displaced grid of `scene` (the first tessellated, displaced grid object) and its map.
-fn displaced_grid(
-    scene: &Scene,
-) -> Option<(
+/// A displaced grid's height map, size, UV repeat, height scale, midlevel and model matrix.
+type Grid = (
     tessera_normalmap::HeightMap,
     glam::Vec2,
     glam::Vec2,
     f32,
     f32,
     glam::Mat4,
-)> {
+);
+
+/// The displaced grid of `scene` (the first tessellated, displaced grid object) and its map.
+fn displaced_grid(scene: &Scene) -> Option<Grid> {
     scene.objects.iter().find_map(|o| {
         let MeshSpec::Grid { size, uv_repeat, .. } = &o.mesh else {
             return None;
@@ -236,6 +237,45 @@ pub fn bench_accuracy(a: AccuracyArgs, ctx: Arc<tessera_vk::Context>) -> Result<
     Ok(())
 }
 
+/// Temporal shimmer of a frame `f` of `scene`: its own mean change when the camera moves, the
+/// reference's (`refs`: before and after the move), and the excess of the first over the second.
+fn shimmer_of(
+    r: &mut Renderer,
+    scene: &Scene,
+    f: &tessera::Frame,
+    refs: (&image::RgbaImage, &image::RgbaImage),
+    w: u32,
+    h: u32,
+) -> Result<(f64, f64, f64), Failure> {
+    let size = RenderOptions {
+        width: Some(w),
+        height: Some(h),
+        ..Default::default()
+    };
+    let m = r.render(&moved(scene), &size)?;
+    let (a0, a1) = (f.pixels.as_srgb8().expect("sRGB"), m.pixels.as_srgb8().expect("sRGB"));
+    Ok((
+        mean_change(a0, a1),
+        mean_change(refs.0, refs.1),
+        excess_change(a0, a1, refs.0, refs.1),
+    ))
+}
+
+/// The geometric error of `scene`'s displaced grid: its rendered depth against the height field.
+fn geometric_of(r: &Renderer, scene: &Scene, grid: &Grid, w: u32, h: u32) -> Result<GeometricError, Failure> {
+    let (map, size, repeat, scale, mid, model) = grid;
+    let (depth, vp, far) = depth_of(r, scene, w, h)?;
+    let field = HeightField {
+        map,
+        size: *size,
+        uv_repeat: *repeat,
+        scale: *scale,
+        midlevel: *mid,
+        model: *model,
+    };
+    Ok(accuracy::geometric_error(&depth, w, h, vp, far, &field))
+}
+
 fn run_sweep(
     r: &mut Renderer,
     sweep: &Sweep,
@@ -288,35 +328,11 @@ fn run_sweep(
             .ok_or_else(|| user("this device's queue has no timestamps: GPU time cannot be measured"))?;
         let flip = accuracy::flip_mean(&reference, f.pixels.as_srgb8().expect("sRGB"));
         let own_shimmer = match &reference_moved {
-            Some(r1) => {
-                let size = RenderOptions {
-                    width: Some(w),
-                    height: Some(h),
-                    ..Default::default()
-                };
-                let m = r.render(&moved(scene), &size)?;
-                let (a0, a1) = (f.pixels.as_srgb8().expect("sRGB"), m.pixels.as_srgb8().expect("sRGB"));
-                Some((
-                    mean_change(a0, a1),
-                    mean_change(&reference, r1),
-                    excess_change(a0, a1, &reference, r1),
-                ))
-            }
+            Some(r1) => Some(shimmer_of(r, scene, &f, (&reference, r1), w, h)?),
             None => None,
         };
-        let geometric: Option<GeometricError> = match &grid {
-            Some((map, size, repeat, scale, mid, model)) => {
-                let (depth, vp, far) = depth_of(r, scene, w, h)?;
-                let field = HeightField {
-                    map,
-                    size: *size,
-                    uv_repeat: *repeat,
-                    scale: *scale,
-                    midlevel: *mid,
-                    model: *model,
-                };
-                Some(accuracy::geometric_error(&depth, w, h, vp, far, &field))
-            }
+        let geometric = match &grid {
+            Some(g) => Some(geometric_of(r, scene, g, w, h)?),
             None => None,
         };
         let ps = f.stats.pipeline_statistics.unwrap_or_default();

@@ -2,7 +2,7 @@
 //! no (half-)written output.
 
 use crate::common;
-use crate::run::{assert_user_error, stderr, tessera, tessera_with, write};
+use crate::run::{assert_user_error, stderr, tessera, tessera_ok, tessera_with, write};
 
 use std::process::Command;
 
@@ -11,7 +11,7 @@ fn render_writes_the_image_and_stats() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("out.png");
     let stats = d.path().join("stats.json");
-    let o = tessera(&[
+    let o = tessera_ok(&[
         "render",
         "assets/scenes/paved_ground.toml",
         "-o",
@@ -25,7 +25,6 @@ fn render_writes_the_image_and_stats() {
         "--frames",
         "2",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("vulkan:"), "validation messages: {}", stderr(&o));
     assert!(
         String::from_utf8_lossy(&o.stdout).contains(out.to_str().unwrap()),
@@ -51,6 +50,9 @@ fn render_writes_the_image_and_stats() {
     assert_eq!(j["gpu_ms"]["frames"].as_array().unwrap().len(), 2);
     assert!(j["effects"].as_array().unwrap().iter().any(|e| e == "displacement"));
     assert!(j["pipelines_built"].as_array().unwrap().len() == 1);
+    // The process's peak memory: at least the 320×180 target and a Vulkan device, well under 4 GB.
+    let rss = j["peak_rss_bytes"].as_u64().expect("peak_rss_bytes on Linux");
+    assert!((10 << 20..4 << 30).contains(&rss), "peak_rss_bytes {rss}");
     let ph = &j["phases_ms"];
     let mut parts = 0.0;
     for k in [
@@ -109,8 +111,7 @@ fn compare_reports_flip_and_fails_over_its_limits() {
     let d = tempfile::tempdir().unwrap();
     let golden = common::repo().join("tests/golden/quad_paving_texture.png");
     let g = golden.to_str().unwrap();
-    let o = tessera(&["compare", g, g]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tessera_ok(&["compare", g, g]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("FLIP mean 0.00000"));
     let other = common::repo().join("tests/golden/quad_paving_normalmap.png");
     let diff = d.path().join("diff.png");
@@ -143,8 +144,7 @@ fn compare_reports_flip_and_fails_over_its_limits() {
 
 #[test]
 fn info_prints_the_device_and_tessellation_limits() {
-    let o = tessera(&["info"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tessera_ok(&["info"]);
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(
         s.contains("maxTessellationGenerationLevel") && s.contains("device:") && s.contains("api:"),
@@ -292,7 +292,7 @@ fn size_flags_keep_the_aspect_and_obey_the_scene_limit() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("w.png");
     // The paved ground is 960×540: --width 320 alone gives 320×180.
-    let o = tessera(&[
+    let o = tessera_ok(&[
         "render",
         "assets/scenes/paved_ground.toml",
         "-o",
@@ -300,14 +300,13 @@ fn size_flags_keep_the_aspect_and_obey_the_scene_limit() {
         "--width",
         "320",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (320, 180));
     assert!(
         String::from_utf8_lossy(&o.stdout).contains("first-use shader compilation included"),
         "a one-frame time says what it includes"
     );
-    let o = tessera(&[
+    tessera_ok(&[
         "render",
         "assets/scenes/paved_ground.toml",
         "-o",
@@ -315,7 +314,6 @@ fn size_flags_keep_the_aspect_and_obey_the_scene_limit() {
         "--height",
         "90",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(image::open(&out).unwrap().width(), 160);
     let big = d.path().join("big.png");
     assert_user_error(

@@ -10,6 +10,13 @@ pub(crate) fn tessera(args: &[&str]) -> Output {
     tessera_with(args, &[("TESSERA_PIPELINE_CACHE", "off")])
 }
 
+/// [`tessera`], asserting that it succeeded (its stderr in the failure message).
+pub(crate) fn tessera_ok(args: &[&str]) -> Output {
+    let o = tessera(args);
+    assert!(o.status.success(), "tessera {args:?}: {}", stderr(&o));
+    o
+}
+
 pub(crate) fn tessera_with(args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(args)

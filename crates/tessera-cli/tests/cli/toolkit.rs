@@ -2,7 +2,7 @@
 //! `height-from-normal`, `ao` and `curvature`.
 
 use crate::common;
-use crate::run::{assert_user_error, stderr, tessera, write};
+use crate::run::{assert_user_error, stderr, tessera, tessera_ok, write};
 
 use std::path::Path;
 
@@ -19,14 +19,13 @@ fn batches_match_single_runs_and_shards_split_them() {
     }
     let out = d.path().join("out");
     let extra = common::repo().join("assets/textures/paving_albedo.png");
-    let r = tessera(&[
+    tessera_ok(&[
         "normalmap",
         src.to_str().unwrap(),
         extra.to_str().unwrap(),
         "-o",
         &format!("{}/", out.display()),
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -43,13 +42,12 @@ fn batches_match_single_runs_and_shards_split_them() {
     );
     for name in ["bricks_height", "mountains_height"] {
         let single = d.path().join(format!("{name}.png"));
-        let r = tessera(&[
+        tessera_ok(&[
             "normalmap",
             src.join(format!("{name}.png")).to_str().unwrap(),
             "-o",
             single.to_str().unwrap(),
         ]);
-        assert!(r.status.success(), "{}", stderr(&r));
         assert_eq!(
             std::fs::read(&single).unwrap(),
             std::fs::read(out.join(format!("{name}_normal.png"))).unwrap(),
@@ -60,7 +58,7 @@ fn batches_match_single_runs_and_shards_split_them() {
     let mut seen = Vec::new();
     for k in ["1/2", "2/2"] {
         let dir = d.path().join(format!("shard{}", &k[..1]));
-        let r = tessera(&[
+        tessera_ok(&[
             "height",
             src.to_str().unwrap(),
             "-o",
@@ -68,7 +66,6 @@ fn batches_match_single_runs_and_shards_split_them() {
             "--shard",
             k,
         ]);
-        assert!(r.status.success(), "{}", stderr(&r));
         seen.extend(
             std::fs::read_dir(&dir)
                 .unwrap()
@@ -87,7 +84,7 @@ fn batches_match_single_runs_and_shards_split_them() {
     // Best compression: smaller, same texels.
     let best = d.path().join("best.png");
     let fast = out.join("paving_height_normal.png");
-    let r = tessera(&[
+    tessera_ok(&[
         "normalmap",
         src.join("paving_height.png").to_str().unwrap(),
         "-o",
@@ -95,7 +92,6 @@ fn batches_match_single_runs_and_shards_split_them() {
         "--compression",
         "best",
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
     assert!(std::fs::metadata(&best).unwrap().len() < std::fs::metadata(&fast).unwrap().len());
     assert_eq!(image::open(&best).unwrap(), image::open(&fast).unwrap());
     // A batch with a bad input writes the rest and names the failure.
@@ -135,7 +131,7 @@ fn height_and_normalmap_commands() {
     ]);
     assert!(r.status.success(), "{}", stderr(&r));
     assert_eq!(image::open(&h).unwrap().color(), image::ColorType::L16);
-    let r = tessera(&[
+    tessera_ok(&[
         "normalmap",
         h.to_str().unwrap(),
         "-o",
@@ -146,12 +142,11 @@ fn height_and_normalmap_commands() {
         "4",
         "--clamp",
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
     let img = image::open(&n).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (512, 512));
     // Normals point out of the surface: blue stays above half.
     assert!(img.pixels().all(|p| p.0[2] >= 128));
-    let r = tessera(&[
+    tessera_ok(&[
         "normalmap",
         "assets/textures/paving_height.png",
         "-o",
@@ -160,7 +155,6 @@ fn height_and_normalmap_commands() {
         "--bits",
         "16",
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
     assert_eq!(image::open(&n).unwrap().color(), image::ColorType::Rgb16);
 
     let out = d.path().join("never.png");
@@ -235,7 +229,7 @@ fn normalmap_auto_strength_and_height_bit_depths() {
     let auto = d.path().join("auto.png");
     let fixed = d.path().join("fixed.png");
     // A 512² map on 2 m with 0.1 m of relief: s = 0.1 / (2 / 512) = 25.6, as a scene would use.
-    let a = tessera(&[
+    tessera_ok(&[
         "normalmap",
         h.to_str().unwrap(),
         "-o",
@@ -247,8 +241,7 @@ fn normalmap_auto_strength_and_height_bit_depths() {
         "--height-scale",
         "0.1",
     ]);
-    assert!(a.status.success(), "{}", stderr(&a));
-    let f = tessera(&[
+    tessera_ok(&[
         "normalmap",
         h.to_str().unwrap(),
         "-o",
@@ -256,7 +249,6 @@ fn normalmap_auto_strength_and_height_bit_depths() {
         "--strength",
         "25.6",
     ]);
-    assert!(f.status.success(), "{}", stderr(&f));
     assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&fixed).unwrap());
     assert_user_error(
         &tessera(&[
@@ -283,10 +275,9 @@ fn normalmap_auto_strength_and_height_bit_depths() {
     // An 8-bit colour image gives an 8-bit height map unless --bits 16 asks.
     let albedo = common::repo().join("assets/textures/paving_albedo.png");
     let out = d.path().join("h.png");
-    let o = tessera(&["height", albedo.to_str().unwrap(), "-o", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    tessera_ok(&["height", albedo.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert!(matches!(image::open(&out).unwrap(), image::DynamicImage::ImageLuma8(_)));
-    let o = tessera(&[
+    tessera_ok(&[
         "height",
         albedo.to_str().unwrap(),
         "-o",
@@ -294,7 +285,6 @@ fn normalmap_auto_strength_and_height_bit_depths() {
         "--bits",
         "16",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     assert!(matches!(
         image::open(&out).unwrap(),
         image::DynamicImage::ImageLuma16(_)
@@ -313,7 +303,7 @@ fn height_from_normal_inverts_normalmap() {
     let d = tempfile::tempdir().unwrap();
     let (n, back) = (d.path().join("n.png"), d.path().join("back.png"));
     let src = "assets/textures/paving_height.png";
-    let r = tessera(&[
+    tessera_ok(&[
         "normalmap",
         src,
         "-o",
@@ -323,8 +313,7 @@ fn height_from_normal_inverts_normalmap() {
         "--bits",
         "16",
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    let r = tessera(&[
+    let r = tessera_ok(&[
         "height-from-normal",
         n.to_str().unwrap(),
         "-o",
@@ -332,7 +321,6 @@ fn height_from_normal_inverts_normalmap() {
         "--strength",
         "4",
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
     let said = String::from_utf8_lossy(&r.stdout).into_owned();
     assert!(
         said.contains("16-bit, tileable") && said.contains("height units at strength 4"),
@@ -391,7 +379,7 @@ fn ao_darkens_the_mortar_and_tiles() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("ao.png");
     let src = "assets/textures/paving_height.png";
-    let r = tessera(&[
+    tessera_ok(&[
         "ao",
         src,
         "-o",
@@ -401,7 +389,6 @@ fn ao_darkens_the_mortar_and_tiles() {
         "--bits",
         "16",
     ]);
-    assert!(r.status.success(), "{}", stderr(&r));
     let h = image::open(common::repo().join(src)).unwrap().to_luma16();
     let ao = image::open(&out).unwrap().to_luma16();
     assert_eq!(h.dimensions(), ao.dimensions());
@@ -454,8 +441,7 @@ fn curvature_from_height_and_from_normals() {
             .success()
     );
     for (input, out) in [(src.to_string(), &from_h), (s(&n), &from_n)] {
-        let r = tessera(&["curvature", &input, "-o", &s(out), "--scale", "0.2", "--strength", "8"]);
-        assert!(r.status.success(), "{}", stderr(&r));
+        tessera_ok(&["curvature", &input, "-o", &s(out), "--scale", "0.2", "--strength", "8"]);
     }
     let grey = |p: &Path| image::open(p).unwrap().to_luma8();
     let (a, b) = (grey(&from_h), grey(&from_n));
