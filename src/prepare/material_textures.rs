@@ -14,7 +14,7 @@ use super::materials::{MatDesc, NormalDesc, TexSrc};
 use super::parts::Parts;
 use super::textures::{
     bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_color, upload_data,
-    upload_derived_normal, upload_normal_map, Decoded,
+    upload_derived_normal, upload_normal_file_rgba8, upload_normal_map, Decoded,
 };
 use super::{PhaseTimes, PrepareOptions};
 use crate::renderer::Shared;
@@ -363,6 +363,9 @@ impl Uploader<'_> {
                 None => {}
             }
             return Ok(self.keep((image, bytes)));
+        }
+        if let Some(uploaded) = upload_normal_file_rgba8(self.up, &mut self.decoded, m, warnings)? {
+            return Ok(self.keep(uploaded));
         }
         let (w, h, normals) = normal_vectors(m, texel_world, &mut p.heights, &mut self.decoded, warnings)?;
         let normals = if m.normal_space == NormalMap::Object && matches!(m.normal, NormalDesc::Derive) {

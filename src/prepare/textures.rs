@@ -443,6 +443,96 @@ fn derive_into(
     Ok(())
 }
 
+/// Uploads an 8-bit RGB or RGBA normal-map file at 8 bits, built in the staging memory: level 0
+/// is each texel decoded, renormalised and re-encoded (alpha 255) exactly as the f32 path does,
+/// and the chain comes from the encoded levels ([`mips::normal_chain_rgba8_into`]), with no f32
+/// copy of the map. `None` for other files and depths, which take the f32 path
+/// ([`normal_vectors`], [`upload_normal_map`]).
+pub fn upload_normal_file_rgba8(
+    up: &mut Uploads,
+    dec: &mut Decoded,
+    m: &MatDesc,
+    warnings: &mut Vec<String>,
+) -> Result<Option<(Image, u64)>> {
+    use rayon::prelude::*;
+    let NormalDesc::Map(src) = &m.normal else {
+        return Ok(None);
+    };
+    if m.normal_bits == 16 {
+        return Ok(None);
+    }
+    let img = dec.get(&m.key, src)?;
+    let (raw, n) = match &*img {
+        image::DynamicImage::ImageRgb8(b) => (b.as_raw(), 3),
+        image::DynamicImage::ImageRgba8(b) => (b.as_raw(), 4),
+        _ => return Ok(None),
+    };
+    let (w, h) = (img.width(), img.height());
+    if raw.par_chunks_exact(n).all(|p| p[0] == p[1] && p[1] == p[2]) {
+        return Err(grey_normal_map(m, src));
+    }
+    let sizes = mips::level_texels(w, h);
+    let name = format!("{}.normal", m.key);
+    let mut flat = 0;
+    let image = up.texture_with(
+        &name,
+        TextureFormat::Rgba8Unorm,
+        w,
+        h,
+        sizes.len() as u32,
+        |levels| -> Result<()> {
+            let mut l = levels_mut::<[u8; 4]>(&name, levels)?;
+            flat = l[0]
+                .par_chunks_mut(w as usize)
+                .zip(raw.par_chunks(w as usize * n))
+                .map(|(out, row)| {
+                    let mut flat = 0;
+                    for (o, p) in out.iter_mut().zip(row.chunks_exact(n)) {
+                        let ([nx, ny, nz], f) = decode_normal_code([p[0], p[1], p[2]]);
+                        flat += f as usize;
+                        let [r, g, b] = tessera_normalmap::encode_rgb8(mips::renormalise([nx, ny, nz]));
+                        *o = [r, g, b, 255];
+                    }
+                    flat
+                })
+                .sum();
+            mips::normal_chain_rgba8_into(w, h, &mut l);
+            Ok(())
+        },
+    )??;
+    warn_flat(m, src, flat, w as u64 * h as u64, warnings);
+    Ok(Some((image, sizes.iter().sum::<usize>() as u64 * 4)))
+}
+
+/// One 8-bit texel as [`tessera_normalmap::decode_normal_texels`] reads it (through `[0, 1]`),
+/// and whether it was read as flat.
+fn decode_normal_code(c: [u8; 3]) -> ([f32; 3], bool) {
+    match tessera_normalmap::decode_normal_texel(c.map(|v| v as f32 / 255.0)) {
+        Some(n) => (n, false),
+        None => ([0.0, 0.0, 1.0], true),
+    }
+}
+
+/// A grey image given as a normal map: almost surely a height map.
+fn grey_normal_map(m: &MatDesc, src: &TexSrc) -> Error {
+    Error::Input(format!(
+        "{}.normal_map: {} is grey (R = G = B in every texel), so it looks like a height map; use `height = \"…\"` with normal_map = \"derive\"",
+        m.key,
+        src.name()
+    ))
+}
+
+/// The warning for texels of (almost) no length, read as flat.
+fn warn_flat(m: &MatDesc, src: &TexSrc, flat: usize, texels: u64, warnings: &mut Vec<String>) {
+    if flat > 0 {
+        warnings.push(format!(
+            "{}.normal_map: {flat} of {texels} texels of {} have (almost) no length (such as RGB 128, 128, 128) and are read as flat (0, 0, 1)",
+            m.key,
+            src.name()
+        ));
+    }
+}
+
 /// A material's tangent-space normals: derived from its height map, or decoded from its file.
 pub fn normal_vectors(
     m: &MatDesc,
@@ -469,21 +559,10 @@ pub fn normal_vectors(
             // A grey image (R = G = B everywhere) is no normal map: its "normals" all lie along
             // (1, 1, 1) or point away from the surface. It is almost surely a height map.
             if img.pixels().all(|p| p.0[0] == p.0[1] && p.0[1] == p.0[2]) {
-                return Err(Error::Input(format!(
-                    "{}.normal_map: {} is grey (R = G = B in every texel), so it looks like a height map; use `height = \"…\"` with normal_map = \"derive\"",
-                    m.key,
-                    src.name()
-                )));
+                return Err(grey_normal_map(m, src));
             }
             let (normals, flat) = tessera_normalmap::decode_normal_texels(img.pixels().map(|p| p.0));
-            if flat > 0 {
-                warnings.push(format!(
-                    "{}.normal_map: {flat} of {} texels of {} have (almost) no length (such as RGB 128, 128, 128) and are read as flat (0, 0, 1)",
-                    m.key,
-                    w as u64 * h as u64,
-                    src.name()
-                ));
-            }
+            warn_flat(m, src, flat, w as u64 * h as u64, warnings);
             Ok((w, h, normals))
         }
         NormalDesc::None => unreachable!("only materials with a normal map get here"),

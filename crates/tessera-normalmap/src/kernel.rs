@@ -377,17 +377,21 @@ pub fn decode_normal_texels(texels: impl IntoIterator<Item = [f32; 3]>) -> (Vec<
     let normals = texels
         .into_iter()
         .map(|t| {
-            let v = t.map(|c| c * 2.0 - 1.0);
-            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if l >= MIN_TEXEL_LENGTH && l.is_finite() {
-                v.map(|c| c / l)
-            } else {
+            decode_normal_texel(t).unwrap_or_else(|| {
                 flat += 1;
                 [0.0, 0.0, 1.0]
-            }
+            })
         })
         .collect();
     (normals, flat)
+}
+
+/// One texel of [`decode_normal_texels`]: its unit normal, or `None` where it is read as flat.
+#[inline]
+pub fn decode_normal_texel(t: [f32; 3]) -> Option<[f32; 3]> {
+    let v = t.map(|c| c * 2.0 - 1.0);
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (l >= MIN_TEXEL_LENGTH && l.is_finite()).then(|| v.map(|c| c / l))
 }
 
 /// The normal map as interleaved 8-bit RGB.

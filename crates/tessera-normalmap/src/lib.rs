@@ -34,8 +34,8 @@ pub use error::{Error, Result};
 pub use height::{linear_to_srgb, srgb_to_linear, Channel, HeightMap, HeightSamples, Limits, LoadedImage};
 pub use integrate::{height_from_normals, IntegrateOptions, Integrated, MIN_NZ};
 pub use kernel::{
-    decode_normal_texels, decode_rgb16, decode_rgb8, encode_rgb16, encode_rgb8, normal_map_f32, normal_map_rgb,
-    normal_map_rgb16, normal_map_rgb8, normal_map_rgba16, normal_map_rgba16_into, normal_map_rgba8,
+    decode_normal_texel, decode_normal_texels, decode_rgb16, decode_rgb8, encode_rgb16, encode_rgb8, normal_map_f32,
+    normal_map_rgb, normal_map_rgb16, normal_map_rgb8, normal_map_rgba16, normal_map_rgba16_into, normal_map_rgba8,
     normal_map_rgba8_into, roofline, Edge, Kernel, NormalOptions, RgbBuffer, MAX_STRENGTH, MIN_TEXEL_LENGTH,
 };
 pub use occlusion::{ambient_occlusion, OcclusionOptions};

@@ -97,7 +97,9 @@ fn length(v: [f32; 3]) -> f32 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
-fn renormalise(v: [f32; 3]) -> [f32; 3] {
+/// `v` at unit length, `(0, 0, 1)` where it vanishes or is not finite: what every level of a
+/// normal chain holds.
+pub fn renormalise(v: [f32; 3]) -> [f32; 3] {
     let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     if l2 > 1e-12 && l2.is_finite() {
         let inv = 1.0 / l2.sqrt();
