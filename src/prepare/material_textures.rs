@@ -11,11 +11,11 @@ use tessera_vk::conv::Filter;
 use tessera_vk::{vk, AddressMode, Image, Uploads};
 
 use super::materials::{MatDesc, NormalDesc, TexSrc};
-use super::parts::Parts;
-use super::textures::{
-    bake_object_space, cached_height, height_texture_levels, normal_vectors, upload_color, upload_data,
-    upload_derived_normal, upload_normal_file_rgba8, upload_normal_map, Decoded,
+use super::normal_maps::{
+    bake_object_space, normal_vectors, upload_derived_normal, upload_normal_file_rgba8, upload_normal_map,
 };
+use super::parts::Parts;
+use super::textures::{cached_height, height_texture_levels, upload_color, upload_data, Decoded};
 use super::{PhaseTimes, PrepareOptions};
 use crate::renderer::Shared;
 use crate::{ms_since, Result};

@@ -11,6 +11,7 @@ mod live;
 mod material_textures;
 pub(crate) mod materials;
 mod meshes;
+mod normal_maps;
 mod parts;
 mod spec_gloss;
 mod subdivision;
