@@ -1,20 +1,54 @@
 # The two README commands, plus the pieces they are made of.
 #   make run    set up, build, render the default scene (the lecture's shaded paved ground)
-#   make test   set up, then the whole test suite under the Vulkan validation layer
-.PHONY: setup run test bench fmt lint ci
+#   make test   set up, then the whole test suite under the Vulkan validation layer, on the
+#               pinned lavapipe (Mesa 25.0.7 in target/lavapipe, fetched by scripts/lavapipe.sh)
+#   make check  the inner loop: fmt, clippy, unit tests and the fast GPU tests (about 3 minutes warm)
+#   make bless  re-render every golden on the pinned driver (then look at each: git diff --stat)
+# Everything builds once, in the `ci` profile (optimised, with debug assertions and overflow
+# checks; Cargo.toml): the suite, its goldens and `make run`'s binary are one build.
+.PHONY: setup build run test check bless slowest gpu-check bench fmt lint ci
 
 CARGO ?= cargo
+PROFILE ?= ci
 OUT ?= target/paved_ground.png
+BUILD_FLAGS ?=
+# Selects the pinned lavapipe for the command after it; a no-op where it could not be fetched
+# (the suite then says which driver it is on).
+PINNED = eval "$$(sh scripts/lavapipe.sh --env)" &&
+# The fast part of the GPU suite (make check): the sweeps, soaks and window tests are left to make test.
+SLOW = --skip crack_sweep:: --skip soak:: --skip watertight_seams:: --skip large_worlds:: \
+	--skip subdivide:: --skip fuzz:: --skip embed:: --skip golden:: --skip gltf_view::
 
 setup:
 	@sh scripts/setup.sh
 
+build: setup
+	$(CARGO) test --profile $(PROFILE) --workspace --no-run $(BUILD_FLAGS)
+
+# make run uses the system's Vulkan driver, as an installed tessera does.
 run: setup
-	$(CARGO) run --release -p tessera-cli -- render assets/scenes/paved_ground.toml -o $(OUT) --stats target/paved_ground.stats.json
+	$(CARGO) run --profile $(PROFILE) -p tessera-cli -- render assets/scenes/paved_ground.toml -o $(OUT) --stats target/paved_ground.stats.json
 
 # Validation is forced on inside the test harness too; TESSERA_VALIDATION covers the CLI tests.
 test: setup
-	TESSERA_VALIDATION=1 $(CARGO) test --workspace
+	$(PINNED) TESSERA_VALIDATION=1 $(CARGO) test --profile $(PROFILE) --workspace --no-fail-fast
+
+check: setup
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --profile $(PROFILE) --workspace --all-targets -- -D warnings
+	$(PINNED) TESSERA_VALIDATION=1 $(CARGO) test --profile $(PROFILE) --workspace --lib --bins
+	$(PINNED) TESSERA_VALIDATION=1 $(CARGO) test --profile $(PROFILE) -p tessera --test gpu -- $(SLOW)
+
+bless: setup
+	$(PINNED) TESSERA_BLESS=1 TESSERA_VALIDATION=1 $(CARGO) test --profile $(PROFILE) --workspace --no-fail-fast || true
+	@git status --short tests/golden
+
+# The 15 slowest tests of a real run, written into docs/testing.md.
+slowest: setup
+	sh scripts/slowest-tests.sh
+
+gpu-check:
+	sh scripts/gpu-check
 
 bench:
 	@BENCH=1 sh scripts/setup.sh
@@ -25,6 +59,7 @@ fmt:
 
 lint:
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(CARGO) clippy --profile $(PROFILE) --workspace --all-targets -- -D warnings
 
-ci: test lint
+ci:
+	sh .ci/run

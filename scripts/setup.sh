@@ -9,9 +9,12 @@
 #   libshaderc-dev          libshaderc_combined.a, linked statically by build.rs (shaderc crate)
 #   glslang-dev             glslang's static archives, which libshaderc_combined.a leaves out
 #   spirv-tools             SPIRV-Tools' static archives, likewise
+#   curl                    fetches the pinned lavapipe (scripts/lavapipe.sh)
 #   xvfb, xdotool           the X server the window tests run `tessera show` under, and real input
 #   libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6
 #                           what winit loads at run time to open an X11 window
+# Then scripts/lavapipe.sh fetches the suite's pinned driver (Mesa 25.0.7's lavapipe) into
+# target/lavapipe, leaving the system's driver alone.
 # With BENCH=1 it also installs the benchmarks' peers:
 #   libnvtt-bin             nvcompress, the peer crates/tessera-cli/benches/{normalmap,toolkit}.rs
 #                           measure against
@@ -20,7 +23,7 @@
 set -eu
 
 PKGS="mesa-vulkan-drivers libvulkan1 vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools"
-PKGS="$PKGS xvfb xdotool libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6"
+PKGS="$PKGS curl xvfb xdotool libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6"
 if [ "${BENCH:-0}" = "1" ]; then
     PKGS="$PKGS libnvtt-bin blender python3-numpy"
 fi
@@ -40,7 +43,7 @@ for p in $PKGS; do
 done
 if [ -z "$missing" ]; then
     echo "setup: all system packages present"
-    exit 0
+    exec sh "$(dirname "$0")/lavapipe.sh"
 fi
 
 if [ "$(id -u)" -eq 0 ]; then
@@ -55,3 +58,4 @@ fi
 echo "setup: installing$missing"
 $SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq
 $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $missing
+exec sh "$(dirname "$0")/lavapipe.sh"

@@ -28,6 +28,10 @@ void main() {
         precise float h = textureLod(height_tex, uv, 0.0).r;
         p += n * (o.displacement.x * (h - o.displacement.y));
     }
+    // Tests only (TestKnobs::crack_subdivided_leaves): odd leaves raised by inner.x, opening a
+    // step along every edge they share with even ones. A subdivided grid has no levels, so inner
+    // is 0 otherwise and this adds nothing.
+    p += n * (o.inner.x * float((uint(gl_VertexIndex) / 3u) & 1u));
     vec4 tangent = vec4(safe_normalize(mat3(o.model) * vec3(1.0, 0.0, 0.0), any_perpendicular(n)), o.misc.x);
     write_varyings(p, n, tangent, uv, push.object_index);
 #if NM == NM_DEBUG

@@ -53,13 +53,12 @@ pub const DEFAULT: Tolerance = Tolerance {
     max_channel_delta: None,
 };
 
-/// The golden references, rendered on lavapipe (Mesa 22.3.6, LLVM 15.0.6): every channel of
-/// every pixel within 1 LSB, which is what holds there and is far stricter than any FLIP limit
-/// (FLIP is still reported). lavapipe is deterministic; debug and release builds may differ by
-/// 1 LSB (the CPU's normal-map and mip arithmetic is vectorised differently; measured: 2 pixels of
-/// paved_ground_d_shaded between the debug golden and the release CLI, max 1 LSB), so `.ci/run`
-/// tests both profiles against one reference. Other drivers need references of their own,
-/// compared with [`DEFAULT`].
+/// The golden references, rendered on the pinned lavapipe ([`PINNED_DRIVER`]): every channel of
+/// every pixel within 1 LSB, far stricter than any FLIP limit (FLIP is still reported). lavapipe
+/// is deterministic (two runs give the same bytes); the 1 LSB is for builds of the CPU side that
+/// vectorise its normal-map and mip arithmetic differently (measured on Mesa 22.3.6: 2 pixels of
+/// paved_ground_d_shaded, 1 LSB, between a debug and a release build). On another driver the
+/// suite compares at [`golden_tolerance_on`] instead.
 pub const GOLDEN: Tolerance = Tolerance {
     mean: 1.0,
     percentile: 0.99,
@@ -67,6 +66,50 @@ pub const GOLDEN: Tolerance = Tolerance {
     max_bad_fraction: 1.0,
     max_channel_delta: Some(1),
 };
+
+/// The driver Tessera's own goldens (`tests/golden`) were blessed on, as the start of Vulkan's
+/// `driverInfo`: lavapipe from Mesa 25.0.7 (Debian bookworm-backports), which `make test` and
+/// `.ci/run` fetch into `target/lavapipe` (`scripts/lavapipe.sh`). Its full `driverInfo` there is
+/// "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)".
+pub const PINNED_DRIVER: &str = "Mesa 25.0.7";
+
+/// What a golden blessed on [`PINNED_DRIVER`] may differ by on another driver, in place of
+/// [`GOLDEN`]: the same scene, rasterised and sampled by other code. Set from the largest
+/// differences between the pinned lavapipe and Mesa 22.3.6's lavapipe (Debian 12's) over every
+/// golden (docs/testing.md, "The pinned driver"). Far looser than [`GOLDEN`]: it catches a scene
+/// that renders something else, not a small regression.
+pub const OTHER_DRIVER: Tolerance = Tolerance {
+    mean: 0.03,
+    percentile: 0.99,
+    percentile_max: 0.5,
+    max_bad_fraction: 0.08,
+    max_channel_delta: None,
+};
+
+/// Whether `driver_info` (Vulkan's `driverInfo`) is the driver the goldens were blessed on.
+pub fn is_pinned_driver(driver_info: &str) -> bool {
+    driver_info.starts_with(PINNED_DRIVER)
+        && !driver_info[PINNED_DRIVER.len()..].starts_with(|c: char| c.is_ascii_digit())
+}
+
+/// The tolerance a golden blessed on [`PINNED_DRIVER`] is compared at on the driver whose
+/// `driverInfo` is `driver_info`: `wanted` on the pinned driver. Elsewhere a per-channel bound
+/// such as [`GOLDEN`]'s becomes [`OTHER_DRIVER`], and FLIP bounds are widened to it where tighter.
+pub fn golden_tolerance_on(driver_info: &str, wanted: Tolerance) -> Tolerance {
+    if is_pinned_driver(driver_info) {
+        return wanted;
+    }
+    if wanted.max_channel_delta.is_some() {
+        return OTHER_DRIVER;
+    }
+    Tolerance {
+        mean: wanted.mean.max(OTHER_DRIVER.mean),
+        percentile: wanted.percentile.min(OTHER_DRIVER.percentile),
+        percentile_max: wanted.percentile_max.max(OTHER_DRIVER.percentile_max),
+        max_bad_fraction: wanted.max_bad_fraction.max(OTHER_DRIVER.max_bad_fraction),
+        max_channel_delta: None,
+    }
+}
 
 /// Exact match: every byte equal.
 pub const EXACT: Tolerance = Tolerance {
@@ -336,5 +379,36 @@ pub fn render_scene(path: &Path, options: &RenderSceneOptions) -> Result<image::
         Pixels::Float(_) => Err(Error::Input(
             "render_scene returns sRGB images; use an 8-bit RenderOptions::format".into(),
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pinned_driver_is_recognised_by_its_driver_info() {
+        assert!(is_pinned_driver("Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)"));
+        assert!(is_pinned_driver("Mesa 25.0.7"));
+        assert!(!is_pinned_driver("Mesa 25.0.70"));
+        assert!(!is_pinned_driver("Mesa 22.3.6 (LLVM 15.0.6)"));
+        assert!(!is_pinned_driver("575.57.08"));
+        assert!(!is_pinned_driver(""));
+    }
+
+    #[test]
+    fn other_drivers_compare_goldens_at_the_other_driver_tolerance() {
+        let pinned = "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)";
+        assert_eq!(golden_tolerance_on(pinned, GOLDEN), GOLDEN);
+        assert_eq!(golden_tolerance_on(pinned, EXACT), EXACT);
+        assert_eq!(golden_tolerance_on("Mesa 22.3.6", GOLDEN), OTHER_DRIVER);
+        assert_eq!(golden_tolerance_on("Mesa 22.3.6", EXACT), OTHER_DRIVER);
+        let widened = golden_tolerance_on("Mesa 22.3.6", DEFAULT);
+        assert_eq!(widened.mean, OTHER_DRIVER.mean);
+        assert_eq!(widened.percentile_max, OTHER_DRIVER.percentile_max);
+        assert_eq!(widened.max_channel_delta, None);
+        // Already looser than the other-driver bounds: kept.
+        let loose = Tolerance { mean: 0.5, ..DEFAULT };
+        assert_eq!(golden_tolerance_on("Mesa 22.3.6", loose).mean, 0.5);
     }
 }

@@ -79,7 +79,14 @@ pub struct TestKnobs {
     /// Displace each patch by its own UVs and normals, ignoring the dominant edges and corners
     /// it shares (`tessera_mesh::watertight::own_records`): hard edges and UV seams crack.
     pub own_patch_records: bool,
+    /// Raise every odd leaf of a subdivided grid by [`CRACK_STEP_M`] (`cbt.vert`): a step along
+    /// every edge it shares with an even leaf, on any driver.
+    pub crack_subdivided_leaves: bool,
 }
+
+/// How far [`TestKnobs::crack_subdivided_leaves`] raises odd leaves, in metres.
+#[doc(hidden)]
+pub const CRACK_STEP_M: f32 = 0.02;
 
 impl Default for PrepareOptions {
     fn default() -> Self {
@@ -289,6 +296,11 @@ impl GpuScene {
             &mut warnings,
             &mut phases,
         )?;
+        if opts.testing.crack_subdivided_leaves {
+            for part in p.parts.iter_mut().filter(|part| part.subdivision.is_some()) {
+                part.object_data.inner[0] = CRACK_STEP_M;
+            }
+        }
         warn_if_unlit(scene, &p, &mut warnings);
         let needs = material_needs(&p);
         let tex = upload_textures(&shared, opts, &mut p, &needs, up, &mut warnings, &mut phases)?;

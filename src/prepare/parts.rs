@@ -527,13 +527,15 @@ impl Builder<'_> {
 }
 
 /// A subdivided grid's object data: its size and UV repeat in `outer` (what `cbt.vert` lays the
-/// leaves out by) and, where the material displaces, its scale and midlevel. The bounds'
+/// leaves out by), no leaf step in `inner.x` and, where the material displaces, its scale and midlevel. The bounds'
 /// padding for displacement; `None` for an object that is not subdivided.
 fn subdivision_data(obj: &Object, m: &MatDesc, od: &mut ObjectData) -> Option<f32> {
     let (Some(_), crate::scene::MeshSpec::Grid { size, uv_repeat, .. }) = (&obj.subdivision, &obj.mesh) else {
         return None;
     };
     od.outer = [size.x, size.y, uv_repeat.x, uv_repeat.y];
+    // No levels: `inner.x` is the test-only leaf step of `cbt.vert`, 0 but in crack tests.
+    od.inner[0] = 0.0;
     if !displaces(m) {
         return Some(0.0);
     }

@@ -142,8 +142,64 @@ pub fn compare_in(dir: &Path, name: &str, actual: &image::RgbaImage, tol: Tolera
     tessera::testing::compare_golden_in(dir, name, actual, tol)
 }
 
-/// Compares `actual` with `tests/golden/<name>.png`, panicking with the report on failure.
+/// The device's driver as `(driverName, driverInfo)`, probed once per process on a context
+/// without validation.
+pub fn driver() -> &'static (String, String) {
+    static DRIVER: std::sync::OnceLock<(String, String)> = std::sync::OnceLock::new();
+    DRIVER.get_or_init(|| {
+        let desc = ContextDesc {
+            validation: Validation::Off,
+            ..ContextDesc::from_env()
+        };
+        let ctx = Context::new(&desc).unwrap_or_else(|e| panic!("no Vulkan device: {e}"));
+        let c = ctx.caps();
+        (c.driver_name.clone(), c.driver_info.clone())
+    })
+}
+
+/// The tolerance a golden in `tests/golden` is compared at on this process's driver: `wanted` on
+/// the pinned lavapipe they were blessed on ([`tessera::testing::PINNED_DRIVER`]), else
+/// [`tessera::testing::OTHER_DRIVER`], with one notice per process written past the test
+/// harness's capture. `TESSERA_REQUIRE_PINNED_DRIVER=1` (`.ci/run`) makes another driver a failure.
+pub fn golden_tolerance(wanted: Tolerance) -> Tolerance {
+    static NOTICE: std::sync::Once = std::sync::Once::new();
+    let (name, info) = driver();
+    if !tessera::testing::is_pinned_driver(info) {
+        if std::env::var("TESSERA_REQUIRE_PINNED_DRIVER").is_ok_and(|v| v == "1") {
+            panic!(
+                "TESSERA_REQUIRE_PINNED_DRIVER=1 but the device's driver is {name} {info}, not {}; \
+                 run `sh scripts/lavapipe.sh` and the suite through `make test`",
+                tessera::testing::PINNED_DRIVER
+            );
+        }
+        if tessera::testing::blessing() {
+            panic!(
+                "TESSERA_BLESS=1 on {name} {info}: the goldens are blessed on the pinned lavapipe \
+                 ({}) only; bless through `make bless`",
+                tessera::testing::PINNED_DRIVER
+            );
+        }
+        NOTICE.call_once(|| {
+            use std::io::Write;
+            let o = tessera::testing::OTHER_DRIVER;
+            let _ = writeln!(
+                std::io::stderr(),
+                "goldens: on {name} {info}, not the pinned lavapipe ({}) they were blessed on: \
+                 compared at FLIP mean <= {}, p99 <= {}, <= {}% of pixels over 0.1 instead of 1 LSB",
+                tessera::testing::PINNED_DRIVER,
+                o.mean,
+                o.percentile_max,
+                o.max_bad_fraction * 100.0
+            );
+        });
+    }
+    tessera::testing::golden_tolerance_on(info, wanted)
+}
+
+/// Compares `actual` with `tests/golden/<name>.png` at [`golden_tolerance`] of `tol`, panicking
+/// with the report on failure.
 pub fn golden(name: &str, actual: &image::RgbaImage, tol: Tolerance) {
+    let tol = golden_tolerance(tol);
     match compare_in(&repo().join("tests/golden"), name, actual, tol) {
         Ok(msg) => println!("{msg}"),
         Err(msg) => panic!("{msg}"),

@@ -92,6 +92,21 @@ fn pages() -> Vec<PathBuf> {
     v
 }
 
+/// `p` with `.` and `..` resolved by name, without the file system.
+fn lexical(p: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            std::path::Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 /// Problems with one link from `page`, if any.
 fn check(page: &Path, target: &str) -> Option<String> {
     if target.contains("://") || target.starts_with("mailto:") {
@@ -103,10 +118,10 @@ fn check(page: &Path, target: &str) -> Option<String> {
     } else {
         page.parent().unwrap().join(file)
     };
-    let shared = common::repo().join("../shared");
-    if let Ok(rel) = resolved.strip_prefix(&shared) {
-        // Outside the repository: the shared assets, required only where they must be.
-        common::shared_asset(rel.strip_prefix("assets").ok()?.to_str()?)?;
+    // A clone has nothing beside it: a link out of the repository breaks there, even where it
+    // resolves here (as ../shared does on the developers' machines).
+    if !lexical(&resolved).starts_with(lexical(&common::repo())) {
+        return Some(format!("{target}: points outside the repository"));
     }
     if !resolved.exists() {
         return Some(format!("{target}: no such file ({})", resolved.display()));
@@ -145,6 +160,9 @@ fn the_checker_catches_a_missing_file_and_a_missing_heading() {
     assert!(check(&readme, "docs/cli.md").is_none());
     assert!(check(&readme, "docs/no-such-page.md").is_some());
     assert!(check(&readme, "docs/cli.md#no-such-heading").is_some());
+    // Out of the repository, though it resolves on a machine with ../shared beside it.
+    assert!(check(&readme, "../shared/CONVENTIONS.md").is_some());
+    assert!(check(&readme, "docs/../README.md").is_none());
     assert_eq!(
         slug(" Three driver defects, designed around"),
         "three-driver-defects-designed-around"

@@ -145,16 +145,17 @@ fn one_unsplit_draw_over_65536_evaluations_is_what_the_split_avoids() {
         .unwrap();
     println!("unsplit vs split: FLIP mean {mean:.4}, p99 {p99:.4} (unsplit image: target/golden/level64_unsplit.png)");
     let device = &split.stats.driver;
-    if device.contains("Mesa 22.") && split.stats.device.contains("llvmpipe") {
-        // The defect this rule exists for: if this starts passing, the workaround may be retired here.
+    if split.stats.device.contains("llvmpipe") {
+        // The defect this rule exists for, on Mesa 22.3.6 and 25.0.7 alike (p99 0.26 on both):
+        // if this starts passing, the workaround may be retired on that driver.
         assert!(
             p99 > 0.1,
-            "lavapipe no longer corrupts an unsplit draw (p99 {p99}); revisit the split rule"
+            "lavapipe ({device}) no longer corrupts an unsplit draw (p99 {p99}); revisit the split rule"
         );
     } else {
         assert!(
-            mean < 0.01,
-            "{device}: an unsplit draw should render the same (mean {mean})"
+            mean < 0.01 && p99 < 0.05,
+            "{device}: an unsplit draw should render the same (mean {mean}, p99 {p99})"
         );
     }
     gpu.finish();
@@ -188,7 +189,7 @@ fn the_public_harness_renders_and_compares_a_scene_file() {
         &RenderSceneOptions::default(),
     )
     .unwrap();
-    assert_golden("quad_bricks_normalmap", &img, GOLDEN);
+    assert_golden("quad_bricks_normalmap", &img, common::golden_tolerance(GOLDEN));
     let e = render_scene(
         &common::repo().join("assets/scenes/missing.toml"),
         &RenderSceneOptions::default(),

@@ -335,20 +335,32 @@ fn subdivided_ground_is_watertight_while_the_camera_moves() {
     gpu.finish();
 }
 
-/// Positive control: with the anisotropic height sampler that cracks patch edges on lavapipe,
-/// the vertex stage samples a shared corner differently in neighbouring leaves and the same
-/// check finds holes.
+/// Positive controls. On every driver: odd leaves raised 2 cm (`crack_subdivided_leaves`) open
+/// steps along shared leaf edges, and the same check finds holes. On Mesa 22's lavapipe, whose
+/// defect it is, the anisotropic height sampler samples a shared corner differently in
+/// neighbouring leaves and opens cracks too; Mesa 25's (the pinned driver) samples it
+/// watertight, which is reported.
 #[test]
-fn the_hole_check_sees_an_anisotropic_height_sampler() {
+fn the_hole_check_sees_cracked_leaves() {
     let gpu = Gpu::new();
-    let knobs = tessera::TestKnobs {
+    let ground = watertight_ground("{ target_px = 6, max_depth = 12 }");
+    let stepped = tessera::TestKnobs {
+        crack_subdivided_leaves: true,
+        ..Default::default()
+    };
+    let holes: usize = walk(&gpu, &ground, 8, stepped).iter().map(|s| s.holes).sum();
+    eprintln!("leaves stepped by 2 cm: {holes} hole pixels over 8 frames");
+    assert!(holes > 0, "the check must see the cracks of stepped leaves");
+    let anisotropic = tessera::TestKnobs {
         anisotropic_height_sampler: true,
         ..Default::default()
     };
-    let seen = walk(&gpu, &watertight_ground("{ target_px = 6, max_depth = 12 }"), 8, knobs);
-    let holes: usize = seen.iter().map(|s| s.holes).sum();
-    eprintln!("anisotropic height sampler: {holes} hole pixels over 8 frames");
-    assert!(holes > 0, "the check must see cracks it is meant to catch");
+    let holes: usize = walk(&gpu, &ground, 8, anisotropic).iter().map(|s| s.holes).sum();
+    let (_, info) = crate::common::driver();
+    eprintln!("anisotropic height sampler on {info}: {holes} hole pixels over 8 frames");
+    if info.starts_with("Mesa 22.") {
+        assert!(holes > 0, "Mesa 22's lavapipe cracks with anisotropic height sampling");
+    }
     gpu.finish();
 }
 

@@ -1,7 +1,8 @@
 //! Watertight displacement: an unlit green plane under the displaced ground makes any hole
 //! visible, however wide, while the framed ground keeps the background in view; a full-range
-//! block's cliffs run along shared patch edges. Positive controls: the anisotropic height sampler
-//! that cracked edges on lavapipe must make both checks fail.
+//! block's cliffs run along shared patch edges. Positive controls, on every driver: outer levels
+//! that disagree across shared edges (T-junctions) must make both checks fail; the anisotropic
+//! height sampler must too on Mesa 22's lavapipe, whose defect it is.
 
 use crate::common;
 
@@ -81,12 +82,30 @@ fn displaced_patch_edges_are_watertight() {
             assert!(!uniform.contains(&tris), "{v}: {tris} triangles look uniform");
         }
     }
-    // Positive control: the anisotropic height sampler that cracked edges on lavapipe must make
-    // this check fail, at the levels and views above.
+    // Positive control on every driver: outer levels that disagree across every shared edge
+    // (a patch's left edge at 3 against its neighbour's right edge at 11) leave T-junctions,
+    // and the displaced vertices on the finer side open thin cracks the check must see.
+    let mismatched = "{ mode = \"fixed\", outer = [3, 11, 5, 13], inner = [7, 7] }";
+    let f = gpu.render(&scene(mismatched), &RenderOptions::default());
+    let cracked = holes(common::srgb(&f));
+    println!("mismatched outer levels: {cracked} hole pixels");
+    assert!(
+        cracked > 0,
+        "the hole check must see the cracks of mismatched outer levels"
+    );
+    assert_anisotropic_control(&mut gpu, &variants.map(scene), "patch edges");
+    gpu.finish();
+}
+
+/// The anisotropic height sampler that cracked shared edges on Debian 12's lavapipe (Mesa
+/// 22.3.6): there it must make the hole check fail at the given scenes; Mesa 25's lavapipe (the
+/// pinned driver) and other drivers sample it watertight, which is reported, not asserted.
+fn assert_anisotropic_control(gpu: &mut Gpu, scenes: &[tessera::scene::Scene], what: &str) {
     let mut cracked = 0;
-    for v in variants {
+    let mut driver = String::new();
+    for s in scenes {
         let f = gpu.render(
-            &scene(v),
+            s,
             &RenderOptions {
                 testing: tessera::TestKnobs {
                     anisotropic_height_sampler: true,
@@ -96,16 +115,15 @@ fn displaced_patch_edges_are_watertight() {
             },
         );
         cracked += holes(common::srgb(&f));
+        driver = format!("{} {}", f.stats.device, f.stats.driver);
     }
-    println!(
-        "anisotropic height sampling: {cracked} hole pixels over {} variants",
-        variants.len()
-    );
-    assert!(
-        cracked > 0,
-        "the hole check must see the cracks anisotropic height sampling opens"
-    );
-    gpu.finish();
+    println!("{what} with anisotropic height sampling on {driver}: {cracked} hole pixels");
+    if driver.contains("llvmpipe") && driver.contains("Mesa 22.") {
+        assert!(
+            cracked > 0,
+            "{what}: Mesa 22's lavapipe cracks with anisotropic height sampling"
+        );
+    }
 }
 
 #[test]
@@ -166,19 +184,17 @@ tessellation = { mode = "fixed", level = 13 }
         "the ground is in view, framed"
     );
     assert_eq!(holes(img), 0, "the cliff's walls must close the surface");
-    // Positive control: with the crack-prone anisotropic height sampler, the walls open.
-    let cracked = gpu.render(
-        &scene,
-        &RenderOptions {
-            testing: tessera::TestKnobs {
-                anisotropic_height_sampler: true,
-                ..Default::default()
-            },
-            ..Default::default()
-        },
+    // Positive control on every driver: outer levels that disagree across shared edges open
+    // the cliff's walls.
+    let mismatched = text.replace(
+        "tessellation = { mode = \"fixed\", level = 13 }",
+        "tessellation = { mode = \"fixed\", outer = [3, 11, 5, 13], inner = [13, 13] }",
     );
-    let n = holes(common::srgb(&cracked));
-    println!("cliff with anisotropic height sampling: {n} hole pixels");
+    assert_ne!(mismatched, text);
+    let mismatched = tessera::scene::Scene::parse(&dir.path().join("cliff.toml"), &mismatched).unwrap();
+    let n = holes(common::srgb(&gpu.render(&mismatched, &RenderOptions::default())));
+    println!("cliff with mismatched outer levels: {n} hole pixels");
     assert!(n > 0, "the hole check must see cracks along the cliff");
+    assert_anisotropic_control(&mut gpu, &[scene], "the cliff");
     gpu.finish();
 }

@@ -1,76 +1,99 @@
-//! The installed binary needs no source tree: `cargo install --path` a copy of this checkout
-//! into a temporary root, delete the copy, and run every subcommand's typical invocation from an
-//! empty folder, `bench accuracy --quick` included. Built-in scenes come from the binary
-//! (`tessera examples` writes them out; `bench accuracy` reads its own copy).
+//! The installed binary needs no source tree: the binary these tests were built with is copied
+//! into a temporary root, as `cargo install` would place it, and every subcommand's typical
+//! invocation runs from an empty folder with the checkout hidden, `bench accuracy --quick`
+//! included. Built-in scenes come from the binary (`tessera examples` writes them out;
+//! `bench accuracy` reads its own copy).
 //!
-//! The install builds offline from the lock file, in the debug profile, into a target folder of
-//! its own (`target/install-test`). Not the tests' own: cargo names a workspace crate's
-//! artifacts by its path relative to the workspace, so the copy's build would overwrite the
-//! tests' `libtessera_*.rlib` with crates of another source and break every later build that
-//! links them (the doc tests did, with E0463).
+//! Hiding: each command runs in a mount namespace of its own (`unshare --mount`, or `unshare
+//! --user --map-root-user --mount` when not root) in which an empty read-only tmpfs covers the
+//! repository root, so the source tree, `target/`, the assets and the build's paths are all gone
+//! for it while the tests' own files stay. It runs on the driver the suite runs on: the system's,
+//! or the pinned lavapipe copied out of `target/` first (the copy inside is hidden). This reuses CI's one
+//! build instead of a second `cargo install` (11 minutes cold on 2 cores); a test below proves
+//! the namespace hides what it should.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use crate::common::repo;
 
-/// The checkout as a user would clone it: tracked files and untracked ones git does not ignore
-/// (without git, or outside a repository, every file but `target/` and `.git/`).
-fn copy_checkout(to: &Path) {
-    let listed = Command::new("git")
-        .args(["ls-files", "-z", "--cached", "--others", "--exclude-standard"])
-        .current_dir(repo())
-        .output()
-        .ok()
-        .filter(|o| o.status.success());
-    let files: Vec<PathBuf> = match listed {
-        Some(o) => o
-            .stdout
-            .split(|&b| b == 0)
-            .filter(|r| !r.is_empty())
-            .map(|r| PathBuf::from(std::str::from_utf8(r).unwrap()))
-            .collect(),
-        None => walk(&repo(), Path::new("")),
-    };
-    for rel in files {
-        let (from, dest) = (repo().join(&rel), to.join(&rel));
-        if !from.is_file() {
-            continue; // deleted in the work tree, or a submodule
+/// How to hide the checkout, or `None` where this machine allows no mount namespace.
+fn hider() -> Option<Vec<&'static str>> {
+    for prefix in [
+        &["--mount", "--propagation", "private"][..],
+        &["--user", "--map-root-user", "--mount", "--propagation", "private"][..],
+    ] {
+        let probe = Command::new("unshare")
+            .args(prefix)
+            .args(["sh", "-c", "mount -t tmpfs -o ro,size=4k tessera-hidden \"$0\""])
+            .arg(repo())
+            .output();
+        if probe.is_ok_and(|o| o.status.success()) {
+            return Some(prefix.to_vec());
         }
-        std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
-        std::fs::copy(&from, &dest).unwrap();
     }
+    None
 }
 
-/// The target folder the tests were built in (`target/debug/tessera` → `target`).
-fn target_dir() -> PathBuf {
-    let bin = Path::new(env!("CARGO_BIN_EXE_tessera"));
-    bin.parent()
-        .and_then(Path::parent)
-        .expect("target/<profile>/tessera")
-        .to_path_buf()
-}
-
-fn walk(root: &Path, rel: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(root.join(rel)).unwrap() {
+/// Where the suite runs on the pinned lavapipe (`target/lavapipe`, inside the checkout), a copy
+/// of it in `to` and the variables that select it there; else none, and the system's driver.
+fn pinned_driver_outside(to: &Path) -> Vec<(&'static str, std::ffi::OsString)> {
+    let pinned = repo().join("target/lavapipe/mesa-25.0.7");
+    let selected = std::env::var_os("VK_DRIVER_FILES").is_some_and(|v| Path::new(&v).starts_with(&pinned));
+    if !selected {
+        return Vec::new();
+    }
+    let lib = to.join("usr/lib/x86_64-linux-gnu");
+    std::fs::create_dir_all(&lib).unwrap();
+    for e in std::fs::read_dir(pinned.join("usr/lib/x86_64-linux-gnu")).unwrap() {
         let e = e.unwrap();
-        let r = rel.join(e.file_name());
-        if r == Path::new("target") || r == Path::new(".git") {
-            continue;
-        }
-        if e.file_type().unwrap().is_dir() {
-            out.extend(walk(root, &r));
-        } else {
-            out.push(r);
-        }
+        // Symbolic links (libdrm.so.2 → libdrm.so.2.123.0) are copied as the files they name.
+        std::fs::copy(e.path(), lib.join(e.file_name())).unwrap();
     }
-    out
+    let icd = to.join("lvp_icd.x86_64.json");
+    std::fs::write(
+        &icd,
+        format!(
+            r#"{{ "ICD": {{ "api_version": "1.4.305", "library_path": "{}" }}, "file_format_version": "1.0.0" }}"#,
+            lib.join("libvulkan_lvp.so").display()
+        ),
+    )
+    .unwrap();
+    vec![
+        ("VK_DRIVER_FILES", icd.clone().into()),
+        ("VK_ICD_FILENAMES", icd.into()),
+        ("LD_LIBRARY_PATH", lib.into()),
+    ]
 }
 
-fn run(bin: &Path, cwd: &Path, tmp: &Path, args: &[&str]) -> Output {
-    let o = Command::new(bin)
-        .args(args)
+/// `bin args...` with the repository root covered by an empty read-only tmpfs.
+fn hidden_command(hider: &[&str], bin: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new("unshare");
+    c.args(hider)
+        .args([
+            "sh",
+            "-c",
+            "mount -t tmpfs -o ro,size=4k tessera-hidden \"$0\" && exec \"$@\"",
+        ])
+        .arg(repo())
+        .arg(bin)
+        .args(args);
+    for v in ["VK_DRIVER_FILES", "VK_ICD_FILENAMES", "LD_LIBRARY_PATH"] {
+        c.env_remove(v);
+    }
+    c
+}
+
+fn run(
+    hider: &[&str],
+    driver: &[(&str, std::ffi::OsString)],
+    bin: &Path,
+    cwd: &Path,
+    tmp: &Path,
+    args: &[&str],
+) -> Output {
+    let o = hidden_command(hider, bin, args)
+        .envs(driver.iter().cloned())
         .current_dir(cwd)
         .env("TMPDIR", tmp)
         .env("TESSERA_VALIDATION", "1")
@@ -92,37 +115,59 @@ fn run(bin: &Path, cwd: &Path, tmp: &Path, args: &[&str]) -> Output {
     o
 }
 
+/// The namespace, or a skip notice (a failure under `TESSERA_REQUIRE_SHARED=1`, as in `.ci/run`).
+fn hider_or_skip() -> Option<Vec<&'static str>> {
+    let h = hider();
+    if h.is_none() {
+        if std::env::var("TESSERA_REQUIRE_SHARED").is_ok_and(|v| v == "1") {
+            panic!("no mount namespace (unshare --mount) to hide the checkout in");
+        }
+        eprintln!("skipping: no mount namespace (unshare --mount) to hide the checkout in");
+    }
+    h
+}
+
+/// The hiding itself: inside, the checkout's files are gone and a file outside it is there.
+#[test]
+fn the_namespace_hides_the_checkout_and_nothing_else() {
+    let Some(h) = hider_or_skip() else { return };
+    let outside = tempfile::tempdir().unwrap();
+    std::fs::write(outside.path().join("kept"), "x").unwrap();
+    let script = format!(
+        "test ! -e '{}' && test ! -e '{}' && test -z \"$(ls -A '{}')\" && test -e '{}'",
+        repo().join("Cargo.toml").display(),
+        Path::new(env!("CARGO_BIN_EXE_tessera")).display(),
+        repo().display(),
+        outside.path().join("kept").display()
+    );
+    let o = hidden_command(&h, Path::new("sh"), &["-c", &script]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Positive control: outside the namespace the same check fails.
+    let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+    assert!(!o.status.success(), "the checkout is visible without the namespace");
+}
+
 #[test]
 fn the_installed_binary_runs_every_command_with_the_source_tree_gone() {
+    let Some(h) = hider_or_skip() else { return };
     let work = tempfile::tempdir().unwrap();
-    let (clone, root, empty) = (
-        work.path().join("clone"),
-        work.path().join("root"),
-        work.path().join("empty"),
-    );
+    let (root, empty) = (work.path().join("root"), work.path().join("empty"));
     let tmp = work.path().join("tmp");
-    std::fs::create_dir_all(&empty).unwrap();
-    std::fs::create_dir_all(&tmp).unwrap();
-    copy_checkout(&clone);
-    let o = Command::new(env!("CARGO"))
-        .args(["install", "--debug", "--locked", "--offline", "--quiet", "--path"])
-        .arg(clone.join("crates/tessera-cli"))
-        .arg("--root")
-        .arg(&root)
-        .env("CARGO_TARGET_DIR", target_dir().join("install-test"))
-        .output()
-        .expect("cargo install");
-    assert!(
-        o.status.success(),
-        "cargo install: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    std::fs::remove_dir_all(&clone).unwrap();
+    for d in [&empty, &tmp, &root.join("bin")] {
+        std::fs::create_dir_all(d).unwrap();
+    }
     let bin = root.join("bin/tessera");
-    assert!(bin.exists());
-    let e = |a: &[&str]| run(&bin, &empty, &tmp, a);
+    std::fs::copy(env!("CARGO_BIN_EXE_tessera"), &bin).unwrap();
+    let driver = pinned_driver_outside(&work.path().join("lavapipe"));
+    let e = |a: &[&str]| run(&h, &driver, &bin, &empty, &tmp, a);
+    // It runs on the driver the suite runs on, from outside the hidden tree.
+    let info = String::from_utf8_lossy(&e(&["info"]).stdout).into_owned();
+    let (_, suite_driver) = crate::common::driver();
+    assert!(
+        info.contains(suite_driver.as_str()),
+        "the installed binary's driver:\n{info}"
+    );
 
-    e(&["info"]);
     let o = e(&["examples", "-o", "ex"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("ex/scenes/paved_ground.toml"));
     e(&[
