@@ -9,6 +9,7 @@ mod camera;
 mod crack_sweep;
 mod debug_views;
 mod docs;
+mod driver_pin;
 mod embed;
 mod environment;
 mod fuzz;
