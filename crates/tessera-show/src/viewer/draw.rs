@@ -241,12 +241,17 @@ impl App {
         Ok(())
     }
 
-    /// Remakes the swapchain (after the frames using the old one are done) and, where its
-    /// format changed, the scenes.
+    /// Remakes the swapchain (after the device is idle) and, where its format changed, the
+    /// scenes.
     pub(super) fn recreate_swapchain(&mut self) -> Result<()> {
         let ctx = self.ctx.clone();
         let win = self.win.as_mut().expect("a window");
         win.frames.wait_all()?;
+        // The frames' fences cover their submissions, not the presents that wait on the old
+        // swapchain's `rendered` semaphores: only an idle device says those are done (the
+        // validation layer reported VUID-vkDestroySemaphore-semaphore-01137 here, now and then,
+        // on a resize under Mesa 22.3.6).
+        ctx.wait_idle()?;
         let size = win.window.inner_size();
         let old = win.swapchain.take();
         let new = Swapchain::new(&ctx, &win.surface, (size.width, size.height), old.as_ref())?;
