@@ -88,6 +88,15 @@ pub struct TestKnobs {
 #[doc(hidden)]
 pub const CRACK_STEP_M: f32 = 0.02;
 
+/// [`TestKnobs::crack_subdivided_leaves`]: the leaf step `cbt.vert` reads from `inner.x`.
+fn step_subdivided_leaves(p: &mut parts::Parts, knobs: TestKnobs) {
+    if knobs.crack_subdivided_leaves {
+        for part in p.parts.iter_mut().filter(|part| part.subdivision.is_some()) {
+            part.object_data.inner[0] = CRACK_STEP_M;
+        }
+    }
+}
+
 impl Default for PrepareOptions {
     fn default() -> Self {
         PrepareOptions {
@@ -296,11 +305,7 @@ impl GpuScene {
             &mut warnings,
             &mut phases,
         )?;
-        if opts.testing.crack_subdivided_leaves {
-            for part in p.parts.iter_mut().filter(|part| part.subdivision.is_some()) {
-                part.object_data.inner[0] = CRACK_STEP_M;
-            }
-        }
+        step_subdivided_leaves(&mut p, opts.testing);
         warn_if_unlit(scene, &p, &mut warnings);
         let needs = material_needs(&p);
         let tex = upload_textures(&shared, opts, &mut p, &needs, up, &mut warnings, &mut phases)?;
