@@ -63,7 +63,7 @@ pub mod scene;
 #[cfg(feature = "testing")]
 pub mod testing;
 
-pub use offscreen::{all_finite, Frame, OffscreenTarget, Phases, Pixels, RenderOptions, Stats};
+pub use offscreen::{all_finite, Depth, Frame, OffscreenTarget, Phases, Pixels, RenderOptions, Stats};
 #[doc(hidden)]
 pub use prepare::TestKnobs;
 pub use prepare::{required_features, GpuScene, ObjectEffects, PhaseTimes, PrepareOptions, PreparedStats};

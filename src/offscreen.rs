@@ -33,6 +33,9 @@ pub struct RenderOptions {
     pub derived_cache: Option<std::path::PathBuf>,
     /// See [`crate::PrepareOptions::environment_cache`].
     pub environment_cache: Option<std::path::PathBuf>,
+    /// Also read the last frame's depth back into [`Frame::depth`] (single-sampled renders
+    /// only: with MSAA the render fails).
+    pub read_depth: bool,
 }
 
 impl Default for RenderOptions {
@@ -47,8 +50,18 @@ impl Default for RenderOptions {
             samples: None,
             derived_cache: None,
             environment_cache: None,
+            read_depth: false,
         }
     }
+}
+
+/// A frame's depth buffer (`RenderOptions::read_depth`).
+#[derive(Debug, Clone)]
+pub struct Depth {
+    /// `D32_SFLOAT` values, rows from the top of the image.
+    pub values: Vec<f32>,
+    /// What an empty pixel holds (1, or 0 on a reversed-Z target).
+    pub far: f32,
 }
 
 /// The rendered pixels.
@@ -136,6 +149,8 @@ impl Stats {
 pub struct Frame {
     pub pixels: Pixels,
     pub stats: Stats,
+    /// The last frame's depth, when [`RenderOptions::read_depth`] asked for it.
+    pub depth: Option<Depth>,
 }
 
 /// Tessera's own colour and depth targets and queries: draws a [`GpuScene`] with any

@@ -224,6 +224,13 @@ impl Renderer {
         }
         let readback = Instant::now();
         let pixels = t.read()?;
+        let depth = match opts.read_depth {
+            true => Some(crate::offscreen::Depth {
+                values: t.read_depth()?,
+                far: gpu_scene.target().far_depth(),
+            }),
+            false => None,
+        };
         let readback_ms = crate::ms_since(readback);
         let prepared = gpu_scene.stats().clone();
         let (static_triangles, expected) = gpu_scene.triangle_counts();
@@ -233,6 +240,7 @@ impl Renderer {
         drop(t);
         drop(gpu_scene);
         Ok(Frame {
+            depth,
             pixels,
             stats: Stats {
                 width,

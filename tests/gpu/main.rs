@@ -31,5 +31,6 @@ mod soak;
 mod spirv;
 mod subdivide;
 mod tessellation;
+mod truth;
 mod watertight;
 mod watertight_seams;

@@ -189,10 +189,16 @@ pub(crate) fn derived_cache_dir() -> Option<PathBuf> {
 /// `TESSERA_ENV_CACHE`: on (the default: `environment/` in the user's cache folder), `off`, or
 /// a folder: precomputed environments are kept there, keyed by their source's bytes.
 pub(crate) fn environment_cache_dir() -> Option<PathBuf> {
-    if std::env::var_os("TESSERA_ENV_CACHE").is_none() {
-        return user_cache("environment");
+    named_cache_dir("TESSERA_ENV_CACHE", "environment", true)
+}
+
+/// A cache folder named by the environment variable `var` (`on`, `off` or a folder), with
+/// `sub` in the user's cache folder when it is on, and when it is unset if `default_on`.
+pub(crate) fn named_cache_dir(var: &str, sub: &str, default_on: bool) -> Option<PathBuf> {
+    if default_on && std::env::var_os(var).is_none() {
+        return user_cache(sub);
     }
-    cache_dir_from_env("TESSERA_ENV_CACHE", "environment")
+    cache_dir_from_env(var, sub)
 }
 
 /// `sub` in `$XDG_CACHE_HOME/tessera`, else `~/.cache/tessera`.

@@ -13,6 +13,7 @@ mod plot;
 mod run;
 mod scenes;
 mod sweeps;
+mod truth;
 
 pub use run::bench_accuracy;
 
@@ -54,6 +55,7 @@ pub struct AccuracyArgs {
 }
 
 /// One measured configuration.
+#[derive(Clone)]
 pub struct Row {
     pub sweep: String,
     pub scene: String,
@@ -75,11 +77,19 @@ pub struct Row {
     pub shimmer: Option<(f64, f64, f64)>,
 }
 
-/// A sweep: a reference scene (rendered at 2× with MSAA, downsampled) and its settings.
+/// A sweep: its settings, the surface they approximate, and the GPU reference used before
+/// there was a truth (now a row).
 pub struct Sweep {
     pub name: &'static str,
     pub scene_name: String,
+    /// The highest setting, rendered at 2× with MSAA and box-filtered down (or shaded 4×4 per
+    /// pixel, `run::SHADING_SUPERSAMPLED`): the reference where there is no `truth`, else a row.
     pub reference: Scene,
+    /// What `reference` is, as a row's setting ("level 64, equal").
+    pub reference_label: String,
+    /// The scene whose exact surface the CPU reference traces (`tessera::accuracy::truth`):
+    /// the displaced surface every row approximates. `None`: the GPU reference is the reference.
+    pub truth: Option<Scene>,
     pub configs: Vec<(String, Scene)>,
 }
 

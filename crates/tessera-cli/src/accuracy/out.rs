@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use super::truth::ReferenceInfo;
 use super::{AccuracyArgs, Row, COLUMNS, SWEEPS};
 
 fn quote(s: &str) -> String {
@@ -122,15 +123,34 @@ pub fn terrain_4km_headline(rows: &[Row]) -> Option<String> {
     })
 }
 
-pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_samples: u32) -> String {
+/// How `info`'s reference was made, in a sentence.
+fn reference_line(info: &ReferenceInfo) -> String {
+    let cost = if info.cached {
+        "read from the cache".to_string()
+    } else {
+        format!("{:.1} s", info.seconds)
+    };
+    match info.noise {
+        Some(noise) => format!(
+            "**Reference:** {} ({cost}). Its two halves differ by FLIP {noise:.4}: each half's own distance from a \
+             converged image, and more than the mean of both has.",
+            info.how
+        ),
+        None => format!("**Reference:** {} ({cost}).", info.how),
+    }
+}
+
+pub fn report(rows: &[Row], references: &[ReferenceInfo], device: &str, driver: &str, a: &AccuracyArgs) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# What accuracy costs\n");
     let _ = writeln!(
         md,
         "Device: {device} ({driver}). Command: `tessera bench accuracy{}{}{}`. GPU time: median of {} frames after one \
          warm-up frame (min–max in brackets; ⚠ marks a spread over 20%). Error: FLIP mean against the sweep's \
-         reference, the highest setting rendered at 2× the size with {max_samples}× MSAA and box-filtered down \
-         (never a row). Geometric error: distance along each pixel's ray from the depth buffer to a CPU ray cast of \
+         reference. Where the sweep's settings approximate a displaced surface, the reference is that surface's \
+         ground truth, ray-traced on the CPU with the shaders' formulas (`tessera::accuracy::truth`), and the GPU's \
+         own best (the highest setting at 2× the size with the most MSAA, the reference before there was a truth) \
+         is a row; elsewhere it is that GPU image, and no row. Each sweep says which. Geometric error: distance along each pixel's ray from the depth buffer to a CPU ray cast of \
          the exact displaced height field (bilinear in the GPU's texels). ★: on the Pareto front (no row is both \
          cheaper and more accurate); **knee**: the front's point farthest from the line between its ends on the \
          log–log plot.\n",
@@ -156,6 +176,9 @@ pub fn report(rows: &[Row], device: &str, driver: &str, a: &AccuracyArgs, max_sa
         );
         if geo {
             let _ = writeln!(md, "![]({name}-geometric.png)\n");
+        }
+        if let Some(info) = references.iter().find(|i| i.sweep == *name) {
+            let _ = writeln!(md, "{}\n", reference_line(info));
         }
         let _ = write!(md, "| setting | FLIP mean |");
         if geo {

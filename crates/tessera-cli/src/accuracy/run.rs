@@ -10,6 +10,7 @@ use tessera::{OffscreenTarget, RenderOptions};
 
 use super::plot::Metric;
 use super::sweeps::sweeps;
+use super::truth::ReferenceInfo;
 use super::{AccuracyArgs, Row, Sweep, SWEEPS};
 use crate::{user, Failure};
 
@@ -191,22 +192,35 @@ pub fn bench_accuracy(a: AccuracyArgs, ctx: Arc<tessera_vk::Context>) -> Result<
     let max_samples = supported.iter().copied().filter(|&n| n <= 8).max().unwrap_or(1);
     let mut r = Renderer::new(&ctx)?;
     let total: usize = list.iter().map(|s| s.configs.len() + 1).sum();
-    let bar = indicatif::ProgressBar::new(total as u64);
+    let bars = indicatif::MultiProgress::new();
+    let bar = bars.add(indicatif::ProgressBar::new(total as u64));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{prefix:>22} {bar:30} {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut rows: Vec<Row> = Vec::new();
+    let mut references = Vec::new();
+    let mut measured = Measured::new();
     for sweep in list {
         bar.set_prefix(sweep.name);
-        run_sweep(&mut r, &sweep, &a, max_samples, &supported, &bar, &mut rows)?;
+        references.push(run_sweep(
+            &mut r,
+            &sweep,
+            &a,
+            max_samples,
+            &supported,
+            &bars,
+            &bar,
+            &mut rows,
+            &mut measured,
+        )?);
     }
     bar.finish_and_clear();
     mark_fronts(&mut rows);
     let device = caps.device_name.clone();
     let driver = format!("{} {}", caps.driver_name, caps.driver_info);
     let csv = super::out::csv(&rows, &device, &driver, a.frames);
-    let report = super::out::report(&rows, &device, &driver, &a, max_samples);
+    let report = super::out::report(&rows, &references, &device, &driver, &a);
     crate::output::write_atomic(&a.out.join("results.csv"), csv.as_bytes())?;
     crate::output::write_atomic(&a.out.join("report.md"), report.as_bytes())?;
     for name in SWEEPS {
@@ -263,8 +277,13 @@ fn shimmer_of(
 
 /// The geometric error of `scene`'s displaced grid: its rendered depth against the height field.
 fn geometric_of(r: &Renderer, scene: &Scene, grid: &Grid, w: u32, h: u32) -> Result<GeometricError, Failure> {
-    let (map, size, repeat, scale, mid, model) = grid;
     let (depth, vp, far) = depth_of(r, scene, w, h)?;
+    Ok(geometric_from(grid, &depth, vp, far, w, h))
+}
+
+/// The geometric error of a depth buffer drawn with `vp` against `grid`'s height field.
+fn geometric_from(grid: &Grid, depth: &[f32], vp: glam::Mat4, far: f32, w: u32, h: u32) -> GeometricError {
+    let (map, size, repeat, scale, mid, model) = grid;
     let field = HeightField {
         map,
         size: *size,
@@ -273,22 +292,203 @@ fn geometric_of(r: &Renderer, scene: &Scene, grid: &Grid, w: u32, h: u32) -> Res
         midlevel: *mid,
         model: *model,
     };
-    Ok(accuracy::geometric_error(&depth, w, h, vp, far, &field))
+    accuracy::geometric_error(depth, w, h, vp, far, &field)
 }
 
+/// How one row is drawn: at `scale` times the sweep's size with `samples` (the GPU reference
+/// as a row: 2× with the most MSAA), or as the scene asks.
+#[derive(Clone, Copy)]
+struct Draw {
+    scale: u32,
+    samples: Option<u32>,
+    /// Timed frames, when not `--frames`.
+    frames: Option<u32>,
+}
+
+const AS_ASKED: Draw = Draw {
+    scale: 1,
+    samples: None,
+    frames: None,
+};
+
+/// Timed frames of the GPU reference's row in `--quick`: it costs up to 1.3 s a frame here (the
+/// terrain at 2× with MSAA), so it is timed over 3, not `--frames`.
+const QUICK_REFERENCE_FRAMES: u32 = 3;
+
+/// What every row of a sweep is measured against.
+struct Against<'a> {
+    image: &'a image::RgbaImage,
+    /// The reference before and after the shimmer's camera move (`SHIMMER` sweeps).
+    moved: Option<&'a image::RgbaImage>,
+    grid: Option<&'a Grid>,
+    w: u32,
+    h: u32,
+}
+
+/// Renders and times one setting, and measures it against `against`.
+fn measure(
+    r: &mut Renderer,
+    sweep: &Sweep,
+    a: &AccuracyArgs,
+    (setting, scene): (&str, &Scene),
+    draw: Draw,
+    against: &Against,
+) -> Result<Row, Failure> {
+    let (w, h) = (against.w, against.h);
+    let started = std::time::Instant::now();
+    // The depth for the geometric error comes with the image where the row is single-sampled
+    // at the sweep's size (a second prepare would settle a subdivided scene again).
+    let depth_here = against.grid.is_some() && draw.scale == 1 && draw.samples.unwrap_or(scene.samples) == 1;
+    let f = r.render(
+        scene,
+        &RenderOptions {
+            width: Some(draw.scale * w),
+            height: Some(draw.scale * h),
+            samples: draw.samples,
+            frames: draw.frames.unwrap_or(a.frames) + 1,
+            read_depth: depth_here,
+            ..Default::default()
+        },
+    )?;
+    // Frame 1 compiles shaders on drivers that do so at first use; it is not timed.
+    let timing = Timing::from_frames(f.stats.gpu_ms.get(1..).unwrap_or(&[]))
+        .ok_or_else(|| user("this device's queue has no timestamps: GPU time cannot be measured"))?;
+    let pixels = f.pixels.as_srgb8().expect("sRGB");
+    let flip = if draw.scale > 1 {
+        accuracy::flip_mean(against.image, &accuracy::downsample(pixels, draw.scale))
+    } else {
+        accuracy::flip_mean(against.image, pixels)
+    };
+    let shimmer = match against.moved {
+        Some(r1) => Some(shimmer_of(r, scene, &f, (against.image, r1), w, h)?),
+        None => None,
+    };
+    let geometric = match (against.grid, &f.depth) {
+        (Some(g), Some(d)) => {
+            let vp = FrameParams::from_scene(scene, w, h).proj * scene.camera.view();
+            Some(geometric_from(g, &d.values, vp, d.far, w, h))
+        }
+        (Some(g), None) => Some(geometric_of(r, scene, g, w, h)?),
+        (None, _) => None,
+    };
+    let ps = f.stats.pipeline_statistics.unwrap_or_default();
+    log::info!(
+        "{}: {setting}: {:.1} s wall (GPU {:.1} ms a frame)",
+        sweep.name,
+        started.elapsed().as_secs_f64(),
+        timing.median_ms
+    );
+    Ok(Row {
+        sweep: sweep.name.to_string(),
+        scene: sweep.scene_name.clone(),
+        setting: setting.to_string(),
+        flip,
+        geometric,
+        height_scale: against.grid.map(|g| g.3),
+        timing,
+        triangles: ps.clipping_invocations,
+        bytes: f.stats.prepared.vertex_bytes + f.stats.prepared.index_bytes + f.stats.prepared.texture_bytes,
+        pareto: false,
+        knee: false,
+        width: w,
+        height: h,
+        shimmer,
+    })
+}
+
+/// Rows already measured in this run, by what they drew.
+type Measured = std::collections::HashMap<String, Row>;
+
+/// The sweep's reference: the traced truth where the tracer models the sweep's surface (and
+/// then the GPU reference is measured as a row), else the GPU reference.
+#[allow(clippy::too_many_arguments)]
+fn reference_of(
+    r: &mut Renderer,
+    sweep: &Sweep,
+    a: &AccuracyArgs,
+    max_samples: u32,
+    bars: &indicatif::MultiProgress,
+    grid: Option<&Grid>,
+    rows: &mut Vec<Row>,
+    measured: &mut Measured,
+) -> Result<(image::RgbaImage, ReferenceInfo), Failure> {
+    let (w, h) = size_for(&sweep.reference, a.quick);
+    let traced = match &sweep.truth {
+        Some(t) => super::truth::reference(sweep.name, t, w, h, a.quick, bars)?,
+        None => None,
+    };
+    if let Some((image, info)) = traced {
+        let label = format!("{} at 2× with {max_samples}× MSAA", sweep.reference_label);
+        let draw = Draw {
+            scale: 2,
+            samples: Some(max_samples),
+            frames: a.quick.then_some(QUICK_REFERENCE_FRAMES),
+        };
+        let against = Against {
+            image: &image,
+            moved: None,
+            grid,
+            w,
+            h,
+        };
+        // Sweeps that share a reference and a truth (level, spacing and adaptive) share its row.
+        let key = format!("{:?} {:?} {w}×{h}", sweep.reference, sweep.truth);
+        let row = match measured.get(&key) {
+            Some(row) => Row {
+                sweep: sweep.name.to_string(),
+                scene: sweep.scene_name.clone(),
+                ..row.clone()
+            },
+            None => measure(r, sweep, a, (&label, &sweep.reference), draw, &against)?,
+        };
+        measured.insert(key, row.clone());
+        rows.push(row);
+        return Ok((image, info));
+    }
+    let started = std::time::Instant::now();
+    let image = reference_image(r, &sweep.reference, sweep.name, w, h, max_samples)?;
+    let how = if SHADING_SUPERSAMPLED.contains(&sweep.name) {
+        format!("GPU: {}, at 4× the size with 1 sample, box-filtered down", sweep.reference_label)
+    } else {
+        format!(
+            "GPU: {}, at 2× the size with {max_samples}× MSAA, box-filtered down",
+            sweep.reference_label
+        )
+    };
+    let info = ReferenceInfo {
+        sweep: sweep.name.to_string(),
+        how,
+        seconds: started.elapsed().as_secs_f64(),
+        cached: false,
+        noise: None,
+    };
+    Ok((image, info))
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_sweep(
     r: &mut Renderer,
     sweep: &Sweep,
     a: &AccuracyArgs,
     max_samples: u32,
     supported: &[u32],
+    bars: &indicatif::MultiProgress,
     bar: &indicatif::ProgressBar,
     rows: &mut Vec<Row>,
-) -> Result<(), Failure> {
+    measured: &mut Measured,
+) -> Result<ReferenceInfo, Failure> {
     let (w, h) = size_for(&sweep.reference, a.quick);
-    let reference = reference_image(r, &sweep.reference, sweep.name, w, h, max_samples)?;
-    let shimmer = SHIMMER.contains(&sweep.name);
-    let reference_moved = if shimmer {
+    let grid = GEOMETRIC
+        .contains(&sweep.name)
+        .then(|| displaced_grid(&sweep.reference))
+        .flatten();
+    let (reference, info) = reference_of(r, sweep, a, max_samples, bars, grid.as_ref(), rows, measured)?;
+    // The image every row is scored against, to look at beside them.
+    crate::output::write_png(
+        &a.out.join(format!("{}-reference.png", sweep.name)),
+        &image::DynamicImage::ImageRgba8(reference.clone()),
+    )?;
+    let reference_moved = if SHIMMER.contains(&sweep.name) {
         Some(reference_image(
             r,
             &moved(&sweep.reference),
@@ -301,60 +501,25 @@ fn run_sweep(
         None
     };
     bar.inc(1);
-    let grid = GEOMETRIC
-        .contains(&sweep.name)
-        .then(|| displaced_grid(&sweep.reference))
-        .flatten();
+    let against = Against {
+        image: &reference,
+        moved: reference_moved.as_ref(),
+        grid: grid.as_ref(),
+        w,
+        h,
+    };
     for (setting, scene) in &sweep.configs {
         if !supported.contains(&scene.samples) {
             log::info!(
                 "{}: {setting} skipped: the device supports {supported:?} samples",
                 sweep.name
             );
-            bar.inc(1);
-            continue;
+        } else {
+            rows.push(measure(r, sweep, a, (setting, scene), AS_ASKED, &against)?);
         }
-        let f = r.render(
-            scene,
-            &RenderOptions {
-                width: Some(w),
-                height: Some(h),
-                frames: a.frames + 1,
-                ..Default::default()
-            },
-        )?;
-        // Frame 1 compiles shaders on drivers that do so at first use; it is not timed.
-        let timing = Timing::from_frames(f.stats.gpu_ms.get(1..).unwrap_or(&[]))
-            .ok_or_else(|| user("this device's queue has no timestamps: GPU time cannot be measured"))?;
-        let flip = accuracy::flip_mean(&reference, f.pixels.as_srgb8().expect("sRGB"));
-        let own_shimmer = match &reference_moved {
-            Some(r1) => Some(shimmer_of(r, scene, &f, (&reference, r1), w, h)?),
-            None => None,
-        };
-        let geometric = match &grid {
-            Some(g) => Some(geometric_of(r, scene, g, w, h)?),
-            None => None,
-        };
-        let ps = f.stats.pipeline_statistics.unwrap_or_default();
-        rows.push(Row {
-            sweep: sweep.name.to_string(),
-            scene: sweep.scene_name.clone(),
-            setting: setting.clone(),
-            flip,
-            geometric,
-            height_scale: grid.as_ref().map(|g| g.3),
-            timing,
-            triangles: ps.clipping_invocations,
-            bytes: f.stats.prepared.vertex_bytes + f.stats.prepared.index_bytes + f.stats.prepared.texture_bytes,
-            pareto: false,
-            knee: false,
-            width: w,
-            height: h,
-            shimmer: own_shimmer,
-        });
         bar.inc(1);
     }
-    Ok(())
+    Ok(info)
 }
 
 /// Marks each sweep's Pareto front (FLIP against median GPU ms) and its knee.

@@ -68,13 +68,16 @@ pub fn parallax(quick: bool) -> Result<Sweep, Failure> {
     for (label, text) in rows {
         configs.push((label.to_string(), parse(&path, &text)?));
     }
+    let reference = parse(
+        &path,
+        &variant("displace = true", "tessellation = { mode = \"fixed\", level = 64 }"),
+    )?;
     Ok(Sweep {
         name: "parallax",
         scene_name: "paved_ground_parallax".into(),
-        reference: parse(
-            &path,
-            &variant("displace = true", "tessellation = { mode = \"fixed\", level = 64 }"),
-        )?,
+        reference: reference.clone(),
+        reference_label: "tessellated, level 64".into(),
+        truth: Some(reference),
         configs,
     })
 }
@@ -122,7 +125,9 @@ pub fn bake(quick: bool, dir: &Path) -> Result<Sweep, Failure> {
     Ok(Sweep {
         name: "bake",
         scene_name: "bake_*".into(),
-        reference: high_scene,
+        reference: high_scene.clone(),
+        reference_label: "high mesh".into(),
+        truth: Some(high_scene),
         configs,
     })
 }
@@ -179,8 +184,8 @@ pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
 /// adaptive tessellation at 1 px on grids of 16² to 128² patches and at 0.5 px on 64² and 128²
 /// (the level stops at 64 per edge, so only more patches bring finer triangles under the
 /// camera) against compute subdivision of one grid at 8 to 1 px, depth 28. The reference is
-/// tessellation at 1 px on 256² patches at twice the size; the geometric error is against the
-/// exact height field.
+/// the traced height field; tessellation at 1 px on 256² patches at twice the size, the
+/// reference before there was a truth, is a row. The geometric error is against the same field.
 pub fn terrain_4km(quick: bool) -> Result<Sweep, Failure> {
     let path = repo("assets/scenes/terrain_4km.toml");
     let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
@@ -203,7 +208,8 @@ pub fn terrain_4km(quick: bool) -> Result<Sweep, Failure> {
     } else {
         &[(16, 1.0), (32, 1.0), (64, 1.0), (128, 1.0), (64, 0.5), (128, 0.5)]
     };
-    let targets: &[f32] = if quick { &[8.0, 4.0] } else { &[8.0, 4.0, 2.0, 1.0] };
+    // Settling a subdivided 4 km scene costs seconds a row on lavapipe: `--quick` keeps one.
+    let targets: &[f32] = if quick { &[4.0] } else { &[8.0, 4.0, 2.0, 1.0] };
     let mut rows: Vec<(String, String)> = tess_rows
         .iter()
         .map(|&(n, px)| (format!("tessellation {px} px, {n}² patches"), grid(n, px)))
@@ -225,6 +231,8 @@ pub fn terrain_4km(quick: bool) -> Result<Sweep, Failure> {
         name: "terrain-4km",
         scene_name: "terrain_4km".into(),
         reference: parse(&path, &grid(if quick { 128 } else { 256 }, 1.0))?,
+        reference_label: format!("tessellation 1 px, {}² patches", if quick { 128 } else { 256 }),
+        truth: Some(parse(&path, &base)?),
         configs,
     })
 }

@@ -179,6 +179,8 @@ fn level(ground: &Scene, quick: bool) -> Sweep {
         name: "level",
         scene_name: name_of(ground),
         reference: fixed(ground.clone(), 64.0, Spacing::Equal),
+        reference_label: "level 64, equal".into(),
+        truth: Some(ground.clone()),
         configs,
     }
 }
@@ -200,6 +202,8 @@ fn spacing(ground: &Scene, quick: bool) -> Sweep {
         name: "spacing",
         scene_name: name_of(ground),
         reference: fixed(ground.clone(), 64.0, Spacing::Equal),
+        reference_label: "level 64, equal".into(),
+        truth: Some(ground.clone()),
         configs,
     }
 }
@@ -215,6 +219,8 @@ fn adaptive_sweep(ground: &Scene, quick: bool) -> Sweep {
         name: "adaptive",
         scene_name: name_of(ground),
         reference: fixed(ground.clone(), 64.0, Spacing::Equal),
+        reference_label: "level 64, equal".into(),
+        truth: Some(ground.clone()),
         configs: targets
             .iter()
             .map(|&px| (format!("target {px} px"), adaptive(ground.clone(), px)))
@@ -240,6 +246,8 @@ fn aa(ground: &Scene, tess: bool) -> Sweep {
         } else {
             ground.clone()
         },
+        reference_label: if tess { "level 64, 8× MSAA" } else { "8× MSAA" }.into(),
+        truth: None,
         configs,
     }
 }
@@ -267,6 +275,8 @@ fn kernel(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Sweep {
         name: "kernel",
         scene_name: name_of(quad),
         reference: geometry_ref.clone(),
+        reference_label: "real geometry (the heightfield mesh)".into(),
+        truth: Some(geometry_ref.clone()),
         configs,
     }
 }
@@ -293,6 +303,8 @@ fn filter(far_ground: &Scene) -> Sweep {
         name: "filter",
         scene_name: name_of(far_ground),
         reference: far_ground.clone(),
+        reference_label: "anisotropic ×16".into(),
+        truth: None,
         configs: filters
             .iter()
             .map(|&f| {
@@ -313,6 +325,8 @@ fn specular_aa(floor: Scene) -> Sweep {
         name: "specular-aa",
         scene_name: name_of(&floor),
         reference: floor.clone(),
+        reference_label: "none, shaded 4×4 per pixel".into(),
+        truth: None,
         configs: [
             SpecularAa::None,
             SpecularAa::Toksvig,
@@ -344,6 +358,8 @@ fn normalmap_vs_geometry(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Swe
         name: "normalmap-vs-geometry",
         scene_name: "compare_*".into(),
         reference: geometry_ref.clone(),
+        reference_label: "geometry 512×512 cells".into(),
+        truth: Some(geometry_ref.clone()),
         configs,
     }
 }
@@ -351,8 +367,8 @@ fn normalmap_vs_geometry(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Swe
 /// Uniform against adaptive levels on the terrain.
 fn terrain(t: Scene, quick: bool) -> Sweep {
     // On lavapipe a uniform level costs about 9 µs per triangle here (level 16: 4.3 s a
-    // frame), so the uniform rows stop at 16; the reference is the finest setting that
-    // exists, adaptive at 1 px (every patch as fine as its edges' pixels, capped at 64).
+    // frame), so the uniform rows stop at 16; the finest setting that exists, adaptive at
+    // 1 px (every patch as fine as its edges' pixels, capped at 64), is the GPU's best row.
     let uniform: &[f64] = if quick { &[4.0, 8.0] } else { &[4.0, 8.0, 16.0] };
     let targets: &[f32] = if quick { &[16.0, 4.0] } else { &[16.0, 8.0, 4.0, 2.0] };
     let mut configs: Vec<(String, Scene)> = uniform
@@ -372,7 +388,9 @@ fn terrain(t: Scene, quick: bool) -> Sweep {
     Sweep {
         name: "terrain",
         scene_name: "terrain".into(),
-        reference: adaptive(t, 1.0),
+        reference: adaptive(t.clone(), 1.0),
+        reference_label: "adaptive 1 px".into(),
+        truth: Some(t),
         configs,
     }
 }

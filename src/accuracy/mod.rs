@@ -4,7 +4,13 @@
 //! `tessera bench accuracy`; every function is tested without a GPU.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
-use tessera_normalmap::HeightMap;
+
+mod field;
+mod mesh;
+pub mod truth;
+
+pub use field::{HeightField, Hit, Tracer};
+pub use mesh::MeshTracer;
 
 /// GPU time of one configuration over several frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,6 +93,15 @@ pub fn downsample(img: &image::RgbaImage, factor: u32) -> image::RgbaImage {
     })
 }
 
+/// The mean of two sRGB images in linear light (two halves of one supersampled image).
+pub fn average(a: &image::RgbaImage, b: &image::RgbaImage) -> image::RgbaImage {
+    image::RgbaImage::from_fn(a.width(), a.height(), |x, y| {
+        let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+        let c = |i: usize| linear_to_srgb(0.5 * (srgb_to_linear(p.0[i]) + srgb_to_linear(q.0[i])));
+        image::Rgba([c(0), c(1), c(2), 255])
+    })
+}
+
 /// FLIP mean of `test` against `reference`.
 pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
     let map = crate::testing::flip_map(reference, test).to_vec();
@@ -120,92 +135,6 @@ pub fn knee(points: &[(f64, f64)], front: &[bool]) -> Option<usize> {
         .map(|&i| (i, (p(i) - a).perp_dot(d).abs()))
         .max_by(|x, y| x.1.total_cmp(&y.1))
         .map(|x| x.0)
-}
-
-/// The exact displaced surface of a grid object: heights bilinear in the same texels the GPU
-/// samples (texel centres at `(i + 0.5) / size`, repeating), `y = scale · (h − midlevel)` on a
-/// `size` grid in the XZ plane centred at the origin (image top toward −Z), moved by `model`.
-pub struct HeightField<'a> {
-    pub map: &'a HeightMap,
-    pub size: Vec2,
-    pub uv_repeat: Vec2,
-    pub scale: f32,
-    pub midlevel: f32,
-    pub model: Mat4,
-}
-
-impl HeightField<'_> {
-    fn height_at(&self, x: f32, z: f32) -> f32 {
-        let u = (x / self.size.x + 0.5) * self.uv_repeat.x;
-        let v = (z / self.size.y + 0.5) * self.uv_repeat.y;
-        self.scale * (self.map.sample_bilinear(u, v, true) - self.midlevel)
-    }
-
-    /// The first hit of the world-space ray `origin + t·dir` (dir unit length), as `t`. The ray
-    /// is followed in object space as `M⁻¹·origin + t·M⁻¹·dir`, so `t` is the same in both.
-    pub fn raycast(&self, origin: Vec3, dir: Vec3) -> Option<f32> {
-        let inv = self.model.inverse();
-        let o = inv.transform_point3(origin);
-        let d = inv.transform_vector3(dir);
-        let (lo, hi) = {
-            let (a, b) = (-self.midlevel * self.scale, (1.0 - self.midlevel) * self.scale);
-            (a.min(b), a.max(b))
-        };
-        let half = self.size * 0.5;
-        // Clip the ray to the slab the surface lies in.
-        let (mut t0, mut t1) = (0.0f32, f32::INFINITY);
-        for (oc, dc, l, h) in [
-            (o.x, d.x, -half.x, half.x),
-            (o.y, d.y, lo, hi),
-            (o.z, d.z, -half.y, half.y),
-        ] {
-            if dc.abs() < 1e-12 {
-                if oc < l || oc > h {
-                    return None;
-                }
-            } else {
-                let (a, b) = ((l - oc) / dc, (h - oc) / dc);
-                t0 = t0.max(a.min(b));
-                t1 = t1.min(a.max(b));
-            }
-        }
-        if t0 > t1 {
-            return None;
-        }
-        // March at a quarter texel across the surface, then bisect the first crossing.
-        let texel = (self.size.x / (self.map.width() as f32 * self.uv_repeat.x))
-            .min(self.size.y / (self.map.height() as f32 * self.uv_repeat.y));
-        let horizontal = Vec2::new(d.x, d.z).length().max(1e-6);
-        let step = (texel * 0.25 / horizontal).min((hi - lo).max(1e-6) * 0.25 / d.y.abs().max(1e-6));
-        let f = |t: f32| {
-            let p = o + d * t;
-            p.y - self.height_at(p.x, p.z)
-        };
-        let mut ta = t0;
-        if f(t0) <= 0.0 {
-            return Some(t0);
-        }
-        let mut t = t0;
-        while t < t1 {
-            let tb = (t + step).min(t1);
-            let fb = f(tb);
-            if fb <= 0.0 {
-                let (mut a, mut b) = (ta, tb);
-                for _ in 0..24 {
-                    let m = 0.5 * (a + b);
-                    if f(m) > 0.0 {
-                        a = m;
-                    } else {
-                        b = m;
-                    }
-                }
-                return Some(0.5 * (a + b));
-            }
-            ta = tb;
-            t = tb;
-        }
-        None
-    }
 }
 
 /// How far the rendered surface lies from the exact one, per pixel, in world units: the
@@ -246,6 +175,7 @@ pub fn geometric_error(
     let half = field.size * 0.5;
     let mut errs = Vec::new();
     let mut mismatched = 0;
+    let tracer = Tracer::new(field);
     for py in 0..height {
         for px in 0..width {
             let nx = (px as f32 + 0.5) / width as f32 * 2.0 - 1.0;
@@ -254,7 +184,7 @@ pub fn geometric_error(
             let dir = (unproject(nx, ny, 1.0) - near).normalize();
             let d = depth[(py * width + px) as usize];
             let gpu = (d != far_depth).then(|| to_object.transform_point3(unproject(nx, ny, d)));
-            let cpu = field.raycast(near, dir);
+            let cpu = tracer.raycast(near, dir);
             match (gpu, cpu) {
                 (Some(q), Some(_)) if q.x.abs() <= half.x && q.z.abs() <= half.y => {
                     errs.push(((q.y - field.height_at(q.x, q.z)).abs() * up_scale) as f64);
@@ -285,6 +215,7 @@ pub fn geometric_error(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tessera_normalmap::HeightMap;
 
     #[test]
     fn timing_statistics_and_the_noise_flag() {
