@@ -204,7 +204,10 @@ impl<'a> Tracer<'a> {
                     f64::INFINITY
                 }
             };
-            let te = exit(ci, ray.a.x, ray.b.x).min(exit(cj, ray.a.y, ray.b.y)).min(t1).max(t);
+            let te = exit(ci, ray.a.x, ray.b.x)
+                .min(exit(cj, ray.a.y, ray.b.y))
+                .min(t1)
+                .max(t);
             let y_low = (ray.o.y + ray.d.y * t).min(ray.o.y + ray.d.y * te);
             let next = te + 1e-9 * (1.0 + te.abs());
             if y_low > self.level_max(k, ci as i64, cj as i64) {
@@ -277,7 +280,8 @@ mod tests {
     fn bumps() -> HeightMap {
         HeightMap::from_fn(64, 64, |x, y| {
             let (fx, fy) = (x as f32 / 64.0, y as f32 / 64.0);
-            0.5 + 0.25 * (fx * 6.283 * 3.0).sin() * (fy * 6.283 * 2.0).cos() + 0.2 * ((x * 7 + y * 13) % 5) as f32 / 5.0
+            0.5 + 0.25 * (fx * std::f32::consts::TAU * 3.0).sin() * (fy * std::f32::consts::TAU * 2.0).cos()
+                + 0.2 * ((x * 7 + y * 13) % 5) as f32 / 5.0
         })
     }
 

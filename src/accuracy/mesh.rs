@@ -153,7 +153,7 @@ fn slab(lo: Vec3, hi: Vec3, o: Vec3, inv: Vec3, far: f32) -> bool {
     let t0 = a.min(b).max_element().max(0.0);
     let t1 = a.max(b).min_element().min(far);
     // NaN (a ray in a box face's plane) keeps the box: the triangle test decides.
-    !(t0 > t1)
+    t0.partial_cmp(&t1) != Some(std::cmp::Ordering::Greater)
 }
 
 /// Möller–Trumbore: `(t, u, v)` with the hit at `a + u(b − a) + v(c − a)`, front or back.
@@ -204,7 +204,9 @@ mod tests {
         }
         // From the centre outwards, every ray hits the unit sphere's polygon near 1, and its
         // interpolated normal points along the ray.
-        let h = tracer.raycast(Vec3::ZERO, Vec3::new(0.3, 0.4, 0.5).normalize()).unwrap();
+        let h = tracer
+            .raycast(Vec3::ZERO, Vec3::new(0.3, 0.4, 0.5).normalize())
+            .unwrap();
         assert!((h.t - 1.0).abs() < 0.02, "{}", h.t);
         assert!(h.normal.dot(Vec3::new(0.3, 0.4, 0.5).normalize()) > 0.99);
     }

@@ -216,14 +216,22 @@ fn shape(i: usize, mesh: &MeshSpec, m: Option<&crate::scene::Material>) -> Resul
             )))
         }
         MeshSpec::Cube { size } => g::cube(*size),
-        MeshSpec::Sphere { radius, segments, rings } => g::uv_sphere(*radius, *segments, *rings),
+        MeshSpec::Sphere {
+            radius,
+            segments,
+            rings,
+        } => g::uv_sphere(*radius, *segments, *rings),
         MeshSpec::Torus {
             radius,
             minor_radius,
             segments,
             rings,
         } => g::torus(*radius, *minor_radius, *segments, *rings),
-        MeshSpec::Cylinder { radius, length, segments } => g::cylinder(*radius, *length, *segments),
+        MeshSpec::Cylinder {
+            radius,
+            length,
+            segments,
+        } => g::cylinder(*radius, *length, *segments),
         MeshSpec::Gltf { path } => {
             if m.is_none() {
                 return Err(TruthError::Unsupported(format!(
@@ -246,6 +254,19 @@ fn mesh_kind(m: &MeshSpec) -> &'static str {
         MeshSpec::Torus { .. } => "torus",
         MeshSpec::Cylinder { .. } => "cylinder",
         MeshSpec::Gltf { .. } => "glTF",
+    }
+}
+
+/// What the tracer sees in `scene`, in a few words ("the height field", "the mesh").
+pub fn describe(scene: &Scene) -> &'static str {
+    let mesh = scene
+        .objects
+        .iter()
+        .any(|o| !matches!(o.mesh, MeshSpec::Grid { .. } | MeshSpec::Heightfield { .. }));
+    if mesh {
+        "the mesh itself, its vertex normals interpolated"
+    } else {
+        "the displaced height field, bilinear in its texels, its own normals"
     }
 }
 
@@ -386,7 +407,19 @@ fn shade(scene: &Scene, look: &Look, albedo: Vec3, p: Vec3, n: Vec3, v: Vec3) ->
         let sd = light.diffuse * light.intensity;
         color += match look.pbr {
             Some((m, r)) => crate::brdf::light(n, l, v, md, m.clamp(0.0, 1.0), r.clamp(0.03, 1.0), falloff * sd),
-            None => falloff * phong(n, l, v, md, look.specular, look.shininess, sd, light.specular * light.intensity),
+            None => {
+                falloff
+                    * phong(
+                        n,
+                        l,
+                        v,
+                        md,
+                        look.specular,
+                        look.shininess,
+                        sd,
+                        light.specular * light.intensity,
+                    )
+            }
         };
     }
     color
@@ -560,8 +593,14 @@ mod tests {
         let s = builtin("terrain.toml");
         let (w, h) = (160, 90);
         let truth = at(&s, w, h, 16, 9);
-        let e: Vec<f64> = [2, 4, 8].iter().map(|&n| super::super::flip_mean(&truth, &at(&s, w, h, n, n))).collect();
-        eprintln!("FLIP against 256 rays: 4 rays {:.4}, 16 rays {:.4}, 64 rays {:.4}", e[0], e[1], e[2]);
+        let e: Vec<f64> = [2, 4, 8]
+            .iter()
+            .map(|&n| super::super::flip_mean(&truth, &at(&s, w, h, n, n)))
+            .collect();
+        eprintln!(
+            "FLIP against 256 rays: 4 rays {:.4}, 16 rays {:.4}, 64 rays {:.4}",
+            e[0], e[1], e[2]
+        );
         assert!(e[1] < 0.67 * e[0] && e[2] < 0.67 * e[1], "{e:?}");
         assert!(e[2] <= 0.007, "{e:?}");
     }

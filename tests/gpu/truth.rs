@@ -50,7 +50,10 @@ fn flat_ground_traced_and_rasterised_agree() {
     let flat = paved(|t| {
         t.replace("displace = true\n", "")
             .replace("normal_map = \"derive\"\n", "")
-            .replace("tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }\n", "")
+            .replace(
+                "tessellation = { mode = \"fixed\", level = 19, spacing = \"equal\" }\n",
+                "",
+            )
     });
     assert!(flat.objects[0].tessellation.is_none());
     let mut gpu = common::Gpu::new();
@@ -77,10 +80,16 @@ fn tessellation_converges_on_the_traced_smooth_field() {
     .unwrap();
     let scene = |level: u32| {
         paved(|t| {
-            t.replace("albedo = \"../textures/paving_albedo.png\"\n", "diffuse = [0.7, 0.62, 0.5]\n")
-                .replace("\"../textures/paving_height.png\"", &format!("{:?}", map.display().to_string()))
-                .replace("height_scale = 0.14", "height_scale = 0.5")
-                .replace("level = 19", &format!("level = {level}"))
+            t.replace(
+                "albedo = \"../textures/paving_albedo.png\"\n",
+                "diffuse = [0.7, 0.62, 0.5]\n",
+            )
+            .replace(
+                "\"../textures/paving_height.png\"",
+                &format!("{:?}", map.display().to_string()),
+            )
+            .replace("height_scale = 0.14", "height_scale = 0.5")
+            .replace("level = 19", &format!("level = {level}"))
         })
     };
     let mut gpu = common::Gpu::new();

@@ -69,6 +69,9 @@ pub struct Row {
     pub bytes: u64,
     pub pareto: bool,
     pub knee: bool,
+    /// The sweep's GPU reference measured as a row (where the truth is traced): on the plot
+    /// and the front, not in the headlines, which compare the methods' own settings.
+    pub gpu_reference: bool,
     pub width: u32,
     pub height: u32,
     /// Temporal shimmer (sweeps in `run::SHIMMER`): the mean absolute change of the image over
@@ -112,6 +115,7 @@ pub const COLUMNS: &[&str] = &[
     "bytes",
     "pareto",
     "knee",
+    "gpu_reference",
     "width",
     "height",
     "shimmer",

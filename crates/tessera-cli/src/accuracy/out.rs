@@ -39,6 +39,7 @@ pub fn csv(rows: &[Row], device: &str, driver: &str, frames: u32) -> String {
             r.bytes.to_string(),
             r.pareto.to_string(),
             r.knee.to_string(),
+            r.gpu_reference.to_string(),
             r.width.to_string(),
             r.height.to_string(),
             opt(r.shimmer.map(|s| s.0)),
@@ -56,7 +57,10 @@ pub fn csv(rows: &[Row], device: &str, driver: &str, frames: u32) -> String {
 
 /// "The cheapest adaptive configuration whose error is at most that of the finest uniform one."
 pub fn terrain_headline(rows: &[Row]) -> Option<String> {
-    let t: Vec<&Row> = rows.iter().filter(|r| r.sweep == "terrain").collect();
+    let t: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.sweep == "terrain" && !r.gpu_reference)
+        .collect();
     let finest = t
         .iter()
         .filter(|r| r.setting.starts_with("uniform"))
@@ -88,7 +92,10 @@ pub fn terrain_headline(rows: &[Row]) -> Option<String> {
 /// The 4 km terrain's line: the finest subdivision row's geometric error, and the fewest
 /// tessellation patches (rows `tessellation 1 px, N² patches`) that reach it, if any did.
 pub fn terrain_4km_headline(rows: &[Row]) -> Option<String> {
-    let t: Vec<&Row> = rows.iter().filter(|r| r.sweep == "terrain-4km").collect();
+    let t: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.sweep == "terrain-4km" && !r.gpu_reference)
+        .collect();
     let rms = |r: &Row| r.geometric.map(|g| g.rms);
     let sub = t
         .iter()

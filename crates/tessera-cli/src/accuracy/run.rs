@@ -390,6 +390,7 @@ fn measure(
         bytes: f.stats.prepared.vertex_bytes + f.stats.prepared.index_bytes + f.stats.prepared.texture_bytes,
         pareto: false,
         knee: false,
+        gpu_reference: false,
         width: w,
         height: h,
         shimmer,
@@ -439,7 +440,10 @@ fn reference_of(
                 scene: sweep.scene_name.clone(),
                 ..row.clone()
             },
-            None => measure(r, sweep, a, (&label, &sweep.reference), draw, &against)?,
+            None => Row {
+                gpu_reference: true,
+                ..measure(r, sweep, a, (&label, &sweep.reference), draw, &against)?
+            },
         };
         measured.insert(key, row.clone());
         rows.push(row);
@@ -448,7 +452,10 @@ fn reference_of(
     let started = std::time::Instant::now();
     let image = reference_image(r, &sweep.reference, sweep.name, w, h, max_samples)?;
     let how = if SHADING_SUPERSAMPLED.contains(&sweep.name) {
-        format!("GPU: {}, at 4× the size with 1 sample, box-filtered down", sweep.reference_label)
+        format!(
+            "GPU: {}, at 4× the size with 1 sample, box-filtered down",
+            sweep.reference_label
+        )
     } else {
         format!(
             "GPU: {}, at 2× the size with {max_samples}× MSAA, box-filtered down",

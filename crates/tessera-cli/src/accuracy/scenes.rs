@@ -132,11 +132,17 @@ pub fn bake(quick: bool, dir: &Path) -> Result<Sweep, Failure> {
     })
 }
 
+/// The terrain's subdivision depth. At 24, the depth these rows had until the truth came, a
+/// leaf's legs stop at 200 m / 2¹² = 4.9 cm, four of the map's 1.2 cm texels: under the camera
+/// the 4, 2 and 1 px targets all hit that floor, and their FLIP against the truth stopped at
+/// 0.065 while the far field's geometry kept improving. At 26 the legs reach 2.4 cm.
+const TERRAIN_DEPTH: u32 = 26;
+
 /// The terrain drawn the three other ways, for the terrain sweep's one plot beside its
 /// tessellation rows: plain normal mapping of the flat grid, parallax occlusion (the grid
 /// raised to the relief's top, `midlevel = 1`, so it describes the same surface), and compute
-/// subdivision by target edge length, 64 to 1 px (32 to 4 in `--quick`: on lavapipe the 1 px
-/// row is about ten million leaves, seconds a frame).
+/// subdivision by target edge length, 64 to 2 px (32 to 4 in `--quick`; on lavapipe 1 px at
+/// depth 26 is tens of seconds a frame, ten frames a row).
 pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
     let path = repo("assets/scenes/terrain.toml");
     let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
@@ -164,14 +170,14 @@ pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
     let targets: &[f32] = if quick {
         &[32.0, 8.0, 4.0]
     } else {
-        &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0, 1.0]
+        &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0]
     };
     for &px in targets {
         rows.push((
             format!("subdivision {px} px"),
             base.replace(
                 tess,
-                &format!("subdivision = {{ mode = \"cbt\", target_px = {px}, max_depth = 24 }}"),
+                &format!("subdivision = {{ mode = \"cbt\", target_px = {px}, max_depth = {TERRAIN_DEPTH} }}"),
             ),
         ));
     }

@@ -97,7 +97,8 @@ pub fn reference(
     let info = ReferenceInfo {
         sweep: sweep.to_string(),
         how: format!(
-            "CPU ray tracing of the exact displaced surface, {rays} stratified rays a pixel (two independent halves of {})",
+            "CPU ray tracing of the exact surface ({}), {rays} stratified rays a pixel (two independent halves of {})",
+            truth::describe(scene),
             n * n
         ),
         seconds: if cached { 0.0 } else { started.elapsed().as_secs_f64() },

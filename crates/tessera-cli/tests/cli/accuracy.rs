@@ -9,7 +9,7 @@ use std::process::Command;
 use common::{parse, srgb, Gpu};
 use tessera::RenderOptions;
 
-const COLUMNS: &str = "sweep,scene,setting,flip_mean,geo_rms_m,geo_rms_rel,geo_p99_m,geo_max_m,gpu_ms_median,gpu_ms_min,gpu_ms_max,spread,noisy,triangles,bytes,pareto,knee,width,height,shimmer,reference_shimmer,excess_shimmer,frames,device,driver";
+const COLUMNS: &str = "sweep,scene,setting,flip_mean,geo_rms_m,geo_rms_rel,geo_p99_m,geo_max_m,gpu_ms_median,gpu_ms_min,gpu_ms_max,spread,noisy,triangles,bytes,pareto,knee,gpu_reference,width,height,shimmer,reference_shimmer,excess_shimmer,frames,device,driver";
 
 /// Splits a CSV line (fields may be quoted).
 fn fields(line: &str) -> Vec<String> {
@@ -25,20 +25,29 @@ fn fields(line: &str) -> Vec<String> {
     out
 }
 
-#[test]
-fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
-    let dir = tempfile::tempdir().unwrap();
+/// `bench accuracy --quick --sweeps level,aa` into `out`, the traced references cached in
+/// `cache`; returns stderr.
+fn quick_level_and_aa(out: &std::path::Path, cache: &std::path::Path) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["bench", "accuracy", "--quick", "--sweeps", "level,aa", "--out"])
-        .arg(dir.path())
+        .arg(out)
         .env("TESSERA_VALIDATION", "1")
         .env("TESSERA_PIPELINE_CACHE", "off")
+        .env("TESSERA_TRUTH_CACHE", cache)
         .current_dir(common::repo())
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("vulkan:"), "validation messages: {err}");
+    err
+}
+
+#[test]
+fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("truth");
+    quick_level_and_aa(dir.path(), &cache);
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some(COLUMNS));
@@ -61,8 +70,19 @@ fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
             })
             .collect()
     };
+    // The level sweep is scored against the traced truth, so its old GPU reference is a row:
+    // the most accurate one.
+    let mut level = series("level");
+    let gpu_best = level.remove(0);
+    assert_eq!(gpu_best.0, "level 64, equal at 2× with 4× MSAA", "{level:?}");
+    let flags: Vec<&str> = rows
+        .iter()
+        .filter(|r| r[col("sweep")] == "level")
+        .map(|r| r[col("gpu_reference")].as_str())
+        .collect();
+    assert_eq!(flags, ["true", "false", "false", "false", "false"]);
+    assert!(level.iter().all(|r| r.1 > gpu_best.1), "{gpu_best:?} {level:?}");
     // Error never rises with the level (equal spacing): FLIP and the geometric RMS.
-    let level = series("level");
     assert_eq!(level.len(), 4, "{level:?}");
     for w in level.windows(2) {
         assert!(
@@ -106,6 +126,41 @@ fn a_quick_run_measures_level_and_msaa_and_writes_csv_report_and_plots() {
     }
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(report.contains("## level") && report.contains("## aa") && report.contains("★"));
+    // Each sweep says how its reference was made; both are written beside the plots.
+    let line = |sweep: &str| {
+        let at = report.find(&format!("## {sweep} ")).unwrap();
+        report[at..]
+            .lines()
+            .find(|l| l.starts_with("**Reference:**"))
+            .unwrap()
+            .to_string()
+    };
+    assert!(
+        line("level").contains("CPU ray tracing") && line("level").contains("18 stratified rays"),
+        "{report}"
+    );
+    assert!(line("aa").contains("GPU: level 64"), "{report}");
+    for name in ["level", "aa"] {
+        let img = image::open(dir.path().join(format!("{name}-reference.png"))).unwrap();
+        assert_eq!((img.width(), img.height()), (320, 180));
+    }
+    // A second run reads the truth from the cache, and scores every row the same.
+    let again = dir.path().join("again");
+    std::fs::create_dir(&again).unwrap();
+    quick_level_and_aa(&again, &cache);
+    let report2 = std::fs::read_to_string(again.join("report.md")).unwrap();
+    assert!(report2.contains("(read from the cache)"), "{report2}");
+    let flips = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .skip(1)
+            .map(fields)
+            .filter(|r| r[col("sweep")] == "level")
+            .map(|r| r[col("flip_mean")].clone())
+            .collect()
+    };
+    let csv2 = std::fs::read_to_string(again.join("results.csv")).unwrap();
+    // The GPU rows are deterministic on one driver, so only the reference could move them.
+    assert_eq!(flips(&csv), flips(&csv2));
 }
 
 /// The specular anti-aliasing sweep: one row per setting against a reference shaded 16 times
