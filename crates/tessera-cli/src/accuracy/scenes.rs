@@ -141,8 +141,9 @@ const TERRAIN_DEPTH: u32 = 26;
 /// The terrain drawn the three other ways, for the terrain sweep's one plot beside its
 /// tessellation rows: plain normal mapping of the flat grid, parallax occlusion (the grid
 /// raised to the relief's top, `midlevel = 1`, so it describes the same surface), and compute
-/// subdivision by target edge length, 64 to 2 px (32 to 4 in `--quick`; on lavapipe 1 px at
-/// depth 26 is tens of seconds a frame, ten frames a row).
+/// subdivision by target edge length, 64 to 2 px (32 and 8 in `--quick`, whose 4 px row took
+/// 14 s of its minute; on lavapipe 1 px at depth 26 is tens of seconds a frame, ten frames a
+/// row).
 pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
     let path = repo("assets/scenes/terrain.toml");
     let base = std::fs::read_to_string(&path).map_err(|e| user(format!("{}: {e}", path.display())))?;
@@ -168,7 +169,7 @@ pub fn terrain_methods(quick: bool) -> Result<Vec<(String, Scene)>, Failure> {
         ),
     ];
     let targets: &[f32] = if quick {
-        &[32.0, 8.0, 4.0]
+        &[32.0, 8.0]
     } else {
         &[64.0, 32.0, 16.0, 8.0, 4.0, 2.0]
     };
