@@ -96,6 +96,9 @@ fn run(
         .envs(driver.iter().cloned())
         .current_dir(cwd)
         .env("TMPDIR", tmp)
+        // Its caches (the accuracy truth, environments) go to the test's folder, not the home
+        // (nor TMPDIR, which must be left empty).
+        .env("XDG_CACHE_HOME", cwd.join(".cache"))
         .env("TESSERA_VALIDATION", "1")
         .output()
         .expect("run the installed tessera");
