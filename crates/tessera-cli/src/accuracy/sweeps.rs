@@ -107,7 +107,12 @@ pub fn sweeps(
         None => heightfield(load("assets/scenes/compare_highres.toml")?, 512),
     };
     if has_derived_normals(&quad) && (want("kernel") || want("resolution")) {
-        out.push(kernel(&quad, &geometry_ref, quick));
+        let label = if builtin {
+            "geometry 512×512 cells"
+        } else {
+            "the scene's own settings"
+        };
+        out.push(kernel(&quad, (&geometry_ref, label), quick));
     }
     let far_ground = match user_scene {
         Some(s) => s.clone(),
@@ -246,14 +251,14 @@ fn aa(ground: &Scene, tess: bool) -> Sweep {
         } else {
             ground.clone()
         },
-        reference_label: if tess { "level 64, 8× MSAA" } else { "8× MSAA" }.into(),
+        reference_label: if tess { "level 64" } else { "the scene's own settings" }.into(),
         truth: None,
         configs,
     }
 }
 
 /// Derivative kernel × normal-map size, against real geometry.
-fn kernel(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Sweep {
+fn kernel(quad: &Scene, (geometry_ref, label): (&Scene, &str), quick: bool) -> Sweep {
     let kernels: Vec<tessera_normalmap::Kernel> = if quick {
         vec![tessera_normalmap::Kernel::Central, tessera_normalmap::Kernel::Sobel]
     } else {
@@ -275,7 +280,7 @@ fn kernel(quad: &Scene, geometry_ref: &Scene, quick: bool) -> Sweep {
         name: "kernel",
         scene_name: name_of(quad),
         reference: geometry_ref.clone(),
-        reference_label: "real geometry (the heightfield mesh)".into(),
+        reference_label: label.into(),
         truth: Some(geometry_ref.clone()),
         configs,
     }
