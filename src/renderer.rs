@@ -224,13 +224,7 @@ impl Renderer {
         }
         let readback = Instant::now();
         let pixels = t.read()?;
-        let depth = match opts.read_depth {
-            true => Some(crate::offscreen::Depth {
-                values: t.read_depth()?,
-                far: gpu_scene.target().far_depth(),
-            }),
-            false => None,
-        };
+        let depth = opts.read_depth.then(|| depth_of(&t, &gpu_scene)).transpose()?;
         let readback_ms = crate::ms_since(readback);
         let prepared = gpu_scene.stats().clone();
         let (static_triangles, expected) = gpu_scene.triangle_counts();
@@ -269,4 +263,12 @@ impl Renderer {
             },
         })
     }
+}
+
+/// The depth `t` last drew `scene` with (`RenderOptions::read_depth`).
+fn depth_of(t: &OffscreenTarget, scene: &GpuScene) -> Result<crate::offscreen::Depth> {
+    Ok(crate::offscreen::Depth {
+        values: t.read_depth()?,
+        far: scene.target().far_depth(),
+    })
 }

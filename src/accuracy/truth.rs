@@ -48,6 +48,8 @@ pub enum TruthError {
 struct Surface {
     shape: Shape,
     model: Mat4,
+    /// `model⁻¹`, for rays into a mesh's own space.
+    to_object: Mat4,
     normal_matrix: Mat3,
     look: Look,
 }
@@ -175,6 +177,7 @@ fn surfaces(scene: &Scene) -> Result<Vec<Surface>, TruthError> {
         out.push(Surface {
             shape,
             model,
+            to_object: model.inverse(),
             normal_matrix: Mat3::from_mat4(model).inverse().transpose(),
             look,
         });
@@ -187,7 +190,6 @@ fn surfaces(scene: &Scene) -> Result<Vec<Surface>, TruthError> {
 fn shape(i: usize, mesh: &MeshSpec, m: Option<&crate::scene::Material>) -> Result<Shape, TruthError> {
     let height = m.and_then(|m| m.height.as_ref());
     let displaces = m.is_some_and(|m| m.displace || m.parallax.is_some());
-    use tessera_mesh::generate as g;
     let generated = match mesh {
         MeshSpec::Grid { size, uv_repeat, .. } | MeshSpec::Heightfield { size, uv_repeat, .. } => {
             let heightfield = matches!(mesh, MeshSpec::Heightfield { .. });
@@ -215,23 +217,6 @@ fn shape(i: usize, mesh: &MeshSpec, m: Option<&crate::scene::Material>) -> Resul
                 mesh_kind(mesh)
             )))
         }
-        MeshSpec::Cube { size } => g::cube(*size),
-        MeshSpec::Sphere {
-            radius,
-            segments,
-            rings,
-        } => g::uv_sphere(*radius, *segments, *rings),
-        MeshSpec::Torus {
-            radius,
-            minor_radius,
-            segments,
-            rings,
-        } => g::torus(*radius, *minor_radius, *segments, *rings),
-        MeshSpec::Cylinder {
-            radius,
-            length,
-            segments,
-        } => g::cylinder(*radius, *length, *segments),
         MeshSpec::Gltf { path } => {
             if m.is_none() {
                 return Err(TruthError::Unsupported(format!(
@@ -241,6 +226,7 @@ fn shape(i: usize, mesh: &MeshSpec, m: Option<&crate::scene::Material>) -> Resul
             }
             tessera_mesh::gltf::load(path, Default::default())?.mesh
         }
+        solid => solid.generated_solid().expect("every other mesh is a procedural solid"),
     };
     Ok(Shape::Mesh(MeshTracer::new(&generated)))
 }
@@ -369,7 +355,7 @@ fn radiance(scene: &Scene, surfaces: &[Surface], tracers: &[Hitter], eye: Vec3, 
                 Hitter::Field(f) => f.raycast(o, d),
                 Hitter::Mesh(m) => {
                     // Object space, with t kept: the direction is mapped, not renormalised.
-                    let inv = surfaces[i].model.inverse();
+                    let inv = &surfaces[i].to_object;
                     m.raycast(inv.transform_point3(o), inv.transform_vector3(d))
                 }
             };

@@ -47,24 +47,8 @@ pub(crate) fn build_mesh(
                 generate::heightfield(*size, *cells, *uv_repeat, height, m.height_scale, m.midlevel)
             }
         }
-        MeshSpec::Cube { size } => generate::cube(*size),
-        MeshSpec::Sphere {
-            radius,
-            segments,
-            rings,
-        } => generate::uv_sphere(*radius, *segments, *rings),
-        MeshSpec::Torus {
-            radius,
-            minor_radius,
-            segments,
-            rings,
-        } => generate::torus(*radius, *minor_radius, *segments, *rings),
-        MeshSpec::Cylinder {
-            radius,
-            length,
-            segments,
-        } => generate::cylinder(*radius, *length, *segments),
         MeshSpec::Gltf { .. } => unreachable!("handled by the caller"),
+        solid => solid.generated_solid().expect("every other mesh is a procedural solid"),
     };
     if tess.is_some() && mesh.topology == Topology::Triangles {
         mesh.topology = Topology::TrianglePatches;

@@ -317,6 +317,34 @@ pub enum MeshSpec {
     },
 }
 
+impl MeshSpec {
+    /// The procedural solids' meshes (cube, sphere, torus, cylinder); `None` for grids, height
+    /// fields and glTF files, which need more than the description.
+    pub fn generated_solid(&self) -> Option<tessera_mesh::Mesh> {
+        use tessera_mesh::generate as g;
+        Some(match self {
+            MeshSpec::Cube { size } => g::cube(*size),
+            MeshSpec::Sphere {
+                radius,
+                segments,
+                rings,
+            } => g::uv_sphere(*radius, *segments, *rings),
+            MeshSpec::Torus {
+                radius,
+                minor_radius,
+                segments,
+                rings,
+            } => g::torus(*radius, *minor_radius, *segments, *rings),
+            MeshSpec::Cylinder {
+                radius,
+                length,
+                segments,
+            } => g::cylinder(*radius, *length, *segments),
+            MeshSpec::Grid { .. } | MeshSpec::Heightfield { .. } | MeshSpec::Gltf { .. } => return None,
+        })
+    }
+}
+
 /// `subdivision = { mode = "cbt", target_px, max_depth }`: the grid becomes the leaves of a
 /// longest-edge bisection kept in a concurrent binary tree, split and merged every frame in
 /// compute passes until each leaf's longest edge spans at most `target_px` pixels.

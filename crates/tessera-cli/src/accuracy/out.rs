@@ -174,68 +174,75 @@ pub fn report(rows: &[Row], references: &[ReferenceInfo], device: &str, driver: 
     }
     for name in SWEEPS {
         let s: Vec<&Row> = rows.iter().filter(|r| r.sweep == *name).collect();
-        let Some(first) = s.first() else { continue };
-        let geo = s.iter().any(|r| r.geometric.is_some());
-        let _ = writeln!(
-            md,
-            "## {name} ({}, {}×{})\n\n![]({name}.png)\n",
-            first.scene, first.width, first.height
-        );
-        if geo {
-            let _ = writeln!(md, "![]({name}-geometric.png)\n");
+        if !s.is_empty() {
+            sweep_section(&mut md, name, &s, references.iter().find(|i| i.sweep == *name));
         }
-        if let Some(info) = references.iter().find(|i| i.sweep == *name) {
-            let _ = writeln!(md, "{}\n", reference_line(info));
-        }
-        let _ = write!(md, "| setting | FLIP mean |");
-        if geo {
-            let _ = write!(md, " geometric RMS (m) | RMS / height_scale | p99 (m) |");
-        }
-        let shimmer = s.iter().any(|r| r.shimmer.is_some());
-        if shimmer {
-            let _ = write!(md, " shimmer (reference) | excess shimmer |");
-        }
-        let _ = writeln!(md, " GPU ms | triangles | MiB | |");
-        let _ = write!(md, "|---|---:|");
-        if geo {
-            let _ = write!(md, "---:|---:|---:|");
-        }
-        if shimmer {
-            let _ = write!(md, "---:|---:|");
-        }
-        let _ = writeln!(md, "---:|---:|---:|---|");
-        for r in &s {
-            let _ = write!(md, "| {} | {:.4} |", r.setting, r.flip);
-            if geo {
-                match (r.geometric, r.height_scale) {
-                    (Some(g), Some(hs)) => {
-                        let _ = write!(md, " {:.4} | {:.1}% | {:.4} |", g.rms, 100.0 * g.rms / hs as f64, g.p99);
-                    }
-                    _ => {
-                        let _ = write!(md, " – | – | – |");
-                    }
-                }
-            }
-            if let Some((own, reference, excess)) = r.shimmer {
-                let _ = write!(md, " {own:.4} ({reference:.4}) | {excess:.4} |");
-            }
-            let mark = match (r.pareto, r.knee) {
-                (_, true) => "★ **knee**",
-                (true, false) => "★",
-                _ => "",
-            };
-            let _ = writeln!(
-                md,
-                " {:.2} ({:.2}–{:.2}){} | {} | {:.1} | {mark} |",
-                r.timing.median_ms,
-                r.timing.min_ms,
-                r.timing.max_ms,
-                if r.timing.noisy() { " ⚠" } else { "" },
-                r.triangles,
-                r.bytes as f64 / (1 << 20) as f64
-            );
-        }
-        let _ = writeln!(md);
     }
     md
+}
+
+/// One sweep's part of the report: its plots, how its reference was made, and its table.
+fn sweep_section(md: &mut String, name: &str, s: &[&Row], reference: Option<&ReferenceInfo>) {
+    let first = s[0];
+    let geo = s.iter().any(|r| r.geometric.is_some());
+    let _ = writeln!(
+        md,
+        "## {name} ({}, {}×{})\n\n![]({name}.png)\n",
+        first.scene, first.width, first.height
+    );
+    if geo {
+        let _ = writeln!(md, "![]({name}-geometric.png)\n");
+    }
+    if let Some(info) = reference {
+        let _ = writeln!(md, "{}\n", reference_line(info));
+    }
+    let _ = write!(md, "| setting | FLIP mean |");
+    if geo {
+        let _ = write!(md, " geometric RMS (m) | RMS / height_scale | p99 (m) |");
+    }
+    let shimmer = s.iter().any(|r| r.shimmer.is_some());
+    if shimmer {
+        let _ = write!(md, " shimmer (reference) | excess shimmer |");
+    }
+    let _ = writeln!(md, " GPU ms | triangles | MiB | |");
+    let _ = write!(md, "|---|---:|");
+    if geo {
+        let _ = write!(md, "---:|---:|---:|");
+    }
+    if shimmer {
+        let _ = write!(md, "---:|---:|");
+    }
+    let _ = writeln!(md, "---:|---:|---:|---|");
+    for r in s {
+        let _ = write!(md, "| {} | {:.4} |", r.setting, r.flip);
+        if geo {
+            match (r.geometric, r.height_scale) {
+                (Some(g), Some(hs)) => {
+                    let _ = write!(md, " {:.4} | {:.1}% | {:.4} |", g.rms, 100.0 * g.rms / hs as f64, g.p99);
+                }
+                _ => {
+                    let _ = write!(md, " – | – | – |");
+                }
+            }
+        }
+        if let Some((own, reference, excess)) = r.shimmer {
+            let _ = write!(md, " {own:.4} ({reference:.4}) | {excess:.4} |");
+        }
+        let mark = match (r.pareto, r.knee) {
+            (_, true) => "★ **knee**",
+            (true, false) => "★",
+            _ => "",
+        };
+        let _ = writeln!(
+            md,
+            " {:.2} ({:.2}–{:.2}){} | {} | {:.1} | {mark} |",
+            r.timing.median_ms,
+            r.timing.min_ms,
+            r.timing.max_ms,
+            if r.timing.noisy() { " ⚠" } else { "" },
+            r.triangles,
+            r.bytes as f64 / (1 << 20) as f64
+        );
+    }
+    let _ = writeln!(md);
 }

@@ -160,6 +160,33 @@ fn size_for(scene: &Scene, quick: bool) -> (u32, u32) {
     )
 }
 
+/// Writes `results.csv`, `report.md` and each sweep's plots into `--out`.
+fn write_outputs(
+    a: &AccuracyArgs,
+    rows: &[Row],
+    references: &[ReferenceInfo],
+    caps: &tessera_vk::DeviceCaps,
+) -> Result<(), Failure> {
+    let device = caps.device_name.clone();
+    let driver = format!("{} {}", caps.driver_name, caps.driver_info);
+    let csv = super::out::csv(rows, &device, &driver, a.frames);
+    let report = super::out::report(rows, references, &device, &driver, a);
+    crate::output::write_atomic(&a.out.join("results.csv"), csv.as_bytes())?;
+    crate::output::write_atomic(&a.out.join("report.md"), report.as_bytes())?;
+    for name in SWEEPS {
+        let sweep_rows: Vec<&Row> = rows.iter().filter(|r| r.sweep == *name).collect();
+        if !sweep_rows.is_empty() {
+            let png = super::plot::plot(name, &sweep_rows, Metric::Flip)?;
+            crate::output::write_atomic(&a.out.join(format!("{name}.png")), &png)?;
+        }
+        if sweep_rows.iter().any(|r| r.geometric.is_some()) {
+            let png = super::plot::plot(name, &sweep_rows, Metric::Geometric)?;
+            crate::output::write_atomic(&a.out.join(format!("{name}-geometric.png")), &png)?;
+        }
+    }
+    Ok(())
+}
+
 pub fn bench_accuracy(a: AccuracyArgs, ctx: Arc<tessera_vk::Context>) -> Result<(), Failure> {
     if a.frames < 10 {
         return Err(user(format!("--frames {}: time at least 10 frames", a.frames)));
@@ -217,23 +244,7 @@ pub fn bench_accuracy(a: AccuracyArgs, ctx: Arc<tessera_vk::Context>) -> Result<
     }
     bar.finish_and_clear();
     mark_fronts(&mut rows);
-    let device = caps.device_name.clone();
-    let driver = format!("{} {}", caps.driver_name, caps.driver_info);
-    let csv = super::out::csv(&rows, &device, &driver, a.frames);
-    let report = super::out::report(&rows, &references, &device, &driver, &a);
-    crate::output::write_atomic(&a.out.join("results.csv"), csv.as_bytes())?;
-    crate::output::write_atomic(&a.out.join("report.md"), report.as_bytes())?;
-    for name in SWEEPS {
-        let sweep_rows: Vec<&Row> = rows.iter().filter(|r| r.sweep == *name).collect();
-        if !sweep_rows.is_empty() {
-            let png = super::plot::plot(name, &sweep_rows, Metric::Flip)?;
-            crate::output::write_atomic(&a.out.join(format!("{name}.png")), &png)?;
-        }
-        if sweep_rows.iter().any(|r| r.geometric.is_some()) {
-            let png = super::plot::plot(name, &sweep_rows, Metric::Geometric)?;
-            crate::output::write_atomic(&a.out.join(format!("{name}-geometric.png")), &png)?;
-        }
-    }
+    write_outputs(&a, &rows, &references, &caps)?;
     println!(
         "wrote {} ({} rows), report.md and the plots",
         a.out.join("results.csv").display(),
