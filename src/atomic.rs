@@ -1,14 +1,17 @@
-//! Atomic file writes for the library's own files (the pipeline cache, the golden harness's
-//! images): a temporary file in the same folder, then a rename, so a failure never leaves a
-//! half-written file.
+//! Atomic file writes: a temporary file in the same folder, then a rename, so a failure never
+//! leaves a half-written file.
 
 use std::io::Write;
 use std::path::Path;
 
 use crate::{Error, Result};
 
-/// Writes `bytes` to `path` atomically; the folder must exist.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder (`tempfile`), synced,
+/// then renamed into place, so a failure never leaves a half-written file or clobbers the old
+/// one. The folder must exist (the error says so). The file gets the usual 0666 less the umask.
+/// The one atomic writer: the library's files, the golden harness, the CLI and the window all
+/// write through it.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let err = |source| Error::Write {
         path: path.to_path_buf(),
         source,
@@ -17,18 +20,22 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(e));
+    if !dir.is_dir() {
+        return Err(err(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("folder {} does not exist; create it first", dir.display()),
+        )));
     }
+    let mut b = tempfile::Builder::new();
+    b.prefix(".tessera-");
+    // tempfile's default is 0600; an output file gets the usual 0666 less the umask.
+    #[cfg(unix)]
+    b.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut tmp = b.tempfile_in(dir).map_err(err)?;
+    tmp.write_all(bytes)
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(err)?;
+    tmp.persist(path).map_err(|e| err(e.error))?;
     Ok(())
 }
 
@@ -37,7 +44,7 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 pub(crate) fn write_png(path: &Path, img: &image::DynamicImage) -> Result<()> {
     let mut buf = std::io::Cursor::new(Vec::new());
     img.write_to(&mut buf, image::ImageFormat::Png)
-        .map_err(|e| Error::Input(format!("cannot encode PNG: {e}")))?;
+        .map_err(|e| Error::Harness(format!("cannot encode PNG: {e}")))?;
     write_atomic(path, &buf.into_inner())
 }
 

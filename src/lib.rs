@@ -49,103 +49,63 @@
 //! Everything an engine needs is re-exported here, so `tessera` is its one dependency.
 //! `examples/embed/main.rs` is a whole engine doing this; `docs/embedding.md` has the lifetime rules.
 
+// Tooling for tests, benches and the CLI (the `testing` feature): the CPU reference renderer,
+// the built-in test assets, the CPU BRDF and the golden harness. An engine builds without it.
 #[cfg(feature = "testing")]
 pub mod accuracy;
+#[cfg(feature = "testing")]
 pub mod assets;
 mod atomic;
+#[cfg(feature = "testing")]
 pub mod brdf;
+mod error;
 mod offscreen;
 pub mod pipeline_cache;
 mod prepare;
 mod record;
 mod renderer;
 pub mod scene;
+mod shared;
 #[cfg(feature = "testing")]
 pub mod testing;
 
-pub use offscreen::{all_finite, Depth, Frame, OffscreenTarget, Phases, Pixels, RenderOptions, Stats};
-#[doc(hidden)]
+pub use atomic::write_atomic;
+pub use error::{Error, Result};
+pub use offscreen::{all_finite, Depth, Frame, FrameCost, OffscreenTarget, Pixels, RenderOptions, Stats};
+#[cfg(feature = "testing")]
 pub use prepare::TestKnobs;
-pub use prepare::{required_features, GpuScene, ObjectEffects, PhaseTimes, PrepareOptions, PreparedStats};
+pub use prepare::{required_features, GpuScene, PrepareOptions, PreparedStats};
 pub use record::{map_viewport, FrameParams};
 pub use renderer::Renderer;
 // What an engine meets on the way, so that it needs no other Tessera crate.
-pub use tessera_pipelines::draw::DrawCounts;
 pub use tessera_pipelines::gpu::{projection, projection_reversed_z, Light};
-pub use tessera_pipelines::{viewport, TargetDesc};
+pub use tessera_pipelines::TargetDesc;
 pub use tessera_vk::{
-    ash, debug_callback, gpu_allocator, vk, Context, ContextDesc, Counters, EnabledFeatures, ExternalContext, Message,
-    MessageLog, Severity, Uploads, Validation,
+    ash, debug_callback, gpu_allocator, vk, ColorFormat, Context, ContextDesc, EnabledFeatures, ExternalContext,
+    Message, MessageLog, Severity, Uploads, Validation,
 };
+
+pub mod stats {
+    //! What Tessera measures, one type per question, each holding its parts: [`PreparedStats`]
+    //! (what a preparation made and what it cost: its [`PhaseTimes`], [`EnvironmentStats`]),
+    //! [`DrawCounts`] (what one [`crate::GpuScene::record`] drew), [`FrameCost`] (what one frame drawn into
+    //! an [`crate::OffscreenTarget`] cost: its draws, GPU time, [`PipelineStatistics`]), [`Stats`] (a whole
+    //! [`crate::Renderer::render`]: the preparation, the frames, the [`Phases`], each part's
+    //! [`ObjectEffects`]) and [`Counters`] (what a context has created, allocated and submitted).
+    //! The three questions' types are also at the crate's root.
+
+    pub use crate::offscreen::{FrameCost, Phases, Stats};
+    pub use crate::prepare::{EnvironmentStats, ObjectEffects, PhaseTimes, PreparedStats};
+    pub use tessera_pipelines::draw::DrawCounts;
+    pub use tessera_vk::{Counters, PipelineStatistics};
+}
 
 /// Every compiled shader variant, embedded at build time by `build.rs`.
 pub mod shaders {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }
 
-/// Errors from rendering and the tools around it.
-#[derive(Debug, thiserror::Error)]
-pub enum Error {
-    #[error(transparent)]
-    Scene(#[from] scene::SceneError),
-    #[error(transparent)]
-    Vk(#[from] tessera_vk::Error),
-    #[error(transparent)]
-    Pipelines(#[from] tessera_pipelines::Error),
-    #[error(transparent)]
-    Mesh(#[from] tessera_mesh::Error),
-    #[error(transparent)]
-    NormalMap(#[from] tessera_normalmap::Error),
-    #[error(transparent)]
-    Subdivide(#[from] tessera_subdivide::Error),
-    /// The scene needs device features the context was not created with.
-    #[error(
-        "{}: this scene needs the device feature(s) {}, which the device was not created with; \
-         enable them (an engine declares them in ExternalContext::enabled) or pick another device",
-        scene.display(),
-        missing.join(", ")
-    )]
-    MissingFeatures {
-        scene: std::path::PathBuf,
-        /// Vulkan feature names (`tessellationShader`, `fillModeNonSolid`).
-        missing: Vec<&'static str>,
-    },
-    /// [`FrameParams::slot`] at or past the frames in flight the scene was prepared with.
-    #[error(
-        "FrameParams::slot {slot} is out of range: the scene was prepared with {frames_in_flight} frames in flight"
-    )]
-    SlotOutOfRange { slot: u32, frames_in_flight: u32 },
-    /// [`GpuScene::set_transform`] on an object index the scene does not draw.
-    #[error("set_transform: the scene has no drawn object {object} (it has {parts} parts)")]
-    UnknownObject { object: usize, parts: usize },
-    /// An MSAA sample count the device's framebuffers do not support.
-    #[error(
-        "render.samples = {samples}: {device} supports {} sample(s) per pixel; use one of those",
-        supported.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
-    )]
-    UnsupportedSamples {
-        samples: u32,
-        device: String,
-        supported: Vec<u32>,
-    },
-    /// A render size of 0 or past the device's largest image.
-    #[error("--width/--height {width}x{height}: must be 1..={max} on this device")]
-    ImageSize { width: u32, height: u32, max: u32 },
-    /// Bad input that is not a scene key: a flag, a size, an embedded image.
-    #[error("{0}")]
-    Input(String),
-    #[error("{}: cannot write: {source}", path.display())]
-    Write {
-        path: std::path::PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-}
-
 /// Milliseconds since `t`.
 pub(crate) fn ms_since(t: std::time::Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
-
-/// The crate's result type.
-pub type Result<T, E = Error> = std::result::Result<T, E>;

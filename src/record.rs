@@ -217,7 +217,7 @@ impl GpuScene {
             if culled {
                 continue;
             }
-            let blended = part.effects.alpha == tessera_pipelines::Alpha::Blend;
+            let blended = part.effects.shading.alpha == tessera_pipelines::Alpha::Blend;
             for (pass, d) in &pd.draws {
                 if *pass == Pass::WireOverlay {
                     self.scratch_overlay.push(*d);

@@ -198,7 +198,7 @@ fn report(map: &nv_flip::FlipImageFloat, a: &image::RgbaImage, b: &image::RgbaIm
 /// Compares `actual` with `golden` under `tol`. Sizes must match.
 pub fn compare(actual: &image::RgbaImage, golden: &image::RgbaImage, tol: Tolerance) -> Result<FlipReport> {
     if actual.dimensions() != golden.dimensions() {
-        return Err(Error::Input(format!(
+        return Err(Error::Harness(format!(
             "image sizes differ: {:?} against {:?}",
             actual.dimensions(),
             golden.dimensions()
@@ -212,7 +212,7 @@ pub fn write_difference(path: &Path, reference: &image::RgbaImage, test: &image:
     let d = flip_map(reference, test);
     let rgb = d.apply_color_lut(&nv_flip::magma_lut()).to_vec();
     let img = image::RgbImage::from_raw(d.width(), d.height(), rgb)
-        .ok_or_else(|| Error::Input("FLIP map has an unexpected size".into()))?;
+        .ok_or_else(|| Error::Harness("FLIP map has an unexpected size".into()))?;
     crate::atomic::write_png(path, &image::DynamicImage::ImageRgb8(img))
 }
 
@@ -367,7 +367,7 @@ pub fn render_scene(path: &Path, options: &RenderSceneOptions) -> Result<image::
     let frame = frame?;
     let problems = log.take();
     if !problems.is_empty() {
-        return Err(Error::Input(format!(
+        return Err(Error::Harness(format!(
             "{}: the validation layer reported {} problem(s), first: {}",
             path.display(),
             problems.len(),
@@ -376,7 +376,7 @@ pub fn render_scene(path: &Path, options: &RenderSceneOptions) -> Result<image::
     }
     match frame.pixels {
         Pixels::Srgb8(i) => Ok(i),
-        Pixels::Float(_) => Err(Error::Input(
+        Pixels::Float(_) => Err(Error::Harness(
             "render_scene returns sRGB images; use an 8-bit RenderOptions::format".into(),
         )),
     }

@@ -300,7 +300,7 @@ impl Engine {
     }
 
     /// Tessera's counters and the allocator's live allocations.
-    pub fn counters(&self, ctx: &tessera::Context) -> (tessera::Counters, usize) {
+    pub fn counters(&self, ctx: &tessera::Context) -> (tessera::stats::Counters, usize) {
         (
             ctx.counters(),
             self.allocator.lock().unwrap().generate_report().allocations.len(),
@@ -494,7 +494,7 @@ impl BoxDraw {
         // SAFETY: cmd is recording inside the engine's pass; the engine rebinds all of its state.
         unsafe {
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
-            device.cmd_set_viewport(cmd, 0, &[tessera::viewport(area.extent.width, area.extent.height)]);
+            device.cmd_set_viewport(cmd, 0, &[tessera::map_viewport(area)]);
             device.cmd_set_scissor(cmd, 0, &[area]);
             device.cmd_push_constants(
                 cmd,

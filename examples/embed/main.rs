@@ -65,8 +65,8 @@ pub struct EngineReport {
     /// Messages the engine's own debug messenger received (validation included), over the whole run.
     pub messages: Vec<String>,
     /// Tessera's counters and the engine allocator's live allocations, after frame 1 and after the last.
-    pub counters_after_first: (tessera::Counters, usize),
-    pub counters_after_last: (tessera::Counters, usize),
+    pub counters_after_first: (tessera::stats::Counters, usize),
+    pub counters_after_last: (tessera::stats::Counters, usize),
 }
 
 /// The camera of frame `i`: moving around the ground's centre.

@@ -11,7 +11,7 @@ use super::geometry::Geometry;
 use super::material_textures::SlotViews;
 use super::materials::{material_uniforms, MatDesc};
 use super::Slot;
-use crate::renderer::Shared;
+use crate::shared::Shared;
 use crate::Result;
 
 /// The descriptor sets of a scene.

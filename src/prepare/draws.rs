@@ -13,7 +13,7 @@ use tessera_vk::vk;
 use super::geometry::{Geometry, MeshBuffers};
 use super::parts::{Part, Parts};
 use super::{PartDraws, PrepareOptions};
-use crate::renderer::Shared;
+use crate::shared::Shared;
 use crate::Result;
 
 /// Every part's draws and what building them made.
@@ -126,8 +126,8 @@ fn part_draw(
     Draw {
         pipeline,
         vertex_buffer: vertices,
-        color_buffer: stream(key.vertex_color, colors, g.default_color),
-        uv1_buffer: stream(key.uv1, uvs1, g.default_uv1),
+        color_buffer: stream(key.shading.vertex_color, colors, g.default_color),
+        uv1_buffer: stream(key.shading.uv1, uvs1, g.default_uv1),
         index_buffer: indices,
         first_index: part.first_index,
         index_count: part.index_count,
@@ -149,9 +149,9 @@ fn eye_of(view_proj: Mat4) -> Option<Vec3> {
 /// Whether a static, single-sided, shaded part shows the camera only its back faces, so that
 /// back-face culling leaves nothing of it.
 fn faces_away(mesh: &tessera_mesh::Mesh, q: &Part, view_proj: Mat4, origin: DVec3) -> bool {
-    let e = &q.effects;
-    let faced = e.primitive == tessera_pipelines::Primitive::Triangles;
-    if !faced || e.tessellation.is_some() || e.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
+    let (e, g) = (&q.effects, &q.effects.geometry);
+    let faced = g.primitive == tessera_pipelines::Primitive::Triangles;
+    if !faced || g.tessellation.is_some() || g.double_sided || e.wireframe != Wireframe::Off || q.index_count < 3 {
         return false;
     }
     let Some(eye) = eye_of(view_proj) else { return false };

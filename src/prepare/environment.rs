@@ -12,8 +12,8 @@ use tessera_pipelines::layouts::{pool_sizes, ENVIRONMENT_SET};
 use tessera_vk::conv::{Filter, TextureFormat};
 use tessera_vk::{vk, AddressMode, Buffer, BufferDesc, DescriptorPool, Image, MemoryLocation, Uploads};
 
-use crate::renderer::Shared;
 use crate::scene::{EnvSource, Environment};
+use crate::shared::Shared;
 use crate::{ms_since, Error, Result};
 
 /// Texels across the procedural sky's equirectangular map.
@@ -61,8 +61,10 @@ pub fn precompute(env: &Environment, cache: Option<&Path>) -> Result<(Ibl, bool)
     let settings = Settings::default();
     let bytes = match &env.source {
         EnvSource::Procedural => format!("procedural-{PROCEDURAL_WIDTH}").into_bytes(),
-        EnvSource::File(p) => std::fs::read(p)
-            .map_err(|e| Error::Input(format!("{}: cannot read the environment map: {e}", p.display())))?,
+        EnvSource::File(p) => std::fs::read(p).map_err(|source| Error::EnvironmentUnreadable {
+            path: p.clone(),
+            source,
+        })?,
     };
     let entry = cache.map(|dir| dir.join(format!("env-{:032x}.bin", key(&bytes, &settings))));
     if let Some(e) = entry.as_ref().and_then(|p| std::fs::read(p).ok()) {
@@ -73,7 +75,7 @@ pub fn precompute(env: &Environment, cache: Option<&Path>) -> Result<(Ibl, bool)
     }
     let src = match &env.source {
         EnvSource::Procedural => Equirect::procedural(PROCEDURAL_WIDTH),
-        EnvSource::File(p) => Equirect::load(p).map_err(|e| Error::Input(e.to_string()))?,
+        EnvSource::File(p) => Equirect::load(p)?,
     };
     let ibl = Ibl::build(&src, &settings);
     if let Some(p) = entry {

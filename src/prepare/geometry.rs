@@ -83,12 +83,14 @@ fn upload_mesh(p: &Parts, i: usize, up: &mut Uploads, g: &mut Geometry) -> Resul
     // The colour and second UV streams only where a part of this mesh reads them.
     let streams: [(bool, PackStream, &str); 2] = [
         (
-            p.parts.iter().any(|q| q.mesh_index == i && q.effects.vertex_color),
+            p.parts
+                .iter()
+                .any(|q| q.mesh_index == i && q.effects.shading.vertex_color),
             tessera_pipelines::pack_colors,
             "colors",
         ),
         (
-            p.parts.iter().any(|q| q.mesh_index == i && q.effects.uv1),
+            p.parts.iter().any(|q| q.mesh_index == i && q.effects.shading.uv1),
             tessera_pipelines::pack_uvs1,
             "uvs1",
         ),
@@ -120,9 +122,9 @@ fn upload_mesh(p: &Parts, i: usize, up: &mut Uploads, g: &mut Geometry) -> Resul
 /// element (stride 0): white, and UV (0, 0).
 fn upload_defaults(p: &Parts, up: &mut Uploads, g: &mut Geometry) -> Result<()> {
     let needs_defaults = p.parts.iter().any(|q| {
-        q.effects.tessellation.is_some()
+        q.effects.geometry.tessellation.is_some()
             && q.effects.wireframe != Wireframe::Only
-            && q.effects.vertex_color != q.effects.uv1
+            && q.effects.shading.vertex_color != q.effects.shading.uv1
     });
     if !needs_defaults {
         return Ok(());

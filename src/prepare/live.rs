@@ -25,15 +25,11 @@ impl GpuScene {
             if part.object != object {
                 continue;
             }
-            let Some(te) = part.effects.tessellation else {
-                return Err(Error::Input(format!(
-                    "objects[{object}] is not tessellated: it has no levels"
-                )));
+            let Some(te) = part.effects.geometry.tessellation else {
+                return Err(Error::NotTessellated { object });
             };
             if te.mode != t.mode {
-                return Err(Error::Input(format!(
-                    "objects[{object}]: the level mode is part of the pipeline; a new mode needs a new prepare"
-                )));
+                return Err(Error::LevelModeChange { object });
             }
             found = true;
             let mut od = self.objects[i];
@@ -59,19 +55,15 @@ impl GpuScene {
     /// must displace; its culling bounds grow or shrink with it.
     pub fn set_height_scale(&mut self, object: usize, scale: f32) -> Result<()> {
         if !scale.is_finite() || scale.abs() > tessera_mesh::MAX_COORDINATE {
-            return Err(Error::Input(format!(
-                "objects[{object}]: height scale {scale} must be a finite number of metres"
-            )));
+            return Err(Error::HeightScale { object, scale });
         }
         let mut found = false;
         for (part, od) in self.parts.iter_mut().zip(&mut self.objects) {
             if part.object != object {
                 continue;
             }
-            if !part.effects.tessellation.is_some_and(|t| t.displace) {
-                return Err(Error::Input(format!(
-                    "objects[{object}] does not displace: set displace = true and prepare again"
-                )));
+            if !part.effects.geometry.tessellation.is_some_and(|t| t.displace) {
+                return Err(Error::NotDisplaced { object });
             }
             found = true;
             od.displacement[0] = scale;
@@ -110,7 +102,7 @@ impl GpuScene {
     pub fn tessellates(&self, object: usize) -> bool {
         self.parts
             .iter()
-            .any(|p| p.object == object && p.effects.tessellation.is_some())
+            .any(|p| p.object == object && p.effects.geometry.tessellation.is_some())
     }
 
     fn unknown_object(&self, object: usize) -> Error {

@@ -10,14 +10,15 @@ use tessera_pipelines::{NormalMap, TextureSlot, MATERIAL_TEXTURES};
 use tessera_vk::conv::Filter;
 use tessera_vk::{vk, AddressMode, Image, Uploads};
 
-use super::materials::{MatDesc, NormalDesc, TexSrc};
+use super::materials::{MatDesc, NormalDesc};
 use super::normal_maps::{
     bake_object_space, normal_vectors, upload_derived_normal, upload_normal_file_rgba8, upload_normal_map,
 };
 use super::parts::Parts;
-use super::textures::{cached_height, height_texture_levels, upload_color, upload_data, Decoded};
+use super::texture::TexSrc;
+use super::texture::{cached_height, height_texture_levels, upload_color, upload_data, Decoded};
 use super::{PhaseTimes, PrepareOptions};
-use crate::renderer::Shared;
+use crate::shared::Shared;
 use crate::{ms_since, Result};
 
 /// What one material must provide, given the effects of the parts that use it.
@@ -42,7 +43,7 @@ pub(crate) struct MaterialNeeds {
 pub(crate) fn material_needs(p: &Parts) -> Vec<MaterialNeeds> {
     let mut needs = vec![MaterialNeeds::default(); p.materials.len()];
     for part in &p.parts {
-        let (e, n) = (&part.effects, &mut needs[part.material]);
+        let (e, g, n) = (&part.effects.shading, &part.effects.geometry, &mut needs[part.material]);
         n.albedo |= e.albedo_texture;
         n.emissive |= e.emissive_texture;
         n.metal_rough |= e.metal_rough_texture;
@@ -58,8 +59,8 @@ pub(crate) fn material_needs(p: &Parts) -> Vec<MaterialNeeds> {
         ]) {
             *need |= on;
         }
-        let subdivision_displaces = e.subdivision.is_some() && part.object_data.displacement[0] != 0.0;
-        n.height |= e.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some() || subdivision_displaces;
+        let subdivision_displaces = g.subdivision.is_some() && part.object_data.displacement[0] != 0.0;
+        n.height |= g.tessellation.is_some_and(|t| t.displace) || e.parallax.is_some() || subdivision_displaces;
         n.height_mips |= e.parallax.is_some_and(|p| p.precomputed_lod);
         if n.texel_world.is_none() {
             n.texel_world = part.world_per_uv;
@@ -121,7 +122,7 @@ const OWN_OCCLUSION: usize = 4;
 const OWN_EXT: usize = 5;
 
 /// Decodes and uploads every texture the materials need; unused slots get the dummy texture.
-/// `opts.testing.anisotropic_height_sampler` is the crack tests' positive control (see [`PrepareOptions`]).
+/// `opts.knobs().anisotropic_height_sampler` is the crack tests' positive control (see [`PrepareOptions`]).
 pub(crate) fn upload_textures(
     shared: &Shared,
     opts: &PrepareOptions,
@@ -147,7 +148,7 @@ pub(crate) fn upload_textures(
         cache_misses: 0,
         phases,
     };
-    let height_filter = if opts.testing.anisotropic_height_sampler {
+    let height_filter = if opts.knobs().anisotropic_height_sampler {
         Filter::Anisotropic(16)
     } else {
         Filter::Trilinear

@@ -1,6 +1,6 @@
 //! Materials after resolving scene or glTF settings, and their uniform block.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use glam::Vec3;
@@ -8,28 +8,9 @@ use tessera_pipelines::gpu::MaterialUniforms;
 use tessera_pipelines::NormalMap;
 use tessera_vk::AddressMode;
 
+use super::texture::TexSrc;
 use crate::scene::{NormalSource, Strength};
-use tessera_mesh::gltf::material_ext::spec_gloss_to_metal_rough;
-
-/// Where a texture's encoded bytes come from.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub enum TexSrc {
-    File(PathBuf),
-    Bytes(Arc<Vec<u8>>, String),
-    /// A specular-glossiness material's textures converted to metallic-roughness.
-    SpecGloss(Arc<super::spec_gloss::SpecGlossSrc>),
-}
-
-impl TexSrc {
-    /// A name for messages and debug labels.
-    pub fn name(&self) -> String {
-        match self {
-            TexSrc::File(p) => p.display().to_string(),
-            TexSrc::Bytes(_, n) => n.clone(),
-            TexSrc::SpecGloss(s) => s.name(),
-        }
-    }
-}
+use tessera_mesh::gltf::spec_gloss_to_metal_rough;
 
 /// Where a material's normal map comes from.
 #[derive(Debug, Clone)]
@@ -293,19 +274,7 @@ impl MatDesc {
     ) -> MatDesc {
         let bc = m.base_color_factor;
         let normal = tex(m.normal_texture);
-        let core = [
-            m.base_color_texture,
-            m.normal_texture,
-            m.emissive_texture,
-            m.metallic_roughness_texture,
-            m.occlusion_texture,
-        ];
-        let mut samplers = [None; UV_SLOTS];
-        let mut uv = [UvSlot::default(); UV_SLOTS];
-        for (i, t) in core.into_iter().enumerate() {
-            samplers[i] = t.as_ref().map(map_sampler);
-            uv[i] = UvSlot::of(t);
-        }
+        let (samplers, uv) = core_slots(m);
         MatDesc {
             key: format!(
                 "{}#material{}",
@@ -369,7 +338,7 @@ impl MatDesc {
     /// `KHR_materials_pbrSpecularGlossiness` in place of the core factors and textures
     /// (docs/scene-format.md, "glTF materials", gives the conversion). Without textures the
     /// factors convert once; with either texture both maps are converted texel by texel
-    /// (`spec_gloss::decode`) and the factors are folded into them.
+    /// (`texture::convert::spec_gloss`) and the factors are folded into them.
     fn apply_spec_gloss(
         &mut self,
         g: &tessera_mesh::gltf::SpecGloss,
@@ -386,7 +355,7 @@ impl MatDesc {
             self.albedo = None;
             self.metal_rough_map = None;
         } else {
-            let (bc, mr) = super::spec_gloss::sources(g, d, s);
+            let (bc, mr) = super::texture::spec_gloss_sources(g, d, s);
             self.albedo = Some(bc);
             self.metal_rough_map = Some(mr);
             (self.diffuse, self.metallic, self.roughness) = (Vec3::ONE, 1.0, 1.0);
@@ -399,6 +368,25 @@ impl MatDesc {
         }
         self.ambient = self.diffuse;
     }
+}
+
+/// The samplers and UV slots of a core material's five textures (base colour, normal,
+/// emissive, metallic-roughness, occlusion: the first five slots).
+fn core_slots(m: &tessera_mesh::gltf::Material) -> ([Option<SamplerState>; UV_SLOTS], [UvSlot; UV_SLOTS]) {
+    let core = [
+        m.base_color_texture,
+        m.normal_texture,
+        m.emissive_texture,
+        m.metallic_roughness_texture,
+        m.occlusion_texture,
+    ];
+    let mut samplers = [None; UV_SLOTS];
+    let mut uv = [UvSlot::default(); UV_SLOTS];
+    for (i, t) in core.into_iter().enumerate() {
+        samplers[i] = t.as_ref().map(map_sampler);
+        uv[i] = UvSlot::of(t);
+    }
+    (samplers, uv)
 }
 
 /// The `MaterialBlock` of `m`, exactly as the shaders read it.
@@ -467,7 +455,6 @@ mod tests {
         assert_eq!(u.specular[3], 7.0);
         assert_eq!(u.params[1], -1.0);
         assert_eq!(m.address, AddressMode::Repeat);
-        let _ = PathBuf::new();
     }
 
     #[test]

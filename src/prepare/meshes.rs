@@ -8,7 +8,7 @@ use tessera_pipelines::{levels, Domain, LevelMode, Tessellation};
 use tessera_vk::AddressMode;
 
 use super::materials::MatDesc;
-use super::textures::cached_height;
+use super::texture::cached_height;
 use crate::scene::{MeshSpec, TessellationSpec};
 use crate::Result;
 
@@ -16,7 +16,7 @@ pub(crate) fn build_mesh(
     spec: &MeshSpec,
     tess: Option<&TessellationSpec>,
     m: &MatDesc,
-    heights: &mut super::textures::HeightCache,
+    heights: &mut super::texture::HeightCache,
 ) -> Result<Mesh> {
     let mut mesh = match spec {
         MeshSpec::Grid { size, cells, uv_repeat } => match tess.map(|t| t.domain) {

@@ -5,6 +5,7 @@
 mod derived_cache;
 mod descriptors;
 mod draws;
+mod effects;
 mod environment;
 mod geometry;
 mod live;
@@ -13,9 +14,8 @@ pub(crate) mod materials;
 mod meshes;
 mod normal_maps;
 mod parts;
-mod spec_gloss;
 mod subdivision;
-pub(crate) mod textures;
+pub(crate) mod texture;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -27,8 +27,9 @@ use tessera_pipelines::gpu::ObjectData;
 use tessera_pipelines::{levels, Pass, TargetDesc, Wireframe};
 use tessera_vk::{vk, Buffer, Context, DescriptorPool, EnabledFeatures, Image, Uploads};
 
-use crate::renderer::{Renderer, Shared};
 use crate::scene::Scene;
+use crate::shared::Shared;
+use crate::Renderer;
 use crate::{ms_since, Error, Result};
 use descriptors::build_descriptors;
 use draws::{build_draws, PartBindings};
@@ -64,13 +65,23 @@ pub struct PrepareOptions {
     /// precompute every time.
     pub environment_cache: Option<std::path::PathBuf>,
     /// Knobs that break things on purpose, for the tests that prove a check sees what it
-    /// checks for. Never set otherwise.
-    #[doc(hidden)]
+    /// checks for (the `testing` feature only; never set otherwise).
+    #[cfg(feature = "testing")]
     pub testing: TestKnobs,
 }
 
-/// Deliberate defects, for positive-control tests only (see [`PrepareOptions::testing`]).
-#[doc(hidden)]
+impl PrepareOptions {
+    /// The deliberate defects asked for: none without the `testing` feature.
+    pub(crate) fn knobs(&self) -> TestKnobs {
+        #[cfg(feature = "testing")]
+        return self.testing;
+        #[cfg(not(feature = "testing"))]
+        TestKnobs::default()
+    }
+}
+
+/// Deliberate defects, for positive-control tests only (`PrepareOptions::testing`, with the
+/// `testing` feature).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct TestKnobs {
     /// Sample height maps with the anisotropic sampler, which cracks shared patch edges on
@@ -79,7 +90,7 @@ pub struct TestKnobs {
     /// Displace each patch by its own UVs and normals, ignoring the dominant edges and corners
     /// it shares (`tessera_mesh::watertight::own_records`): hard edges and UV seams crack.
     pub own_patch_records: bool,
-    /// Raise every odd leaf of a subdivided grid by [`CRACK_STEP_M`] (`cbt.vert`): a step along
+    /// Raise every odd leaf of a subdivided grid by `CRACK_STEP_M` (`cbt.vert`): a step along
     /// every edge it shares with an even leaf, on any driver.
     pub crack_subdivided_leaves: bool,
 }
@@ -87,6 +98,21 @@ pub struct TestKnobs {
 /// How far [`TestKnobs::crack_subdivided_leaves`] raises odd leaves, in metres.
 #[doc(hidden)]
 pub const CRACK_STEP_M: f32 = 0.02;
+
+/// Phase 1, on the CPU: the scene's parts, their effects and meshes (subdivided leaves stepped
+/// where a test asks), and a warning where nothing lights them.
+fn cpu_parts(
+    scene: &Scene,
+    max_level: u32,
+    opts: &PrepareOptions,
+    warnings: &mut Vec<String>,
+    phases: &mut PhaseTimes,
+) -> Result<parts::Parts> {
+    let mut p = parts::build(scene, max_level, opts.knobs().own_patch_records, warnings, phases)?;
+    step_subdivided_leaves(&mut p, opts.knobs());
+    warn_if_unlit(scene, &p, warnings);
+    Ok(p)
+}
 
 /// [`TestKnobs::crack_subdivided_leaves`]: the leaf step `cbt.vert` reads from `inner.x`.
 fn step_subdivided_leaves(p: &mut parts::Parts, knobs: TestKnobs) {
@@ -106,6 +132,7 @@ impl Default for PrepareOptions {
             static_origin: DVec3::ZERO,
             derived_cache: None,
             environment_cache: None,
+            #[cfg(feature = "testing")]
             testing: TestKnobs::default(),
         }
     }
@@ -298,15 +325,7 @@ impl GpuScene {
         let mut warnings = Vec::new();
         let mut phases = PhaseTimes::default();
         let max_level = ctx.caps().max_tessellation_generation_level;
-        let mut p = parts::build(
-            scene,
-            max_level,
-            opts.testing.own_patch_records,
-            &mut warnings,
-            &mut phases,
-        )?;
-        step_subdivided_leaves(&mut p, opts.testing);
-        warn_if_unlit(scene, &p, &mut warnings);
+        let mut p = cpu_parts(scene, max_level, opts, &mut warnings, &mut phases)?;
         let needs = material_needs(&p);
         let tex = upload_textures(&shared, opts, &mut p, &needs, up, &mut warnings, &mut phases)?;
         let environment = scene_environment(&shared, scene, &p, opts, up, &mut phases)?;
@@ -444,7 +463,7 @@ impl GpuScene {
                 expected = None;
                 continue;
             }
-            if p.patch.is_none() && !culled && p.effects.primitive == tessera_pipelines::Primitive::Triangles {
+            if p.patch.is_none() && !culled && p.effects.geometry.primitive == tessera_pipelines::Primitive::Triangles {
                 static_triangles += (p.index_count / 3) as u64;
             }
             expected = match (expected, p.patch, p.expected_triangles) {
@@ -523,7 +542,7 @@ fn scene_environment(
     phases: &mut PhaseTimes,
 ) -> Result<Option<GpuEnvironment>> {
     match &scene.environment {
-        Some(e) if p.parts.iter().any(|q| q.effects.environment) => {
+        Some(e) if p.parts.iter().any(|q| q.effects.shading.environment) => {
             let env = prepare_environment(shared, e, opts.environment_cache.as_deref(), up)?;
             phases.load_ms += env.stats.precompute_ms;
             Ok(Some(env))

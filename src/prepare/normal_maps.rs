@@ -10,8 +10,10 @@ use tessera_mesh::{tangents, Mesh};
 use tessera_normalmap::{mips, Edge, HeightMap, NormalOptions};
 use tessera_vk::{AddressMode, Image, TextureFormat, Uploads};
 
-use super::materials::{MatDesc, NormalDesc, TexSrc};
-use super::textures::{cached_height, levels_mut, resample, Decoded, HeightCache};
+use super::materials::{MatDesc, NormalDesc};
+use super::texture::convert::resample;
+use super::texture::TexSrc;
+use super::texture::{cached_height, levels_mut, Decoded, HeightCache};
 use crate::scene::Strength;
 use crate::{Error, Result};
 
@@ -203,11 +205,10 @@ fn decode_normal_code(c: [u8; 3]) -> ([f32; 3], bool) {
 
 /// A grey image given as a normal map: almost surely a height map.
 fn grey_normal_map(m: &MatDesc, src: &TexSrc) -> Error {
-    Error::Input(format!(
-        "{}.normal_map: {} is grey (R = G = B in every texel), so it looks like a height map; use `height = \"…\"` with normal_map = \"derive\"",
-        m.key,
-        src.name()
-    ))
+    Error::GreyNormalMap {
+        material: m.key.clone(),
+        image: src.name(),
+    }
 }
 
 /// The warning for texels of (almost) no length, read as flat.

@@ -10,12 +10,14 @@ use tessera_mesh::watertight_gpu::Compact;
 use tessera_mesh::{tangents, Mesh};
 use tessera_pipelines::draw::PatchDraw;
 use tessera_pipelines::gpu::ObjectData;
-use tessera_pipelines::{EffectSet, NormalMap, Parallax, PbrExtensions, Tessellation, Wireframe};
+use tessera_pipelines::{self as pipelines, EffectSet, Geometry, NormalMap, PbrExtensions, Wireframe};
 
-use super::materials::{MatDesc, NormalDesc, TexSrc};
+use super::effects::{displaces, effects};
+use super::materials::{MatDesc, NormalDesc};
 use super::meshes::{build_mesh, tessellation_data, world_bounds};
+use super::texture::TexSrc;
 use super::PhaseTimes;
-use crate::scene::{MeshSpec, Object, Scene, Shading};
+use crate::scene::{MeshSpec, Object, Scene};
 use crate::Result;
 
 /// One drawable: an object, or one submesh of a glTF object.
@@ -65,7 +67,7 @@ pub(crate) struct Parts {
     pub materials: Vec<MatDesc>,
     pub meshes: Vec<Mesh>,
     pub parts: Vec<Part>,
-    pub heights: super::textures::HeightCache,
+    pub heights: super::texture::HeightCache,
     /// Dominant-edge data of every displaced mesh in compact form (`VertexRecordBlock`,
     /// `SeamBlock`), built only for meshes that displace.
     pub watertight: Compact,
@@ -97,7 +99,7 @@ pub(crate) fn build(
             materials: Vec::new(),
             meshes: Vec::new(),
             parts: Vec::new(),
-            heights: super::textures::HeightCache::new(scene.limits.images()),
+            heights: super::texture::HeightCache::new(scene.limits.images()),
             watertight: Compact::default(),
         },
         material_index: HashMap::new(),
@@ -207,12 +209,12 @@ impl Builder<'_> {
         if got <= limit {
             return Ok(());
         }
-        Err(crate::Error::Input(format!(
-            "{}: objects[{}].{field}: {}",
-            self.file.display(),
-            obj.index,
-            crate::scene::Budget::over(key, what, got, limit)
-        )))
+        Err(crate::Error::OverLimits {
+            file: self.file.clone(),
+            object: obj.index,
+            field: field.to_string(),
+            over: crate::scene::Budget::over(key, what, got, limit),
+        })
     }
 
     /// A tessellated mesh's patches before it is built: its `triangles`, or a grid's cells for
@@ -311,15 +313,21 @@ impl Builder<'_> {
     /// colour times COLOR_0, one pixel wide, never tessellated or normal-mapped.
     fn stroke_part(&mut self, obj: &Object, mesh: &Mesh, pi: usize, material: usize) -> Part {
         let effects = EffectSet {
-            pbr: true,
-            pbr_ext: PbrExtensions {
-                unlit: true,
+            shading: pipelines::Shading {
+                pbr: true,
+                pbr_ext: PbrExtensions {
+                    unlit: true,
+                    ..Default::default()
+                },
+                vertex_color: !mesh.colors.is_empty(),
                 ..Default::default()
             },
-            vertex_color: !mesh.colors.is_empty(),
-            primitive: match mesh.topology {
-                tessera_mesh::Topology::Points => tessera_pipelines::Primitive::Points,
-                _ => tessera_pipelines::Primitive::Lines,
+            geometry: Geometry {
+                primitive: match mesh.topology {
+                    tessera_mesh::Topology::Points => pipelines::Primitive::Points,
+                    _ => pipelines::Primitive::Lines,
+                },
+                ..Default::default()
             },
             ..Default::default()
         };
@@ -457,7 +465,8 @@ impl Builder<'_> {
         let mut effects = effects(obj, m, mesh);
         effects.debug_view = self.debug_view.is_some() && obj.wireframe != Wireframe::Only;
         // Image-based lighting for lit PBR parts; parallax keeps the uniform ambient.
-        effects.environment = self.environment && effects.pbr && !effects.pbr_ext.unlit && effects.parallax.is_none();
+        let sh = &mut effects.shading;
+        sh.environment = self.environment && sh.pbr && !sh.pbr_ext.unlit && sh.parallax.is_none();
         if pi == 0 {
             warn_unsupported(self.warnings, obj, m);
         }
@@ -465,7 +474,7 @@ impl Builder<'_> {
             .world_per_uv
             .map(|w| w * obj.transform.to_scale_rotation_translation().0.max_element() as f32);
         let mut od = ObjectData::from_model(obj.transform.as_mat4());
-        if effects.parallax.is_some() {
+        if effects.shading.parallax.is_some() {
             // Parallax converts marched metres to UV with the surface's own scale.
             od.misc[ObjectData::UV_PER_METRE] = match world_per_uv {
                 Some(w) if w > 0.0 => 1.0 / w,
@@ -478,7 +487,7 @@ impl Builder<'_> {
                 }
             };
         }
-        let (patch, expected) = match (&obj.tessellation, effects.tessellation) {
+        let (patch, expected) = match (&obj.tessellation, effects.geometry.tessellation) {
             (Some(t), Some(te)) => tessellation_data(t, te, m, max_level, &mut od, sp.count, self.warnings)?,
             _ => (None, None),
         };
@@ -486,24 +495,8 @@ impl Builder<'_> {
         od.misc[ObjectData::FRUSTUM_CULL] = t.map(|t| t.frustum_cull as u32 as f32).unwrap_or(0.0);
         od.misc[ObjectData::CULL_BACKFACES] = t.map(|t| t.cull_backfaces as u32 as f32).unwrap_or(0.0);
         let subdivided_pad = subdivision_data(obj, m, &mut od);
-        let (pad, pad_per_scale) = if let Some(pad) = subdivided_pad {
-            let per_scale = if pad > 0.0 {
-                m.midlevel.abs().max((1.0 - m.midlevel).abs())
-            } else {
-                0.0
-            };
-            (pad, per_scale)
-        } else if effects.tessellation.is_some_and(|t| t.displace) {
-            // Shared directions at hard edges stretch displacement (a cube's corner by √3).
-            let stretch = shared.map_or(1.0, |s| s.max_scale);
-            od.displacement[2] *= stretch;
-            (
-                od.displacement[2],
-                m.midlevel.abs().max((1.0 - m.midlevel).abs()) * stretch,
-            )
-        } else {
-            (0.0, 0.0)
-        };
+        let stretch = shared.map_or(1.0, |s| s.max_scale);
+        let (pad, pad_per_scale) = displacement_pad(&effects, m, subdivided_pad, stretch, &mut od);
         Ok(Part {
             object: obj.index,
             part: pi,
@@ -523,6 +516,27 @@ impl Builder<'_> {
             patch_base: shared.map_or(0, |s| s.base),
             subdivision: obj.subdivision,
         })
+    }
+}
+
+/// The bounds' padding for displacement, and its growth per unit of displacement scale: a
+/// subdivided grid's (`subdivided_pad`), or a displacing tessellation's, stretched by `stretch`
+/// (shared directions at hard edges stretch displacement: a cube's corner by √3).
+fn displacement_pad(
+    e: &EffectSet,
+    m: &MatDesc,
+    subdivided_pad: Option<f32>,
+    stretch: f32,
+    od: &mut ObjectData,
+) -> (f32, f32) {
+    let swing = m.midlevel.abs().max((1.0 - m.midlevel).abs());
+    if let Some(pad) = subdivided_pad {
+        (pad, if pad > 0.0 { swing } else { 0.0 })
+    } else if e.geometry.tessellation.is_some_and(|t| t.displace) {
+        od.displacement[2] *= stretch;
+        (od.displacement[2], swing * stretch)
+    } else {
+        (0.0, 0.0)
     }
 }
 
@@ -560,118 +574,4 @@ fn warn_unsupported(warnings: &mut Vec<String>, obj: &Object, m: &MatDesc) {
             obj.index
         ));
     }
-}
-
-/// Whether a material displaces (a scale of exactly 0 displaces nothing, so it is no
-/// displacement work).
-fn displaces(m: &MatDesc) -> bool {
-    m.displace && m.height.is_some() && m.height_scale != 0.0
-}
-
-/// The glTF shading extensions a lit PBR part runs: only the layers and maps its material has.
-fn pbr_extensions(m: &MatDesc, pbr: bool, unlit: bool, has_normal: bool) -> PbrExtensions {
-    if !pbr {
-        return PbrExtensions::default();
-    }
-    let lit = !unlit;
-    let coat = m.clearcoat.as_ref().filter(|c| lit && c.factor > 0.0);
-    let coat_normal = coat.is_some_and(|c| c.normal_map.is_some()) && m.normal_space == NormalMap::Tangent;
-    PbrExtensions {
-        unlit,
-        clearcoat: coat.is_some(),
-        clearcoat_texture: coat.is_some_and(|c| c.map.is_some()),
-        clearcoat_roughness_texture: coat.is_some_and(|c| c.roughness_map.is_some()),
-        clearcoat_normal_texture: coat_normal,
-        specular_texture: lit && m.specular_map.is_some(),
-        specular_color_texture: lit && m.specular_color_map.is_some(),
-        no_base_normal_texture: coat_normal && !has_normal,
-    }
-}
-
-/// The effects a part of `obj` with material `m` runs: only what its material and object ask
-/// for, and nothing a wireframe-only object cannot show.
-fn effects(obj: &Object, m: &MatDesc, mesh: &Mesh) -> EffectSet {
-    let wire_only = obj.wireframe == Wireframe::Only;
-    let pbr = !wire_only
-        && obj
-            .shading
-            .unwrap_or(if m.gltf { Shading::Pbr } else { Shading::Phong })
-            == Shading::Pbr;
-    // KHR_materials_unlit reads the base colour only.
-    let unlit = pbr && m.unlit;
-    let has_normal = !wire_only && !unlit && !matches!(m.normal, NormalDesc::None);
-    let pbr_ext = pbr_extensions(m, pbr, unlit, has_normal);
-    let tess = obj.tessellation.as_ref().map(|t| Tessellation {
-        domain: t.domain,
-        spacing: t.spacing,
-        mode: t.mode,
-        displace: displaces(m),
-    });
-    let lit = pbr && !unlit;
-    let mut effects = EffectSet {
-        albedo_texture: !wire_only && m.albedo.is_some(),
-        emissive_texture: !wire_only && !unlit && m.emissive_map.is_some(),
-        pbr,
-        // Maps only where the BRDF that reads them runs.
-        metal_rough_texture: lit && m.metal_rough_map.is_some(),
-        occlusion_texture: lit && m.occlusion_map.is_some(),
-        pbr_ext,
-        // Set by the builder where the scene has an environment.
-        environment: false,
-        primitive: tessera_pipelines::Primitive::Triangles,
-        specular_aa: match obj.specular_aa.unwrap_or(m.specular_aa) {
-            // Toksvig reads the normal map's mip lengths: nothing to read without one.
-            tessera_pipelines::SpecularAa::Toksvig if !has_normal => tessera_pipelines::SpecularAa::None,
-            tessera_pipelines::SpecularAa::Both if !has_normal => tessera_pipelines::SpecularAa::Geometric,
-            _ if wire_only || unlit => tessera_pipelines::SpecularAa::None,
-            aa => aa,
-        },
-        uv_transform: false,
-        uv1: false,
-        alpha: match m.alpha_mode {
-            _ if wire_only => tessera_pipelines::Alpha::Opaque,
-            tessera_mesh::gltf::AlphaMode::Opaque => tessera_pipelines::Alpha::Opaque,
-            tessera_mesh::gltf::AlphaMode::Mask(_) => tessera_pipelines::Alpha::Mask,
-            tessera_mesh::gltf::AlphaMode::Blend => tessera_pipelines::Alpha::Blend,
-        },
-        // Not with parallax (parallax needs a normal map and no tessellation).
-        vertex_color: !(wire_only || mesh.colors.is_empty() || has_normal && m.parallax.is_some() && tess.is_none()),
-        normal_map: match (has_normal, pbr_ext.no_base_normal_texture) {
-            (true, _) => m.normal_space,
-            // The coat's normal map alone still needs the tangent frame.
-            (false, true) => NormalMap::Tangent,
-            (false, false) => NormalMap::None,
-        },
-        tessellation: tess,
-        wireframe: obj.wireframe,
-        specular: !wire_only && m.specular.max_element() > 0.0,
-        double_sided: m.double_sided,
-        debug_view: false,
-        subdivision: obj.subdivision.map(|s| s.max_depth as u8),
-        parallax: m.parallax.filter(|_| has_normal && tess.is_none()).map(|p| Parallax {
-            method: p.method,
-            shadows: p.shadows,
-            depth: p.depth,
-            debug_uv: p.debug_uv,
-            precomputed_lod: p.precomputed_lod,
-        }),
-    };
-    // Per-slot UV sets and transforms, only where a slot that is read needs them.
-    let x = effects.pbr_ext;
-    let read = [
-        effects.albedo_texture,
-        has_normal,
-        effects.emissive_texture,
-        effects.metal_rough_texture,
-        effects.occlusion_texture,
-        x.clearcoat_texture,
-        x.clearcoat_roughness_texture,
-        x.clearcoat_normal_texture,
-        x.specular_texture,
-        x.specular_color_texture,
-    ];
-    let slots = || m.uv.iter().zip(read).filter(|(_, r)| *r).map(|(s, _)| s);
-    effects.uv_transform = slots().any(|s| !s.is_plain());
-    effects.uv1 = slots().any(|s| s.set == 1) && !mesh.uvs1.is_empty() && effects.parallax.is_none();
-    effects
 }

@@ -13,7 +13,7 @@ use tessera_vk::{vk, DescriptorPool, Uploads};
 
 use super::material_textures::SlotViews;
 use super::parts::{Part, Parts};
-use crate::renderer::Shared;
+use crate::shared::Shared;
 use crate::Result;
 
 /// One subdivided part's tree and the set its leaf draw binds.

@@ -50,26 +50,6 @@ impl Validator<'_> {
         let k = |f: &str| format!("lights[{i}].{f}");
         let kind = l.kind.as_deref().unwrap_or("point");
         let kind = self.choice(&k("type"), kind, &[("point", 0u8), ("directional", 1), ("spot", 2)])?;
-        let needs = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
-            let v = v.ok_or_else(|| self.err(k(key), format!("this light needs `{key} = [x, y, z]`")))?;
-            self.finite3(&k(key), v)
-        };
-        let unused = |key: &str, set: bool, what: &str| -> Result<(), SceneError> {
-            if set {
-                return Err(self.err(k(key), format!("has no effect on a {what} light; remove it")));
-            }
-            Ok(())
-        };
-        let direction = |v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
-            let d = needs("direction", v)?;
-            if d.length_squared() < 1e-12 {
-                return Err(self.err(
-                    k("direction"),
-                    "must not be zero; give the direction the light points in",
-                ));
-            }
-            Ok(d.normalize())
-        };
         let color = self.color(&k("color"), l.color)?;
         let intensity = l.intensity.unwrap_or(1.0);
         if !(intensity.is_finite() && intensity >= 0.0) {
@@ -92,6 +72,34 @@ impl Validator<'_> {
             },
             intensity,
             range,
+        };
+        self.place_light(i, l, kind, &mut light)?;
+        Ok(light)
+    }
+
+    /// Where light `i` of `kind` (0 point, 1 directional, 2 spot) is and points, and its cones;
+    /// the keys its kind does not read are refused.
+    fn place_light(&self, i: usize, l: &FileLight, kind: u8, light: &mut Light) -> Result<(), SceneError> {
+        let k = |f: &str| format!("lights[{i}].{f}");
+        let needs = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
+            let v = v.ok_or_else(|| self.err(k(key), format!("this light needs `{key} = [x, y, z]`")))?;
+            self.finite3(&k(key), v)
+        };
+        let unused = |key: &str, set: bool, what: &str| -> Result<(), SceneError> {
+            if set {
+                return Err(self.err(k(key), format!("has no effect on a {what} light; remove it")));
+            }
+            Ok(())
+        };
+        let direction = |v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
+            let d = needs("direction", v)?;
+            if d.length_squared() < 1e-12 {
+                return Err(self.err(
+                    k("direction"),
+                    "must not be zero; give the direction the light points in",
+                ));
+            }
+            Ok(d.normalize())
         };
         match kind {
             0 => {
@@ -130,6 +138,6 @@ impl Validator<'_> {
                 };
             }
         }
-        Ok(light)
+        Ok(())
     }
 }

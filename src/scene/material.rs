@@ -40,20 +40,7 @@ impl Validator<'_> {
                 ],
             )?,
         };
-        let normal_filter = self.filter(&k("normal_filter"), m.normal_filter.as_deref())?;
-        if m.normal_filter.is_some() && matches!(normal, NormalSource::None) {
-            return Err(self.err(
-                k("normal_filter"),
-                "has no effect without a normal map: add normal_map = \"derive\" (or a file), or drop it",
-            ));
-        }
-        let texture_filter = self.filter(&k("texture_filter"), m.texture_filter.as_deref())?;
-        if m.texture_filter.is_some() && albedo.is_none() {
-            return Err(self.err(
-                k("texture_filter"),
-                "has no effect without an albedo texture: add albedo = \"…png\", or drop it",
-            ));
-        }
+        let (normal_filter, texture_filter) = self.material_filters(name, m, &normal, albedo.is_some())?;
         let normal_green_up = match m.normal_convention.as_deref() {
             None => true,
             Some(c) => self.choice(&k("normal_convention"), c, &[("opengl", true), ("directx", false)])?,
@@ -93,6 +80,32 @@ impl Validator<'_> {
                 .map(|c| self.color(&k("back_face_color"), c))
                 .transpose()?,
         })
+    }
+
+    /// `normal_filter` and `texture_filter`, each refused where there is no map for it to filter.
+    fn material_filters(
+        &self,
+        name: &str,
+        m: &FileMaterial,
+        normal: &NormalSource,
+        has_albedo: bool,
+    ) -> Result<(tessera_vk::conv::Filter, tessera_vk::conv::Filter), SceneError> {
+        let k = |field: &str| format!("materials.{name}.{field}");
+        let normal_filter = self.filter(&k("normal_filter"), m.normal_filter.as_deref())?;
+        if m.normal_filter.is_some() && matches!(normal, NormalSource::None) {
+            return Err(self.err(
+                k("normal_filter"),
+                "has no effect without a normal map: add normal_map = \"derive\" (or a file), or drop it",
+            ));
+        }
+        let texture_filter = self.filter(&k("texture_filter"), m.texture_filter.as_deref())?;
+        if m.texture_filter.is_some() && !has_albedo {
+            return Err(self.err(
+                k("texture_filter"),
+                "has no effect without an albedo texture: add albedo = \"…png\", or drop it",
+            ));
+        }
+        Ok((normal_filter, texture_filter))
     }
 
     /// The numbers every material has: shininess, height scale, midlevel, normal scale.

@@ -97,20 +97,6 @@ impl Validator<'_> {
         (size, cells, uv_repeat): GridLayout,
     ) -> Result<MeshSpec, SceneError> {
         let k = |field: &str| format!("objects[{i}].{field}");
-        let positive = |field: &str, v: Option<f32>, default: f32| -> Result<f32, SceneError> {
-            let v = v.unwrap_or(default);
-            if !(v.is_finite() && v > 0.0) {
-                return Err(self.err(k(field), format!("{v} must be a positive length")));
-            }
-            Ok(v)
-        };
-        let count = |field: &str, v: Option<u32>, default: u32| -> Result<u32, SceneError> {
-            let v = v.unwrap_or(default);
-            if !(3..=4096).contains(&v) {
-                return Err(self.err(k(field), format!("{v} is outside 3..=4096")));
-            }
-            Ok(v)
-        };
         let (size, uv_repeat) = (Vec2::from(size), Vec2::from(uv_repeat));
         let mesh = match o.mesh.as_str() {
             "grid" => MeshSpec::Grid { size, cells, uv_repeat },
@@ -128,25 +114,7 @@ impl Validator<'_> {
                     Some(n) => self.choice(&k("normals"), n, &[("geometry", false), ("base", true)])?,
                 },
             },
-            "cube" => MeshSpec::Cube {
-                size: positive("size", o.size.map(|s| s[0]), 1.0)?,
-            },
-            "sphere" => MeshSpec::Sphere {
-                radius: positive("radius", o.radius, 1.0)?,
-                segments: count("segments", o.segments, 64)?,
-                rings: count("rings", o.rings, 32)?,
-            },
-            "torus" => MeshSpec::Torus {
-                radius: positive("radius", o.radius, 1.0)?,
-                minor_radius: positive("minor_radius", o.minor_radius, 0.3)?,
-                segments: count("segments", o.segments, 64)?,
-                rings: count("rings", o.rings, 32)?,
-            },
-            "cylinder" => MeshSpec::Cylinder {
-                radius: positive("radius", o.radius, 0.5)?,
-                length: positive("length", o.length, 1.0)?,
-                segments: count("segments", o.segments, 64)?,
-            },
+            "cube" | "sphere" | "torus" | "cylinder" => self.solid_mesh(i, o)?,
             "gltf" => {
                 let p = o
                     .path
@@ -170,6 +138,46 @@ impl Validator<'_> {
             return Err(self.err(k("path"), "only mesh = \"gltf\" reads a path"));
         }
         Ok(mesh)
+    }
+
+    /// A generated solid (`cube`, `sphere`, `torus`, `cylinder`) with its dimensions checked.
+    fn solid_mesh(&self, i: usize, o: &FileObject) -> Result<MeshSpec, SceneError> {
+        let k = |field: &str| format!("objects[{i}].{field}");
+        let positive = |field: &str, v: Option<f32>, default: f32| -> Result<f32, SceneError> {
+            let v = v.unwrap_or(default);
+            if !(v.is_finite() && v > 0.0) {
+                return Err(self.err(k(field), format!("{v} must be a positive length")));
+            }
+            Ok(v)
+        };
+        let count = |field: &str, v: Option<u32>, default: u32| -> Result<u32, SceneError> {
+            let v = v.unwrap_or(default);
+            if !(3..=4096).contains(&v) {
+                return Err(self.err(k(field), format!("{v} is outside 3..=4096")));
+            }
+            Ok(v)
+        };
+        Ok(match o.mesh.as_str() {
+            "cube" => MeshSpec::Cube {
+                size: positive("size", o.size.map(|s| s[0]), 1.0)?,
+            },
+            "sphere" => MeshSpec::Sphere {
+                radius: positive("radius", o.radius, 1.0)?,
+                segments: count("segments", o.segments, 64)?,
+                rings: count("rings", o.rings, 32)?,
+            },
+            "torus" => MeshSpec::Torus {
+                radius: positive("radius", o.radius, 1.0)?,
+                minor_radius: positive("minor_radius", o.minor_radius, 0.3)?,
+                segments: count("segments", o.segments, 64)?,
+                rings: count("rings", o.rings, 32)?,
+            },
+            _ => MeshSpec::Cylinder {
+                radius: positive("radius", o.radius, 0.5)?,
+                length: positive("length", o.length, 1.0)?,
+                segments: count("segments", o.segments, 64)?,
+            },
+        })
     }
 
     /// The object's material: a defined scene material, or none for a glTF file's own.

@@ -320,9 +320,7 @@ fn check_bake_args(a: &BakeArgs) -> Result<(), Failure> {
     if let Some(p) = &a.ao {
         check_ext("--ao", p, "png")?;
     }
-    if a.bits != 8 && a.bits != 16 {
-        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
-    }
+    crate::map_args::check_bits(a.bits)?;
     if a.size == 0 || a.size > tessera_bake::MAX_SIZE {
         return Err(user(format!(
             "--size {}: use 1..={} texels per side (e.g. 1024)",

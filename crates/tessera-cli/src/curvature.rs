@@ -32,20 +32,14 @@ pub struct CurvatureArgs {
     /// DirectX convention for a normal map: green points down.
     #[arg(long)]
     pub y_down: bool,
-    #[arg(long, default_value_t = 8)]
-    pub bits: u8,
-    #[arg(long, default_value_t = 16384)]
-    pub max_size: u32,
-    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
-    #[arg(long, default_value = "fast")]
-    pub compression: String,
+    /// `--bits`, `--max-size`, `--compression`.
+    #[command(flatten)]
+    pub map: crate::map_args::MapArgs,
 }
 
 pub fn curvature(a: CurvatureArgs) -> Result<(), Failure> {
-    let compression = crate::output::compression(&a.compression)?;
-    if a.bits != 8 && a.bits != 16 {
-        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
-    }
+    let compression = a.map.compression()?;
+    let bits = a.map.bits(8)?;
     let scale = match a.scale.as_str() {
         "auto" => None,
         s => match s.parse::<f32>() {
@@ -58,7 +52,7 @@ pub fn curvature(a: CurvatureArgs) -> Result<(), Failure> {
     }
     check_png(&a.output)?;
     let start = Instant::now();
-    let limits = crate::output::square_limits(a.max_size);
+    let limits = a.map.limits(16384);
     let edge = if a.clamp { Edge::Clamp } else { Edge::Wrap };
     let img = LoadedImage::open(&a.input, limits).map_err(tessera::Error::from)?.image;
     let (w, h) = (img.width(), img.height());
@@ -78,12 +72,12 @@ pub fn curvature(a: CurvatureArgs) -> Result<(), Failure> {
     };
     let k = tessera_normalmap::curvature(w, h, &normals, edge, a.y_down && !as_height).map_err(tessera::Error::from)?;
     let (enc, used) = tessera_normalmap::encode_curvature(&k, scale);
-    let map = HeightMap::from_fn(w, h, |x, y| enc[(y * w + x) as usize]).to_bits(a.bits);
+    let map = HeightMap::from_fn(w, h, |x, y| enc[(y * w + x) as usize]).to_bits(bits);
     crate::output::write_png_with(&a.output, &map.to_image(), compression)?;
     println!(
         "wrote {} ({w}x{h}, {}-bit, from the {} map, white at curvature {used:.4}, {:.1} ms)",
         a.output.display(),
-        a.bits,
+        bits,
         if as_height { "height" } else { "normal" },
         ms_since(start)
     );

@@ -27,15 +27,9 @@ pub struct HeightArgs {
     pub channel: String,
     #[arg(long)]
     pub invert: bool,
-    /// Output bit depth: 8 or 16 (default: the source's, so an 8-bit PNG or JPEG gives 8 bits).
-    #[arg(long)]
-    pub bits: Option<u8>,
-    /// Largest accepted width/height.
-    #[arg(long, default_value_t = 16384)]
-    pub max_size: u32,
-    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
-    #[arg(long, default_value = "fast")]
-    pub compression: String,
+    /// `--bits`, `--max-size`, `--compression`.
+    #[command(flatten)]
+    pub map: crate::map_args::MapArgs,
 }
 
 // `tessera normalmap HEIGHT -o OUT.png`.
@@ -73,13 +67,9 @@ pub struct NormalmapArgs {
     /// DirectX convention: green points down.
     #[arg(long)]
     pub y_down: bool,
-    #[arg(long, default_value_t = 8)]
-    pub bits: u8,
-    #[arg(long, default_value_t = 16384)]
-    pub max_size: u32,
-    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
-    #[arg(long, default_value = "fast")]
-    pub compression: String,
+    /// `--bits`, `--max-size`, `--compression`.
+    #[command(flatten)]
+    pub map: crate::map_args::MapArgs,
 }
 
 // `tessera compare A B`.
@@ -99,14 +89,10 @@ pub struct CompareArgs {
 }
 
 pub fn height(a: HeightArgs) -> Result<(), Failure> {
-    let compression = crate::output::compression(&a.compression)?;
+    let compression = a.map.compression()?;
     let channel: Channel = a.channel.parse().map_err(tessera::Error::from)?;
-    if let Some(b) = a.bits {
-        if b != 8 && b != 16 {
-            return Err(user(format!("--bits {b}: use 8 or 16")));
-        }
-    }
-    let limits = crate::output::square_limits(a.max_size);
+    let bits = a.map.bits_if_given()?;
+    let limits = a.map.limits(16384);
     let one = |input: &Path, output: &Path| -> Result<String, Failure> {
         let img = LoadedImage::open(input, limits).map_err(tessera::Error::from)?.image;
         // The default is the source's depth (luma of an 8-bit colour image is computed in more
@@ -117,7 +103,7 @@ pub fn height(a: HeightArgs) -> Result<(), Failure> {
             8
         };
         let h = HeightMap::from_loaded(img, channel, a.invert, input).map_err(tessera::Error::from)?;
-        let h = h.to_bits(a.bits.unwrap_or(source_bits));
+        let h = h.to_bits(bits.unwrap_or(source_bits));
         crate::output::write_png_with(output, &h.to_image(), compression)?;
         Ok(format!(
             "wrote {} ({}x{}, {}-bit)",
@@ -173,12 +159,10 @@ fn strength(a: &NormalmapArgs) -> Result<f32, Failure> {
 }
 
 pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
-    let compression = crate::output::compression(&a.compression)?;
+    let compression = a.map.compression()?;
     let kernel: Kernel = a.kernel.parse().map_err(tessera::Error::from)?;
     let strength = strength(&a)?;
-    if a.bits != 8 && a.bits != 16 {
-        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
-    }
+    let bits = a.map.bits(8)?;
     let opts = NormalOptions {
         kernel,
         strength: [strength, strength],
@@ -187,11 +171,11 @@ pub fn normalmap(a: NormalmapArgs) -> Result<(), Failure> {
     };
     // Strength is checked before the (possibly large) input is decoded.
     opts.validate().map_err(tessera::Error::from)?;
-    let limits = crate::output::square_limits(a.max_size);
+    let limits = a.map.limits(16384);
     let one = |input: &Path, output: &Path| -> Result<String, Failure> {
         let start = Instant::now();
         let h = HeightMap::load(input, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
-        let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, a.bits).map_err(tessera::Error::from)?;
+        let rgb = tessera_normalmap::normal_map_rgb(&h, &opts, bits).map_err(tessera::Error::from)?;
         let img = rgb.into_image(h.width(), h.height()).expect("sized by the kernel");
         crate::output::write_png_with(output, &img, compression)?;
         Ok(format!(

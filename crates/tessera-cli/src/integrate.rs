@@ -30,21 +30,14 @@ pub struct HeightFromNormalArgs {
     /// DirectX convention: green points down.
     #[arg(long)]
     pub y_down: bool,
-    #[arg(long, default_value_t = 16)]
-    pub bits: u8,
-    /// Largest accepted width/height (the solve holds about 60 bytes a texel, 150 with --clamp).
-    #[arg(long, default_value_t = 8192)]
-    pub max_size: u32,
-    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
-    #[arg(long, default_value = "fast")]
-    pub compression: String,
+    /// `--bits`, `--max-size`, `--compression`.
+    #[command(flatten)]
+    pub map: crate::map_args::MapArgs,
 }
 
 pub fn height_from_normal(a: HeightFromNormalArgs) -> Result<(), Failure> {
-    let compression = crate::output::compression(&a.compression)?;
-    if a.bits != 8 && a.bits != 16 {
-        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
-    }
+    let compression = a.map.compression()?;
+    let bits = a.map.bits(16)?;
     if !(a.strength.is_finite() && a.strength > 0.0 && a.strength <= MAX_STRENGTH) {
         return Err(user(format!(
             "--strength {}: use the positive strength the map was made with (at most {MAX_STRENGTH})",
@@ -53,7 +46,7 @@ pub fn height_from_normal(a: HeightFromNormalArgs) -> Result<(), Failure> {
     }
     check_png(&a.output)?;
     let start = Instant::now();
-    let limits = crate::output::square_limits(a.max_size);
+    let limits = a.map.limits(8192);
     let img = LoadedImage::open(&a.normal, limits)
         .map_err(tessera::Error::from)?
         .image;
@@ -72,11 +65,11 @@ pub fn height_from_normal(a: HeightFromNormalArgs) -> Result<(), Failure> {
         y_down: a.y_down,
     };
     let out = tessera_normalmap::height_from_normals(w, h, &normals, &opts).map_err(tessera::Error::from)?;
-    crate::output::write_png_with(&a.output, &out.map.to_bits(a.bits).to_image(), compression)?;
+    crate::output::write_png_with(&a.output, &out.map.to_bits(bits).to_image(), compression)?;
     println!(
         "wrote {} ({w}x{h}, {}-bit, {}; 0..1 spans {:.4} height units at strength {}, {:.1} ms)",
         a.output.display(),
-        a.bits,
+        bits,
         if a.clamp { "clamped" } else { "tileable" },
         out.span,
         a.strength,

@@ -14,6 +14,7 @@ mod curvature;
 mod images;
 mod info;
 mod integrate;
+mod map_args;
 mod occlusion;
 mod output;
 mod render;
@@ -118,10 +119,15 @@ struct Failure {
 
 impl From<tessera::Error> for Failure {
     fn from(e: tessera::Error) -> Self {
-        Failure {
-            user: is_user_error(&e),
-            err: e.into(),
-        }
+        let user = is_user_error(&e);
+        let err = match e {
+            // The library says "render size"; here it is the flags' (or the scene's) size.
+            tessera::Error::ImageSize { width, height, max } => {
+                anyhow::anyhow!("--width/--height {width}x{height}: must be 1..={max} on this device")
+            }
+            e => e.into(),
+        };
+        Failure { user, err }
     }
 }
 
@@ -132,6 +138,21 @@ fn is_user_error(e: &tessera::Error) -> bool {
     use tessera_vk::Error as V;
     match e {
         E::Scene(_) | E::Mesh(_) | E::NormalMap(_) | E::Input(_) | E::Write { .. } => true,
+        // Images, environments and meshes the scene names, and budgets it sets.
+        E::ImageMissing { .. }
+        | E::ImageUndecodable { .. }
+        | E::ImageOverLimits { .. }
+        | E::GreyNormalMap { .. }
+        | E::EnvironmentUnreadable { .. }
+        | E::Environment(_)
+        | E::OverLimits { .. } => true,
+        // Live edits and readback the CLI makes as the scene allows.
+        E::NotTessellated { .. }
+        | E::LevelModeChange { .. }
+        | E::HeightScale { .. }
+        | E::NotDisplaced { .. }
+        | E::DepthNeedsSingleSample => true,
+        E::Harness(_) => false,
         // A scene asking for more than the device offers.
         E::MissingFeatures { .. } | E::UnsupportedSamples { .. } | E::ImageSize { .. } => true,
         // Engine API misuse, which the CLI never does.

@@ -8,7 +8,7 @@ use clap::Args;
 use tessera_normalmap::{Channel, Edge, HeightMap, OcclusionOptions};
 
 use crate::output::check_png;
-use crate::{ms_since, user, Failure};
+use crate::{ms_since, Failure};
 
 #[derive(Args)]
 pub struct AoArgs {
@@ -28,20 +28,14 @@ pub struct AoArgs {
     /// does its occlusion).
     #[arg(long)]
     pub clamp: bool,
-    #[arg(long, default_value_t = 8)]
-    pub bits: u8,
-    #[arg(long, default_value_t = 16384)]
-    pub max_size: u32,
-    /// PNG compression: fast (default) or best (files about two thirds the size, ~60× slower to write).
-    #[arg(long, default_value = "fast")]
-    pub compression: String,
+    /// `--bits`, `--max-size`, `--compression`.
+    #[command(flatten)]
+    pub map: crate::map_args::MapArgs,
 }
 
 pub fn ao(a: AoArgs) -> Result<(), Failure> {
-    let compression = crate::output::compression(&a.compression)?;
-    if a.bits != 8 && a.bits != 16 {
-        return Err(user(format!("--bits {}: use 8 or 16", a.bits)));
-    }
+    let compression = a.map.compression()?;
+    let bits = a.map.bits(8)?;
     check_png(&a.output)?;
     let opts = OcclusionOptions {
         strength: a.strength,
@@ -52,17 +46,17 @@ pub fn ao(a: AoArgs) -> Result<(), Failure> {
     // Checked before the (possibly large) input is decoded.
     opts.validate().map_err(tessera::Error::from)?;
     let start = Instant::now();
-    let limits = crate::output::square_limits(a.max_size);
+    let limits = a.map.limits(16384);
     let h = HeightMap::load(&a.height, Channel::Luma, false, limits).map_err(tessera::Error::from)?;
     let ao = tessera_normalmap::ambient_occlusion(&h, &opts).map_err(tessera::Error::from)?;
     let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;
     let (w, hh) = (h.width(), h.height());
-    let map = HeightMap::from_fn(w, hh, |x, y| ao[(y * w + x) as usize]).to_bits(a.bits);
+    let map = HeightMap::from_fn(w, hh, |x, y| ao[(y * w + x) as usize]).to_bits(bits);
     crate::output::write_png_with(&a.output, &map.to_image(), compression)?;
     println!(
         "wrote {} ({w}x{hh}, {}-bit, mean {mean:.3}, {} directions to {} texels, {:.1} ms)",
         a.output.display(),
-        a.bits,
+        bits,
         a.directions,
         a.radius,
         ms_since(start)

@@ -1,41 +1,14 @@
-//! Atomic output: every file is written to a temporary file in the same folder (`tempfile`) and
-//! renamed into place, so a failed run never leaves a half-written file or clobbers an existing
-//! one. PNG is the only image format.
+//! Atomic output: every file goes through [`tessera::write_atomic`] (a temporary file in the same
+//! folder, renamed into place), so a failed run never leaves a half-written file or clobbers an
+//! existing one. PNG is the only image format.
 
-use std::io::Write;
 use std::path::Path;
 
 use tessera::{Error, Result};
 pub use tessera_png::Compression;
 
-/// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let err = |source| Error::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        return Err(err(std::io::Error::new(
-            std::io::ErrorKind::NotFound,
-            format!("folder {} does not exist; create it first", dir.display()),
-        )));
-    }
-    let mut b = tempfile::Builder::new();
-    b.prefix(".tessera-");
-    // tempfile's default is 0600; an output file gets the usual 0666 less the umask.
-    #[cfg(unix)]
-    b.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let mut tmp = b.tempfile_in(dir).map_err(err)?;
-    tmp.write_all(bytes)
-        .and_then(|_| tmp.as_file().sync_all())
-        .map_err(err)?;
-    tmp.persist(path).map_err(|e| err(e.error))?;
-    Ok(())
-}
+/// The library's one atomic writer (a temporary file beside `path`, then a rename).
+pub use tessera::write_atomic;
 
 /// Encodes an image as PNG (format from the buffer) in memory, with the fast compression.
 pub fn encode_png(img: &image::DynamicImage) -> Result<Vec<u8>> {
@@ -61,11 +34,6 @@ pub fn write_png_with(path: &Path, img: &image::DynamicImage, c: Compression) ->
     write_atomic(path, &encode_png_with(img, c)?)
 }
 
-/// `--compression fast|best`.
-pub fn compression(s: &str) -> std::result::Result<Compression, crate::Failure> {
-    s.parse().map_err(crate::user)
-}
-
 /// Refuses an output path that is not a `.png`.
 pub fn check_png(p: &Path) -> std::result::Result<(), crate::Failure> {
     if p.extension()
@@ -76,14 +44,6 @@ pub fn check_png(p: &Path) -> std::result::Result<(), crate::Failure> {
         return Err(crate::user(format!("-o {}: output must be a .png file", p.display())));
     }
     Ok(())
-}
-
-/// The toolkit commands' input bound: `--max-size` a side, so at most its square in texels.
-pub fn square_limits(max_size: u32) -> tessera_normalmap::Limits {
-    tessera_normalmap::Limits {
-        max_dimension: max_size,
-        max_texels: max_size as u64 * max_size as u64,
-    }
 }
 
 #[cfg(test)]

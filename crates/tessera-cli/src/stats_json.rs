@@ -51,17 +51,7 @@ pub fn to_json(s: &Stats) -> Value {
         "prepare_ms": s.prepare_ms,
         // The process's peak resident memory so far (Linux's VmHWM; null elsewhere).
         "peak_rss_bytes": peak_rss_bytes(),
-        "phases_ms": {
-            "parse": s.phases_ms.parse,
-            "load": s.prepared.phases.load_ms,
-            "derive": s.prepared.phases.derive_ms,
-            "upload": s.prepared.phases.upload_ms,
-            "pipelines": s.prepared.phases.pipelines_ms,
-            "record": s.phases_ms.record,
-            "gpu": s.phases_ms.gpu,
-            "readback": s.phases_ms.readback,
-            "total": s.phases_ms.total,
-        },
+        "phases_ms": phases_json(s),
         // Parts of phases_ms.load, for the prepare-time table.
         "load_breakdown_ms": {
             "decode": s.prepared.phases.decode_ms,
@@ -69,13 +59,7 @@ pub fn to_json(s: &Stats) -> Value {
         },
         "pipeline_statistics": if s.pipeline_statistics.is_some() { Value::Object(ps) } else { Value::Null },
         "effects": effects,
-        "objects": s.objects.iter().map(|o| json!({
-            "object": o.object,
-            "part": o.part,
-            "effects": o.effects,
-            "pipelines": o.pipelines,
-            "culled_on_cpu": o.culled_on_cpu,
-        })).collect::<Vec<_>>(),
+        "objects": s.objects.iter().map(object_json).collect::<Vec<_>>(),
         "pipelines_built": s.prepared.pipelines_built,
         "draw_calls": s.draw_calls,
         "patches": s.patches,
@@ -91,16 +75,47 @@ pub fn to_json(s: &Stats) -> Value {
         // TESSERA_DERIVED_CACHE: derived normal maps read back, and derived and stored.
         "derived_cache": { "hits": s.prepared.derived_cache_hits, "misses": s.prepared.derived_cache_misses },
         // [render] environment: what image-based lighting cost (null: none, nothing loaded).
-        "environment": s.prepared.environment.as_ref().map(|e| serde_json::json!({
-            "source": e.source,
-            "cache_hit": e.cache_hit,
-            "precompute_ms": e.precompute_ms,
-            "texture_bytes": e.texture_bytes,
-            "cube_size": e.cube_size,
-            "levels": e.levels,
-        })),
+        "environment": s.prepared.environment.as_ref().map(environment_json),
         "watertight_bytes": s.prepared.watertight_bytes,
         "textures": s.prepared.textures,
         "warnings": s.prepared.warnings,
+    })
+}
+
+/// `phases_ms`: the render's phases, preparation's split into its own.
+fn phases_json(s: &Stats) -> Value {
+    json!({
+        "parse": s.phases_ms.parse,
+        "load": s.prepared.phases.load_ms,
+        "derive": s.prepared.phases.derive_ms,
+        "upload": s.prepared.phases.upload_ms,
+        "pipelines": s.prepared.phases.pipelines_ms,
+        "record": s.phases_ms.record,
+        "gpu": s.phases_ms.gpu,
+        "readback": s.phases_ms.readback,
+        "total": s.phases_ms.total,
+    })
+}
+
+/// One drawn part: its effects and pipelines, and whether the CPU culled it.
+fn object_json(o: &tessera::stats::ObjectEffects) -> Value {
+    json!({
+        "object": o.object,
+        "part": o.part,
+        "effects": o.effects,
+        "pipelines": o.pipelines,
+        "culled_on_cpu": o.culled_on_cpu,
+    })
+}
+
+/// What image-based lighting cost.
+fn environment_json(e: &tessera::stats::EnvironmentStats) -> Value {
+    json!({
+        "source": e.source,
+        "cache_hit": e.cache_hit,
+        "precompute_ms": e.precompute_ms,
+        "texture_bytes": e.texture_bytes,
+        "cube_size": e.cube_size,
+        "levels": e.levels,
     })
 }

@@ -160,8 +160,10 @@ impl PipelineDesc {
 /// (no vertex colours, second UVs or parallax: the view shows the surface itself).
 fn debug_stages(key: &PipelineKey) -> Vec<(vk::ShaderStageFlags, String)> {
     let mut v = Vec::with_capacity(4);
-    match key.tessellation {
-        _ if key.subdivision.is_some() => v.push((vk::ShaderStageFlags::VERTEX, n::CBT_DEBUG_VERT.to_string())),
+    match key.geometry.tessellation {
+        _ if key.geometry.subdivision.is_some() => {
+            v.push((vk::ShaderStageFlags::VERTEX, n::CBT_DEBUG_VERT.to_string()))
+        }
         Some(t) => {
             v.push((
                 vk::ShaderStageFlags::VERTEX,
@@ -188,28 +190,31 @@ fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
         return Ok(debug_stages(key));
     }
     let wire = key.pass.is_wire();
-    let nm = if wire { None } else { Some(key.normal_map) };
+    let nm = if wire { None } else { Some(key.shading.normal_map) };
     // Vertex colours and the second UV set: static, shaded, non-parallax meshes only.
-    let plain_static = !wire && key.tessellation.is_none() && key.parallax.is_none();
-    let (color, uv1) = (key.vertex_color && plain_static, key.uv1 && plain_static);
+    let plain_static = !wire && key.geometry.tessellation.is_none() && key.shading.parallax.is_none();
+    let (color, uv1) = (
+        key.shading.vertex_color && plain_static,
+        key.shading.uv1 && plain_static,
+    );
     let extra = color || uv1;
     // Tessellated: one set of patch stages carries both; the absent one reads a constant.
     let patch_extra = key.patch_extras();
-    let parallax = key.parallax.filter(|_| !wire);
-    if parallax.is_some() && (key.tessellation.is_some() || key.normal_map != NormalMap::Tangent) {
+    let parallax = key.shading.parallax.filter(|_| !wire);
+    if parallax.is_some() && (key.geometry.tessellation.is_some() || key.shading.normal_map != NormalMap::Tangent) {
         return Err(Error::Unsupported(
             "parallax needs a static mesh with a tangent-space normal map".into(),
         ));
     }
     let mut v = Vec::with_capacity(4);
-    if key.subdivision.is_some() {
-        if key.tessellation.is_some() || parallax.is_some() || extra {
+    if key.geometry.subdivision.is_some() {
+        if key.geometry.tessellation.is_some() || parallax.is_some() || extra {
             return Err(Error::Unsupported(
                 "compute subdivision draws its leaves without tessellation, parallax, vertex colours or a second UV set".into(),
             ));
         }
         v.push((vk::ShaderStageFlags::VERTEX, n::cbt_vert(nm)));
-    } else if let Some(t) = key.tessellation {
+    } else if let Some(t) = key.geometry.tessellation {
         v.push((vk::ShaderStageFlags::VERTEX, n::patch_vert(nm, patch_extra)));
         v.push((
             vk::ShaderStageFlags::TESSELLATION_CONTROL,
@@ -228,8 +233,8 @@ fn stages(key: &PipelineKey) -> Result<Vec<(vk::ShaderStageFlags, String)>> {
     }
     let frag = match (nm, parallax) {
         (Some(_), Some(p)) => n::shade_parallax_frag(p.depth),
-        (Some(nm), None) if key.environment && patch_extra => n::shade_env_frag(nm, true, true),
-        (Some(nm), None) if key.environment => n::shade_env_frag(nm, color, uv1),
+        (Some(nm), None) if key.shading.environment && patch_extra => n::shade_env_frag(nm, true, true),
+        (Some(nm), None) if key.shading.environment => n::shade_env_frag(nm, color, uv1),
         (Some(nm), None) if extra => n::shade_extra_frag(nm, color, uv1),
         (Some(nm), None) if patch_extra => n::shade_extra_frag(nm, true, true),
         (Some(nm), None) => n::shade_frag(nm),
@@ -244,28 +249,32 @@ fn spec(key: &PipelineKey) -> SpecData {
     let wire = key.pass != Pass::Shaded;
     let debug = key.pass == Pass::Debug;
     let on = |b: bool| (b && !wire) as u32;
-    let parallax = key.parallax.filter(|_| !wire);
+    let parallax = key.shading.parallax.filter(|_| !wire);
     SpecData {
-        albedo: on(key.albedo_texture),
-        specular: on(key.specular),
-        adaptive: key.tessellation.is_some_and(|t| t.adaptive) as u32,
-        displace: key.tessellation.is_some_and(|t| t.displace) as u32,
+        albedo: on(key.shading.albedo_texture),
+        specular: on(key.shading.specular),
+        adaptive: key.geometry.tessellation.is_some_and(|t| t.adaptive()) as u32,
+        displace: key.geometry.tessellation.is_some_and(|t| t.displace) as u32,
         parallax_method: parallax.map(|p| p.method.index()).unwrap_or(0),
         parallax_shadows: parallax.is_some_and(|p| p.shadows) as u32,
         debug_uv: parallax.is_some_and(|p| p.debug_uv) as u32,
         parallax_lod: parallax.is_some_and(|p| p.precomputed_lod) as u32,
-        emissive: on(key.emissive_texture),
-        double_sided: on(key.double_sided),
-        alpha_mode: if wire { 0 } else { key.alpha.index() },
-        pbr: on(key.pbr),
-        metal_rough: on(key.metal_rough_texture),
-        occlusion: on(key.occlusion_texture),
-        texture_transform: on(key.uv_transform),
+        emissive: on(key.shading.emissive_texture),
+        double_sided: on(key.geometry.double_sided),
+        alpha_mode: if wire { 0 } else { key.shading.alpha.index() },
+        pbr: on(key.shading.pbr),
+        metal_rough: on(key.shading.metal_rough_texture),
+        occlusion: on(key.shading.occlusion_texture),
+        texture_transform: on(key.shading.uv_transform),
         alpha_to_coverage: key.alpha_to_coverage() as u32,
-        normal_map_kind: if debug { key.normal_map.index() } else { 0 },
-        pbr_ext: if wire || !key.pbr { 0 } else { key.pbr_ext.bits() },
-        specular_aa: if wire { 0 } else { key.specular_aa.bits() },
-        cbt_depth: key.subdivision.map_or(0, u32::from),
+        normal_map_kind: if debug { key.shading.normal_map.index() } else { 0 },
+        pbr_ext: if wire || !key.shading.pbr {
+            0
+        } else {
+            key.shading.pbr_ext.bits()
+        },
+        specular_aa: if wire { 0 } else { key.shading.specular_aa.bits() },
+        cbt_depth: key.geometry.subdivision.map_or(0, u32::from),
     }
 }
 
@@ -273,7 +282,7 @@ fn spec(key: &PipelineKey) -> SpecData {
 pub fn describe(key: &PipelineKey) -> Result<PipelineDesc> {
     let wire = key.pass.is_wire();
     let overlay = key.pass == Pass::WireOverlay;
-    let blend = key.alpha == Alpha::Blend && key.pass == Pass::Shaded;
+    let blend = key.shading.alpha == Alpha::Blend && key.pass == Pass::Shaded;
     // Alpha-to-coverage where there are samples to cover (glTF MASK).
     let a2c = key.alpha_to_coverage();
     let t = &key.target;
@@ -282,14 +291,18 @@ pub fn describe(key: &PipelineKey) -> Result<PipelineDesc> {
     Ok(PipelineDesc {
         stages: stages(key)?,
         spec: spec(key),
-        patch_control_points: key.tessellation.map(|t| t.domain.control_points()).unwrap_or(0),
-        primitive: key.primitive,
+        patch_control_points: key
+            .geometry
+            .tessellation
+            .map(|t| t.domain.control_points())
+            .unwrap_or(0),
+        primitive: key.geometry.primitive,
         polygon_mode: if wire {
             vk::PolygonMode::LINE
         } else {
             vk::PolygonMode::FILL
         },
-        cull_mode: if key.double_sided {
+        cull_mode: if key.geometry.double_sided {
             vk::CullModeFlags::NONE
         } else {
             vk::CullModeFlags::BACK
@@ -350,10 +363,10 @@ pub fn vertex_input(
             COLOR_LOCATION,
             1,
             vk::Format::R32G32B32A32_SFLOAT,
-            key.vertex_color,
+            key.shading.vertex_color,
             COLOR_STRIDE,
         ),
-        (UV1_LOCATION, 2, vk::Format::R32G32_SFLOAT, key.uv1, UV1_STRIDE),
+        (UV1_LOCATION, 2, vk::Format::R32G32_SFLOAT, key.shading.uv1, UV1_STRIDE),
     ];
     for (location, binding, format, own, stride) in streams {
         if read.contains(&location) {
@@ -381,7 +394,7 @@ pub fn vertex_input(
 mod tests {
     use super::*;
     use crate::effects::LevelMode;
-    use crate::effects::{EffectSet, Tessellation};
+    use crate::effects::{EffectSet, Geometry, Shading, Tessellation};
     use crate::levels::{Domain, Spacing};
     use crate::TargetDesc;
 
@@ -407,12 +420,15 @@ mod tests {
     #[test]
     fn a_tessellated_mesh_has_patch_stages_and_a_patch_list() {
         let e = EffectSet {
-            tessellation: Some(Tessellation {
-                domain: Domain::Quads,
-                spacing: Spacing::FractionalOdd,
-                mode: LevelMode::Fixed,
-                displace: true,
-            }),
+            geometry: Geometry {
+                tessellation: Some(Tessellation {
+                    domain: Domain::Quads,
+                    spacing: Spacing::FractionalOdd,
+                    mode: LevelMode::Fixed,
+                    displace: true,
+                }),
+                ..Default::default()
+            },
             ..EffectSet::default()
         };
         let d = describe(&keys(&e)[0]).unwrap();
@@ -442,18 +458,22 @@ mod tests {
     #[test]
     fn a_debug_view_replaces_the_shading_stages_and_fills() {
         let e = EffectSet {
-            normal_map: NormalMap::Tangent,
-            alpha: Alpha::Blend,
-            parallax: None,
-            tessellation: Some(Tessellation {
-                domain: Domain::Triangles,
-                spacing: Spacing::FractionalEven,
-                mode: LevelMode::Adaptive,
-                displace: true,
-            }),
+            shading: Shading {
+                normal_map: NormalMap::Tangent,
+                alpha: Alpha::Blend,
+                ..Default::default()
+            },
+            geometry: Geometry {
+                tessellation: Some(Tessellation {
+                    domain: Domain::Triangles,
+                    spacing: Spacing::FractionalEven,
+                    mode: LevelMode::Adaptive,
+                    displace: true,
+                }),
+                ..Default::default()
+            },
             wireframe: crate::Wireframe::Overlay,
             debug_view: true,
-            ..EffectSet::default()
         };
         let k = keys(&e);
         assert_eq!(

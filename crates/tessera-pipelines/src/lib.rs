@@ -10,13 +10,14 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use tessera_pipelines::{EffectSet, NormalMap, Pipelines, TargetDesc};
+//! use tessera_pipelines::{EffectSet, NormalMap, Pipelines, Shading, TargetDesc};
 //! use tessera_vk::{vk, Context, ContextDesc};
 //!
 //! # fn shaders() -> &'static [(&'static str, &'static [u8])] { &[] }
 //! let ctx = Arc::new(Context::new(&ContextDesc::from_env())?);
 //! let mut pipelines = Pipelines::new(&ctx, shaders())?;
-//! let effects = EffectSet { normal_map: NormalMap::Tangent, specular: true, ..Default::default() };
+//! let shading = Shading { normal_map: NormalMap::Tangent, specular: true, ..Default::default() };
+//! let effects = EffectSet { shading, ..Default::default() };
 //! for key in effects.pipeline_keys(&TargetDesc::new(vk::Format::R8G8B8A8_SRGB, vk::Format::D32_SFLOAT)) {
 //!     let _pipeline = pipelines.get(&key)?;
 //! }
@@ -39,8 +40,8 @@ pub mod vertex;
 pub use conv::{map_or_equal, map_reversed, map_stencil_format};
 pub use describe::{describe, PipelineDesc};
 pub use effects::{
-    Alpha, EffectSet, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PbrExtensions, PipelineKey, Primitive,
-    SpecularAa, TargetDesc, TessKey, Tessellation, Wireframe,
+    Alpha, EffectSet, Geometry, LevelMode, NormalMap, Parallax, ParallaxMethod, Pass, PbrExtensions, PipelineKey,
+    Primitive, Shading, SpecularAa, TargetDesc, Tessellation, Wireframe,
 };
 pub use error::{Error, Result};
 pub use layouts::{Layouts, PushConstants, TextureSlot, MATERIAL_TEXTURES, PUSH_CONSTANT_BYTES};

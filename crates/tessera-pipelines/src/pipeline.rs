@@ -131,11 +131,10 @@ impl Pipelines {
         Ok(p)
     }
 
-    /// Creates the pipeline [`describe`] gives for `key`.
-    ///
-    /// Longer than the rest on purpose: it is one `VkGraphicsPipelineCreateInfo` chain whose
-    /// builders borrow each other's locals, so the states share one scope. It decides nothing:
-    /// every value comes from the [`PipelineDesc`](crate::PipelineDesc).
+    /// Creates the pipeline [`describe`] gives for `key`: one `VkGraphicsPipelineCreateInfo`
+    /// chain whose builders borrow each other's locals, so the borrowing states share this scope
+    /// and the rest are `map_*` functions. It decides nothing: every value comes from the
+    /// [`PipelineDesc`](crate::PipelineDesc).
     fn build(&mut self, key: &PipelineKey) -> Result<vk::Pipeline> {
         let d = describe(key)?;
         let max = self.ctx.caps().max_tessellation_patch_size;
@@ -151,17 +150,8 @@ impl Pipelines {
         }
         let read = spirv_input_locations(&tessera_vk::spirv_words(self.library, d.vertex_shader())?);
         let (bindings, attributes) = vertex_input(key, &read);
-        let values = d.spec.values();
-        let entries: Vec<vk::SpecializationMapEntry> = SPEC_IDS
-            .iter()
-            .enumerate()
-            .map(|(i, &constant_id)| vk::SpecializationMapEntry {
-                constant_id,
-                offset: 4 * i as u32,
-                size: 4,
-            })
-            .collect();
-        let spec_bytes: Vec<u8> = values.iter().flat_map(|v| v.to_ne_bytes()).collect();
+        let entries = map_spec_entries();
+        let spec_bytes: Vec<u8> = d.spec.values().iter().flat_map(|v| v.to_ne_bytes()).collect();
         let spec_info = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&spec_bytes);
@@ -188,30 +178,12 @@ impl Pipelines {
         let viewport_state = vk::PipelineViewportStateCreateInfo::default()
             .viewport_count(1)
             .scissor_count(1);
-        let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(d.polygon_mode)
-            .cull_mode(d.cull_mode)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0)
-            .depth_bias_enable(d.depth_bias != 0.0)
-            .depth_bias_constant_factor(d.depth_bias)
-            .depth_bias_slope_factor(d.depth_bias);
+        let rasterization = map_rasterization(&d);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default()
             .rasterization_samples(d.samples)
             .alpha_to_coverage_enable(d.alpha_to_coverage);
-        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(true)
-            .depth_write_enable(d.depth_write)
-            .depth_compare_op(d.depth_compare);
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(d.color_write_mask)
-            .blend_enable(d.blend)
-            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
-            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-            .color_blend_op(vk::BlendOp::ADD)
-            .src_alpha_blend_factor(vk::BlendFactor::ONE)
-            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-            .alpha_blend_op(vk::BlendOp::ADD)];
+        let depth = map_depth(&d);
+        let blend_attachments = [map_blend_attachment(&d)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
@@ -274,4 +246,50 @@ impl Drop for Pipelines {
             unsafe { d.destroy_pipeline_cache(self.pipeline_cache, None) };
         }
     }
+}
+
+/// One map entry per specialization constant, 4 bytes each, in [`SPEC_IDS`] order.
+fn map_spec_entries() -> Vec<vk::SpecializationMapEntry> {
+    SPEC_IDS
+        .iter()
+        .enumerate()
+        .map(|(i, &constant_id)| vk::SpecializationMapEntry {
+            constant_id,
+            offset: 4 * i as u32,
+            size: 4,
+        })
+        .collect()
+}
+
+/// The rasterisation state of `d`: its fill, culling and depth bias, counter-clockwise front faces.
+fn map_rasterization(d: &crate::PipelineDesc) -> vk::PipelineRasterizationStateCreateInfo<'static> {
+    vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(d.polygon_mode)
+        .cull_mode(d.cull_mode)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0)
+        .depth_bias_enable(d.depth_bias != 0.0)
+        .depth_bias_constant_factor(d.depth_bias)
+        .depth_bias_slope_factor(d.depth_bias)
+}
+
+/// The depth state of `d`: always tested, written and compared as it says.
+fn map_depth(d: &crate::PipelineDesc) -> vk::PipelineDepthStencilStateCreateInfo<'static> {
+    vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(d.depth_write)
+        .depth_compare_op(d.depth_compare)
+}
+
+/// The colour attachment's blend state: "over" (straight alpha) where `d` blends.
+fn map_blend_attachment(d: &crate::PipelineDesc) -> vk::PipelineColorBlendAttachmentState {
+    vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(d.color_write_mask)
+        .blend_enable(d.blend)
+        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+        .color_blend_op(vk::BlendOp::ADD)
+        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+        .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+        .alpha_blend_op(vk::BlendOp::ADD)
 }

@@ -51,27 +51,15 @@ fn write_err(path: &Path, message: String) -> Error {
     }
 }
 
-/// Writes `bytes` beside `path` under a temporary name, then renames it into place.
+/// Writes `bytes` to `path` through the library's one atomic writer (a temporary name beside it,
+/// then a rename), the failure in the window's words.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let fail = |e: std::io::Error| {
-        write_err(
+    tessera::write_atomic(path, bytes).map_err(|e| match e {
+        tessera::Error::Write { source, .. } => write_err(
             path,
-            format!("cannot write: {e}; check that the folder exists and is writable"),
-        )
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(e)
+            format!("cannot write: {source}; check that the folder exists and is writable"),
+        ),
+        other => write_err(path, other.to_string()),
     })
 }
 

@@ -229,25 +229,14 @@ impl Uploads {
     }
 
     /// Records every copy into `cmd` (outside a render pass), with the barriers that make the
-    /// data visible to every later graphics stage. Record once; see the type's lifetime rules.
+    /// data visible to every later graphics and compute stage. Record once; see the type's lifetime rules.
     pub fn record(&self, cmd: vk::CommandBuffer) {
         let d = self.ctx.device();
-        let color = vk::ImageAspectFlags::COLOR;
         let to_dst: Vec<ImageBarrier> = self
             .ops
             .iter()
             .filter_map(|op| match op {
-                Op::Image { dst, mip_levels, .. } => Some(ImageBarrier {
-                    image: *dst,
-                    aspect: color,
-                    old_layout: vk::ImageLayout::UNDEFINED,
-                    new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    src_stage: vk::PipelineStageFlags2::NONE,
-                    src_access: vk::AccessFlags2::NONE,
-                    dst_stage: vk::PipelineStageFlags2::COPY,
-                    dst_access: vk::AccessFlags2::TRANSFER_WRITE,
-                    mip_levels: *mip_levels,
-                }),
+                Op::Image { dst, mip_levels, .. } => Some(map_to_transfer_dst(*dst, *mip_levels)),
                 Op::Buffer { .. } => None,
             })
             .collect();
@@ -286,24 +275,7 @@ impl Uploads {
             image_barrier(&self.ctx, cmd, &to_read);
         }
         if self.ops.iter().any(|o| matches!(o, Op::Buffer { .. })) {
-            let mb = [vk::MemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COPY)
-                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                // Compute and indirect arguments too: compute subdivision's trees.
-                .dst_stage_mask(
-                    vk::PipelineStageFlags2::VERTEX_INPUT
-                        | vk::PipelineStageFlags2::ALL_GRAPHICS
-                        | vk::PipelineStageFlags2::COMPUTE_SHADER
-                        | vk::PipelineStageFlags2::DRAW_INDIRECT,
-                )
-                .dst_access_mask(
-                    vk::AccessFlags2::VERTEX_ATTRIBUTE_READ
-                        | vk::AccessFlags2::INDEX_READ
-                        | vk::AccessFlags2::UNIFORM_READ
-                        | vk::AccessFlags2::SHADER_STORAGE_READ
-                        | vk::AccessFlags2::SHADER_STORAGE_WRITE
-                        | vk::AccessFlags2::INDIRECT_COMMAND_READ,
-                )];
+            let mb = [map_buffers_copied()];
             let dep = vk::DependencyInfo::default().memory_barriers(&mb);
             // SAFETY: cmd is recording outside a render pass.
             unsafe { d.cmd_pipeline_barrier2(cmd, &dep) };
@@ -421,4 +393,42 @@ impl Image {
         uploads.submit_and_wait(&format!("{name}.upload"))?;
         Ok(image)
     }
+}
+
+/// The barrier that makes a whole image (`mip_levels`, colour) a copy destination, contents
+/// discarded.
+fn map_to_transfer_dst(image: vk::Image, mip_levels: u32) -> ImageBarrier {
+    ImageBarrier {
+        image,
+        aspect: vk::ImageAspectFlags::COLOR,
+        old_layout: vk::ImageLayout::UNDEFINED,
+        new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::NONE,
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::COPY,
+        dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+        mip_levels,
+    }
+}
+
+/// The memory barrier after buffer copies: visible to vertex input, every graphics stage,
+/// compute and indirect arguments (compute subdivision's trees).
+fn map_buffers_copied() -> vk::MemoryBarrier2<'static> {
+    vk::MemoryBarrier2::default()
+        .src_stage_mask(vk::PipelineStageFlags2::COPY)
+        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+        .dst_stage_mask(
+            vk::PipelineStageFlags2::VERTEX_INPUT
+                | vk::PipelineStageFlags2::ALL_GRAPHICS
+                | vk::PipelineStageFlags2::COMPUTE_SHADER
+                | vk::PipelineStageFlags2::DRAW_INDIRECT,
+        )
+        .dst_access_mask(
+            vk::AccessFlags2::VERTEX_ATTRIBUTE_READ
+                | vk::AccessFlags2::INDEX_READ
+                | vk::AccessFlags2::UNIFORM_READ
+                | vk::AccessFlags2::SHADER_STORAGE_READ
+                | vk::AccessFlags2::SHADER_STORAGE_WRITE
+                | vk::AccessFlags2::INDIRECT_COMMAND_READ,
+        )
 }

@@ -2,6 +2,8 @@
 //! front drawn through its points, the knee labelled; and for sweeps that measure it, the
 //! geometric error against GPU time with its own front. The font is DejaVu Sans, embedded.
 
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::Row;
@@ -85,6 +87,32 @@ fn log_label(v: &f64) -> String {
     }
 }
 
+/// Each point's setting beside it, the knee's larger and named.
+fn draw_labels(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    rows: &[&Row],
+    knee: &[bool],
+    ms: &[f64],
+    err: &[f64],
+) -> Result<(), Failure> {
+    for ((r, &is_knee), (&x, &y)) in rows.iter().zip(knee).zip(ms.iter().zip(err)) {
+        let label = if is_knee {
+            format!("knee: {}", r.setting)
+        } else {
+            r.setting.clone()
+        };
+        let style = if is_knee {
+            ("sans-serif", 15).into_font().color(&BLACK)
+        } else {
+            ("sans-serif", 11).into_font().color(&BLACK.mix(0.7))
+        };
+        chart
+            .draw_series(std::iter::once(Text::new(label, (x, y), style)))
+            .map_err(plot_err)?;
+    }
+    Ok(())
+}
+
 /// The PNG bytes of `name`'s plot of `metric`.
 pub fn plot(name: &str, rows: &[&Row], metric: Metric) -> Result<Vec<u8>, Failure> {
     register_font();
@@ -150,21 +178,7 @@ pub fn plot(name: &str, rows: &[&Row], metric: Metric) -> Result<Vec<u8>, Failur
         chart
             .draw_series(LineSeries::new(front, RED.stroke_width(2)))
             .map_err(plot_err)?;
-        for ((r, &is_knee), (&x, &y)) in rows.iter().zip(&knee).zip(ms.iter().zip(&err)) {
-            let label = if is_knee {
-                format!("knee: {}", r.setting)
-            } else {
-                r.setting.clone()
-            };
-            let style = if is_knee {
-                ("sans-serif", 15).into_font().color(&BLACK)
-            } else {
-                ("sans-serif", 11).into_font().color(&BLACK.mix(0.7))
-            };
-            chart
-                .draw_series(std::iter::once(Text::new(label, (x, y), style)))
-                .map_err(plot_err)?;
-        }
+        draw_labels(&mut chart, &rows, &knee, &ms, &err)?;
         root.present().map_err(plot_err)?;
     }
     let img = image::RgbImage::from_raw(W, H, buf).expect("sized");

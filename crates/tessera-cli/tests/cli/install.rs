@@ -248,3 +248,36 @@ fn the_installed_binary_runs_every_command_with_the_source_tree_gone() {
     // The private copy of the built-in scenes is gone once the command ends.
     assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 0, "left in TMPDIR");
 }
+
+/// The installed binary carries no more debug info than a backtrace needs: at most 40 MB (it
+/// was 139 MB, 110 MB of it debug sections), with its line table kept (compressed), the rest
+/// split into `tessera.dwp` beside it (Cargo.toml's `[profile.release]`, `.cargo/config.toml`).
+/// Checked on the build in the `release` or `ci` profile (`ci` inherits release); a dev build
+/// is not what is installed.
+#[test]
+fn the_installed_binary_is_at_most_40_mb_and_keeps_its_line_table() {
+    let bin = Path::new(env!("CARGO_BIN_EXE_tessera"));
+    let profile = bin
+        .parent()
+        .and_then(|p| p.file_name())
+        .and_then(|n| n.to_str())
+        .unwrap_or("");
+    if !matches!(profile, "release" | "ci") {
+        eprintln!("note: a {profile} build; the installed binary's size is checked on release and ci builds");
+        return;
+    }
+    let bytes = std::fs::read(bin).unwrap();
+    let mb = bytes.len() as f64 / 1e6;
+    assert!(mb <= 40.0, "{}: {mb:.1} MB", bin.display());
+    // Section names live in the binary's section-name table.
+    let has = |name: &[u8]| bytes.windows(name.len()).any(|w| w == name);
+    assert!(
+        has(b".debug_line\0"),
+        "the line table is gone: backtraces would have no line numbers"
+    );
+    assert!(
+        bin.with_extension("dwp").is_file(),
+        "the split debug info beside the build's binary"
+    );
+    eprintln!("{}: {mb:.1} MB", bin.display());
+}

@@ -5,7 +5,7 @@
 
 use serde_json::Value;
 
-use super::material::{tex_ref, TextureRef};
+use super::texture_ref::{tex_ref, TextureRef};
 
 /// `KHR_materials_specular`: the dielectric's specular weight (A of its texture) and F0 tint
 /// (RGB of its colour texture, sRGB). Defaults leave the core BRDF as it is.

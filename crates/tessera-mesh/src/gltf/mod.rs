@@ -21,9 +21,10 @@ mod deform;
 mod document;
 mod graph;
 pub mod lights;
-pub mod material;
-pub mod material_ext;
+mod material;
+mod material_ext;
 mod primitive;
+mod texture_ref;
 mod walk;
 
 use std::path::{Path, PathBuf};
@@ -76,9 +77,9 @@ pub enum ImageSource {
     Bytes { data: Vec<u8>, mime: Option<String> },
 }
 
-pub use material::{
-    AlphaMode, Clearcoat, Displacement, Material, SpecGloss, Specular, TexFilter, TextureRef, UvTransform, Wrap,
-};
+pub use material::{AlphaMode, Displacement, Material};
+pub use material_ext::{spec_gloss_to_metal_rough, Clearcoat, SpecGloss, Specular};
+pub use texture_ref::{TexFilter, TextureRef, UvTransform, Wrap};
 
 /// An imported file: one flattened mesh, its materials and undecoded images.
 #[derive(Debug, Clone)]

@@ -1,72 +1,22 @@
-//! `KHR_materials_pbrSpecularGlossiness` textures as metallic-roughness ones: the file's diffuse
-//! and specular-glossiness images, converted texel by texel into a base colour (sRGB) and a
-//! metallic-roughness image (G roughness, B metallic), so the one BRDF shades both models.
+//! Stage 3, convert: pure functions of decoded images: a specular-glossiness material's
+//! textures as metallic-roughness ones (texel by texel, so the one BRDF shades both models), and
+//! height maps resampled to the normal map's resolution. (Normal maps derived from heights, and
+//! grey-map checks, are `normal_maps.rs`'s, beside their upload.)
 
-use std::sync::Arc;
+use tessera_mesh::gltf::spec_gloss_to_metal_rough;
+use tessera_normalmap::{linear_to_srgb, srgb_to_linear, HeightMap};
 
-use tessera_mesh::gltf::material_ext::spec_gloss_to_metal_rough;
-use tessera_normalmap::{linear_to_srgb, srgb_to_linear, Limits};
+use super::source::{SpecGlossOut, SpecGlossSrc};
 
-use super::materials::TexSrc;
-use crate::Result;
-
-/// Which of the two converted images a [`SpecGlossSrc`] stands for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum SpecGlossOut {
-    BaseColor,
-    MetalRough,
-}
-
-/// A converted image's inputs: the two textures (either may be absent) and the factors, kept
-/// as bits so that the source can key the decode cache.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub struct SpecGlossSrc {
-    pub out: SpecGlossOut,
-    pub diffuse: Option<TexSrc>,
-    pub specular_glossiness: Option<TexSrc>,
-    pub diffuse_factor: [u32; 4],
-    pub specular_factor: [u32; 3],
-    pub glossiness_factor: u32,
-}
-
-impl SpecGlossSrc {
-    pub fn new(
-        out: SpecGlossOut,
-        g: &tessera_mesh::gltf::SpecGloss,
-        diffuse: Option<TexSrc>,
-        sg: Option<TexSrc>,
-    ) -> Self {
-        SpecGlossSrc {
-            out,
-            diffuse,
-            specular_glossiness: sg,
-            diffuse_factor: g.diffuse_factor.map(f32::to_bits),
-            specular_factor: g.specular_factor.map(f32::to_bits),
-            glossiness_factor: g.glossiness_factor.to_bits(),
-        }
-    }
-
-    pub fn name(&self) -> String {
-        let of = self.diffuse.as_ref().or(self.specular_glossiness.as_ref());
-        let what = match self.out {
-            SpecGlossOut::BaseColor => "base_color",
-            SpecGlossOut::MetalRough => "metallic_roughness",
-        };
-        format!("{}#spec_gloss.{what}", of.map(TexSrc::name).unwrap_or_default())
-    }
-}
-
-/// The converted image. Where both textures are given, the specular-glossiness one is read at
+/// The converted image of `src` from its decoded `diffuse` and `sg` (specular-glossiness)
+/// images. Where both textures are given, the specular-glossiness one is read at
 /// the diffuse's resolution (bilinear); their UVs are taken to be the same (as in every
 /// exporter's output).
-pub fn decode(owner: &str, src: &SpecGlossSrc, limits: Limits) -> Result<image::DynamicImage> {
-    let load = |s: &Option<TexSrc>| -> Result<Option<image::RgbaImage>> {
-        s.as_ref()
-            .map(|s| super::textures::decode_image(owner, s, limits).map(|i| i.into_rgba8()))
-            .transpose()
-    };
-    let diffuse = load(&src.diffuse)?;
-    let sg = load(&src.specular_glossiness)?;
+pub fn spec_gloss(
+    src: &SpecGlossSrc,
+    diffuse: Option<image::RgbaImage>,
+    sg: Option<image::RgbaImage>,
+) -> image::DynamicImage {
     let (w, h) = diffuse
         .as_ref()
         .or(sg.as_ref())
@@ -101,18 +51,41 @@ pub fn decode(owner: &str, src: &SpecGlossSrc, limits: Limits) -> Result<image::
             SpecGlossOut::MetalRough => image::Rgba([255, q(roughness), q(metallic), 255]),
         }
     });
-    Ok(image::DynamicImage::ImageRgba8(out))
+    image::DynamicImage::ImageRgba8(out)
 }
 
-/// The two converted sources of a material with textures.
-pub fn sources(g: &tessera_mesh::gltf::SpecGloss, diffuse: Option<TexSrc>, sg: Option<TexSrc>) -> (TexSrc, TexSrc) {
-    let s = |out| TexSrc::SpecGloss(Arc::new(SpecGlossSrc::new(out, g, diffuse.clone(), sg.clone())));
-    (s(SpecGlossOut::BaseColor), s(SpecGlossOut::MetalRough))
+/// Box-resamples a height map to `size × size` (for the normal-map resolution knob).
+pub fn resample(h: &HeightMap, size: u32) -> HeightMap {
+    if h.width() == size && h.height() == size {
+        return h.clone();
+    }
+    let (w, hh) = (h.width() as f32, h.height() as f32);
+    HeightMap::from_fn(size, size, |x, y| {
+        // Average the source texels this target texel covers (at least one, bilinear when enlarging).
+        let x0 = x as f32 * w / size as f32;
+        let x1 = (x + 1) as f32 * w / size as f32;
+        let y0 = y as f32 * hh / size as f32;
+        let y1 = (y + 1) as f32 * hh / size as f32;
+        if x1 - x0 <= 1.0 || y1 - y0 <= 1.0 {
+            return h.sample_bilinear((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32, true);
+        }
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        for sy in y0.floor() as u32..(y1.ceil() as u32).min(h.height()) {
+            for sx in x0.floor() as u32..(x1.ceil() as u32).min(h.width()) {
+                sum += h.get(sx, sy);
+                n += 1.0;
+            }
+        }
+        sum / n
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::prepare::texture::source::{spec_gloss_sources, TexSrc};
+    use tessera_normalmap::Limits;
 
     #[test]
     fn converted_texels_follow_the_conversion() {
@@ -142,15 +115,19 @@ mod tests {
             glossiness_factor: 1.0,
             texture: None,
         };
-        let (bc, mr) = sources(
+        let (bc, mr) = spec_gloss_sources(
             &g,
             Some(TexSrc::File(dir.path().join("d.png"))),
             Some(TexSrc::File(dir.path().join("s.png"))),
         );
         let TexSrc::SpecGloss(bc) = bc else { panic!() };
         let TexSrc::SpecGloss(mr) = mr else { panic!() };
-        let bc = decode("m", &bc, Limits::default()).unwrap().into_rgba8();
-        let mr = decode("m", &mr, Limits::default()).unwrap().into_rgba8();
+        let bc = super::super::decode_image("m", &TexSrc::SpecGloss(bc), Limits::default())
+            .unwrap()
+            .into_rgba8();
+        let mr = super::super::decode_image("m", &TexSrc::SpecGloss(mr), Limits::default())
+            .unwrap()
+            .into_rgba8();
         // Dielectric: metallic 0, roughness 1 − 0.75, the base colour brighter than the diffuse
         // by 1 / (1 − F0) (with specular 0.04, 1 − max(specular) = 0.96 cancels it).
         assert!(mr.get_pixel(0, 0).0[2] <= 1, "{:?}", mr.get_pixel(0, 0));

@@ -1,165 +1,17 @@
-//! Buffers, images, samplers and descriptor pools: each owns its Vulkan object and memory and frees both on drop.
+//! Images: 2D textures, cubes and render targets, each owning its memory and view, and their
+//! readback.
 
 use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
-pub use gpu_allocator::MemoryLocation;
+use gpu_allocator::MemoryLocation;
 
+use super::buffers::{advise_huge_pages, Buffer, BufferDesc};
 use crate::commands::{image_barrier, ImageBarrier};
 use crate::context::Context;
 use crate::conv;
 use crate::error::{Error, Result, VkResultExt};
-
-/// A buffer to create.
-#[derive(Debug, Clone, Copy)]
-pub struct BufferDesc<'a> {
-    pub name: &'a str,
-    pub size: u64,
-    pub usage: vk::BufferUsageFlags,
-    pub location: MemoryLocation,
-}
-
-/// A buffer and its memory. Freed on drop (see the crate's ownership model).
-pub struct Buffer {
-    ctx: Arc<Context>,
-    raw: vk::Buffer,
-    allocation: Option<Allocation>,
-    size: u64,
-    name: String,
-}
-
-/// Host-mapped device memory (all of it on lavapipe, where device memory is host memory) is
-/// backed by transparent huge pages where it is large: it is written once, whole, right after
-/// it is made, and 4 KiB faults on that first touch cost more than the copy. No-op elsewhere.
-fn advise_huge_pages(a: &Allocation) {
-    if let Some(p) = a.mapped_ptr() {
-        tessera_hugepages::advise(p.as_ptr() as *const u8, a.size() as usize);
-    }
-}
-
-impl Buffer {
-    pub fn new(ctx: &Arc<Context>, desc: &BufferDesc<'_>) -> Result<Self> {
-        if desc.size == 0 {
-            return Err(Error::Invalid {
-                what: format!("buffer {:?}", desc.name),
-                why: "size is zero".into(),
-            });
-        }
-        let device = ctx.device();
-        let info = vk::BufferCreateInfo::default()
-            .size(desc.size)
-            .usage(desc.usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: valid create info on a live device.
-        let raw = unsafe { device.create_buffer(&info, None) }.call("vkCreateBuffer")?;
-        // SAFETY: raw was just created on this device.
-        let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
-            name: desc.name,
-            requirements,
-            location: desc.location,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        });
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(source) => {
-                // SAFETY: raw has no memory bound and is unused.
-                unsafe { device.destroy_buffer(raw, None) };
-                return Err(Error::Allocation {
-                    name: desc.name.into(),
-                    source,
-                });
-            }
-        };
-        let buffer = Buffer {
-            ctx: ctx.clone(),
-            raw,
-            allocation: Some(allocation),
-            size: desc.size,
-            name: desc.name.into(),
-        };
-        let a = buffer.allocation.as_ref().expect("just set");
-        advise_huge_pages(a);
-        // SAFETY: the allocation satisfies raw's requirements and is not bound elsewhere.
-        unsafe { device.bind_buffer_memory(raw, a.memory(), a.offset()) }.call("vkBindBufferMemory")?;
-        ctx.set_name(raw, desc.name);
-        ctx.note_objects(1);
-        ctx.note_allocation();
-        Ok(buffer)
-    }
-
-    pub fn raw(&self) -> vk::Buffer {
-        self.raw
-    }
-    pub fn size(&self) -> u64 {
-        self.size
-    }
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// Copies `data` into a host-visible buffer at `offset`.
-    pub fn write(&mut self, offset: u64, data: &[u8]) -> Result<()> {
-        let name = self.name.clone();
-        let size = self.size;
-        let slice = self
-            .allocation
-            .as_mut()
-            .and_then(|a| a.mapped_slice_mut())
-            .ok_or_else(|| Error::Invalid {
-                what: format!("buffer {name:?}"),
-                why: "not host-visible".into(),
-            })?;
-        let end = offset
-            .checked_add(data.len() as u64)
-            .filter(|&e| e <= size)
-            .ok_or_else(|| Error::Invalid {
-                what: format!("write to buffer {name:?}"),
-                why: format!("{} bytes at {offset} exceed its {size} bytes", data.len()),
-            })?;
-        slice[offset as usize..end as usize].copy_from_slice(data);
-        Ok(())
-    }
-
-    /// A host-visible buffer's memory, to be written in place.
-    pub fn mapped_mut(&mut self) -> Result<&mut [u8]> {
-        let (name, size) = (&self.name, self.size as usize);
-        self.allocation
-            .as_mut()
-            .and_then(|a| a.mapped_slice_mut())
-            .map(|s| &mut s[..size])
-            .ok_or_else(|| Error::Invalid {
-                what: format!("buffer {name:?}"),
-                why: "not host-visible".into(),
-            })
-    }
-
-    /// The contents of a host-visible buffer.
-    pub fn read(&self) -> Result<&[u8]> {
-        self.allocation
-            .as_ref()
-            .and_then(|a| a.mapped_slice())
-            .map(|s| &s[..self.size as usize])
-            .ok_or_else(|| Error::Invalid {
-                what: format!("buffer {:?}", self.name),
-                why: "not host-visible".into(),
-            })
-    }
-}
-
-impl Drop for Buffer {
-    fn drop(&mut self) {
-        // SAFETY: the owner guarantees the GPU no longer uses this buffer (crate ownership model).
-        unsafe { self.ctx.device().destroy_buffer(self.raw, None) };
-        if let Some(a) = self.allocation.take() {
-            if let Err(e) = self.ctx.allocator().free(a) {
-                log::error!("freeing {}: {e}", self.name);
-            }
-        }
-    }
-}
 
 /// A 2D image to create.
 #[derive(Debug, Clone, Copy)]
@@ -532,116 +384,6 @@ impl Drop for Image {
     }
 }
 
-/// Texture addressing outside [0, 1].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum AddressMode {
-    Repeat,
-    Clamp,
-    MirroredRepeat,
-}
-
-/// A sampler to create: its address modes along u and v, and its [`conv::Filter`].
-#[derive(Debug, Clone, Copy)]
-pub struct SamplerDesc<'a> {
-    pub name: &'a str,
-    pub address: [AddressMode; 2],
-    pub filter: conv::Filter,
-}
-
-/// A sampler. Freed on drop.
-pub struct Sampler {
-    ctx: Arc<Context>,
-    raw: vk::Sampler,
-}
-
-impl Sampler {
-    pub fn new(ctx: &Arc<Context>, desc: &SamplerDesc<'_>) -> Result<Self> {
-        let map = |a: AddressMode| match a {
-            AddressMode::Repeat => vk::SamplerAddressMode::REPEAT,
-            AddressMode::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            AddressMode::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
-        };
-        let (mode, mode_v) = (map(desc.address[0]), map(desc.address[1]));
-        let f = conv::map_filter(
-            desc.filter,
-            ctx.caps().enabled.sampler_anisotropy,
-            ctx.caps().max_sampler_anisotropy,
-        );
-        let info = vk::SamplerCreateInfo::default()
-            .mag_filter(f.mag)
-            .min_filter(f.min)
-            .mipmap_mode(f.mipmap)
-            .address_mode_u(mode)
-            .address_mode_v(mode_v)
-            .address_mode_w(mode)
-            .anisotropy_enable(f.max_anisotropy > 1.0)
-            .max_anisotropy(f.max_anisotropy)
-            .min_lod(0.0)
-            .max_lod(f.max_lod);
-        // SAFETY: valid create info on a live device.
-        let raw = unsafe { ctx.device().create_sampler(&info, None) }.call("vkCreateSampler")?;
-        ctx.set_name(raw, desc.name);
-        ctx.note_objects(1);
-        Ok(Sampler { ctx: ctx.clone(), raw })
-    }
-
-    pub fn raw(&self) -> vk::Sampler {
-        self.raw
-    }
-}
-
-impl Drop for Sampler {
-    fn drop(&mut self) {
-        // SAFETY: the owner guarantees no pending work uses this sampler.
-        unsafe { self.ctx.device().destroy_sampler(self.raw, None) };
-    }
-}
-
-/// A descriptor pool whose sets live exactly as long as it does. Freed on drop.
-pub struct DescriptorPool {
-    ctx: Arc<Context>,
-    raw: vk::DescriptorPool,
-}
-
-impl DescriptorPool {
-    pub fn new(ctx: &Arc<Context>, name: &str, max_sets: u32, sizes: &[vk::DescriptorPoolSize]) -> Result<Self> {
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(max_sets.max(1))
-            .pool_sizes(sizes);
-        // SAFETY: valid create info on a live device.
-        let raw = unsafe { ctx.device().create_descriptor_pool(&info, None) }.call("vkCreateDescriptorPool")?;
-        ctx.set_name(raw, name);
-        ctx.note_objects(1);
-        Ok(DescriptorPool { ctx: ctx.clone(), raw })
-    }
-
-    /// Allocates one set with `layout`.
-    pub fn allocate(&self, name: &str, layout: vk::DescriptorSetLayout) -> Result<vk::DescriptorSet> {
-        let layouts = [layout];
-        let info = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(self.raw)
-            .set_layouts(&layouts);
-        // SAFETY: the pool and layout belong to this device.
-        let set = unsafe { self.ctx.device().allocate_descriptor_sets(&info) }.call("vkAllocateDescriptorSets")?[0];
-        self.ctx.set_name(set, name);
-        self.ctx.note_objects(1);
-        Ok(set)
-    }
-
-    pub fn raw(&self) -> vk::DescriptorPool {
-        self.raw
-    }
-}
-
-impl Drop for DescriptorPool {
-    fn drop(&mut self) {
-        // SAFETY: the owner guarantees no pending work uses sets from this pool; destroying the
-        // pool frees them.
-        unsafe { self.ctx.device().destroy_descriptor_pool(self.raw, None) };
-    }
-}
-
-/// The create info of a 2D, optimally tiled, exclusive image of `desc` with `mip_levels`.
 /// Array layers of an image: six for a cube, else one.
 pub fn map_layers(cube: bool) -> u32 {
     if cube {
@@ -651,6 +393,7 @@ pub fn map_layers(cube: bool) -> u32 {
     }
 }
 
+/// The create info of a 2D, optimally tiled, exclusive image of `desc` with `mip_levels`.
 fn map_image_info(desc: &ImageDesc<'_>, mip_levels: u32) -> vk::ImageCreateInfo<'static> {
     vk::ImageCreateInfo::default()
         .flags(if desc.cube {
