@@ -521,13 +521,29 @@ fn check_features(scene: &Scene, ctx: &Context) -> Result<()> {
     })
 }
 
-/// A scene with shaded objects and no lights is lit by the ambient term alone: say so.
+/// A scene with shaded objects and no lights is lit by the ambient term alone: say so, unless
+/// every shaded part reads the environment (image-based lighting lights it).
 fn warn_if_unlit(scene: &Scene, p: &parts::Parts, warnings: &mut Vec<String>) {
-    if scene.lights.is_empty() && p.parts.iter().any(|q| q.effects.wireframe != Wireframe::Only) {
-        warnings.push(format!(
+    if !scene.lights.is_empty() {
+        return;
+    }
+    let ambient_only = p
+        .parts
+        .iter()
+        .find(|q| q.effects.wireframe != Wireframe::Only && !q.effects.shading.environment);
+    match ambient_only {
+        None => {}
+        Some(_) if scene.environment.is_none() => warnings.push(format!(
             "{}: the scene has no [[lights]], so it is lit by the ambient term alone; add a [[lights]] table",
             scene.file.display()
-        ));
+        )),
+        Some(q) => warnings.push(format!(
+            "{}: the scene has no [[lights]], and objects[{}] does not read the environment (only lit PBR \
+             materials without parallax do), so it is lit by the ambient term alone; add a [[lights]] table \
+             or give it shading = \"pbr\"",
+            scene.file.display(),
+            q.object
+        )),
     }
 }
 

@@ -86,6 +86,27 @@ fn quiet_mistakes_warn_once() {
         "{:?}",
         f.stats.prepared.warnings
     );
+    // No lights, but an environment lights every shaded part: no warning. A Phong part does not
+    // read the environment, so the same scene with it warns, naming the object.
+    let sky = |shading: &str| {
+        parse(&format!(
+            "[render]\nenvironment = \"procedural\"\n[camera]\nposition = [0, 1, 3]\ntarget = [0, 0, 0]\n\
+             [materials.m]\n[[objects]]\nmesh = \"quad\"\nmaterial = \"m\"\nshading = \"{shading}\"\n"
+        ))
+    };
+    let lit = gpu.render(&sky("pbr"), &RenderOptions::default());
+    assert!(
+        lit.stats.prepared.warnings.is_empty(),
+        "{:?}",
+        lit.stats.prepared.warnings
+    );
+    let phong = gpu.render(&sky("phong"), &RenderOptions::default());
+    assert!(
+        phong.stats.prepared.warnings.len() == 1
+            && phong.stats.prepared.warnings[0].contains("objects[0] does not read the environment"),
+        "{:?}",
+        phong.stats.prepared.warnings
+    );
     // A wall turned the wrong way: the quad lies in XZ facing +Y; rotated −90° about X it faces
     // −Z, away from a camera on +Z, and back-face culling leaves nothing (+90° faces the camera).
     let wall = |rx: f32, double: bool| {
