@@ -60,13 +60,20 @@ fn parse(path: &Path) -> syn::File {
     syn::parse_file(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// Whether `tokens` name the `test` cfg (an identifier, so `feature = "testing"` does not).
+fn names_test(tokens: proc_macro2::TokenStream) -> bool {
+    tokens.into_iter().any(|t| match t {
+        proc_macro2::TokenTree::Ident(i) => i == "test",
+        proc_macro2::TokenTree::Group(g) => names_test(g.stream()),
+        _ => false,
+    })
+}
+
+/// `#[test]`, or a `#[cfg(…)]` that names `test`.
 fn is_test_attr(attrs: &[syn::Attribute]) -> bool {
     attrs.iter().any(|a| {
         a.path().is_ident("test")
-            || (a.path().is_ident("cfg")
-                && a.meta
-                    .require_list()
-                    .is_ok_and(|l| l.tokens.to_string().contains("test")))
+            || (a.path().is_ident("cfg") && a.meta.require_list().is_ok_and(|l| names_test(l.tokens.clone())))
     })
 }
 
@@ -418,4 +425,22 @@ fn the_circle_check_sees_circles() {
         .map(|(_, a, b)| (a.clone(), b.clone()))
         .collect();
     assert_eq!(cycles(&root), vec![vec!["a".to_owned(), "c".to_owned()]]);
+}
+
+/// `cfg(test)` (alone or inside `all`/`any`) marks test code; `feature = "testing"` does not.
+#[test]
+fn only_the_test_cfg_marks_test_code() {
+    let f: syn::File = syn::parse_str(
+        "#[cfg(feature = \"testing\")] fn tooling() {} #[cfg(all(test, unix))] fn a_test() {} #[test] fn b() {}",
+    )
+    .unwrap();
+    let marked: Vec<bool> = f
+        .items
+        .iter()
+        .map(|i| match i {
+            syn::Item::Fn(f) => is_test_attr(&f.attrs),
+            _ => unreachable!(),
+        })
+        .collect();
+    assert_eq!(marked, [false, true, true]);
 }
