@@ -1,13 +1,12 @@
 //! The [`Renderer`]: the long-lived state every prepared scene shares (the pipeline cache,
 //! samplers, a dummy texture), on a [`Context`] of Tessera's own or an engine's.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use tessera_pipelines::Pipelines;
-use tessera_vk::{vk, AddressMode, Context, Sampler, SamplerDesc, TextureFormat, Uploads};
+use tessera_vk::{vk, Context, TextureFormat, Uploads};
 
-use crate::shared::{Shared, FILTERS};
+use crate::shared::Shared;
 use crate::Result;
 
 /// Long-lived GPU state shared by every scene it prepares: pipelines (each built once per key),
@@ -56,41 +55,8 @@ impl Renderer {
     fn with_pipelines(ctx: &Arc<Context>, pipelines: Pipelines, up: &mut Uploads) -> Result<Self> {
         let white = [255u8; 4];
         let dummy = up.texture("tessera.dummy_texture", TextureFormat::Rgba8Unorm, 1, 1, &[&white])?;
-        // Height maps are read by the domain stage, which has no derivatives: an anisotropic
-        // sampler there filters with whatever neighbouring invocations share its SIMD group, so
-        // the two patches on a shared edge displace it differently and cracks open. Plain
-        // bilinear at level 0 is exact and identical for every invocation, so height maps get
-        // the non-anisotropic pair.
-        // Every filter of the normal-map knob exists for both address modes (10 samplers); the
-        // default for colour and normal maps is anisotropic ×16, for height maps trilinear.
-        let mut samplers = HashMap::new();
-        for mode in [AddressMode::Repeat, AddressMode::Clamp] {
-            for filter in FILTERS {
-                let name = format!(
-                    "tessera.sampler.{}.{}",
-                    crate::scene::filter_name(filter),
-                    match mode {
-                        AddressMode::Repeat => "repeat",
-                        AddressMode::Clamp => "clamp",
-                        AddressMode::MirroredRepeat => "mirrored",
-                    }
-                );
-                let desc = SamplerDesc {
-                    name: &name,
-                    address: [mode; 2],
-                    filter,
-                };
-                samplers.insert((mode, filter), Sampler::new(ctx, &desc)?);
-            }
-        }
         Ok(Renderer {
-            shared: Arc::new(Shared {
-                pipelines: Mutex::new(pipelines),
-                dummy,
-                samplers,
-                gltf_samplers: Mutex::new(HashMap::new()),
-                ctx: ctx.clone(),
-            }),
+            shared: Arc::new(Shared::new(ctx, pipelines, dummy)?),
         })
     }
 
